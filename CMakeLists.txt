@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+# C is needed: Cyclone's idlc emits .c files holding the type descriptors.
+project(sintonia VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+# OFF builds only the pure cores (std + Eigen) and their tests: quick to iterate on the algorithms.
+option(SINTONIA_WITH_DDS "Build the DDS transport, the daemons and the DDS tests" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Protobuf REQUIRED)
+if(SINTONIA_WITH_DDS)
+  find_package(fastcdr REQUIRED)
+  find_package(fastrtps 2.9 REQUIRED)
+  find_package(CycloneDDS 0.10 REQUIRED)
+endif()
+
+enable_testing()
+include(GoogleTest)
+
+# Warnings are errors in the project's own code (never in generated code).
+function(sintonia_strict target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror)
+endfunction()
+
+# A unit-test executable of pure logic, discovered by ctest with the label given.
+function(sintonia_gtest name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main GTest::gmock)
+  sintonia_strict(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(idl)
+add_subdirectory(services/common)
+add_subdirectory(services/controller)
+add_subdirectory(services/plantsim)
+add_subdirectory(services/tuner)
+add_subdirectory(services/recorder)
+add_subdirectory(tests)

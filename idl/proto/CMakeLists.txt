@@ -1,0 +1,1 @@
+# Targets of idl/proto are added here.

@@ -1,0 +1,1 @@
+# Targets of services/common/control are added here.

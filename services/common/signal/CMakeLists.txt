@@ -1,0 +1,1 @@
+# Targets of services/common/signal are added here.

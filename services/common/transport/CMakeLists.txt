@@ -1,0 +1,1 @@
+# Targets of services/common/transport are added here.

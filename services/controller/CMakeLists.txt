@@ -1,0 +1,1 @@
+# Targets of services/controller are added here.

@@ -1,0 +1,1 @@
+# Targets of services/plantsim are added here.

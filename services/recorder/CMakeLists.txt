@@ -1,0 +1,1 @@
+# Targets of services/recorder are added here.

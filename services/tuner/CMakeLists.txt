@@ -1,0 +1,1 @@
+# Targets of services/tuner are added here.
