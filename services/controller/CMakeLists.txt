@@ -1,1 +1,29 @@
-# Targets of services/controller are added here.
+# The controller service: a pure core (gain sets, experiments, loop core, cascades), the durable
+# gain store, and (with DDS) the daemon that hosts many loops.
+
+# Pure core: std + Eigen + the shared control classes. No DDS, no clocks, no threads.
+add_library(sintonia_controller_core STATIC
+  core/src/gain_set.cc
+  core/src/loop_spec.cc
+  core/src/gain_book.cc
+  core/src/structure_check.cc
+  core/src/excitation.cc
+  core/src/experiment_supervisor.cc)
+target_include_directories(sintonia_controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal)
+sintonia_strict(sintonia_controller_core)
+
+# Durable store of committed gain history (POSIX file I/O).
+if(FALSE)
+add_library(sintonia_controller_store STATIC
+  store/src/gain_store.cc)
+target_include_directories(sintonia_controller_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/store/include)
+target_link_libraries(sintonia_controller_store PUBLIC sintonia_controller_core)
+sintonia_strict(sintonia_controller_store)
+endif()
+
+sintonia_gtest(controller_core_test unit
+  test/excitation_test.cc
+  test/experiment_supervisor_test.cc
+  test/gain_book_test.cc)
+target_link_libraries(controller_core_test PRIVATE sintonia_controller_core)

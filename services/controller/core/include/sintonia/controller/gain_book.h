@@ -1,0 +1,102 @@
+#pragma once
+// The gain book of one loop: active complete set, a staged set, and the history of committed
+// versions. stage → validate → commit; rollback to any earlier version.
+//
+// Every operation either succeeds or returns a GainStatus with a specific code and a message
+// naming the field, and then changes nothing (active, staged and history are untouched).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sintonia/controller/gain_set.h"
+#include "sintonia/controller/loop_spec.h"
+
+namespace sintonia::controller {
+
+enum class GainError : std::uint8_t {
+  kOk,
+  kWrongLoopId,      // the request names another loop
+  kWrongLength,      // the value vector's length differs from the declared gain count
+  kNotFinite,        // a value is NaN or infinite
+  kOutOfBounds,      // a value lies outside its declared bound
+  kStaleVersion,     // expected_version is not the active version
+  kUnstable,         // a controller pole outside the unit circle (other than the allowed ones)
+  kResonantOffF0,    // the resonant pair is not on e^(±j2πf₀ts)
+  kNothingStaged,    // commit without a staged set
+  kUnknownVersion,   // rollback to a version that was never committed
+  kCorrupt           // restore: a set's hash, loop, structure or ordering is inconsistent
+};
+std::string_view gain_error_name(GainError e);
+
+struct GainStatus {
+  GainError code = GainError::kOk;
+  std::string message;  // empty when ok
+  bool ok() const noexcept { return code == GainError::kOk; }
+};
+
+// A request to change one loop's gains. It may change only its own loop (loop_id) and must be
+// based on the active version (expected_version), so concurrent editors cannot overwrite each
+// other silently.
+struct GainRequest {
+  std::string loop_id;
+  std::uint64_t expected_version = 0;
+  std::vector<double> values;
+};
+
+// Checks a value vector against the declaration: length, finiteness, bounds, then the
+// structure checks (see structure_check.h). Pure; returns the first failure.
+GainStatus check_values(const LoopSpec& spec, const std::vector<double>& values);
+
+class GainBook {
+ public:
+  // Validates spec (validate_loop_spec) and initial_values (check_values); throws
+  // std::invalid_argument with the status message on failure. The initial set is committed as
+  // version 1.
+  GainBook(LoopSpec spec, std::vector<double> initial_values);
+
+  // Dry run of stage(): no state change in any case.
+  GainStatus validate(const GainRequest& request) const;
+  // Validates and holds the request as the staged set (replacing an earlier staged set).
+  GainStatus stage(const GainRequest& request);
+  // Drops the staged set, if any.
+  void discard_staged() noexcept;
+  // Commits the staged set as version last_version() + 1, which becomes active; clears the
+  // staged set. kNothingStaged without one; kStaleVersion when the active version moved since
+  // stage() (the staged set is kept, so the caller sees why and may discard it).
+  GainStatus commit();
+  // Makes the values of an earlier committed version active again, as a new version
+  // last_version() + 1 with rollback_of = target_version (versions never go backwards, so
+  // late joiners and the stale check stay consistent). expected_version as in GainRequest.
+  GainStatus rollback(std::uint64_t target_version, std::uint64_t expected_version);
+
+  // Replaces the whole book with a persisted history (oldest first, versions strictly
+  // increasing) and its active version. Every set is checked (loop, structure, values, hash);
+  // on any failure kCorrupt/other and nothing changes. Drops any staged set on success.
+  GainStatus restore(const std::vector<GainSet>& history, std::uint64_t active_version);
+
+  const LoopSpec& spec() const noexcept { return spec_; }
+  // The active set: immutable, shared so a loop core can keep using it after later commits.
+  std::shared_ptr<const GainSet> active() const noexcept { return active_; }
+  const std::optional<GainSet>& staged() const noexcept { return staged_; }
+  std::uint64_t staged_base_version() const noexcept { return staged_base_; }
+  const std::vector<std::shared_ptr<const GainSet>>& history() const noexcept { return history_; }
+  std::uint64_t last_version() const noexcept { return history_.back()->version; }
+  // The committed set of a version, or nullptr.
+  std::shared_ptr<const GainSet> find(std::uint64_t version) const noexcept;
+
+ private:
+  GainStatus check_request(const GainRequest& request) const;
+  std::shared_ptr<const GainSet> make_set(std::vector<double> values, std::uint64_t version,
+                                          std::uint64_t rollback_of) const;
+
+  LoopSpec spec_;
+  std::shared_ptr<const GainSet> active_;
+  std::optional<GainSet> staged_;
+  std::uint64_t staged_base_ = 0;
+  std::vector<std::shared_ptr<const GainSet>> history_;
+};
+
+}  // namespace sintonia::controller

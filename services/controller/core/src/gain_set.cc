@@ -1,0 +1,73 @@
+#include "sintonia/controller/gain_set.h"
+
+#include <bit>
+#include <stdexcept>
+#include <string>
+
+namespace sintonia::controller {
+namespace {
+
+constexpr std::uint64_t kFnvPrime = 0x100000001b3ULL;
+
+std::uint64_t mix_u64(std::uint64_t state, std::uint64_t v) {
+  // Little-endian byte order regardless of the host, so hashes agree across machines.
+  for (int i = 0; i < 8; ++i) {
+    state ^= (v >> (8 * i)) & 0xffU;
+    state *= kFnvPrime;
+  }
+  return state;
+}
+
+}  // namespace
+
+std::string_view structure_name(Structure s) {
+  switch (s) {
+    case Structure::kP: return "p";
+    case Structure::kPi: return "pi";
+    case Structure::kPid: return "pid";
+    case Structure::kLinearTf: return "linear_tf";
+    case Structure::kResonant: return "resonant";
+    case Structure::kLpvPid: return "lpv_pid";
+    case Structure::kFeedbackGain: return "feedback_gain";
+  }
+  return "unknown";
+}
+
+Structure structure_from_name(std::string_view name) {
+  for (Structure s : {Structure::kP, Structure::kPi, Structure::kPid, Structure::kLinearTf,
+                      Structure::kResonant, Structure::kLpvPid, Structure::kFeedbackGain}) {
+    if (structure_name(s) == name) return s;
+  }
+  throw std::invalid_argument("structure must be one of p, pi, pid, linear_tf, resonant, lpv_pid, "
+                              "feedback_gain (got '" + std::string(name) + "')");
+}
+
+std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t state) {
+  for (unsigned char c : bytes) {
+    state ^= c;
+    state *= kFnvPrime;
+  }
+  return state;
+}
+
+std::uint64_t gain_set_hash(std::string_view loop_id, Structure structure, std::uint64_t version,
+                            const std::vector<double>& values) {
+  std::uint64_t h = fnv1a64(loop_id);
+  h = fnv1a64(std::string_view("\0", 1), h);
+  h ^= static_cast<std::uint8_t>(structure);
+  h *= kFnvPrime;
+  h = mix_u64(h, version);
+  h = mix_u64(h, static_cast<std::uint64_t>(values.size()));
+  for (double v : values) {
+    // +0.0 and −0.0 are the same gain; hash them alike.
+    const double canonical = (v == 0.0) ? 0.0 : v;
+    h = mix_u64(h, std::bit_cast<std::uint64_t>(canonical));
+  }
+  return h;
+}
+
+std::uint64_t gain_set_hash(const GainSet& set) {
+  return gain_set_hash(set.loop_id, set.structure, set.version, set.values);
+}
+
+}  // namespace sintonia::controller

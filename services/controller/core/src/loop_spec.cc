@@ -1,0 +1,74 @@
+#include "sintonia/controller/loop_spec.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace sintonia::controller {
+namespace {
+
+[[noreturn]] void fail(const std::string& m) { throw std::invalid_argument(m); }
+
+}  // namespace
+
+void validate_loop_spec(const LoopSpec& s) {
+  std::ostringstream os;
+  if (s.loop_id.empty()) fail("loop_id must be non-empty (got '')");
+  for (char c : s.loop_id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '.' || c == '-';
+    if (!ok) fail("loop_id must use only [A-Za-z0-9_.-] (got '" + s.loop_id + "')");
+  }
+  if (s.loop_id == "." || s.loop_id == "..") fail("loop_id must not be '.' or '..'");
+  if (!std::isfinite(s.ts_s) || s.ts_s <= 0.0) {
+    os << "ts_s must be finite and > 0 (got " << s.ts_s << ")";
+    fail(os.str());
+  }
+  if (s.gain_names.empty()) fail("gain_names must hold at least one name (got 0)");
+  if (s.bounds.size() != s.gain_names.size()) {
+    os << "bounds must hold one bound per gain (" << s.gain_names.size() << ", got "
+       << s.bounds.size() << ")";
+    fail(os.str());
+  }
+  for (std::size_t i = 0; i < s.bounds.size(); ++i) {
+    const GainBound& b = s.bounds[i];
+    if (s.gain_names[i].empty()) {
+      os << "gain_names[" << i << "] must be non-empty";
+      fail(os.str());
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (s.gain_names[j] == s.gain_names[i]) fail("gain_names must be unique (got '" + s.gain_names[i] + "' twice)");
+    }
+    if (!std::isfinite(b.min) || !std::isfinite(b.max) || b.min > b.max) {
+      os << "bounds[" << i << "] (" << s.gain_names[i] << ") must be finite with min <= max (got ["
+         << b.min << ", " << b.max << "])";
+      fail(os.str());
+    }
+  }
+  if (!std::isfinite(s.u_min) || !std::isfinite(s.u_max) || !(s.u_min < s.u_max)) {
+    os << "u_min must be < u_max, both finite (got [" << s.u_min << ", " << s.u_max << "])";
+    fail(os.str());
+  }
+  if (s.structure == Structure::kResonant) {
+    const double nyquist = 0.5 / s.ts_s;
+    if (!std::isfinite(s.resonant_f0_hz) || s.resonant_f0_hz <= 0.0 || s.resonant_f0_hz >= nyquist) {
+      os << "resonant_f0_hz must be in (0, " << nyquist << ") (got " << s.resonant_f0_hz << ")";
+      fail(os.str());
+    }
+    if (s.resonant_extra_delays < 0 || s.resonant_extra_delays > 2) {
+      os << "resonant_extra_delays must be in [0, 2] (got " << s.resonant_extra_delays << ")";
+      fail(os.str());
+    }
+  }
+  if ((s.structure == Structure::kPid || s.structure == Structure::kLpvPid) &&
+      (!std::isfinite(s.derivative_pole) || s.derivative_pole < 0.0 || s.derivative_pole >= 1.0)) {
+    os << "derivative_pole must be in [0, 1) (got " << s.derivative_pole << ")";
+    fail(os.str());
+  }
+  if (s.structure == Structure::kLpvPid && s.lpv_basis_count < 1) {
+    os << "lpv_basis_count must be >= 1 (got " << s.lpv_basis_count << ")";
+    fail(os.str());
+  }
+}
+
+}  // namespace sintonia::controller
