@@ -1,1 +1,23 @@
-# Targets of services/common/transport are added here.
+# The transport: a narrow typed interface (pure std, with the in-process backend for unit tests)
+# and, with DDS, the Fast DDS and Cyclone DDS backends. Vendor headers stay in fast/ and cyclone/.
+add_library(sintonia_transport_core STATIC transport.cc flags.cc topic_registry.cc inproc/inproc_transport.cc)
+target_include_directories(sintonia_transport_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sintonia_transport_core PUBLIC sintonia_wire)
+sintonia_strict(sintonia_transport_core)
+
+if(SINTONIA_WITH_DDS)
+  add_library(sintonia_transport_fast STATIC fast/fast_transport.cc)
+  target_link_libraries(sintonia_transport_fast PRIVATE sintonia_transport_core sintonia_idl_fast)
+  sintonia_strict(sintonia_transport_fast)
+
+  add_library(sintonia_transport_cyclone STATIC cyclone/cyclone_transport.cc)
+  target_link_libraries(sintonia_transport_cyclone PRIVATE sintonia_transport_core sintonia_idl_cyclone)
+  sintonia_strict(sintonia_transport_cyclone)
+
+  # What services link: make_transport() and the command-line flags.
+  add_library(sintonia_transport STATIC factory.cc)
+  target_link_libraries(sintonia_transport PUBLIC sintonia_transport_core
+                        PRIVATE sintonia_transport_fast sintonia_transport_cyclone)
+  target_compile_definitions(sintonia_transport PRIVATE SINTONIA_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+  sintonia_strict(sintonia_transport)
+endif()

@@ -1,0 +1,272 @@
+#include "cyclone_transport.h"
+
+#include <dds/dds.h>
+
+#include <array>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "../topic_registry.h"
+#include "cyclone_convert.h"
+
+namespace sintonia::transport {
+namespace {
+
+struct CycloneTypeSupport {
+  const dds_topic_descriptor_t* desc;
+  void (*to_vendor)(const void* wire_sample, void* vendor_sample);
+  void (*from_vendor)(const void* vendor_sample, void* wire_sample);
+};
+
+const CycloneTypeSupport& type_support(wire::TypeId id) {
+  static const auto table = [] {
+    std::array<CycloneTypeSupport, wire::kTypeCount> t{};
+#define SINTONIA_CYCLONE_SUPPORT(W, V)                                                        \
+  t[static_cast<int>(wire::TypeId::W)] = CycloneTypeSupport{                                 \
+      &V##_desc,                                                                             \
+      [](const void* w, void* v) {                                                           \
+        cyclone_convert::convert(*static_cast<const wire::W*>(w), *static_cast<V*>(v));     \
+      },                                                                                     \
+      [](const void* v, void* w) {                                                           \
+        cyclone_convert::convert(*static_cast<const V*>(v), *static_cast<wire::W*>(w));     \
+      }};
+    SINTONIA_FOR_EACH_WIRE_TYPE(SINTONIA_CYCLONE_SUPPORT)
+#undef SINTONIA_CYCLONE_SUPPORT
+    return t;
+  }();
+  return table[static_cast<int>(id)];
+}
+
+std::string error_text(dds_return_t rc) { return std::string(dds_strretcode(rc)); }
+
+// Cyclone allows one domain object per id and process: share it between transports.
+class DomainTable {
+ public:
+  static DomainTable& instance() {
+    static DomainTable table;
+    return table;
+  }
+  void acquire(int domain_id, const std::string& config_file) {
+    std::lock_guard lock(mutex_);
+    auto& entry = domains_[domain_id];
+    if (entry.users++ > 0) return;
+    std::ifstream in(config_file);
+    if (!in) {
+      domains_.erase(domain_id);
+      throw TransportError("Cyclone DDS: cannot read configuration file '" + config_file + "'");
+    }
+    std::stringstream text;
+    text << in.rdbuf();
+    const dds_entity_t domain = dds_create_domain(static_cast<dds_domainid_t>(domain_id), text.str().c_str());
+    if (domain < 0) {
+      domains_.erase(domain_id);
+      throw TransportError("Cyclone DDS: configuration file '" + config_file + "' rejected for domain " +
+                           std::to_string(domain_id) + " (" + error_text(domain) +
+                           "; Cyclone's log above names the element)");
+    }
+    entry.domain = domain;
+  }
+  void release(int domain_id) {
+    std::lock_guard lock(mutex_);
+    auto it = domains_.find(domain_id);
+    if (it == domains_.end() || --it->second.users > 0) return;
+    dds_delete(it->second.domain);
+    domains_.erase(it);
+  }
+
+ private:
+  struct Entry {
+    dds_entity_t domain = 0;
+    int users = 0;
+  };
+  std::mutex mutex_;
+  std::map<int, Entry> domains_;
+};
+
+dds_qos_t* make_qos(const TopicSpec& spec) {
+  dds_qos_t* q = dds_create_qos();
+  const bool state = spec.qos == QosClass::kState;
+  const int depth = state ? 1 : spec.depth;
+  dds_qset_reliability(q, spec.qos == QosClass::kStreamBestEffort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
+                       DDS_SECS(1));
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
+  if (state) {
+    dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
+    // Late joiners are served from durability_service's history, not from `history`.
+    dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+                                DDS_LENGTH_UNLIMITED);
+  } else {
+    dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  }
+  return q;
+}
+
+class CycloneParticipant {
+ public:
+  explicit CycloneParticipant(const Config& config) : domain_id_(config.domain_id) {
+    DomainTable::instance().acquire(domain_id_, config.vendor_config);
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), nullptr, nullptr);
+    if (participant_ < 0) {
+      DomainTable::instance().release(domain_id_);
+      throw TransportError("Cyclone DDS: cannot create a participant on domain " + std::to_string(domain_id_) +
+                           " (" + error_text(participant_) + ")");
+    }
+    dds_qos_t* q = dds_create_qos();
+    dds_qset_partition1(q, config.partition.c_str());
+    publisher_ = dds_create_publisher(participant_, q, nullptr);
+    subscriber_ = dds_create_subscriber(participant_, q, nullptr);
+    dds_delete_qos(q);
+    if (publisher_ < 0 || subscriber_ < 0) {
+      dds_delete(participant_);
+      DomainTable::instance().release(domain_id_);
+      throw TransportError("Cyclone DDS: cannot create publisher/subscriber for partition '" + config.partition + "'");
+    }
+  }
+  ~CycloneParticipant() {
+    dds_delete(participant_);
+    DomainTable::instance().release(domain_id_);
+  }
+  dds_entity_t topic(const TopicSpec& spec) {
+    registry_.check(spec);
+    std::lock_guard lock(mutex_);
+    auto it = topics_.find(spec.name);
+    if (it != topics_.end()) return it->second;
+    const dds_entity_t t = dds_create_topic(participant_, type_support(spec.ops->id).desc, spec.name.c_str(), nullptr, nullptr);
+    if (t < 0) throw TransportError("Cyclone DDS: cannot create topic '" + spec.name + "' (" + error_text(t) + ")");
+    topics_[spec.name] = t;
+    return t;
+  }
+  dds_entity_t publisher() const { return publisher_; }
+  dds_entity_t subscriber() const { return subscriber_; }
+
+ private:
+  int domain_id_;
+  dds_entity_t participant_ = 0;
+  dds_entity_t publisher_ = 0;
+  dds_entity_t subscriber_ = 0;
+  TopicRegistry registry_;
+  std::mutex mutex_;
+  std::map<std::string, dds_entity_t> topics_;
+};
+
+class CycloneWriter : public RawWriter {
+ public:
+  CycloneWriter(std::shared_ptr<CycloneParticipant> p, const TopicSpec& spec)
+      : p_(std::move(p)), support_(type_support(spec.ops->id)), sample_(dds_alloc(support_.desc->m_size)) {
+    const dds_entity_t t = p_->topic(spec);
+    dds_qos_t* q = make_qos(spec);
+    writer_ = dds_create_writer(p_->publisher(), t, q, nullptr);
+    dds_delete_qos(q);
+    if (writer_ < 0) {
+      dds_free(sample_);
+      throw TransportError("Cyclone DDS: cannot create a writer on '" + spec.name + "' (" + error_text(writer_) + ")");
+    }
+  }
+  ~CycloneWriter() override {
+    dds_delete(writer_);
+    dds_free(sample_);
+  }
+  bool write(const void* sample) override {
+    std::lock_guard lock(mutex_);
+    support_.to_vendor(sample, sample_);
+    const dds_return_t rc = dds_write(writer_, sample_);
+    dds_sample_free(sample_, support_.desc, DDS_FREE_CONTENTS);
+    std::memset(sample_, 0, support_.desc->m_size);
+    return rc == DDS_RETCODE_OK;
+  }
+  int matched_readers() const override {
+    dds_publication_matched_status_t status{};
+    dds_get_publication_matched_status(writer_, &status);
+    return static_cast<int>(status.current_count);
+  }
+
+ private:
+  std::shared_ptr<CycloneParticipant> p_;
+  const CycloneTypeSupport& support_;
+  std::mutex mutex_;  // guards sample_, the conversion buffer
+  void* sample_;
+  dds_entity_t writer_ = 0;
+};
+
+class CycloneReader : public RawReader {
+ public:
+  CycloneReader(std::shared_ptr<CycloneParticipant> p, const TopicSpec& spec, RawCallback callback)
+      : p_(std::move(p)), ops_(*spec.ops), support_(type_support(spec.ops->id)), wire_sample_(ops_.create()),
+        callback_(std::move(callback)) {
+    const dds_entity_t t = p_->topic(spec);
+    dds_qos_t* q = make_qos(spec);
+    dds_listener_t* listener = dds_create_listener(this);
+    dds_lset_data_available(listener, &CycloneReader::on_data_available);
+    reader_ = dds_create_reader(p_->subscriber(), t, q, listener);
+    dds_delete_listener(listener);
+    dds_delete_qos(q);
+    if (reader_ < 0) {
+      ops_.destroy(wire_sample_);
+      throw TransportError("Cyclone DDS: cannot create a reader on '" + spec.name + "' (" + error_text(reader_) + ")");
+    }
+  }
+  ~CycloneReader() override {
+    dds_delete(reader_);  // returns after any listener call in progress
+    ops_.destroy(wire_sample_);
+  }
+  int matched_writers() const override {
+    dds_subscription_matched_status_t status{};
+    dds_get_subscription_matched_status(reader_, &status);
+    return static_cast<int>(status.current_count);
+  }
+
+ private:
+  static void on_data_available(dds_entity_t reader, void* arg) {
+    static_cast<CycloneReader*>(arg)->drain(reader);
+  }
+  void drain(dds_entity_t reader) {
+    constexpr int kBatch = 32;
+    std::lock_guard lock(mutex_);
+    for (;;) {
+      std::array<void*, kBatch> samples{};
+      std::array<dds_sample_info_t, kBatch> infos{};
+      const int32_t n = dds_take(reader, samples.data(), infos.data(), kBatch, kBatch);
+      if (n <= 0) return;
+      for (int32_t i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        support_.from_vendor(samples[i], wire_sample_);
+        callback_(wire_sample_);
+      }
+      dds_return_loan(reader, samples.data(), n);
+    }
+  }
+
+  std::shared_ptr<CycloneParticipant> p_;
+  const WireOps& ops_;
+  const CycloneTypeSupport& support_;
+  std::mutex mutex_;
+  void* wire_sample_;
+  RawCallback callback_;
+  dds_entity_t reader_ = 0;
+};
+
+class CycloneTransport : public Transport {
+ public:
+  explicit CycloneTransport(const Config& config) : p_(std::make_shared<CycloneParticipant>(config)) {}
+  std::unique_ptr<RawWriter> make_writer(const TopicSpec& spec) override {
+    return std::make_unique<CycloneWriter>(p_, spec);
+  }
+  std::unique_ptr<RawReader> make_reader(const TopicSpec& spec, RawCallback on_sample) override {
+    return std::make_unique<CycloneReader>(p_, spec, std::move(on_sample));
+  }
+  Backend backend() const override { return Backend::kCyclone; }
+
+ private:
+  std::shared_ptr<CycloneParticipant> p_;
+};
+
+}  // namespace
+
+std::unique_ptr<Transport> make_cyclone_transport(const Config& config) {
+  return std::make_unique<CycloneTransport>(config);
+}
+
+}  // namespace sintonia::transport
