@@ -1,1 +1,37 @@
-# Targets of services/recorder are added here.
+# Recorder: crash-safe MCAP recordings of every loop (issue 5).
+#   sintonia_recorder_core  pure: MCAP writer/reader/recover, drop accounting, recorder, datasets
+#                           (std + protobuf + zstd + lz4; no DDS, no clocks, no threads)
+#   sintonia_recorder_io    POSIX files: a ByteSink on a file with fdatasync, a FileSystem
+#   sintonia-record         the user commands (info, export, recover)
+# The DDS daemon is a thin shell over these, added with the transport.
+find_library(SINTONIA_ZSTD_LIB zstd REQUIRED)
+find_library(SINTONIA_LZ4_LIB lz4 REQUIRED)
+
+add_library(sintonia_recorder_core STATIC
+  core/mcap_format.cc
+  core/compression.cc
+  core/mcap_writer.cc
+  core/mcap_reader.cc
+  core/recover.cc
+  core/protobuf_schema.cc
+  core/gap_tracker.cc
+  core/loop_file.cc
+  core/recorder.cc
+  core/recording_reader.cc
+)
+target_include_directories(sintonia_recorder_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
+target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto protobuf::libprotobuf
+  PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB})
+sintonia_strict(sintonia_recorder_core)
+
+add_library(sintonia_recorder_io STATIC io/posix_file.cc)
+target_include_directories(sintonia_recorder_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/io)
+target_link_libraries(sintonia_recorder_io PUBLIC sintonia_recorder_core)
+sintonia_strict(sintonia_recorder_io)
+
+add_executable(sintonia-record cli/sintonia_record_main.cc)
+target_link_libraries(sintonia-record PRIVATE sintonia_recorder_io)
+sintonia_strict(sintonia-record)
+
+add_subdirectory(test)
+add_subdirectory(bench)

@@ -1,0 +1,64 @@
+// An MCAP reader over a whole file held in memory. It scans records linearly from the leading
+// magic, so it reads closed files and files that were never closed (a crashed writer) alike:
+// at the first torn or corrupt record it stops and reports where the intact data ends.
+//
+// Every chunk is checked against its uncompressed_crc before any of its messages is delivered;
+// the data section CRC (DataEnd) and the summary CRC (Footer) are checked when present.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "mcap_format.h"
+
+namespace sintonia::recorder::mcap {
+
+/// Receives records in file order. Views are valid only during the call.
+class RecordVisitor {
+ public:
+  virtual ~RecordVisitor() = default;
+  virtual void on_schema(const Schema& /*schema*/) {}
+  virtual void on_channel(const Channel& /*channel*/) {}
+  virtual void on_message(const MessageView& /*message*/) {}
+  virtual void on_metadata(const Metadata& /*metadata*/) {}
+};
+
+struct ScanReport {
+  Header header;
+  /// DataEnd, summary, Footer and trailing magic all present and their CRCs valid.
+  bool complete = false;
+  /// Offset just past the last intact data-section record: what a recovery keeps.
+  std::uint64_t valid_end = 0;
+  std::uint64_t file_size = 0;
+  /// Why the scan stopped before a complete file ("" when complete).
+  std::string problem;
+  std::uint64_t chunk_count = 0;
+  std::uint64_t message_count = 0;
+  std::uint64_t metadata_count = 0;
+  std::set<std::string> compressions;  // of the chunks seen ("" = none)
+  bool data_crc_present = false;       // DataEnd carried a non-zero CRC
+  bool data_crc_ok = false;
+  bool summary_crc_ok = false;
+  std::optional<Statistics> statistics;      // from the summary
+  std::vector<ChunkIndex> chunk_indexes;     // from the summary
+  std::vector<MetadataIndex> metadata_indexes;
+  std::uint64_t summary_schema_count = 0;
+  std::uint64_t summary_channel_count = 0;
+};
+
+/// Scans `file`. Throws FormatError only when it is not an MCAP file at all (no leading magic or
+/// no Header record); anything after the Header that is torn or corrupt ends the scan with
+/// report.problem set.
+ScanReport scan_mcap(ByteView file, RecordVisitor& visitor);
+
+/// Checks, for a complete file, that the summary's chunk and message indexes point at the records
+/// the scan found: each ChunkIndex at a Chunk record of the stated length, each MessageIndex
+/// offset at a MessageIndex record of the stated channel, and each index entry at a Message of
+/// that channel and log time inside the decompressed chunk. Returns "" if all hold, else the first
+/// discrepancy.
+std::string verify_indexes(ByteView file, const ScanReport& report);
+
+}  // namespace sintonia::recorder::mcap
