@@ -1,1 +1,2 @@
-# Targets of services/plantsim are added here.
+# plantsim: pure plant simulators (core/); the DDS daemon that hosts them comes later.
+add_subdirectory(core)

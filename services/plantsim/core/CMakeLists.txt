@@ -1,0 +1,21 @@
+# Pure plant cores (std + Eigen + sintonia_signal): no transport, no clocks, no threads.
+add_library(sintonia_plantsim_core STATIC
+  src/check.cc
+  src/gaussian_noise.cc
+  src/profiles.cc
+  src/quad_roll_axis.cc
+  src/ups_inverter.cc
+  src/lpv_plant.cc
+  src/cstr.cc)
+target_include_directories(sintonia_plantsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sintonia_plantsim_core PUBLIC Eigen3::Eigen sintonia_signal)
+sintonia_strict(sintonia_plantsim_core)
+
+sintonia_gtest(plantsim_core_test unit
+  test/quad_roll_axis_test.cc
+  test/ups_inverter_test.cc
+  test/lpv_plant_test.cc
+  test/cstr_test.cc
+  test/profiles_test.cc
+  test/gaussian_noise_test.cc)
+target_link_libraries(plantsim_core_test PRIVATE sintonia_plantsim_core)

@@ -1,0 +1,65 @@
+#include "sintonia/plantsim/check.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace sintonia::plantsim::detail {
+namespace {
+
+[[noreturn]] void fail(std::string_view field, std::string_view condition, double value) {
+  std::ostringstream os;
+  // max precision so that the message shows the offending value exactly
+  os.precision(17);
+  os << field << " must be " << condition << " (got " << value << ")";
+  throw std::invalid_argument(os.str());
+}
+
+}  // namespace
+
+void require_positive(std::string_view field, double value) {
+  if (!(std::isfinite(value) && value > 0.0)) fail(field, "finite and > 0", value);
+}
+
+void require_non_negative(std::string_view field, double value) {
+  if (!(std::isfinite(value) && value >= 0.0)) fail(field, "finite and >= 0", value);
+}
+
+void require_finite(std::string_view field, double value) {
+  if (!std::isfinite(value)) fail(field, "finite", value);
+}
+
+void require_in_range(std::string_view field, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "in [" << lo << ", " << hi << "]";
+    fail(field, os.str(), value);
+  }
+}
+
+void require_not_nan(std::string_view field, double value) {
+  if (std::isnan(value)) fail(field, "a number, not NaN", value);
+}
+
+void require_less(std::string_view field_lo, double lo, std::string_view field_hi, double hi) {
+  require_not_nan(field_lo, lo);
+  require_not_nan(field_hi, hi);
+  if (!(lo < hi)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << field_lo << " must be < " << field_hi << " (got " << lo << " >= " << hi << ")";
+    throw std::invalid_argument(os.str());
+  }
+}
+
+void abort_on_size_mismatch(std::string_view what, std::size_t got, std::size_t expected) {
+  std::fprintf(stderr, "plantsim: %.*s has %zu elements, expected %zu\n",
+               static_cast<int>(what.size()), what.data(), got, expected);
+  std::abort();
+}
+
+}  // namespace sintonia::plantsim::detail
