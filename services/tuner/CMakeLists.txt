@@ -1,1 +1,3 @@
-# Targets of services/tuner are added here.
+# The tuner: the pure VRFT core (core/) and the offline command-line front end (cli/).
+add_subdirectory(core)
+add_subdirectory(cli)

@@ -1,0 +1,29 @@
+# sintonia_vrft: pure VRFT methods, reference-model designers, diagnostics (std + Eigen only).
+add_library(sintonia_vrft STATIC
+  src/streaming_least_squares.cc
+  src/vrft.cc
+  src/reference_models.cc)
+target_include_directories(sintonia_vrft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sintonia_vrft PUBLIC sintonia_signal sintonia_control Eigen3::Eigen)
+sintonia_strict(sintonia_vrft)
+
+# sintonia_vrft_sim: closed-loop simulation around the plantsim plants (still pure: no transport).
+add_library(sintonia_vrft_sim STATIC src/closed_loop.cc)
+target_include_directories(sintonia_vrft_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sintonia_vrft_sim PUBLIC sintonia_vrft sintonia_plantsim_core)
+sintonia_strict(sintonia_vrft_sim)
+
+sintonia_gtest(vrft_test unit
+  test/standard_vrft_test.cc)
+target_link_libraries(vrft_test PRIVATE sintonia_vrft)
+
+if(FALSE)
+sintonia_gtest(vrft_closed_loop_test unit
+  test/quadcopter_test.cc
+  test/lpv_cases_test.cc)
+target_link_libraries(vrft_closed_loop_test PRIVATE sintonia_vrft_sim)
+
+add_executable(bench_vrft bench/bench_vrft.cc)
+target_link_libraries(bench_vrft PRIVATE sintonia_vrft benchmark::benchmark)
+sintonia_strict(bench_vrft)
+endif()

@@ -1,0 +1,52 @@
+#pragma once
+// Least squares min ||b - A x|| by a streaming, blocked Householder QR (the R factor of [A | b] is
+// updated block by block: R <- qr([R; A_block | b_block]).R). Memory O(block_rows * (p+1)), never the
+// full N x p matrix; numerically this is the QR of [A | b], not the normal equations.
+#include <cstddef>
+#include <span>
+
+#include <Eigen/Dense>
+
+namespace sintonia::vrft {
+
+class StreamingLeastSquares {
+ public:
+  /// Throws std::invalid_argument naming "num_params" (0) or "block_rows" (< 1).
+  explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512);
+
+  /// Appends one row phi (length num_params) with target b. No allocation.
+  void add_row(std::span<const double> phi, double b) noexcept {
+    for (std::size_t j = 0; j < p_; ++j) buffer_(static_cast<Eigen::Index>(filled_), static_cast<Eigen::Index>(j)) = phi[j];
+    buffer_(static_cast<Eigen::Index>(filled_), static_cast<Eigen::Index>(p_)) = b;
+    ++rows_;
+    if (++filled_ == block_rows_) flush();
+  }
+  /// Folds the buffered rows into R.
+  void flush();
+
+  std::size_t rows() const { return rows_; }
+  std::size_t num_params() const { return p_; }
+  /// Upper-triangular (p+1) x (p+1) R of [A | b] (flushes first).
+  const Eigen::MatrixXd& r_augmented();
+  /// Singular values of A (from R's leading p x p block), descending.
+  Eigen::VectorXd singular_values();
+  /// x = argmin ||b - A x|| by back substitution on R; requires full rank (check singular_values()).
+  Eigen::VectorXd solve();
+  /// Minimum-norm solution by SVD of R (for rank-deficient problems), truncating singular values
+  /// below rel_tol * sigma_max.
+  Eigen::VectorXd solve_min_norm(double rel_tol);
+  /// ||b - A x||^2 for any x, from R: || R [x; -1] ||^2.
+  double residual_sum_squares(const Eigen::VectorXd& x);
+
+ private:
+  std::size_t p_;
+  std::size_t block_rows_;
+  std::size_t filled_ = 0;
+  std::size_t rows_ = 0;
+  Eigen::MatrixXd buffer_;  // block_rows x (p+1)
+  Eigen::MatrixXd stack_;   // (p+1 + block_rows) x (p+1)
+  Eigen::MatrixXd r_;       // (p+1) x (p+1)
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr_;
+};
+
+}  // namespace sintonia::vrft

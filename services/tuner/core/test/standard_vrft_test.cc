@@ -1,0 +1,128 @@
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sintonia/control/controller.h"
+#include "sintonia/vrft/streaming_least_squares.h"
+#include "sintonia/vrft/vrft.h"
+#include "test_util.h"
+
+namespace sintonia::vrft {
+namespace {
+
+using signal::TransferFunction;
+using testing::lti_experiment;
+using testing::random_steps;
+
+const TransferFunction kG({0.5}, {1.0, -0.9});
+const TransferFunction kTd({0.4}, {1.0, -0.6});
+
+TEST(StandardVrft, RecoversIdealPiExactlyFromNoiseFreeData) {
+  // G = 0.5/(z-0.9), Td = 0.4/(z-0.6): C = 0.8(z-0.9)/(z-1) = 0.72 + 0.08 z/(z-1).
+  const auto e = lti_experiment(kG, random_steps(2000, 7));
+  const control::PiController pi;
+  for (const auto& l : {Prefilter::td_one_minus_td(), Prefilter::unity(), Prefilter::td_squared_normalized(),
+                        Prefilter::custom(TransferFunction({0.3}, {1.0, -0.7})), Prefilter::spectral(6)}) {
+    const VrftResult r = design_standard({e}, kTd, pi.basis(), l);
+    ASSERT_TRUE(r.ok()) << to_string(l.kind) << ": " << r.reason;
+    ASSERT_EQ(r.rho.size(), 2);
+    EXPECT_NEAR(r.rho(0), 0.72, 1e-9) << to_string(l.kind);
+    EXPECT_NEAR(r.rho(1), 0.08, 1e-9) << to_string(l.kind);
+    EXPECT_LT(r.diagnostics.j_vr, 1e-20) << to_string(l.kind);
+    EXPECT_EQ(r.diagnostics.rank, 2u);
+    EXPECT_TRUE(std::isfinite(r.diagnostics.condition_number));
+  }
+}
+
+TEST(StandardVrft, DropsLastReldegRowsOfEachExperiment) {
+  const auto e = lti_experiment(kG, random_steps(1000, 3));
+  const control::PiController pi;
+  // L = 1: the Td^-1 advance of r = 1 is not cancelled, so one row per experiment is dropped.
+  const VrftResult r1 = design_standard({e, e}, kTd, pi.basis(), Prefilter::unity());
+  EXPECT_EQ(r1.diagnostics.rows_dropped_per_experiment, 1u);
+  EXPECT_EQ(r1.diagnostics.samples_used, 2u * 999u);
+  // L = Td(1-Td) contains Td: L (1-Td)/Td = (1-Td)^2 is causal, no row is dropped.
+  const VrftResult r2 = design_standard({e}, kTd, pi.basis(), Prefilter::td_one_minus_td());
+  EXPECT_EQ(r2.diagnostics.rows_dropped_per_experiment, 0u);
+  EXPECT_EQ(r2.diagnostics.samples_used, 1000u);
+}
+
+TEST(StandardVrft, MultiExperimentFiltersEachExperimentFromRest) {
+  // Two experiments that each start at rest: exact recovery needs the filters reset at the boundary
+  // (concatenating the raw signals would couple the second start to the first run's state).
+  const control::PiController pi;
+  const auto a = lti_experiment(kG, random_steps(700, 11));
+  const auto b = lti_experiment(kG, random_steps(500, 12));
+  const VrftResult r = design_standard({a, b}, kTd, pi.basis(), Prefilter::unity());
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_NEAR(r.rho(0), 0.72, 1e-9);
+  EXPECT_NEAR(r.rho(1), 0.08, 1e-9);
+  // The same samples glued into one experiment are not consistent with zero initial conditions at
+  // the joint, and the exact fit is lost.
+  Experiment glued = a;
+  glued.u.insert(glued.u.end(), b.u.begin(), b.u.end());
+  glued.y.insert(glued.y.end(), b.y.begin(), b.y.end());
+  const VrftResult g = design_standard({glued}, kTd, pi.basis(), Prefilter::unity());
+  EXPECT_GT(g.diagnostics.j_vr, 1e-8);
+}
+
+TEST(StandardVrft, RelativeDegreeTwoModelWithPidClass) {
+  // G = 0.1 (z + 0.5)/((z - 0.9)(z - 0.7)); ideal C for Td = G C/(1 + G C) with C a PID.
+  const TransferFunction g({0.1, 0.05}, signal::poly_mul({1.0, -0.9}, {1.0, -0.7}));
+  const control::PidController c0(1.1, 0.2, 0.4);
+  const TransferFunction td = TransferFunction::feedback(c0.transfer_function() * g).minreal(1e-9);
+  const auto e = lti_experiment(g, random_steps(3000, 5));
+  const VrftResult r = design_standard({e}, td, control::PidController().basis(), Prefilter::unity());
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_NEAR(r.rho(0), 1.1, 1e-8);
+  EXPECT_NEAR(r.rho(1), 0.2, 1e-8);
+  EXPECT_NEAR(r.rho(2), 0.4, 1e-8);
+}
+
+TEST(StreamingLeastSquares, MatchesDenseQrAcrossBlockBoundaries) {
+  const std::size_t n = 1237, p = 4;
+  Eigen::MatrixXd a(n, p);
+  Eigen::VectorXd b(n);
+  std::mt19937 gen(1);
+  std::normal_distribution<double> d;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < p; ++j) a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = d(gen);
+    b(static_cast<Eigen::Index>(i)) = d(gen);
+  }
+  StreamingLeastSquares ls(p, 100);
+  std::vector<double> row(p);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < p; ++j) row[j] = a(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+    ls.add_row(row, b(static_cast<Eigen::Index>(i)));
+  }
+  const Eigen::VectorXd x = ls.solve();
+  const Eigen::VectorXd xr = a.householderQr().solve(b);
+  EXPECT_LT((x - xr).norm(), 1e-12);
+  EXPECT_NEAR(ls.residual_sum_squares(x), (b - a * xr).squaredNorm(), 1e-9);
+  EXPECT_EQ(ls.rows(), n);
+}
+
+TEST(StandardVrft, WarnsAboutControllerZeroWithNegativeRealPart) {
+  // Ideal controller of G = 0.5/(z - 0.9) for a Td with a zero: C = Td/(G(1 - Td)) is a PID-class
+  // controller whose zeros lie in the left half plane.
+  const control::PidController c0(-0.1, 0.2, 0.03);
+  const TransferFunction td = TransferFunction::feedback(c0.transfer_function() * kG).minreal(1e-9);
+  const auto e = lti_experiment(kG, random_steps(2000, 9));
+  const VrftResult r = design_standard({e}, td, control::PidController().basis(), Prefilter::unity());
+  ASSERT_TRUE(r.ok()) << r.reason;
+  bool warned = false;
+  for (const auto& w : r.diagnostics.warnings) warned |= w.find("negative real part") != std::string::npos;
+  const auto z = c0.transfer_function().zeros();
+  bool has_negative = false;
+  for (int i = 0; i < z.size(); ++i) has_negative |= z[i].real() < 0;
+  ASSERT_TRUE(has_negative) << "test premise: the ideal PID has a zero with Re < 0";
+  EXPECT_TRUE(warned);
+  Options strict;
+  strict.reject_bad_zeros = true;
+  const VrftResult rj = design_standard({e}, td, control::PidController().basis(), Prefilter::unity(), strict);
+  EXPECT_EQ(rj.status, Status::kRejected);
+}
+
+}  // namespace
+}  // namespace sintonia::vrft
