@@ -7,11 +7,18 @@ add_library(sintonia_controller_core STATIC
   core/src/loop_spec.cc
   core/src/gain_book.cc
   core/src/structure_check.cc
+  core/src/controller_factory.cc
   core/src/excitation.cc
-  core/src/experiment_supervisor.cc)
+  core/src/experiment_supervisor.cc
+  core/src/loop_core.cc)
 target_include_directories(sintonia_controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal)
+target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal sintonia_control)
 sintonia_strict(sintonia_controller_core)
+
+# The node's hand-over of committed sets to the loop thread (std::atomic; not part of the core).
+add_library(sintonia_controller_mailbox INTERFACE)
+target_include_directories(sintonia_controller_mailbox INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/mailbox/include)
+target_link_libraries(sintonia_controller_mailbox INTERFACE sintonia_controller_core)
 
 # Durable store of committed gain history (POSIX file I/O).
 if(FALSE)
@@ -25,5 +32,11 @@ endif()
 sintonia_gtest(controller_core_test unit
   test/excitation_test.cc
   test/experiment_supervisor_test.cc
-  test/gain_book_test.cc)
+  test/gain_book_test.cc
+  test/structure_check_test.cc
+  test/loop_core_test.cc)
 target_link_libraries(controller_core_test PRIVATE sintonia_controller_core)
+
+# The atomicity test runs a writer thread against the stepping loop.
+sintonia_gtest(controller_atomicity_test unit test/atomicity_test.cc)
+target_link_libraries(controller_atomicity_test PRIVATE sintonia_controller_mailbox)

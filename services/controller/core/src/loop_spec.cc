@@ -55,18 +55,21 @@ void validate_loop_spec(const LoopSpec& s) {
       os << "resonant_f0_hz must be in (0, " << nyquist << ") (got " << s.resonant_f0_hz << ")";
       fail(os.str());
     }
-    if (s.resonant_extra_delays < 0 || s.resonant_extra_delays > 2) {
-      os << "resonant_extra_delays must be in [0, 2] (got " << s.resonant_extra_delays << ")";
+    if (s.resonant_num_poles < 2 || s.resonant_num_poles > 4) {
+      os << "resonant_num_poles must be in [2, 4] (got " << s.resonant_num_poles << ")";
       fail(os.str());
     }
   }
-  if ((s.structure == Structure::kPid || s.structure == Structure::kLpvPid) &&
-      (!std::isfinite(s.derivative_pole) || s.derivative_pole < 0.0 || s.derivative_pole >= 1.0)) {
-    os << "derivative_pole must be in [0, 1) (got " << s.derivative_pole << ")";
-    fail(os.str());
+  if (s.structure == Structure::kLinearTf) {
+    if (s.linear_tf_basis.size() != s.gain_names.size()) {
+      os << "linear_tf_basis must hold one numerator per gain (" << s.gain_names.size() << ", got "
+         << s.linear_tf_basis.size() << ")";
+      fail(os.str());
+    }
+    if (s.linear_tf_den.empty()) fail("linear_tf_den must be a nonzero polynomial (got empty)");
   }
-  if (s.structure == Structure::kLpvPid && s.lpv_basis_count < 1) {
-    os << "lpv_basis_count must be >= 1 (got " << s.lpv_basis_count << ")";
+  if (s.structure == Structure::kLpvPid && (s.lpv_degree < 0 || s.lpv_degree > 8)) {
+    os << "lpv_degree must be in [0, 8] (got " << s.lpv_degree << ")";
     fail(os.str());
   }
 }

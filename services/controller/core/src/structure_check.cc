@@ -1,29 +1,75 @@
 #include "sintonia/controller/structure_check.h"
 
+#include <cmath>
+#include <complex>
+#include <numbers>
 #include <sstream>
+#include <stdexcept>
+
+#include "sintonia/control/lpv_controller.h"
+#include "sintonia/controller/controller_factory.h"
+#include "sintonia/signal/polynomial.h"
 
 namespace sintonia::controller {
+namespace {
 
-std::size_t required_gain_count(const LoopSpec& spec) {
-  switch (spec.structure) {
-    case Structure::kP: return 1;
-    case Structure::kPi: return 2;
-    case Structure::kPid: return 3;
-    case Structure::kFeedbackGain: return 1;
-    case Structure::kLpvPid: return 3 * static_cast<std::size_t>(spec.lpv_basis_count);
-    case Structure::kResonant:
-    case Structure::kLinearTf: return 0;
-  }
-  return 0;
-}
+constexpr double kPoleTol = 1e-9;
+
+}  // namespace
 
 GainStatus check_structure(const LoopSpec& spec, const std::vector<double>& values) {
-  const std::size_t need = required_gain_count(spec);
-  if (need != 0 && values.size() != need) {
-    std::ostringstream os;
+  std::ostringstream os;
+  const std::size_t need = structure_gain_count(spec);
+  if (values.size() != need) {
     os << "values must hold " << need << " gains for structure " << structure_name(spec.structure)
        << " (got " << values.size() << ")";
     return {GainError::kWrongLength, os.str()};
+  }
+  std::unique_ptr<control::Controller> c;
+  try {
+    c = make_controller(spec, values);
+  } catch (const std::invalid_argument& e) {
+    return {GainError::kUnstable, std::string("controller cannot be built: ") + e.what()};
+  }
+  signal::Poly den;
+  if (auto* lin = dynamic_cast<control::LinearController*>(c.get())) {
+    den = lin->den();
+  } else if (auto* lpv = dynamic_cast<control::LpvController*>(c.get())) {
+    den = lpv->q();  // Q(z^-1) ascending = Q in positive powers, highest first
+  } else {
+    return {};  // a static gain has no poles
+  }
+  if (den.size() <= 1) return {};
+  const Eigen::VectorXcd poles = signal::poly_roots(den);
+
+  const double omega0 = 2.0 * std::numbers::pi * spec.resonant_f0_hz * spec.ts_s;
+  const std::complex<double> res(std::cos(omega0), std::sin(omega0));
+  const bool resonant = spec.structure == Structure::kResonant;
+  bool integrator_used = false, res_pos = false, res_neg = false;
+  for (Eigen::Index i = 0; i < poles.size(); ++i) {
+    const std::complex<double> p = poles[i];
+    if (std::abs(p) < 1.0 - kPoleTol) continue;
+    if (resonant && std::abs(p - res) < kPoleTol && !res_pos) {
+      res_pos = true;
+      continue;
+    }
+    if (resonant && std::abs(p - std::conj(res)) < kPoleTol && !res_neg) {
+      res_neg = true;
+      continue;
+    }
+    if (!resonant && std::abs(p - 1.0) < kPoleTol && !integrator_used) {
+      integrator_used = true;
+      continue;
+    }
+    os << "controller of loop '" << spec.loop_id << "' has a pole at " << p.real() << (p.imag() < 0 ? "-" : "+")
+       << std::abs(p.imag()) << "j (|z| = " << std::abs(p) << "); only |z| < 1"
+       << (resonant ? " and the resonant pair" : " and one integrator at z = 1") << " are allowed";
+    return {GainError::kUnstable, os.str()};
+  }
+  if (resonant && !(res_pos && res_neg)) {
+    os << "resonant poles of loop '" << spec.loop_id << "' must lie on e^(+-j 2pi f0 ts), f0 = "
+       << spec.resonant_f0_hz << " Hz";
+    return {GainError::kResonantOffF0, os.str()};
   }
   return {};
 }

@@ -23,17 +23,17 @@ struct LoopSpec {
   std::vector<GainBound> bounds;        // one per gain
   double u_min = -1.0;                  // actuator limits (u is clamped to them; saturation is
   double u_max = 1.0;                   //   u outside them before the clamp); u_min < u_max
-  // kResonant: the resonant frequency f₀ [Hz], in (0, 1/(2 ts_s)).
+  // kResonant (ResonantController): resonant frequency f₀ [Hz] in (0, 1/(2 ts_s)) and the
+  // number of poles n ∈ {2, 3, 4} (the pair on e^(±jΩ₀) times z^(n−2)); n + 1 gains.
   double resonant_f0_hz = 0.0;
-  // kResonant: extra poles at z = 0 beyond the resonant pair (0, 1 or 2).
-  int resonant_extra_delays = 0;
-  // kPid / kLpvPid: derivative filter pole (0 = pure backward difference), in [0, 1).
-  double derivative_pole = 0.0;
-  // kLinearTf: the fixed denominator of every basis function, coefficients of z^0..z^n in
-  // positive powers (leading coefficient last).
-  std::vector<double> linear_tf_denominator;
-  // kLpvPid: the number of scheduling basis functions f_j(p) = p^j, j = 0..n−1 (≥ 1).
-  int lpv_basis_count = 1;
+  int resonant_num_poles = 2;
+  // kLinearTf (LinearController): C(z, ρ) = Σ ρ_i n_i(z) / D(z); one basis numerator per gain,
+  // polynomials in positive powers of z, highest power first; deg n_i ≤ deg D.
+  std::vector<std::vector<double>> linear_tf_basis;
+  std::vector<double> linear_tf_den;
+  // kLpvPid (LpvController::pid): scheduling basis f_j(p) = p^j, j = 0..lpv_degree; gains are
+  // Θ (3 × (lpv_degree + 1)) row-major.
+  int lpv_degree = 1;
 };
 
 // Throws std::invalid_argument naming the field and the allowed range when the declaration is
