@@ -14,7 +14,10 @@ target_link_libraries(sintonia_vrft_sim PUBLIC sintonia_vrft sintonia_plantsim_c
 sintonia_strict(sintonia_vrft_sim)
 
 sintonia_gtest(vrft_test unit
-  test/standard_vrft_test.cc)
+  test/standard_vrft_test.cc
+  test/reference_models_test.cc
+  test/methods_test.cc
+  test/bad_input_test.cc)
 target_link_libraries(vrft_test PRIVATE sintonia_vrft)
 
 if(FALSE)

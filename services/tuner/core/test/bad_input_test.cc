@@ -1,0 +1,121 @@
+// Bad input must fail with a specific message naming the field.
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "sintonia/control/controller.h"
+#include "sintonia/control/lpv_controller.h"
+#include "sintonia/vrft/vrft.h"
+#include "test_util.h"
+
+namespace sintonia::vrft {
+namespace {
+
+using signal::TransferFunction;
+using ::testing::HasSubstr;
+
+const TransferFunction kG({0.5}, {1.0, -0.9});
+const TransferFunction kTd({0.4}, {1.0, -0.6});
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "<no std::invalid_argument thrown>";
+}
+
+Experiment good() { return testing::lti_experiment(kG, testing::random_steps(500, 1)); }
+
+TEST(BadInput, NanInOutputNamesFieldAndIndex) {
+  Experiment e = good();
+  e.y[17] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(message_of([&] { design_standard({e}, kTd, control::PiController().basis()); }),
+              HasSubstr("y[17] is NaN"));
+}
+
+TEST(BadInput, InfInInputNamesField) {
+  Experiment e = good();
+  e.u[3] = std::numeric_limits<double>::infinity();
+  EXPECT_THAT(message_of([&] { design_standard({e}, kTd, control::PiController().basis()); }),
+              HasSubstr("u[3] is Inf"));
+}
+
+TEST(BadInput, LengthMismatchNamesField) {
+  Experiment e = good();
+  e.y.pop_back();
+  EXPECT_THAT(message_of([&] { design_standard({e}, kTd, control::PiController().basis()); }),
+              HasSubstr("y has 499 samples but u has 500 (length mismatch)"));
+}
+
+TEST(BadInput, TooFewSamples) {
+  Experiment e = good();
+  e.u.resize(3);
+  e.y.resize(3);
+  EXPECT_THAT(message_of([&] { design_standard({e}, kTd, control::PiController().basis()); }),
+              HasSubstr("too few samples in u (3"));
+}
+
+TEST(BadInput, ConstantInputIsRankDeficiencyNamingU) {
+  Experiment e;
+  e.u.assign(500, 1.0);
+  e.y = signal::filter(kG, e.u);
+  const VrftResult r = design_standard({e}, kTd, control::PiController().basis());
+  EXPECT_EQ(r.status, Status::kRankDeficient);
+  EXPECT_THAT(r.reason, HasSubstr("u is constant"));
+  Experiment z;
+  z.u.assign(500, 0.0);
+  z.y.assign(500, 0.0);
+  const VrftResult rz = design_standard({z}, kTd, control::PiController().basis());
+  EXPECT_EQ(rz.status, Status::kRankDeficient);
+  EXPECT_EQ(rz.diagnostics.rank, 0u);
+}
+
+TEST(BadInput, ImproperReferenceModel) {
+  const TransferFunction improper({1.0, 0.0, 0.0}, {1.0, -0.5});
+  EXPECT_THAT(message_of([&] { design_standard({good()}, improper, control::PiController().basis()); }),
+              HasSubstr("td must be proper"));
+}
+
+TEST(BadInput, UnstableReferenceModel) {
+  const TransferFunction unstable({0.4}, {1.0, -1.2});
+  EXPECT_THAT(message_of([&] { design_standard({good()}, unstable, control::PiController().basis()); }),
+              HasSubstr("td must be stable"));
+}
+
+TEST(BadInput, NonMinimumPhaseTdWithUnityPrefilter) {
+  // Td with a zero at z = 2: (1-Td)/Td is unstable unless L contains Td.
+  const TransferFunction td({0.1, -0.2}, {1.0, -0.5, 0.06});
+  EXPECT_THAT(message_of([&] { design_standard({good()}, td, control::PiController().basis(), Prefilter::unity()); }),
+              HasSubstr("outside the unit circle"));
+  EXPECT_NO_THROW(design_standard({good()}, td, control::PiController().basis(), Prefilter::td_one_minus_td()));
+}
+
+TEST(BadInput, LpvNeedsScheduleAndScheduleOutOfRangeAtUseTime) {
+  EXPECT_THAT(message_of([&] { design_lpv({good()}, kTd, LpvStructure{}); }), HasSubstr("p (scheduling signal) is required"));
+  Experiment e = good();
+  e.p.assign(e.u.size(), 1.0);
+  e.p[5] = std::nan("");
+  EXPECT_THAT(message_of([&] { design_lpv({e}, kTd, LpvStructure{}); }), HasSubstr("p[5] is NaN"));
+  auto c = control::LpvController::pid(control::ScheduleBasis::monomials(1), Eigen::MatrixXd::Zero(3, 2), {0.6, 1.4});
+  try {
+    c.coefficients_at(0.5);
+    FAIL();
+  } catch (const std::out_of_range& ex) {
+    EXPECT_THAT(std::string(ex.what()), HasSubstr("outside the schedule range [0.6"));
+  }
+}
+
+TEST(BadInput, EmptyExperimentsAndBasis) {
+  EXPECT_THAT(message_of([&] { design_standard({}, kTd, control::PiController().basis()); }),
+              HasSubstr("experiments must not be empty"));
+  EXPECT_THAT(message_of([&] { design_standard({good()}, kTd, {}); }), HasSubstr("beta"));
+}
+
+}  // namespace
+}  // namespace sintonia::vrft
