@@ -264,7 +264,9 @@ def gen_types(p):
         out.append("}")
     out += ["", "enum class TypeId : std::int32_t { " + ", ".join(s.name for s in p.structs) + " };",
             f"inline constexpr int kTypeCount = {len(p.structs)};", "",
-            "// The registered type name (as both vendors register it), and the key of a sample.",
+            "// fastddsgen sizes its key buffer for unbounded string keys of at most 255 bytes.",
+            "inline constexpr std::size_t kMaxKeyStringBytes = 255;", "",
+            "// The registered type name (as both vendors register it), the key fields and the key of a sample.",
             "template <class T> struct TypeInfo;"]
     for idx, s in enumerate(p.structs):
         keys = [m for m in s.members if m.key]
@@ -272,6 +274,10 @@ def gen_types(p):
         out.append(f"  static constexpr TypeId kId = TypeId::{s.name};")
         out.append(f'  static constexpr std::string_view kName = "{p.module}::{s.name}";')
         out.append(f"  static constexpr bool kKeyed = {'true' if keys else 'false'};")
+        names = ", ".join(f'"{k.name}"' for k in keys)
+        out.append(f"  static constexpr std::array<std::string_view, {len(keys)}> kKeyFields{{{names}}};")
+        checks = " && ".join(f"s.{k.name}.size() <= kMaxKeyStringBytes" for k in keys if k.type == "string")
+        out.append(f"  static bool key_fits(const {s.name}&{' s' if checks else ''}) {{ return {checks or 'true'}; }}")
         if keys:
             parts = []
             for k in keys:

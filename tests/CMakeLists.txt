@@ -1,1 +1,29 @@
-# Targets of tests are added here.
+# Cross-service tests and the test support library. Each service's own unit tests live beside it.
+add_library(sintonia_test_support STATIC support/process.cc support/domain.cc)
+target_include_directories(sintonia_test_support PUBLIC support)
+target_compile_definitions(sintonia_test_support PUBLIC SINTONIA_TEST_BIN_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+target_link_libraries(sintonia_test_support PUBLIC sintonia_wire)
+sintonia_strict(sintonia_test_support)
+
+sintonia_gtest(transport_contract_test unit transport/transport_contract_test.cc)
+target_link_libraries(transport_contract_test PRIVATE sintonia_transport_core)
+
+# The pure cores reach neither DDS nor threads nor clocks (style.md): checked on the real include graph.
+add_test(NAME purity_of_cores
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/check_purity.py ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} services/common/signal services/common/control services/tuner/core
+                 services/plantsim/core services/controller/core services/recorder/core)
+set_tests_properties(purity_of_cores PROPERTIES LABELS unit)
+
+if(SINTONIA_WITH_DDS)
+  add_executable(wire_probe transport/wire_probe.cc)
+  target_link_libraries(wire_probe PRIVATE sintonia_transport sintonia_test_support)
+  sintonia_strict(wire_probe)
+
+  sintonia_gtest(dds_wire_test dds transport/dds_wire_test.cc)
+  target_link_libraries(dds_wire_test PRIVATE sintonia_test_support sintonia_transport_core)
+  add_dependencies(dds_wire_test wire_probe)
+
+  sintonia_gtest(transport_errors_test dds transport/transport_errors_test.cc)
+  target_link_libraries(transport_errors_test PRIVATE sintonia_transport sintonia_test_support)
+endif()

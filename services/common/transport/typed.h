@@ -32,14 +32,23 @@ bool wait_until(Pred done, std::chrono::milliseconds timeout) {
 template <class T>
 class Writer {
  public:
-  Writer(Transport& transport, const TopicSpec& spec) : raw_(transport.make_writer(spec)) {}
-  bool write(const T& sample) { return raw_->write(&sample); }
+  Writer(Transport& transport, const TopicSpec& spec) : topic_(spec.name), raw_(transport.make_writer(spec)) {}
+  // False when the backend refused the sample. Throws TransportError when a key string is longer
+  // than wire::kMaxKeyStringBytes (an invariant: ids are validated where they are configured).
+  bool write(const T& sample) {
+    if (!wire::TypeInfo<T>::key_fits(sample)) {
+      throw TransportError("topic '" + topic_ + "': key strings are limited to " +
+                           std::to_string(wire::kMaxKeyStringBytes) + " bytes");
+    }
+    return raw_->write(&sample);
+  }
   int matched_readers() const { return raw_->matched_readers(); }
   bool wait_for_readers(int count, std::chrono::milliseconds timeout) const {
     return wait_until([&] { return raw_->matched_readers() >= count; }, timeout);
   }
 
  private:
+  std::string topic_;
   std::unique_ptr<RawWriter> raw_;
 };
 

@@ -1,0 +1,166 @@
+// The transport contract, on the in-process backend: what every backend must do.
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "inproc/inproc_transport.h"
+#include "request_reply.h"
+#include "typed.h"
+
+namespace sintonia::transport {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::unique_ptr<Transport> bus(const std::string& partition, int domain = 1) {
+  Config c;
+  c.backend = Backend::kInproc;
+  c.domain_id = domain;
+  c.partition = partition;
+  return make_inproc_transport(c);
+}
+
+wire::LoopSample sample(std::uint64_t seq) {
+  wire::LoopSample s;
+  s.asset_id = "quad-1";
+  s.loop_id = "rate";
+  s.seq = seq;
+  s.measurement = 0.5 * static_cast<double>(seq);
+  return s;
+}
+
+TEST(TransportContract, ReaderReceivesEverySampleInOrder) {
+  auto t = bus("order");
+  Reader<wire::LoopSample> r(*t, topic<wire::LoopSample>("loop/samples", QosClass::kStreamReliable));
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("loop/samples", QosClass::kStreamReliable));
+  for (std::uint64_t i = 1; i <= 100; ++i) ASSERT_TRUE(w.write(sample(i)));
+  auto got = r.take_all();
+  ASSERT_EQ(got.size(), 100u);
+  for (std::uint64_t i = 1; i <= 100; ++i) EXPECT_EQ(got[i - 1], sample(i));
+}
+
+TEST(TransportContract, MatchCountsFollowEndpoints) {
+  auto t = bus("match");
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("m", QosClass::kStreamReliable));
+  EXPECT_EQ(w.matched_readers(), 0);
+  {
+    Reader<wire::LoopSample> r(*t, topic<wire::LoopSample>("m", QosClass::kStreamReliable));
+    EXPECT_EQ(w.matched_readers(), 1);
+    EXPECT_EQ(r.matched_writers(), 1);
+  }
+  EXPECT_EQ(w.matched_readers(), 0);
+}
+
+TEST(TransportContract, PartitionsAndDomainsIsolate) {
+  auto a = bus("pa"), b = bus("pb"), c = bus("pa", 2);
+  Reader<wire::LoopSample> rb(*b, topic<wire::LoopSample>("iso", QosClass::kStreamReliable));
+  Reader<wire::LoopSample> rc(*c, topic<wire::LoopSample>("iso", QosClass::kStreamReliable));
+  Writer<wire::LoopSample> wa(*a, topic<wire::LoopSample>("iso", QosClass::kStreamReliable));
+  wa.write(sample(1));
+  EXPECT_FALSE(rb.take());
+  EXPECT_FALSE(rc.take());
+}
+
+TEST(TransportContract, StateLateJoinerGetsOnlyTheLastSamplePerKey) {
+  auto t = bus("state");
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("state", QosClass::kState));
+  for (std::uint64_t i = 1; i <= 5; ++i) w.write(sample(i));
+  auto other = sample(9);
+  other.loop_id = "angle";
+  w.write(other);
+  Reader<wire::LoopSample> late(*t, topic<wire::LoopSample>("state", QosClass::kState));
+  auto got = late.take_all();
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0], other);      // keys in order: "quad-1\x1f" "angle" < "rate"
+  EXPECT_EQ(got[1], sample(5));
+}
+
+TEST(TransportContract, StreamLateJoinerGetsNothingOld) {
+  auto t = bus("stream");
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("s", QosClass::kStreamReliable));
+  w.write(sample(1));
+  Reader<wire::LoopSample> late(*t, topic<wire::LoopSample>("s", QosClass::kStreamReliable));
+  EXPECT_FALSE(late.take());
+}
+
+TEST(TransportContract, QosMismatchOnATopicIsRejected) {
+  auto t = bus("qos");
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("q", QosClass::kState));
+  EXPECT_THROW(Reader<wire::LoopSample>(*t, topic<wire::LoopSample>("q", QosClass::kStreamBestEffort)), TransportError);
+}
+
+TEST(TransportContract, ReaderWaitTimesOutWithoutData) {
+  auto t = bus("wait");
+  Reader<wire::LoopSample> r(*t, topic<wire::LoopSample>("w", QosClass::kStreamReliable));
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_FALSE(r.take(30ms));
+  EXPECT_GE(std::chrono::steady_clock::now() - start, 30ms);
+}
+
+TEST(TransportContract, NoCallbackAfterTheSubscriptionIsGone) {
+  auto t = bus("gone");
+  std::atomic<int> calls{0};
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("g", QosClass::kStreamReliable));
+  {
+    Subscription<wire::LoopSample> s(*t, topic<wire::LoopSample>("g", QosClass::kStreamReliable),
+                                     [&](const wire::LoopSample&) { ++calls; });
+    w.write(sample(1));
+  }
+  w.write(sample(2));
+  EXPECT_EQ(calls.load(), 1);
+}
+
+wire::GainReply answer(const wire::GainRequest& req) {
+  wire::GainReply rep;
+  rep.asset_id = req.asset_id;
+  rep.loop_id = req.loop_id;
+  rep.active_version = req.expected_version + 1;
+  return rep;
+}
+
+TEST(TransportContract, RequestReplyIsCorrelatedById) {
+  auto t = bus("rr");
+  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", answer);
+  Requester<wire::GainRequest, wire::GainReply> a(*t, "gains"), b(*t, "gains");
+  ASSERT_TRUE(a.wait_for_service(100ms));
+  wire::GainRequest req;
+  req.req.request_id = "req-a";
+  req.asset_id = "quad-1";
+  req.expected_version = 6;
+  auto reply = a.call(req, 1s);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->rep.request_id, "req-a");
+  EXPECT_EQ(reply->active_version, 7u);
+  req.req.request_id = "req-b";
+  req.expected_version = 1;
+  auto reply_b = b.call(req, 1s);
+  ASSERT_TRUE(reply_b);
+  EXPECT_EQ(reply_b->rep.request_id, "req-b");
+  EXPECT_EQ(reply_b->active_version, 2u);
+}
+
+TEST(TransportContract, KeyLongerThan255BytesIsRejectedWithAReason) {
+  auto t = bus("longkey");
+  Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("k", QosClass::kState));
+  auto s = sample(1);
+  s.asset_id.assign(255, 'a');
+  EXPECT_TRUE(w.write(s));
+  s.asset_id.assign(256, 'a');
+  try {
+    w.write(s);
+    ADD_FAILURE() << "a 256-byte key was accepted";
+  } catch (const TransportError& e) {
+    EXPECT_STREQ(e.what(), "topic 'k': key strings are limited to 255 bytes");
+  }
+}
+
+TEST(TransportContract, RequestWithoutServiceTimesOut) {
+  auto t = bus("rr-none");
+  Requester<wire::GainRequest, wire::GainReply> a(*t, "nobody");
+  wire::GainRequest req;
+  req.req.request_id = "lonely";
+  EXPECT_FALSE(a.call(req, 20ms));
+}
+
+}  // namespace
+}  // namespace sintonia::transport
