@@ -21,13 +21,11 @@ target_include_directories(sintonia_controller_mailbox INTERFACE ${CMAKE_CURRENT
 target_link_libraries(sintonia_controller_mailbox INTERFACE sintonia_controller_core)
 
 # Durable store of committed gain history (POSIX file I/O).
-if(FALSE)
 add_library(sintonia_controller_store STATIC
   store/src/gain_store.cc)
 target_include_directories(sintonia_controller_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/store/include)
 target_link_libraries(sintonia_controller_store PUBLIC sintonia_controller_core)
 sintonia_strict(sintonia_controller_store)
-endif()
 
 sintonia_gtest(controller_core_test unit
   test/excitation_test.cc
@@ -40,3 +38,6 @@ target_link_libraries(controller_core_test PRIVATE sintonia_controller_core)
 # The atomicity test runs a writer thread against the stepping loop.
 sintonia_gtest(controller_atomicity_test unit test/atomicity_test.cc)
 target_link_libraries(controller_atomicity_test PRIVATE sintonia_controller_mailbox)
+
+sintonia_gtest(controller_store_test unit test/gain_store_test.cc)
+target_link_libraries(controller_store_test PRIVATE sintonia_controller_store)

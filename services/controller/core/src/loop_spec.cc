@@ -36,6 +36,11 @@ void validate_loop_spec(const LoopSpec& s) {
       os << "gain_names[" << i << "] must be non-empty";
       fail(os.str());
     }
+    for (char c : s.gain_names[i]) {
+      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                      c == '_' || c == '.' || c == '-';
+      if (!ok) fail("gain_names[" + std::to_string(i) + "] must use only [A-Za-z0-9_.-] (got '" + s.gain_names[i] + "')");
+    }
     for (std::size_t j = 0; j < i; ++j) {
       if (s.gain_names[j] == s.gain_names[i]) fail("gain_names must be unique (got '" + s.gain_names[i] + "' twice)");
     }

@@ -19,7 +19,7 @@ struct LoopSpec {
   std::string loop_id;                  // non-empty, characters [A-Za-z0-9_.-] only
   Structure structure = Structure::kP;
   double ts_s = 0.0;                    // sampling period [s], > 0
-  std::vector<std::string> gain_names;  // the complete set; fixes the vector length
+  std::vector<std::string> gain_names;  // the complete set, unique, [A-Za-z0-9_.-]; fixes the length
   std::vector<GainBound> bounds;        // one per gain
   double u_min = -1.0;                  // actuator limits (u is clamped to them; saturation is
   double u_max = 1.0;                   //   u outside them before the clamp); u_min < u_max

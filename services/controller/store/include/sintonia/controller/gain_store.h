@@ -1,0 +1,88 @@
+#pragma once
+// Durable store of a loop's committed gain history (one file per loop).
+//
+// save() writes the whole history atomically: a temporary file in the same directory, fsync,
+// rename over the old file, fsync of the directory. A crash at any point leaves either the old
+// file or the new one, never a mix. Staged (uncommitted) sets are never written, so they are
+// gone after a restart.
+//
+// File format (text, UTF-8, one record per line; values as C99 hex floats so they round-trip
+// exactly):
+//   sintonia-gains 1
+//   loop_id <id>
+//   structure <p|pi|pid|linear_tf|resonant|lpv_pid|feedback_gain>
+//   active <version>
+//   set <version> <rollback_of> <hash, 16 hex digits> <n> <name_1> <value_1> ... <name_n> <value_n>
+//   ... (one set line per committed version, oldest first)
+//   checksum <16 hex digits>   FNV-1a 64 of every byte before this line
+//
+// Errors are thrown as StoreError whose message names the file (and the line for parse errors).
+
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sintonia/controller/gain_book.h"
+#include "sintonia/controller/gain_set.h"
+
+namespace sintonia::controller {
+
+class StoreError : public std::runtime_error {
+ public:
+  StoreError(std::filesystem::path file, const std::string& what)
+      : std::runtime_error(what), file_(std::move(file)) {}
+  const std::filesystem::path& file() const noexcept { return file_; }
+
+ private:
+  std::filesystem::path file_;
+};
+
+// What is persisted for one loop.
+struct GainHistory {
+  std::string loop_id;
+  Structure structure = Structure::kP;
+  std::vector<GainSet> sets;  // committed sets, oldest first
+  std::uint64_t active_version = 0;
+};
+
+// The persistable content of a book (its committed history and active version).
+GainHistory history_of(const GainBook& book);
+
+// Text of the file for a history (exposed for tests).
+std::string encode_history(const GainHistory& history);
+// Parses a file's text. Throws StoreError naming `file` and the line on any malformed record,
+// a checksum mismatch, or a set whose hash does not match its content.
+GainHistory decode_history(std::string_view text, const std::filesystem::path& file);
+
+class GainStore {
+ public:
+  // Throws StoreError if the directory does not exist and cannot be created.
+  explicit GainStore(std::filesystem::path directory);
+
+  // <directory>/<loop_id>.gains
+  std::filesystem::path path_for(std::string_view loop_id) const;
+
+  // Atomically replaces the loop's file. Throws StoreError naming the file on any I/O failure
+  // (the old file is then untouched).
+  void save(const GainHistory& history) const;
+  void save(const GainBook& book) const { save(history_of(book)); }
+
+  // The loop's history, or nullopt when it has no file. Throws StoreError naming the file when
+  // it is unreadable, malformed or corrupt.
+  std::optional<GainHistory> load(std::string_view loop_id) const;
+
+  // Loads the loop's file into the book. Returns false when there is no file (book untouched).
+  // Throws StoreError naming the file when the file is corrupt or does not fit the book's
+  // declaration (book untouched).
+  bool restore(GainBook& book) const;
+
+  const std::filesystem::path& directory() const noexcept { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+};
+
+}  // namespace sintonia::controller
