@@ -34,6 +34,7 @@ class LoopFile {
   IoStatus write_gain_commit(const GainCommitEvent& g);
   IoStatus write_gap(const SeqAnomaly& a, std::int64_t detected_stamp_ns);
 
+  std::uint16_t samples_channel() const { return samples_ch_; }
   mcap::McapWriter& writer() { return writer_; }
   const mcap::McapWriter& writer() const { return writer_; }
 

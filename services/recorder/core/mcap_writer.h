@@ -90,6 +90,11 @@ class McapWriter {
   /// Uncompressed bytes of the open chunk.
   std::uint64_t open_chunk_bytes() const { return chunk_.size(); }
   std::uint64_t open_chunk_messages() const { return chunk_messages_; }
+  /// Messages of one channel in the open chunk (lost if the writer fails now).
+  std::uint64_t open_chunk_messages(std::uint16_t channel_id) const {
+    auto it = chunk_index_entries_.find(channel_id);
+    return it == chunk_index_entries_.end() ? 0 : it->second.entries.size();
+  }
   std::uint64_t message_count() const { return stats_.message_count; }
   std::uint32_t chunk_count() const { return stats_.chunk_count; }
   const WriterOptions& options() const { return options_; }

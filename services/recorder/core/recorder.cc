@@ -139,10 +139,10 @@ void Recorder::close_file(Loop& l) {
   l.status.current_file.clear();
 }
 
-void Recorder::fail(Loop& l, const std::string& error, std::int64_t now_ns) {
+void Recorder::fail(Loop& l, std::string error, std::int64_t now_ns) {
   if (l.file) {
     // Messages of the open chunk die with the file.
-    l.status.samples_lost_io += l.file->writer().open_chunk_messages();
+    l.status.samples_lost_io += l.file->writer().open_chunk_messages(l.file->samples_channel());
     l.file->writer().close();
     l.file.reset();
     l.sink.reset();
@@ -238,13 +238,21 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
       l->file_duplicates += a.range.count;
     }
   }
+  std::uint64_t to_write = 0;
+  for (const auto& r : accepted_) to_write += r.count;
+  if (l->file->writer().failed()) {
+    l->status.samples_lost_io += to_write;
+    fail(*l, l->file->writer().status().error, now_ns);
+    return {IngestResult::kFailed, l->status.error};
+  }
   const double ts_ns = b.ts_s * 1e9;
   SampleRow row;
   row.ts_s = b.ts_s;
   row.gain_version = b.gain_version;
   row.experiment_id = b.experiment_id;
+  bool ok = true;
   for (const auto& r : accepted_) {
-    for (std::uint64_t seq = r.first_seq; seq < r.first_seq + r.count; ++seq) {
+    for (std::uint64_t seq = r.first_seq; ok && seq < r.first_seq + r.count; ++seq) {
       const std::size_t i = static_cast<std::size_t>(seq - b.first_seq);
       row.seq = seq;
       row.step = b.first_step + static_cast<std::int64_t>(i);
@@ -253,11 +261,14 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
       row.measurement = b.measurement[i];
       row.control = b.control[i];
       row.schedule = b.schedule.empty() ? 0.0 : b.schedule[i];
-      if (!l->file->write_sample(row).ok) break;
+      // A failed write still appended this sample to the (now lost) open chunk: fail() counts it.
+      ok = l->file->write_sample(row).ok;
       ++l->file_samples;
       ++l->status.samples_recorded;
+      --to_write;
     }
   }
+  if (!ok) l->status.samples_lost_io += to_write;  // the rest of the batch never reached a writer
   after_write(*l, now_ns);
   if (!l->file && l->status.failed) return {IngestResult::kFailed, l->status.error};
   return st;

@@ -110,7 +110,7 @@ class Recorder {
                  IngestStatus& st);
   bool open_file(Loop& l, std::int64_t now_ns);
   void close_file(Loop& l);
-  void fail(Loop& l, const std::string& error, std::int64_t now_ns);
+  void fail(Loop& l, std::string error, std::int64_t now_ns);  // by value: callers pass the writer's own error
   void after_write(Loop& l, std::int64_t now_ns);
 
   RecorderConfig config_;

@@ -1,0 +1,111 @@
+#include "mcap_format.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace sintonia::recorder::mcap {
+namespace {
+
+ByteView view(const std::string& s) { return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}; }
+
+// Content of the single record in `b` after `skip` bytes.
+ByteView content(const Bytes& b, std::size_t skip = 0) {
+  return ByteView(b).subspan(skip + kRecordPrefixBytes);
+}
+
+TEST(Crc32, MatchesTheIsoHdlcCheckValue) {
+  EXPECT_EQ(crc32(view("123456789")), 0xCBF43926U);
+  EXPECT_EQ(crc32(view("")), 0U);
+}
+
+TEST(Crc32, IsIncremental) {
+  const std::string a = "The quick brown fox ", b = "jumps over the lazy dog";
+  EXPECT_EQ(crc32(view(b), crc32(view(a))), crc32(view(a + b)));
+  EXPECT_EQ(crc32(view(a + b)), 0x414FA339U);  // well-known value for this sentence
+}
+
+TEST(RecordEncoder, MessageHasTheSpecifiedLayout) {
+  Bytes b;
+  const std::uint8_t payload[3] = {7, 8, 9};
+  const auto n = RecordEncoder(b).message({0x0102, 0x03040506, 0x1112131415161718ULL, 42, payload});
+  ASSERT_EQ(n, 9U + 2 + 4 + 8 + 8 + 3);
+  EXPECT_EQ(b[0], 0x05);
+  EXPECT_EQ(b[1], 25);  // content length, little-endian
+  EXPECT_EQ(b[9], 0x02);
+  EXPECT_EQ(b[10], 0x01);
+  EXPECT_EQ(b[11], 0x06);
+  EXPECT_EQ(b[15], 0x18);
+  EXPECT_EQ(b[22], 0x11);
+  const auto m = parse_message(content(b));
+  EXPECT_EQ(m.channel_id, 0x0102);
+  EXPECT_EQ(m.sequence, 0x03040506U);
+  EXPECT_EQ(m.log_time_ns, 0x1112131415161718ULL);
+  EXPECT_EQ(m.publish_time_ns, 42U);
+  ASSERT_EQ(m.data.size(), 3U);
+  EXPECT_EQ(m.data[2], 9);
+}
+
+TEST(RecordEncoder, RoundTripsEveryRecordType) {
+  {
+    Bytes b;
+    RecordEncoder(b).schema({3, "pkg.Msg", "protobuf", {1, 2, 3}});
+    const auto s = parse_schema(content(b));
+    EXPECT_EQ(s.id, 3);
+    EXPECT_EQ(s.name, "pkg.Msg");
+    EXPECT_EQ(s.encoding, "protobuf");
+    EXPECT_EQ(s.data, (Bytes{1, 2, 3}));
+  }
+  {
+    Bytes b;
+    RecordEncoder(b).channel({4, 3, "/a/b", "protobuf", {{"k", "v"}, {"x", "yz"}}});
+    const auto c = parse_channel(content(b));
+    EXPECT_EQ(c.id, 4);
+    EXPECT_EQ(c.schema_id, 3);
+    EXPECT_EQ(c.topic, "/a/b");
+    EXPECT_EQ(c.metadata.at("x"), "yz");
+  }
+  {
+    Bytes b;
+    ChunkIndex ci{1, 2, 3, 4, {{0, 100}, {5, 200}}, 6, "zstd", 7, 8};
+    RecordEncoder(b).chunk_index(ci);
+    const auto r = parse_chunk_index(content(b));
+    EXPECT_EQ(r.chunk_start_offset, 3U);
+    EXPECT_EQ(r.message_index_offsets.at(5), 200U);
+    EXPECT_EQ(r.message_index_length, 6U);
+    EXPECT_EQ(r.compression, "zstd");
+    EXPECT_EQ(r.uncompressed_size, 8U);
+  }
+  {
+    Bytes b;
+    Statistics st;
+    st.message_count = 10;
+    st.schema_count = 2;
+    st.channel_count = 3;
+    st.chunk_count = 4;
+    st.message_start_time_ns = 5;
+    st.message_end_time_ns = 6;
+    st.channel_message_counts = {{0, 4}, {1, 6}};
+    RecordEncoder(b).statistics(st);
+    const auto r = parse_statistics(content(b));
+    EXPECT_EQ(r.message_count, 10U);
+    EXPECT_EQ(r.schema_count, 2);
+    EXPECT_EQ(r.channel_message_counts.at(1), 6U);
+  }
+  {
+    Bytes b;
+    RecordEncoder(b).message_index({2, {{10, 0}, {11, 40}}});
+    const auto r = parse_message_index(content(b));
+    ASSERT_EQ(r.entries.size(), 2U);
+    EXPECT_EQ(r.entries[1].second, 40U);
+  }
+}
+
+TEST(ByteReader, ThrowsFormatErrorOnOverrun) {
+  const Bytes b{1, 2, 3};
+  ByteReader r(b);
+  EXPECT_THROW(r.u32(), FormatError);
+}
+
+}  // namespace
+}  // namespace sintonia::recorder::mcap
