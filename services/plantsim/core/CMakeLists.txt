@@ -6,7 +6,10 @@ add_library(sintonia_plantsim_core STATIC
   src/quad_roll_axis.cc
   src/ups_inverter.cc
   src/lpv_plant.cc
-  src/cstr.cc)
+  src/cstr.cc
+  src/real_time_schedule.cc
+  src/lockstep_stepper.cc
+  src/plant_host.cc)
 target_include_directories(sintonia_plantsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sintonia_plantsim_core PUBLIC Eigen3::Eigen sintonia_signal)
 sintonia_strict(sintonia_plantsim_core)
@@ -17,5 +20,8 @@ sintonia_gtest(plantsim_core_test unit
   test/lpv_plant_test.cc
   test/cstr_test.cc
   test/profiles_test.cc
-  test/gaussian_noise_test.cc)
+  test/gaussian_noise_test.cc
+  test/real_time_schedule_test.cc
+  test/lockstep_stepper_test.cc
+  test/plant_host_test.cc)
 target_link_libraries(plantsim_core_test PRIVATE sintonia_plantsim_core)
