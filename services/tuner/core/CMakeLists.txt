@@ -20,12 +20,11 @@ sintonia_gtest(vrft_test unit
   test/bad_input_test.cc)
 target_link_libraries(vrft_test PRIVATE sintonia_vrft)
 
-if(FALSE)
 sintonia_gtest(vrft_closed_loop_test unit
-  test/quadcopter_test.cc
-  test/lpv_cases_test.cc)
+  test/quadcopter_test.cc)
 target_link_libraries(vrft_closed_loop_test PRIVATE sintonia_vrft_sim)
 
+if(FALSE)
 add_executable(bench_vrft bench/bench_vrft.cc)
 target_link_libraries(bench_vrft PRIVATE sintonia_vrft benchmark::benchmark)
 sintonia_strict(bench_vrft)
