@@ -41,3 +41,12 @@ target_link_libraries(controller_atomicity_test PRIVATE sintonia_controller_mail
 
 sintonia_gtest(controller_store_test unit test/gain_store_test.cc)
 target_link_libraries(controller_store_test PRIVATE sintonia_controller_store)
+
+# kill -9 durability: a real process using the store and the gain book, killed mid-run (label e2e).
+add_executable(controller_durability_probe test/durability_probe.cc)
+target_link_libraries(controller_durability_probe PRIVATE sintonia_controller_store)
+sintonia_strict(controller_durability_probe)
+sintonia_gtest(controller_durability_test e2e test/durability_test.cc)
+target_compile_definitions(controller_durability_test PRIVATE
+  DURABILITY_PROBE="$<TARGET_FILE:controller_durability_probe>")
+add_dependencies(controller_durability_test controller_durability_probe)

@@ -261,6 +261,11 @@ std::optional<GainHistory> GainStore::load(std::string_view loop_id) const {
 }
 
 bool GainStore::restore(GainBook& book) const {
+  const std::string prefix = "." + book.spec().loop_id + ".gains.tmp.";
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
+    if (e.path().filename().string().rfind(prefix, 0) == 0) std::filesystem::remove(e.path(), ec);
+  }
   const auto h = load(book.spec().loop_id);
   if (!h) return false;
   const std::filesystem::path file = path_for(book.spec().loop_id);

@@ -74,7 +74,9 @@ class GainStore {
   // it is unreadable, malformed or corrupt.
   std::optional<GainHistory> load(std::string_view loop_id) const;
 
-  // Loads the loop's file into the book. Returns false when there is no file (book untouched).
+  // Loads the loop's file into the book, after deleting temporary files a killed writer of this
+  // loop left behind (".<loop_id>.gains.tmp.*"; the loop's store has one owner process).
+  // Returns false when there is no file (book untouched).
   // Throws StoreError naming the file when the file is corrupt or does not fit the book's
   // declaration (book untouched).
   bool restore(GainBook& book) const;
