@@ -62,6 +62,14 @@ void LoopCore::start_experiment(ExperimentPlan plan) {
   exp_k_ = 0;
 }
 
+bool LoopCore::prepare_resume(double u0) noexcept {
+  auto* lin = dynamic_cast<control::LinearController*>(controller_.get());
+  if (!lin || lin->den().size() <= 1) return false;
+  lin->initialize_output(u0);
+  last_u_ = u0;
+  return true;
+}
+
 void LoopCore::restore(ExperimentState state) noexcept {
   // Experiments never touch the gains or, in open loop, the controller (it is not stepped), so
   // restoring is handing u and r back to the controller and the external reference.

@@ -86,6 +86,12 @@ class LoopCore {
   // Never throws, never allocates.
   LoopStep step(double reference, double measurement, double schedule = 0.0) noexcept;
 
+  // Bumpless (re)activation of a loop that was not stepped for a while (an outer loop switched
+  // on by a flight mode): sets the controller's history as if it had held the output u0 with zero
+  // error, so its first output continues from u0. Returns false (no change) for structures
+  // without output history (P, feedback gain) or without the hook (LPV). Not for the step path.
+  bool prepare_resume(double u0) noexcept;
+
   // Starts an experiment at the next step. Throws std::invalid_argument naming the field if one
   // is running, the signal is null, its ts_s differs from the loop's, or the limits are invalid.
   void start_experiment(ExperimentPlan plan);
