@@ -21,7 +21,8 @@ sintonia_gtest(vrft_test unit
 target_link_libraries(vrft_test PRIVATE sintonia_vrft)
 
 sintonia_gtest(vrft_closed_loop_test unit
-  test/quadcopter_test.cc)
+  test/quadcopter_test.cc
+  test/lpv_cases_test.cc)
 target_link_libraries(vrft_closed_loop_test PRIVATE sintonia_vrft_sim)
 
 if(FALSE)

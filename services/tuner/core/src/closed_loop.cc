@@ -64,7 +64,7 @@ ClosedLoopResult simulate_closed_loop(plantsim::Plant& plant, const std::vector<
       if (l.schedule_output || !l.schedule_signal.empty()) tr.p.push_back(p);
       r = out;
     }
-    u[opt.plant_input] = out;
+    u[opt.plant_input] = out + opt.input_offset;
     for (const auto& [idx, sig] : opt.exogenous_inputs) u[idx] = sig[k];
     if (!std::isfinite(out) || std::abs(out) > opt.divergence_limit) {
       res.diverged = true;
@@ -76,6 +76,29 @@ ClosedLoopResult simulate_closed_loop(plantsim::Plant& plant, const std::vector<
     if (const auto* lpv = dynamic_cast<const control::LpvController*>(l.controller))
       res.schedule_out_of_range += lpv->out_of_range_count();
   return res;
+}
+
+std::vector<std::vector<double>> simulate_open_loop(plantsim::Plant& plant,
+                                                    const std::vector<std::vector<double>>& inputs,
+                                                    bool reset_plant) {
+  if (inputs.size() != plant.num_inputs())
+    throw std::invalid_argument("inputs must have one signal per plant input (" + std::to_string(plant.num_inputs()) +
+                                ", got " + std::to_string(inputs.size()) + ")");
+  const std::size_t n = inputs.empty() ? 0 : inputs[0].size();
+  for (std::size_t i = 0; i < inputs.size(); ++i)
+    if (inputs[i].size() != n)
+      throw std::invalid_argument("inputs[" + std::to_string(i) + "] has " + std::to_string(inputs[i].size()) +
+                                  " samples, inputs[0] has " + std::to_string(n));
+  if (reset_plant) plant.reset();
+  std::vector<std::vector<double>> out(plant.num_outputs(), std::vector<double>(n));
+  std::vector<double> y(plant.num_outputs()), u(plant.num_inputs());
+  for (std::size_t k = 0; k < n; ++k) {
+    plant.outputs(y);
+    for (std::size_t j = 0; j < y.size(); ++j) out[j][k] = y[j];
+    for (std::size_t i = 0; i < u.size(); ++i) u[i] = inputs[i][k];
+    plant.advance(u);
+  }
+  return out;
 }
 
 double j_mr(const signal::TransferFunction& td, const std::vector<double>& r, const std::vector<double>& y,

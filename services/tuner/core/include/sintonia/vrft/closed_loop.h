@@ -41,6 +41,9 @@ struct ClosedLoopResult {
 struct SimulationOptions {
   std::size_t plant_input = 0;
   std::map<std::size_t, std::vector<double>> exogenous_inputs;
+  /// Operating point added to the innermost loop output before it reaches the plant (e.g. the
+  /// equilibrium input of a nonlinear plant; the controllers work in deviations from it).
+  double input_offset = 0.0;
   double divergence_limit = 1e12;
   bool reset_plant = true;
   bool reset_controllers = true;
@@ -51,6 +54,13 @@ struct SimulationOptions {
 /// "plant_input" or "exogenous_inputs" (index/length).
 ClosedLoopResult simulate_closed_loop(plantsim::Plant& plant, const std::vector<Loop>& loops,
                                       const std::vector<double>& reference, const SimulationOptions& opt = {});
+
+/// Open-loop run: inputs[i] drives plant input i (all the same length N, one per plant input).
+/// Returns outputs[j][k], j = plant output, k = 0..N-1 (y(k) is read before advancing with u(k)).
+/// Throws std::invalid_argument naming "inputs" on a count or length mismatch.
+std::vector<std::vector<double>> simulate_open_loop(plantsim::Plant& plant,
+                                                    const std::vector<std::vector<double>>& inputs,
+                                                    bool reset_plant = true);
 
 /// J_MR = mean[(y(t) - (Td r)(t))^2] over t = skip .. N-1 (Td r from rest).
 /// Throws std::invalid_argument on a length mismatch ("y") or an improper td.
