@@ -11,7 +11,8 @@ add_library(sintonia_controller_core STATIC
   core/src/excitation.cc
   core/src/experiment_supervisor.cc
   core/src/loop_core.cc
-  core/src/cascade.cc)
+  core/src/cascade.cc
+  core/src/experiment_design.cc)
 target_include_directories(sintonia_controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal sintonia_control)
 sintonia_strict(sintonia_controller_core)
@@ -34,7 +35,8 @@ sintonia_gtest(controller_core_test unit
   test/gain_book_test.cc
   test/structure_check_test.cc
   test/loop_core_test.cc
-  test/cascade_test.cc)
+  test/cascade_test.cc
+  test/experiment_design_test.cc)
 target_link_libraries(controller_core_test PRIVATE sintonia_controller_core)
 
 # The atomicity test runs a writer thread against the stepping loop.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -46,8 +47,12 @@ ExperimentSupervisor::ExperimentSupervisor(const AbortLimits& limits, double ts_
     os << "length must be >= 1 sample (got " << length << ")";
     fail(os.str());
   }
-  max_sat_samples_ = std::llround(limits.max_saturation_s / ts_s);
-  max_samples_ = std::max<std::int64_t>(1, std::llround(limits.max_duration_s / ts_s));
+  // Huge limits mean "none": saturate the sample counts instead of overflowing llround.
+  const auto to_samples = [](double ratio) {
+    return ratio >= 9.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(std::llround(ratio));
+  };
+  max_sat_samples_ = to_samples(limits.max_saturation_s / ts_s);
+  max_samples_ = std::max<std::int64_t>(1, to_samples(limits.max_duration_s / ts_s));
 }
 
 Decision ExperimentSupervisor::observe(std::int64_t k, double y, bool saturated) noexcept {
