@@ -26,6 +26,7 @@ inline constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P',
 /// Size of a record's opcode and content-length prefix.
 inline constexpr std::size_t kRecordPrefixBytes = 9;
 
+/// Record opcodes, as numbered by the specification (mcap.dev/spec, "Records").
 enum class Opcode : std::uint8_t {
   kHeader = 0x01,
   kFooter = 0x02,
@@ -36,12 +37,12 @@ enum class Opcode : std::uint8_t {
   kMessageIndex = 0x07,
   kChunkIndex = 0x08,
   kAttachment = 0x09,
-  kMetadata = 0x0A,
-  kDataEnd = 0x0B,
-  kMetadataIndex = 0x0C,
-  kStatistics = 0x0D,
+  kAttachmentIndex = 0x0A,
+  kStatistics = 0x0B,
+  kMetadata = 0x0C,
+  kMetadataIndex = 0x0D,
   kSummaryOffset = 0x0E,
-  kAttachmentIndex = 0x0F,
+  kDataEnd = 0x0F,
 };
 
 /// Thrown by the parsers when bytes do not form the record they claim to be.

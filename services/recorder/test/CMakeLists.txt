@@ -9,12 +9,12 @@ sintonia_gtest(recorder_core_test unit gap_tracker_test.cc recorder_test.cc data
 target_link_libraries(recorder_core_test PRIVATE sintonia_recorder_core)
 
 # Writes the fixture recordings (+ expected contents as JSON) that the independent reader checks.
-add_executable(recorder_mcap_fixtures mcap_fixtures_main.cc test_streams.cc)
+add_executable(recorder_mcap_fixtures mcap_fixtures_main.cc test_streams.cc expected_json.cc)
 target_link_libraries(recorder_mcap_fixtures PRIVATE sintonia_recorder_io)
 sintonia_strict(recorder_mcap_fixtures)
 
 # A writer process for the crash test: records synthetic streams until killed.
-add_executable(recorder_crash_writer crash_writer_main.cc test_streams.cc)
+add_executable(recorder_crash_writer crash_writer_main.cc test_streams.cc expected_json.cc)
 target_link_libraries(recorder_crash_writer PRIVATE sintonia_recorder_io)
 sintonia_strict(recorder_crash_writer)
 
@@ -25,7 +25,7 @@ add_test(NAME recorder_mcap_independent_reader
   COMMAND sh -c "rm -rf '${fixture_dir}' && '$<TARGET_FILE:recorder_mcap_fixtures>' '${fixture_dir}' && '${SINTONIA_NODE}' '${mcap_check}' '${fixture_dir}' && rm -rf '${fixture_dir}'")
 set_tests_properties(recorder_mcap_independent_reader PROPERTIES LABELS "mcap" TIMEOUT 120)
 
-sintonia_gtest(recorder_crash_test e2e crash_test.cc test_streams.cc)
+sintonia_gtest(recorder_crash_test e2e crash_test.cc test_streams.cc expected_json.cc)
 target_link_libraries(recorder_crash_test PRIVATE sintonia_recorder_io)
 target_compile_definitions(recorder_crash_test PRIVATE
   SINTONIA_CRASH_WRITER="$<TARGET_FILE:recorder_crash_writer>"

@@ -25,6 +25,21 @@ TEST(Crc32, IsIncremental) {
   EXPECT_EQ(crc32(view(a + b)), 0x414FA339U);  // well-known value for this sentence
 }
 
+// The opcodes of the specification's record table (an earlier draft of this writer got 0x09..0x0F
+// wrong; npm's @mcap/core caught it).
+TEST(Opcode, MatchesTheSpecification) {
+  EXPECT_EQ(static_cast<int>(Opcode::kAttachment), 0x09);
+  EXPECT_EQ(static_cast<int>(Opcode::kAttachmentIndex), 0x0A);
+  EXPECT_EQ(static_cast<int>(Opcode::kStatistics), 0x0B);
+  EXPECT_EQ(static_cast<int>(Opcode::kMetadata), 0x0C);
+  EXPECT_EQ(static_cast<int>(Opcode::kMetadataIndex), 0x0D);
+  EXPECT_EQ(static_cast<int>(Opcode::kSummaryOffset), 0x0E);
+  EXPECT_EQ(static_cast<int>(Opcode::kDataEnd), 0x0F);
+  Bytes b;
+  RecordEncoder(b).data_end(0x12345678);
+  EXPECT_EQ(b, (Bytes{0x0F, 4, 0, 0, 0, 0, 0, 0, 0, 0x78, 0x56, 0x34, 0x12}));
+}
+
 TEST(RecordEncoder, MessageHasTheSpecifiedLayout) {
   Bytes b;
   const std::uint8_t payload[3] = {7, 8, 9};
