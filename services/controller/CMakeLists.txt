@@ -54,3 +54,15 @@ sintonia_gtest(controller_durability_test e2e test/durability_test.cc)
 target_compile_definitions(controller_durability_test PRIVATE
   DURABILITY_PROBE="$<TARGET_FILE:controller_durability_probe>")
 add_dependencies(controller_durability_test controller_durability_probe)
+
+# Transport-free daemon logic: many loops, gain and experiment commands, persistence, hand-over
+# to the loop threads. The DDS node is a thin shell over it.
+add_library(sintonia_controller_host STATIC
+  host/src/loop_host.cc)
+target_include_directories(sintonia_controller_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/include)
+target_link_libraries(sintonia_controller_host PUBLIC sintonia_controller_core sintonia_controller_store
+  sintonia_controller_mailbox)
+sintonia_strict(sintonia_controller_host)
+
+sintonia_gtest(controller_host_test unit test/loop_host_test.cc)
+target_link_libraries(controller_host_test PRIVATE sintonia_controller_host)

@@ -1,0 +1,138 @@
+#pragma once
+// The controller daemon's transport-free part: hosts loops, serves gain and experiment commands,
+// persists commits, and hands them to the loop threads. The DDS node only converts wire structs
+// to these types and back, and calls step() on its timer.
+//
+// Threads: "command side" (handle_*, state, experiment_event) may be called from any thread; it
+// is serialised by a mutex the loop side never takes. "Loop side" (step) is called by the loop's
+// own thread; it drains single-slot mailboxes with atomic exchanges, so no lock is ever held
+// across LoopCore::step().
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sintonia/controller/experiment_design.h"
+#include "sintonia/controller/gain_book.h"
+#include "sintonia/controller/gain_mailbox.h"
+#include "sintonia/controller/gain_store.h"
+#include "sintonia/controller/loop_core.h"
+
+namespace sintonia::controller {
+
+// Mirrors the wire's ReplyStatus.
+enum class ReplyCode : std::uint8_t { kOk, kRejected, kInvalid, kNotFound, kBusy, kUnauthorized, kError };
+std::string_view reply_code_name(ReplyCode c);
+
+struct HostedLoopConfig {
+  LoopSpec spec;
+  std::vector<double> initial_values;       // version 1 when the store has no history
+  ExperimentBounds experiment_bounds;       // safety bounds of every experiment on this loop
+  std::vector<std::string> allowed_requesters;  // empty: anyone may change this loop's gains
+};
+
+enum class GainAction : std::uint8_t { kStage, kCommit, kRollback, kDiscard };
+
+struct GainCommand {
+  std::string requester;
+  std::string loop_id;
+  GainAction action = GainAction::kStage;
+  std::string gains_loop_id;          // the loop the candidate set names (must equal loop_id)
+  std::vector<double> values;         // kStage
+  std::uint64_t expected_version = 0; // the active version the requester saw
+  std::uint64_t target_version = 0;   // kRollback
+};
+
+struct CommandReply {
+  ReplyCode code = ReplyCode::kOk;
+  std::string reason;                 // names the field when code != kOk
+  std::uint64_t active_version = 0;   // committed active version after the command
+  std::uint64_t staged_version = 0;   // version a commit of the staged set would get; 0: none
+};
+
+// The current gain state, for the reliable transient-local GainState topic.
+struct GainStateSnapshot {
+  std::shared_ptr<const GainSet> committed;  // the book's active set
+  std::uint64_t live_version = 0;            // the version the loop is running
+  std::int64_t live_since_step = 0;          // the step from which it runs it
+  std::uint64_t staged_version = 0;
+  std::vector<std::uint64_t> history;        // committed versions, oldest first
+};
+
+struct ExperimentCommandCore {
+  std::string requester;
+  std::string loop_id;
+  std::string experiment_id;
+  bool start = true;  // false: stop (abort) the running experiment
+  ExperimentDesign design;
+};
+
+class LoopHost {
+ public:
+  // Restores the committed history from `store` (if given and the loop has a file), else starts
+  // at version 1 with initial_values and persists it. Throws std::invalid_argument (bad config)
+  // or StoreError (corrupt or unwritable store), naming the field or file.
+  LoopHost(HostedLoopConfig config, const GainStore* store);
+
+  // ---- command side
+  // Stage validates (and holds) a candidate; commit persists the new history atomically before
+  // it becomes active, then hands it to the loop (applied at its next step); rollback commits an
+  // earlier version's values as a new version; discard drops the staged set. A rejected command
+  // changes nothing, not even the store.
+  CommandReply handle_gain(const GainCommand& command);
+  // Start validates the design into a plan and hands it to the loop (kBusy if one is pending or
+  // running); stop requests an abort at the next step.
+  CommandReply handle_experiment(const ExperimentCommandCore& command);
+  GainStateSnapshot state() const;
+  const LoopSpec& spec() const noexcept { return spec_; }
+
+  // ---- loop side (the loop's thread only)
+  LoopStep step(double reference, double measurement, double schedule = 0.0) noexcept;
+  // After a step that ended an experiment: its report and reason (allocates; call after step()).
+  ExperimentReport experiment_report(std::string* reason) const { return core_.experiment_report(reason); }
+
+ private:
+  CommandReply reply(ReplyCode code, std::string reason) const;
+  bool authorized(const std::string& requester) const;
+
+  LoopSpec spec_;
+  ExperimentBounds experiment_bounds_;
+  std::vector<std::string> allowed_;
+  const GainStore* store_;
+
+  mutable std::mutex mutex_;  // command side only
+  GainBook book_;
+
+  GainMailbox gains_mailbox_;
+  std::atomic<std::shared_ptr<const ExperimentPlan>> plan_mailbox_;
+  std::atomic<bool> abort_requested_{false};
+  std::atomic<bool> experiment_running_{false};
+  std::atomic<std::uint64_t> live_version_{0};
+  std::atomic<std::int64_t> live_since_step_{0};
+
+  LoopCore core_;  // loop side only
+};
+
+// Many loops, routed by loop id.
+class ControllerHost {
+ public:
+  explicit ControllerHost(const GainStore* store) : store_(store) {}
+  // Throws std::invalid_argument naming loop_id if it is already hosted (and the LoopHost errors).
+  LoopHost& add_loop(HostedLoopConfig config);
+  LoopHost* find(const std::string& loop_id) noexcept;
+  // Routes; kNotFound naming the loop id when it is not hosted.
+  CommandReply handle_gain(const GainCommand& command);
+  CommandReply handle_experiment(const ExperimentCommandCore& command);
+  std::vector<std::string> loop_ids() const;
+
+ private:
+  const GainStore* store_;
+  std::map<std::string, std::unique_ptr<LoopHost>> loops_;
+};
+
+}  // namespace sintonia::controller

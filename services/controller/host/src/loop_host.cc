@@ -1,0 +1,208 @@
+#include "sintonia/controller/loop_host.h"
+
+#include <algorithm>
+#include <stdexcept>
+#include <utility>
+
+namespace sintonia::controller {
+namespace {
+
+ReplyCode code_for(GainError e) {
+  switch (e) {
+    case GainError::kOk: return ReplyCode::kOk;
+    case GainError::kNotFinite:
+    case GainError::kWrongLength: return ReplyCode::kInvalid;
+    case GainError::kUnknownVersion: return ReplyCode::kNotFound;
+    case GainError::kCorrupt: return ReplyCode::kError;
+    case GainError::kWrongLoopId:
+    case GainError::kOutOfBounds:
+    case GainError::kStaleVersion:
+    case GainError::kUnstable:
+    case GainError::kResonantOffF0:
+    case GainError::kNothingStaged: return ReplyCode::kRejected;
+  }
+  return ReplyCode::kError;
+}
+
+GainBook make_book(const HostedLoopConfig& config, const GainStore* store) {
+  GainBook book(config.spec, config.initial_values);
+  if (store && !store->restore(book)) store->save(book);  // first start: persist version 1
+  return book;
+}
+
+}  // namespace
+
+std::string_view reply_code_name(ReplyCode c) {
+  switch (c) {
+    case ReplyCode::kOk: return "ok";
+    case ReplyCode::kRejected: return "rejected";
+    case ReplyCode::kInvalid: return "invalid";
+    case ReplyCode::kNotFound: return "not_found";
+    case ReplyCode::kBusy: return "busy";
+    case ReplyCode::kUnauthorized: return "unauthorized";
+    case ReplyCode::kError: return "error";
+  }
+  return "unknown";
+}
+
+LoopHost::LoopHost(HostedLoopConfig config, const GainStore* store)
+    : spec_(config.spec),
+      experiment_bounds_(config.experiment_bounds),
+      allowed_(std::move(config.allowed_requesters)),
+      store_(store),
+      book_(make_book(config, store)),
+      core_(spec_, book_.active()) {
+  live_version_.store(book_.active()->version);
+}
+
+bool LoopHost::authorized(const std::string& requester) const {
+  return allowed_.empty() || std::find(allowed_.begin(), allowed_.end(), requester) != allowed_.end();
+}
+
+CommandReply LoopHost::reply(ReplyCode code, std::string reason) const {
+  CommandReply r;
+  r.code = code;
+  r.reason = std::move(reason);
+  r.active_version = book_.active()->version;
+  r.staged_version = book_.staged() ? book_.last_version() + 1 : 0;
+  return r;
+}
+
+CommandReply LoopHost::handle_gain(const GainCommand& c) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (c.loop_id != spec_.loop_id) {
+    return reply(ReplyCode::kNotFound, "loop_id must be '" + spec_.loop_id + "' (got '" + c.loop_id + "')");
+  }
+  if (!authorized(c.requester)) {
+    return reply(ReplyCode::kUnauthorized,
+                 "requester '" + c.requester + "' may not change the gains of loop '" + spec_.loop_id + "'");
+  }
+  GainStatus s;
+  switch (c.action) {
+    case GainAction::kStage:
+      s = book_.stage({c.gains_loop_id, c.expected_version, c.values});
+      return reply(code_for(s.code), s.message);
+    case GainAction::kDiscard:
+      book_.discard_staged();
+      return reply(ReplyCode::kOk, "");
+    case GainAction::kCommit:
+    case GainAction::kRollback: {
+      if (c.action == GainAction::kCommit && c.expected_version != book_.active()->version) {
+        return reply(ReplyCode::kRejected, "expected_version must be the active version " +
+                                               std::to_string(book_.active()->version) + " of loop '" + spec_.loop_id +
+                                               "' (got " + std::to_string(c.expected_version) + ")");
+      }
+      // Commit on a copy, persist it, and only then make it the book: a failed save changes
+      // nothing, and nothing reaches the loop that is not on disk.
+      GainBook next = book_;
+      s = c.action == GainAction::kCommit ? next.commit() : next.rollback(c.target_version, c.expected_version);
+      if (!s.ok()) return reply(code_for(s.code), s.message);
+      if (store_) {
+        try {
+          store_->save(next);
+        } catch (const StoreError& e) {
+          return reply(ReplyCode::kError, e.what());
+        }
+      }
+      book_ = std::move(next);
+      gains_mailbox_.post(book_.active());
+      return reply(ReplyCode::kOk, "");
+    }
+  }
+  return reply(ReplyCode::kInvalid, "action must be stage, commit, rollback or discard");
+}
+
+CommandReply LoopHost::handle_experiment(const ExperimentCommandCore& c) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (c.loop_id != spec_.loop_id) {
+    return reply(ReplyCode::kNotFound, "loop_id must be '" + spec_.loop_id + "' (got '" + c.loop_id + "')");
+  }
+  if (!authorized(c.requester)) {
+    return reply(ReplyCode::kUnauthorized,
+                 "requester '" + c.requester + "' may not run experiments on loop '" + spec_.loop_id + "'");
+  }
+  if (!c.start) {
+    abort_requested_.store(true, std::memory_order_release);
+    return reply(ReplyCode::kOk, "");
+  }
+  if (experiment_running_.load(std::memory_order_acquire) || plan_mailbox_.load()) {
+    return reply(ReplyCode::kBusy, "loop '" + spec_.loop_id + "' already runs an experiment");
+  }
+  std::shared_ptr<const ExperimentPlan> plan;
+  try {
+    plan = std::make_shared<const ExperimentPlan>(make_experiment_plan(c.experiment_id, c.design, spec_, experiment_bounds_));
+  } catch (const std::invalid_argument& e) {
+    return reply(ReplyCode::kInvalid, e.what());
+  }
+  plan_mailbox_.store(std::move(plan), std::memory_order_release);
+  return reply(ReplyCode::kOk, "");
+}
+
+GainStateSnapshot LoopHost::state() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  GainStateSnapshot s;
+  s.committed = book_.active();
+  s.live_version = live_version_.load(std::memory_order_acquire);
+  s.live_since_step = live_since_step_.load(std::memory_order_acquire);
+  s.staged_version = book_.staged() ? book_.last_version() + 1 : 0;
+  for (const auto& h : book_.history()) s.history.push_back(h->version);
+  return s;
+}
+
+LoopStep LoopHost::step(double reference, double measurement, double schedule) noexcept {
+  if (auto set = gains_mailbox_.take()) core_.offer(std::move(set));
+  if (auto plan = plan_mailbox_.exchange(nullptr, std::memory_order_acq_rel)) {
+    // Validated on the command side; start_experiment only rejects a second experiment, which
+    // handle_experiment already excluded.
+    try {
+      core_.start_experiment(*plan);
+    } catch (...) {
+    }
+  }
+  if (abort_requested_.exchange(false, std::memory_order_acq_rel)) core_.request_abort();
+  const LoopStep s = core_.step(reference, measurement, schedule);
+  if (s.applied_commit) {
+    live_since_step_.store(s.step, std::memory_order_release);
+    live_version_.store(s.version, std::memory_order_release);
+  }
+  experiment_running_.store(core_.experiment_running(), std::memory_order_release);
+  return s;
+}
+
+LoopHost& ControllerHost::add_loop(HostedLoopConfig config) {
+  const std::string id = config.spec.loop_id;
+  if (loops_.count(id)) throw std::invalid_argument("loop_id '" + id + "' is already hosted");
+  auto host = std::make_unique<LoopHost>(std::move(config), store_);
+  LoopHost& ref = *host;
+  loops_.emplace(id, std::move(host));
+  return ref;
+}
+
+LoopHost* ControllerHost::find(const std::string& loop_id) noexcept {
+  auto it = loops_.find(loop_id);
+  return it == loops_.end() ? nullptr : it->second.get();
+}
+
+CommandReply ControllerHost::handle_gain(const GainCommand& c) {
+  if (LoopHost* h = find(c.loop_id)) return h->handle_gain(c);
+  CommandReply r;
+  r.code = ReplyCode::kNotFound;
+  r.reason = "loop_id '" + c.loop_id + "' is not hosted by this controller";
+  return r;
+}
+
+CommandReply ControllerHost::handle_experiment(const ExperimentCommandCore& c) {
+  if (LoopHost* h = find(c.loop_id)) return h->handle_experiment(c);
+  CommandReply r;
+  r.code = ReplyCode::kNotFound;
+  r.reason = "loop_id '" + c.loop_id + "' is not hosted by this controller";
+  return r;
+}
+
+std::vector<std::string> ControllerHost::loop_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& [id, h] : loops_) ids.push_back(id);
+  return ids;
+}
+
+}  // namespace sintonia::controller
