@@ -337,6 +337,7 @@ std::vector<LoopStatus> Recorder::status() const {
     s.duplicates = l->tracker.duplicates();
     s.late = l->tracker.late();
     s.gap_events = l->tracker.gap_events();
+    s.samples_in_open_chunk = l->file ? l->file->writer().open_chunk_messages(l->file->samples_channel()) : 0;
     out.push_back(std::move(s));
   }
   return out;

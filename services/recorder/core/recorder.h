@@ -71,6 +71,9 @@ struct LoopStatus {
   std::string current_file;
   std::vector<std::string> files;
   std::uint64_t samples_recorded = 0;  // accepted and handed to a writer
+  /// Of those, the ones still in the open chunk (in memory): what a crash now would lose.
+  /// samples_recorded - samples_in_open_chunk are on disk (synced when sync_each_chunk).
+  std::uint64_t samples_in_open_chunk = 0;
   std::uint64_t samples_expected = 0;  // from the sequence numbers
   std::uint64_t samples_missing = 0;   // net gaps
   std::uint64_t duplicates = 0;
