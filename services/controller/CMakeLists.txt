@@ -66,3 +66,9 @@ sintonia_strict(sintonia_controller_host)
 
 sintonia_gtest(controller_host_test unit test/loop_host_test.cc)
 target_link_libraries(controller_host_test PRIVATE sintonia_controller_host)
+
+# Real-time contract: no allocation in LoopCore::step (replaces the global operator new).
+sintonia_gtest(controller_realtime_test unit test/realtime_test.cc)
+target_link_libraries(controller_realtime_test PRIVATE sintonia_controller_mailbox)
+# GCC 12 flags the replaced global new/delete pair (malloc/free) as mismatched; it is the replacement.
+target_compile_options(controller_realtime_test PRIVATE -Wno-mismatched-new-delete)
