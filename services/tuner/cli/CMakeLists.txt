@@ -1,1 +1,12 @@
+# `sintonia` offline CLI: design and evaluate subcommands; other subcommands exec sintonia-<name>.
+add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
+target_include_directories(sintonia_tuner_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim)
+sintonia_strict(sintonia_tuner_cli)
 
+add_executable(sintonia src/main.cc)
+target_link_libraries(sintonia PRIVATE sintonia_tuner_cli)
+sintonia_strict(sintonia)
+
+sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
+target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli)

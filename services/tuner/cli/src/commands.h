@@ -1,0 +1,28 @@
+#pragma once
+// Subcommands of the `sintonia` CLI, as functions (testable without a process).
+//
+// Exit codes (documented in services/tuner/README.md):
+//   0  success
+//   1  design failed or was rejected (status != ok; the reason is printed)
+//   2  usage or input error (bad flag, spec, data file, invalid value: the message names the field)
+//   3  evaluate: the closed loop diverged
+//   4  internal error (unexpected exception)
+//   127 unknown subcommand (no sintonia-<name> executable next to sintonia)
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace sintonia::tuner {
+
+constexpr int kExitOk = 0;
+constexpr int kExitDesignFailed = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitDiverged = 3;
+constexpr int kExitInternal = 4;
+constexpr int kExitUnknownCommand = 127;
+
+int cmd_design(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int cmd_evaluate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+void print_main_help(std::ostream& out);
+
+}  // namespace sintonia::tuner

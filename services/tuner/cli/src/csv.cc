@@ -1,0 +1,84 @@
+#include "csv.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace sintonia::tuner {
+namespace {
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream is(line);
+  while (std::getline(is, cell, ',')) out.push_back(trim(cell));
+  if (!line.empty() && line.back() == ',') out.push_back("");
+  return out;
+}
+}  // namespace
+
+const std::vector<double>& CsvTable::column(const std::string& name) const {
+  for (std::size_t j = 0; j < names.size(); ++j)
+    if (names[j] == name) return columns[j];
+  std::string all;
+  for (const auto& n : names) all += (all.empty() ? "" : ",") + n;
+  throw std::invalid_argument(source + " has no column '" + name + "' (columns: " + all + ")");
+}
+
+bool CsvTable::has(const std::string& name) const {
+  for (const auto& n : names)
+    if (n == name) return true;
+  return false;
+}
+
+CsvTable parse_csv(const std::string& text, const std::string& source) {
+  CsvTable t;
+  t.source = source;
+  std::istringstream in(text);
+  std::string line;
+  std::size_t lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const std::string tl = trim(line);
+    if (tl.empty() || tl[0] == '#') continue;
+    if (t.names.empty()) {
+      t.names = split(tl);
+      for (const auto& n : t.names)
+        if (n.empty()) throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": empty column name in header");
+      t.columns.assign(t.names.size(), {});
+      continue;
+    }
+    const auto cells = split(tl);
+    if (cells.size() != t.names.size())
+      throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": " + std::to_string(cells.size()) +
+                                  " fields, the header has " + std::to_string(t.names.size()));
+    for (std::size_t j = 0; j < cells.size(); ++j) {
+      const char* b = cells[j].c_str();
+      char* end = nullptr;
+      const double v = std::strtod(b, &end);
+      if (cells[j].empty() || *end != '\0')
+        throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": column '" + t.names[j] + "': '" +
+                                    cells[j] + "' is not a number");
+      t.columns[j].push_back(v);
+    }
+  }
+  if (t.names.empty()) throw std::invalid_argument(source + ": empty file (no header)");
+  return t;
+}
+
+CsvTable read_csv(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::invalid_argument("cannot open data file '" + path + "'");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_csv(ss.str(), path);
+}
+
+}  // namespace sintonia::tuner

@@ -1,0 +1,267 @@
+#include "spec.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+
+#include "sintonia/control/lpv_controller.h"
+#include "sintonia/vrft/reference_models.h"
+
+namespace sintonia::tuner {
+
+using signal::TransferFunction;
+
+namespace {
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+}  // namespace
+
+Spec Spec::parse(std::istream& in, const std::string& source) {
+  Spec s;
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line = line.substr(0, hash);
+    line = trim(line);
+    if (line.empty()) continue;
+    const auto eq = line.find('=');
+    if (eq == std::string::npos)
+      throw std::invalid_argument(source + ":" + std::to_string(n) + ": expected 'key = value', got '" + line + "'");
+    const std::string k = trim(line.substr(0, eq)), v = trim(line.substr(eq + 1));
+    if (k.empty()) throw std::invalid_argument(source + ":" + std::to_string(n) + ": empty key");
+    if (s.kv_.count(k)) throw std::invalid_argument(source + ":" + std::to_string(n) + ": key '" + k + "' repeated");
+    s.kv_[k] = v;
+    s.where_[k] = source + ":" + std::to_string(n);
+  }
+  return s;
+}
+
+void Spec::set(const std::string& key, const std::string& value) {
+  kv_[key] = value;
+  where_[key] = "--set";
+}
+
+std::string Spec::get(const std::string& key, const std::string& def) const {
+  used_.insert(key);
+  const auto it = kv_.find(key);
+  return it == kv_.end() ? def : it->second;
+}
+
+std::string Spec::require(const std::string& key) const {
+  used_.insert(key);
+  const auto it = kv_.find(key);
+  if (it == kv_.end()) throw std::invalid_argument("spec: key '" + key + "' is required");
+  return it->second;
+}
+
+double Spec::get_double(const std::string& key, double def) const {
+  if (!has(key)) {
+    used_.insert(key);
+    return def;
+  }
+  return require_double(key);
+}
+
+double Spec::require_double(const std::string& key) const {
+  const std::string v = require(key);
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !std::isfinite(d))
+    throw std::invalid_argument("spec: " + key + " must be a finite number (got '" + v + "')");
+  return d;
+}
+
+int Spec::get_int(const std::string& key, int def) const {
+  if (!has(key)) {
+    used_.insert(key);
+    return def;
+  }
+  const double d = require_double(key);
+  if (d != std::floor(d)) throw std::invalid_argument("spec: " + key + " must be an integer (got " + get(key, "") + ")");
+  return static_cast<int>(d);
+}
+
+bool Spec::get_bool(const std::string& key, bool def) const {
+  if (!has(key)) {
+    used_.insert(key);
+    return def;
+  }
+  const std::string v = require(key);
+  if (v == "true" || v == "1" || v == "yes") return true;
+  if (v == "false" || v == "0" || v == "no") return false;
+  throw std::invalid_argument("spec: " + key + " must be true or false (got '" + v + "')");
+}
+
+std::vector<double> Spec::get_list(const std::string& key) const {
+  std::string v = require(key);
+  for (char& c : v)
+    if (c == ',') c = ' ';
+  std::istringstream is(v);
+  std::vector<double> out;
+  std::string tok;
+  while (is >> tok) {
+    char* end = nullptr;
+    const double d = std::strtod(tok.c_str(), &end);
+    if (*end != '\0' || !std::isfinite(d))
+      throw std::invalid_argument("spec: " + key + ": '" + tok + "' is not a finite number");
+    out.push_back(d);
+  }
+  if (out.empty()) throw std::invalid_argument("spec: " + key + " must list at least one number");
+  return out;
+}
+
+void Spec::check_all_used() const {
+  std::string unknown;
+  for (const auto& [k, v] : kv_)
+    if (!used_.count(k)) unknown += (unknown.empty() ? "" : ", ") + k + " (" + where_.at(k) + ")";
+  if (!unknown.empty()) throw std::invalid_argument("spec: unknown or unused key(s): " + unknown);
+}
+
+namespace {
+
+TransferFunction read_reference(const Spec& s, const std::string& method, std::string& desc) {
+  const std::string kind = s.get("reference", "explicit");
+  if (kind == "explicit") {
+    desc = "explicit";
+    return TransferFunction(s.get_list("td.num"), s.get_list("td.den"));
+  }
+  if (kind == "quadcopter_rate" || kind == "quadcopter_angle" || kind == "quadcopter_velocity") {
+    const auto m = vrft::quadcopter_reference_models(s.get_double("quad.t_m_s", 0.0136), s.get_double("quad.ts_s", 0.0041),
+                                                     s.get_double("quad.overshoot_percent", 5.0));
+    desc = kind;
+    if (kind == "quadcopter_velocity") return m.t3d;
+    if (method != "flexible")
+      throw std::invalid_argument("spec: reference " + kind + " is Td(k, z) with k free: use method = flexible");
+    return kind == "quadcopter_rate" ? m.t1d_shape : m.t2d_shape;
+  }
+  if (kind == "ups" || kind == "ups_current") {
+    const double fs = s.get_double("ups.fs_hz", 21600.0);
+    const auto m = vrft::ups_reference_model(s.require_double("ups.p0"), s.get_double("ups.f0_hz", 60.0), fs);
+    desc = kind + " (z0 = " + std::to_string(m.z0) + ", k = " + std::to_string(m.k) + ")";
+    if (kind == "ups") return m.td;
+    return vrft::ups_current_model(m.td, s.get_double("ups.c_f_f", 300e-6), fs, s.get_double("ups.y0_s", 0.0));
+  }
+  if (kind == "second_order") {
+    std::optional<double> zero;
+    if (s.has("so.zero")) zero = s.require_double("so.zero");
+    desc = "second_order";
+    return vrft::second_order_model(s.require_double("so.settling_time_s"), s.get_double("so.overshoot", 0.0),
+                                    s.require_double("so.ts_s"), zero, s.get_int("so.delay", 0));
+  }
+  throw std::invalid_argument("spec: reference must be explicit, quadcopter_rate, quadcopter_angle, "
+                              "quadcopter_velocity, ups, ups_current or second_order (got '" + kind + "')");
+}
+
+}  // namespace
+
+DesignSetup make_setup(const Spec& s) {
+  DesignSetup d;
+  d.method = s.get("method", "standard");
+  const std::set<std::string> methods{"standard", "iv", "flexible", "lpv", "feedback", "joint"};
+  if (!methods.count(d.method))
+    throw std::invalid_argument("spec: method must be standard, iv, flexible, lpv, feedback or joint (got '" + d.method + "')");
+  d.controller_kind = s.get("controller", d.method == "lpv" ? "lpv_pid" : (d.method == "feedback" ? "feedback_gain" : "pi"));
+  const std::string& c = d.controller_kind;
+  if (c == "p") {
+    d.beta = control::PController().basis();
+    d.param_names = {"kp"};
+  } else if (c == "pi") {
+    d.beta = control::PiController().basis();
+    d.param_names = {"rho", "varrho"};
+  } else if (c == "pid") {
+    d.beta = control::PidController().basis();
+    d.param_names = {"kp", "ki", "kd"};
+  } else if (c == "resonant") {
+    d.resonant_poles = s.get_int("resonant.poles", 2);
+    d.resonant_f0_hz = s.get_double("resonant.f0_hz", 60.0);
+    d.resonant_fs_hz = s.get_double("resonant.fs_hz", 21600.0);
+    const control::ResonantController rc(d.resonant_poles, d.resonant_f0_hz, d.resonant_fs_hz);
+    d.beta = rc.basis();
+    for (int i = 0; i <= d.resonant_poles; ++i) d.param_names.push_back("rho_z^" + std::to_string(d.resonant_poles - i));
+  } else if (c == "feedback_gain") {
+    d.beta = control::FeedbackGain().basis();
+    d.param_names = {"k"};
+  } else if (c == "lpv_pid" || c == "lpv") {
+    if (d.method != "lpv") throw std::invalid_argument("spec: controller " + c + " needs method = lpv");
+    const int deg = s.get_int("lpv.basis_degree", 1);
+    d.lpv.basis = control::ScheduleBasis::monomials(deg);
+    if (c == "lpv") {
+      d.lpv.q = s.get_list("lpv.q");
+      const int n = s.get_int("lpv.n", 3);
+      if (n < 1) throw std::invalid_argument("spec: lpv.n must be >= 1 (got " + std::to_string(n) + ")");
+      d.lpv.n = static_cast<std::size_t>(n);
+    }
+    for (std::size_t i = 0; i < d.lpv.n; ++i)
+      for (std::size_t j = 0; j < d.lpv.basis.size(); ++j)
+        d.param_names.push_back("theta_" + std::to_string(i) + "_" + d.lpv.basis.names[j]);
+  } else {
+    throw std::invalid_argument("spec: controller must be p, pi, pid, resonant, feedback_gain, lpv_pid or lpv (got '" + c + "')");
+  }
+  if (d.method == "lpv" && c != "lpv_pid" && c != "lpv") throw std::invalid_argument("spec: method lpv needs controller lpv_pid or lpv");
+  if (d.method == "joint") d.param_names.push_back("k_il");
+
+  d.td = read_reference(s, d.method, d.td_description);
+  const std::string pf = s.get("prefilter", d.method == "flexible" ? "td_squared_normalized" : (d.method == "feedback" ? "td_squared" : "td_one_minus_td"));
+  using K = vrft::Prefilter::Kind;
+  if (pf == "td_one_minus_td") d.prefilter = {K::kTdOneMinusTd, TransferFunction(), 8};
+  else if (pf == "unity") d.prefilter = vrft::Prefilter::unity();
+  else if (pf == "td_squared_normalized") d.prefilter = vrft::Prefilter::td_squared_normalized();
+  else if (pf == "spectral") d.prefilter = vrft::Prefilter::spectral(s.get_int("prefilter.ar_order", 8));
+  else if (pf == "user") d.prefilter = vrft::Prefilter::custom(TransferFunction(s.get_list("prefilter.num"), s.get_list("prefilter.den")));
+  else if (pf == "td_squared" && d.method == "feedback") d.feedback_prefilter.reset();
+  else
+    throw std::invalid_argument("spec: prefilter must be td_one_minus_td, unity, td_squared_normalized, spectral or user"
+                                " (or td_squared for method feedback) (got '" + pf + "')");
+  if (d.method == "feedback" && pf != "td_squared") {
+    if (d.prefilter.kind == K::kUnity) d.feedback_prefilter = TransferFunction();
+    else if (d.prefilter.kind == K::kUser) d.feedback_prefilter = d.prefilter.user;
+    else if (d.prefilter.kind == K::kTdSquaredNormalized) d.feedback_prefilter = (1.0 / (d.td.dc_gain() * d.td.dc_gain())) * (d.td * d.td);
+    else throw std::invalid_argument("spec: prefilter for method feedback must be td_squared, td_squared_normalized, unity or user");
+  }
+  d.options.skip_initial_rows = static_cast<std::size_t>(std::max(0, s.get_int("options.skip_initial_rows", 0)));
+  d.options.reject_bad_zeros = s.get_bool("options.reject_bad_zeros", false);
+  d.options.rank_tolerance = s.get_double("options.rank_tolerance", 1e-10);
+  d.col_u = s.get("columns.u", "u");
+  d.col_y = s.get("columns.y", "y");
+  d.col_p = s.get("columns.p", d.method == "joint" ? "i_l" : "p");
+  d.col_r = s.get("columns.r", "r");
+  return d;
+}
+
+std::unique_ptr<control::Controller> make_controller(const DesignSetup& s, const std::vector<double>& g,
+                                                     const control::ScheduleRange& range) {
+  const std::size_t need = s.param_names.size() - (s.method == "joint" ? 1 : 0);
+  if (g.size() != need)
+    throw std::invalid_argument("gains must have " + std::to_string(need) + " values for controller " +
+                                s.controller_kind + " (got " + std::to_string(g.size()) + ")");
+  const std::string& c = s.controller_kind;
+  if (c == "p") return std::make_unique<control::PController>(g[0]);
+  if (c == "pi") return std::make_unique<control::PiController>(g[0], g[1]);
+  if (c == "pid") return std::make_unique<control::PidController>(g[0], g[1], g[2]);
+  if (c == "resonant")
+    return std::make_unique<control::ResonantController>(s.resonant_poles, s.resonant_f0_hz, s.resonant_fs_hz, g);
+  if (c == "feedback_gain") return std::make_unique<control::FeedbackGain>(g[0]);
+  const std::size_t m = s.lpv.basis.size();
+  Eigen::MatrixXd th(static_cast<Eigen::Index>(s.lpv.n), static_cast<Eigen::Index>(m));
+  for (std::size_t i = 0; i < s.lpv.n; ++i)
+    for (std::size_t j = 0; j < m; ++j) th(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = g[i * m + j];
+  return std::make_unique<control::LpvController>(s.lpv.q, s.lpv.n, s.lpv.basis, th, range);
+}
+
+vrft::VrftResult run_design(const DesignSetup& s, const std::vector<vrft::Experiment>& e) {
+  if (s.method == "standard") return vrft::design_standard(e, s.td, s.beta, s.prefilter, s.options);
+  if (s.method == "iv") return vrft::design_standard(e, s.td, s.beta, s.prefilter, s.options, true);
+  if (s.method == "flexible") return vrft::design_flexible(e, s.td, s.beta, s.prefilter, s.options);
+  if (s.method == "lpv") return vrft::design_lpv(e, s.td, s.lpv, s.prefilter, s.options);
+  if (s.method == "feedback") return vrft::design_feedback_path(e, s.td, s.beta, s.feedback_prefilter, s.options);
+  return vrft::design_joint_voltage_current(e, s.td, s.beta, s.prefilter, s.options);
+}
+
+}  // namespace sintonia::tuner

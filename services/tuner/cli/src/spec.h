@@ -1,0 +1,74 @@
+#pragma once
+// The design-spec file of `sintonia design` / `sintonia evaluate` (format: services/tuner/README.md).
+//
+// Lines "key = value"; '#' starts a comment; blank lines ignored; keys are case-sensitive.
+// Lists are whitespace- or comma-separated numbers. Every key must be known: a misspelt key is an
+// error naming it (no silent defaults).
+#include <istream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "sintonia/control/controller.h"
+#include "sintonia/vrft/vrft.h"
+
+namespace sintonia::tuner {
+
+class Spec {
+ public:
+  /// Throws std::invalid_argument "<source>:<line>: ..." on a malformed line or a repeated key.
+  static Spec parse(std::istream& in, const std::string& source);
+  /// Sets or overrides a key (command-line --set key=value).
+  void set(const std::string& key, const std::string& value);
+  bool has(const std::string& key) const { return kv_.count(key) > 0; }
+  std::string get(const std::string& key, const std::string& def) const;
+  /// Throws std::invalid_argument naming the key if it is missing.
+  std::string require(const std::string& key) const;
+  /// Throws std::invalid_argument naming the key if the value is not a finite number.
+  double get_double(const std::string& key, double def) const;
+  double require_double(const std::string& key) const;
+  int get_int(const std::string& key, int def) const;
+  bool get_bool(const std::string& key, bool def) const;
+  std::vector<double> get_list(const std::string& key) const;
+  /// Throws std::invalid_argument naming every key that was never read (unknown/misspelt keys).
+  void check_all_used() const;
+
+ private:
+  std::map<std::string, std::string> kv_;
+  std::map<std::string, std::string> where_;
+  mutable std::set<std::string> used_;
+};
+
+/// Everything `design` needs, resolved from a Spec.
+struct DesignSetup {
+  std::string method;           // standard | iv | flexible | lpv | feedback | joint
+  std::string controller_kind;  // p | pi | pid | resonant | lpv_pid | lpv | feedback_gain
+  std::vector<signal::TransferFunction> beta;
+  std::vector<std::string> param_names;
+  signal::TransferFunction td;  // flexible: the unit-gain shape
+  std::string td_description;
+  vrft::Prefilter prefilter;
+  std::optional<signal::TransferFunction> feedback_prefilter;  // feedback method (default Td^2)
+  vrft::LpvStructure lpv;
+  vrft::Options options;
+  std::string col_u = "u", col_y = "y", col_p = "p", col_r = "r";
+  // LTI controller instance with the class's structure (gains set after the design).
+  int resonant_poles = 2;
+  double resonant_f0_hz = 60.0, resonant_fs_hz = 21600.0;
+};
+
+/// Throws std::invalid_argument naming the key on any bad or missing value.
+DesignSetup make_setup(const Spec& spec);
+
+/// A controller of the setup's class with the given gains (LTI classes and LPV).
+/// Throws std::invalid_argument naming "gains" on a size mismatch.
+std::unique_ptr<control::Controller> make_controller(const DesignSetup& s, const std::vector<double>& gains,
+                                                     const control::ScheduleRange& range = {});
+
+/// Runs the setup's method.
+vrft::VrftResult run_design(const DesignSetup& s, const std::vector<vrft::Experiment>& experiments);
+
+}  // namespace sintonia::tuner
