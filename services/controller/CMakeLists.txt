@@ -72,3 +72,8 @@ sintonia_gtest(controller_realtime_test unit test/realtime_test.cc)
 target_link_libraries(controller_realtime_test PRIVATE sintonia_controller_mailbox)
 # GCC 12 flags the replaced global new/delete pair (malloc/free) as mismatched; it is the replacement.
 target_compile_options(controller_realtime_test PRIVATE -Wno-mismatched-new-delete)
+
+# Step cost per structure (not a test): controller_bench --benchmark_min_time=0.2
+add_executable(controller_bench bench/loop_core_bench.cc)
+target_link_libraries(controller_bench PRIVATE sintonia_controller_core benchmark::benchmark)
+sintonia_strict(controller_bench)
