@@ -16,7 +16,8 @@ namespace sintonia::transport {
 // QoS by message class, written once (qos.md in this folder gives the vendor settings).
 enum class QosClass {
   kState,              // reliable, transient-local, keep-last 1 per key: late joiners get the current value
-  kStreamReliable,     // reliable, volatile, keep-last `depth` per key
+  kStreamReliable,     // reliable, volatile, keep-all up to `depth` unacknowledged samples per key:
+                       // a full history blocks the writer (back-pressure), up to 200 ms, then the write fails
   kStreamBestEffort,   // best effort, volatile, keep-last `depth` per key
   kCommand,            // reliable, volatile, keep-last `depth`: requests and correlated replies
 };

@@ -91,8 +91,13 @@ dds_qos_t* make_qos(const TopicSpec& spec) {
   const bool state = spec.qos == QosClass::kState;
   const int depth = state ? 1 : spec.depth;
   dds_qset_reliability(q, spec.qos == QosClass::kStreamBestEffort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
-                       DDS_SECS(1));
-  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
+                       DDS_MSECS(200));
+  if (spec.qos == QosClass::kStreamReliable) {
+    dds_qset_history(q, DDS_HISTORY_KEEP_ALL, 0);
+    dds_qset_resource_limits(q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, depth);
+  } else {
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
+  }
   if (state) {
     dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
     // Late joiners are served from durability_service's history, not from `history`.

@@ -60,8 +60,9 @@ void apply_qos(const TopicSpec& spec, Qos& q) {
   const int depth = state ? 1 : spec.depth;
   q.reliability().kind = spec.qos == QosClass::kStreamBestEffort ? dds::BEST_EFFORT_RELIABILITY_QOS
                                                                  : dds::RELIABLE_RELIABILITY_QOS;
+  q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 200'000'000);
   q.durability().kind = state ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
-  q.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  q.history().kind = spec.qos == QosClass::kStreamReliable ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
   q.resource_limits().max_instances = kMaxInstances;
   q.resource_limits().max_samples_per_instance = depth;
