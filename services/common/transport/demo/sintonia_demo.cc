@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "flags.h"
-#include "typed.h"
+#include "topics.h"
 
 namespace st = sintonia::transport;
 namespace sw = sintonia::wire;
@@ -22,7 +22,7 @@ namespace {
 constexpr double kTs = 0.01;
 
 int talker(st::Transport& t, int samples) {
-  st::Writer<sw::Heartbeat> hb(t, st::topic<sw::Heartbeat>("sintonia/health/heartbeat", st::QosClass::kState));
+  st::Writer<sw::Heartbeat> hb(t, st::topics::heartbeats());
   st::Writer<sw::LoopSample> w(t, st::topic<sw::LoopSample>("sintonia/loop/samples", st::QosClass::kStreamReliable));
   sw::Heartbeat beat;
   beat.service_id = "demo-talker";
@@ -51,7 +51,7 @@ int talker(st::Transport& t, int samples) {
 }
 
 int listener(st::Transport& t, int samples) {
-  st::Reader<sw::Heartbeat> hb(t, st::topic<sw::Heartbeat>("sintonia/health/heartbeat", st::QosClass::kState));
+  st::Reader<sw::Heartbeat> hb(t, st::topics::heartbeats());
   st::Reader<sw::LoopSample> r(t, st::topic<sw::LoopSample>("sintonia/loop/samples", st::QosClass::kStreamReliable));
   if (auto beat = hb.take(20s)) {
     std::cout << "listener (" << st::to_string(t.backend()) << "): talker " << beat->service_id << " runs on "
