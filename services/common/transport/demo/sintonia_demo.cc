@@ -23,7 +23,7 @@ constexpr double kTs = 0.01;
 
 int talker(st::Transport& t, int samples) {
   st::Writer<sw::Heartbeat> hb(t, st::topics::heartbeats());
-  st::Writer<sw::LoopSample> w(t, st::topic<sw::LoopSample>("sintonia/loop/samples", st::QosClass::kStreamReliable));
+  st::Writer<sw::LoopSample> w(t, st::topic<sw::LoopSample>("sintonia/demo/samples", st::QosClass::kStreamReliable));
   sw::Heartbeat beat;
   beat.service_id = "demo-talker";
   beat.service_kind = "demo";
@@ -52,7 +52,7 @@ int talker(st::Transport& t, int samples) {
 
 int listener(st::Transport& t, int samples) {
   st::Reader<sw::Heartbeat> hb(t, st::topics::heartbeats());
-  st::Reader<sw::LoopSample> r(t, st::topic<sw::LoopSample>("sintonia/loop/samples", st::QosClass::kStreamReliable));
+  st::Reader<sw::LoopSample> r(t, st::topic<sw::LoopSample>("sintonia/demo/samples", st::QosClass::kStreamReliable));
   if (auto beat = hb.take(20s)) {
     std::cout << "listener (" << st::to_string(t.backend()) << "): talker " << beat->service_id << " runs on "
               << beat->vendor << std::endl;
