@@ -119,9 +119,55 @@ TEST(Atomicity, TenThousandConcurrentCommitsNeverMixAndApplyFromTheirCommitStep)
   // Each version applies at one step, after it was posted, and stays until the next one.
   std::int64_t order_errors = 0;
   for (std::uint64_t v = 2; v <= kCommits + 1; ++v) {
-    if (applied_at[v] < 0 || applied_at[v] < posted_at[v] || applied_at[v] <= applied_at[v - 1]) ++order_errors;
+    // (Version 1 is the initial set: version 2 may already apply at step 0.)
+    const bool after_previous = v == 2 ? applied_at[v] >= 0 : applied_at[v] > applied_at[v - 1];
+    if (applied_at[v] < 0 || applied_at[v] < posted_at[v] || !after_previous) {
+      if (++order_errors <= 3) {
+        ADD_FAILURE() << "version " << v << " posted at step " << posted_at[v] << ", applied at " << applied_at[v]
+                      << ", previous applied at " << applied_at[v - 1];
+      }
+    }
   }
   EXPECT_EQ(order_errors, 0);
+}
+
+TEST(Atomicity, LatestWinsMailboxNeverMixesEvenWhenCommitsOutrunTheLoop) {
+  // The writer does not wait: sets the loop has not taken yet are superseded. The loop still
+  // only ever runs complete sets, in increasing version order, and ends on the last commit.
+  const LoopSpec spec = pid_spec();
+  GainBook book(spec, gains_of(1));
+  LoopCore core(spec, book.active());
+  GainMailbox mailbox;
+  std::atomic<bool> writer_done{false};
+  std::thread writer([&] {
+    for (std::uint64_t v = 2; v <= kCommits + 1; ++v) {
+      if (!book.stage({spec.loop_id, book.active()->version, gains_of(v)}).ok() || !book.commit().ok()) break;
+      mailbox.post(book.active());
+    }
+    writer_done.store(true, std::memory_order_release);
+  });
+  std::uint64_t version = 1;
+  std::int64_t mixes = 0, backwards = 0;
+  double e1 = 0.0, e2 = 0.0, u_prev = 0.0;
+  std::uint64_t lcg = 999;
+  while (!(writer_done.load(std::memory_order_acquire) && mailbox.empty()) || core.pending()) {
+    if (auto s = mailbox.take()) core.offer(std::move(s));
+    lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double e = static_cast<double>(lcg >> 11) / 9007199254740992.0 - 0.5;
+    const LoopStep st = core.step(e, 0.0);
+    if (st.version < version) ++backwards;
+    version = st.version;
+    const std::vector<double> g = gains_of(version);
+    const double du = (g[0] + g[1] + g[2]) * e - (g[0] + 2.0 * g[2]) * e1 + g[2] * e2;
+    if (std::abs((st.control_unclamped - u_prev) - du) > 1e-9 * (1.0 + std::abs(du))) ++mixes;
+    u_prev = st.control_unclamped;
+    e2 = e1;
+    e1 = e;
+  }
+  writer.join();
+  EXPECT_EQ(mixes, 0);
+  EXPECT_EQ(backwards, 0);
+  EXPECT_EQ(version, kCommits + 1);
 }
 
 }  // namespace

@@ -249,5 +249,22 @@ TEST(LoopCore, FeedbackGainLoopSubtractsKTimesMeasurement) {
   EXPECT_NEAR(core.step(100.0, 2.0).control, 100.0 - 3.955 * 2.0, 1e-12);
 }
 
+TEST(LoopCore, LpvPidUsesTheScheduleValue) {
+  LoopSpec s;
+  s.loop_id = "lpv.case1";
+  s.structure = Structure::kLpvPid;
+  s.ts_s = 0.2;
+  s.lpv_degree = 1;
+  s.gain_names = {"t00", "t01", "t10", "t11", "t20", "t21"};
+  s.bounds.assign(6, GainBound{-20.0, 20.0});
+  s.u_min = -100.0;
+  s.u_max = 100.0;
+  // Thesis 001 case 1 Θ; at the first step only b_0(p) = Θ00 + Θ01 p multiplies e(0).
+  GainBook book(s, {4.391, -0.3075, -8.600, 1.487, 4.384, -1.178});
+  LoopCore a(s, book.active()), b(s, book.active());
+  EXPECT_NEAR(a.step(1.0, 0.0, 0.6).control, 4.391 - 0.3075 * 0.6, 1e-12);
+  EXPECT_NEAR(b.step(1.0, 0.0, 1.4).control, 4.391 - 0.3075 * 1.4, 1e-12);
+}
+
 }  // namespace
 }  // namespace sintonia::controller
