@@ -24,6 +24,9 @@ if(SINTONIA_WITH_DDS)
   target_link_libraries(dds_wire_test PRIVATE sintonia_test_support sintonia_transport_core)
   add_dependencies(dds_wire_test wire_probe)
 
+  sintonia_gtest(request_reply_dds_test dds transport/request_reply_dds_test.cc)
+  target_link_libraries(request_reply_dds_test PRIVATE sintonia_transport sintonia_test_support)
+
   sintonia_gtest(transport_errors_test dds transport/transport_errors_test.cc)
   target_link_libraries(transport_errors_test PRIVATE sintonia_transport sintonia_test_support)
 endif()
