@@ -116,6 +116,28 @@ TEST(QuadRollCascade, SwitchToPositionIsBumpless) {
   EXPECT_NEAR(s.angle.reference, 0.05, 1e-12);
 }
 
+TEST(QuadRollCascade, PulseTrainOnTheAngleLevelIsPublishedAsThatLevelsReference) {
+  // Trial 1/2 of thesis 000 §3.3: the pulse train on the roll-angle reference in stabilized mode.
+  // The angle level publishes the pulse as its reference, the rate level the angle output as its
+  // reference: the data each level's VRFT needs.
+  QuadRollCascade c = thesis_cascade();
+  RollPlant plant;
+  auto sig = std::make_shared<PulseTrain>(quad_pulse_train_spec(0.1, kTs), ExperimentBounds{0.2, 60.0});
+  c.angle().start_experiment({"trial1", ExperimentKind::kClosedLoop, sig, AbortLimits{-0.5, 0.5, 0.5, 60.0}, false});
+  double max_angle = 0.0;
+  for (std::int64_t k = 0; k < sig->length(); ++k) {
+    const QuadRollStep s = c.step(FlightMode::kStabilized, 0.0, plant.y());
+    ASSERT_DOUBLE_EQ(s.angle.reference, sig->value(k)) << k;
+    ASSERT_DOUBLE_EQ(s.rate.reference, s.angle.control) << k;
+    ASSERT_EQ(s.angle.experiment, k + 1 < sig->length() ? ExperimentState::kRunning : ExperimentState::kFinished);
+    plant.step(s.motor_command);
+    max_angle = std::max(max_angle, std::abs(plant.angle));
+  }
+  EXPECT_GT(max_angle, 0.09);  // the loop follows the 0.1 rad pulses
+  EXPECT_LT(max_angle, 0.5);
+  EXPECT_DOUBLE_EQ(c.step(FlightMode::kStabilized, 0.0, plant.y()).angle.reference, 0.0);  // back to the pilot's
+}
+
 TEST(UpsVoltageCascade, InnerCurrentGainInTheFeedbackPath) {
   LoopSpec v = level("ups.voltage", Structure::kResonant, {"r0", "r1", "r2"}, 1e4);
   v.ts_s = 1.0 / 21600.0;

@@ -43,6 +43,25 @@ TEST(StructureCheck, ResonantPairOnF0IsAccepted) {
   EXPECT_TRUE(check_structure(s, {1.0, -3.0, 3.5, -1.9, 0.4}).ok());
 }
 
+TEST(StructureCheck, ZeroAcceptanceDependsOnTheGains) {
+  LoopSpec s = base(Structure::kResonant, {"r0", "r1", "r2"});
+  s.ts_s = 1.0 / 21600.0;
+  s.resonant_f0_hz = 60.0;
+  s.resonant_num_poles = 2;
+  s.require_stable_positive_zeros = true;
+  // N = (z − 0.9)(z − 0.8) = z² − 1.7 z + 0.72: zeros inside, positive.
+  EXPECT_TRUE(check_structure(s, {1.0, -1.7, 0.72}).ok());
+  // N = (z − 1.1)(z − 0.8) = z² − 1.9 z + 0.88: a zero outside the unit circle.
+  GainStatus st = check_structure(s, {1.0, -1.9, 0.88});
+  EXPECT_EQ(st.code, GainError::kBadZero);
+  EXPECT_THAT(st.message, HasSubstr("zero at 1.1+0j"));
+  // N = (z + 0.5)(z − 0.8): a zero with negative real part.
+  st = check_structure(s, {1.0, -0.3, -0.4});
+  EXPECT_EQ(st.code, GainError::kBadZero);
+  s.require_stable_positive_zeros = false;
+  EXPECT_TRUE(check_structure(s, {1.0, -1.9, 0.88}).ok());
+}
+
 TEST(StructureCheck, UnstableLinearDenominatorIsRejectedNamingThePole) {
   LoopSpec s = base(Structure::kLinearTf, {"b0", "b1"});
   s.linear_tf_basis = {{1.0, 0.0}, {0.0, 1.0}};

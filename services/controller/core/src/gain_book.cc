@@ -24,6 +24,7 @@ std::string_view gain_error_name(GainError e) {
     case GainError::kStaleVersion: return "stale_version";
     case GainError::kUnstable: return "unstable";
     case GainError::kResonantOffF0: return "resonant_off_f0";
+    case GainError::kBadZero: return "bad_zero";
     case GainError::kNothingStaged: return "nothing_staged";
     case GainError::kUnknownVersion: return "unknown_version";
     case GainError::kCorrupt: return "corrupt";

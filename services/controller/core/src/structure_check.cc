@@ -71,6 +71,20 @@ GainStatus check_structure(const LoopSpec& spec, const std::vector<double>& valu
        << spec.resonant_f0_hz << " Hz";
     return {GainError::kResonantOffF0, os.str()};
   }
+  if (spec.require_stable_positive_zeros) {
+    if (auto* lin = dynamic_cast<control::LinearController*>(c.get())) {
+      const signal::TransferFunction tf = lin->transfer_function();
+      if (tf.is_zero()) return {GainError::kBadZero, "controller of loop '" + spec.loop_id + "' is identically zero"};
+      const Eigen::VectorXcd zeros = tf.zeros();
+      for (Eigen::Index i = 0; i < zeros.size(); ++i) {
+        const std::complex<double> z = zeros[i];
+        if (std::abs(z) < 1.0 && z.real() > 0.0) continue;
+        os << "controller of loop '" << spec.loop_id << "' has a zero at " << z.real() << (z.imag() < 0 ? "-" : "+")
+           << std::abs(z.imag()) << "j; require_stable_positive_zeros needs |z| < 1 and Re z > 0";
+        return {GainError::kBadZero, os.str()};
+      }
+    }
+  }
   return {};
 }
 

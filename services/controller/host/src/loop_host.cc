@@ -19,6 +19,7 @@ ReplyCode code_for(GainError e) {
     case GainError::kStaleVersion:
     case GainError::kUnstable:
     case GainError::kResonantOffF0:
+    case GainError::kBadZero:
     case GainError::kNothingStaged: return ReplyCode::kRejected;
   }
   return ReplyCode::kError;

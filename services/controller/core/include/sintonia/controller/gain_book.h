@@ -25,6 +25,7 @@ enum class GainError : std::uint8_t {
   kStaleVersion,     // expected_version is not the active version
   kUnstable,         // a controller pole outside the unit circle (other than the allowed ones)
   kResonantOffF0,    // the resonant pair is not on e^(±j2πf₀ts)
+  kBadZero,          // require_stable_positive_zeros: a zero outside the unit circle or Re ≤ 0
   kNothingStaged,    // commit without a staged set
   kUnknownVersion,   // rollback to a version that was never committed
   kCorrupt           // restore: a set's hash, loop, structure or ordering is inconsistent

@@ -34,6 +34,10 @@ struct LoopSpec {
   // kLpvPid (LpvController::pid): scheduling basis f_j(p) = p^j, j = 0..lpv_degree; gains are
   // Θ (3 × (lpv_degree + 1)) row-major.
   int lpv_degree = 1;
+  // Linear structures: also require every controller zero strictly inside the unit circle with a
+  // positive real part (the UPS thesis's acceptance of a resonant design, thesis 002 §4). This
+  // check depends on the gains. Default off.
+  bool require_stable_positive_zeros = false;
 };
 
 // Throws std::invalid_argument naming the field and the allowed range when the declaration is

@@ -13,7 +13,9 @@ namespace sintonia::controller {
 //     single integrator pole at z = 1 (PI, PID, LPV PID, linear TF) and, for kResonant, the pair
 //     e^(±jΩ₀) (kUnstable, naming the pole);
 //   - for kResonant, that the class's pair lies on e^(±jΩ₀), Ω₀ = 2π f₀ ts_s, within 1e-9
-//     (kResonantOffF0).
+//     (kResonantOffF0);
+//   - with require_stable_positive_zeros, every zero of C(z) has |z| < 1 and Re z > 0 (kBadZero,
+//     naming the zero).
 // With these classes the denominators are fixed by the declaration, so the pole checks trip on a
 // bad declaration (e.g. an unstable linear_tf_den) rather than on the values; they run on every
 // request anyway, so a structure whose poles do depend on its gains is covered the same way.

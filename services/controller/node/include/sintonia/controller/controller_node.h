@@ -1,0 +1,135 @@
+#pragma once
+// The controller daemon's node: many assets, each a chain of loop levels (a cascade), over the
+// transport. Thin shell over LoopHost (host/loop_host.h):
+//
+//   PlantOutput(asset, k, y) ──► [listener thread] r0 = reference(k); for each level, outermost
+//       first: s = LoopHost::step(r, y[measure], y[schedule]); r = s.control ──► Actuation(asset,
+//       k, u) with u[control_input] = the innermost control. A repeated step k (the plant
+//       republished it) is answered with the same actuation, without stepping the loops again.
+//   Each level appends (r, y, u, p) to its SampleBatch, flushed every `batch` samples, whenever the
+//   gain version or the experiment changes (so a batch has one version), and at shutdown; first_seq
+//   numbers samples per level for loss detection. ExperimentEvent markers at experiment starts
+//   and ends; GainState (reliable, transient-local) at start and after every gain command.
+//   GainRequest/ExperimentCommand are served by one worker thread each (never on a listener
+//   thread, which also carries the loop's samples): a commit is persisted (GainStore), handed to
+//   the loop, and, while the asset is running, the reply waits until the loop applied it, so
+//   GainReply.effective_step is the plant step from which the new version was used.
+//
+// Wire ↔ core ids: the core loop id is "<asset>.<loop>" (core_loop_id), so hashes are unique across
+// assets; a GainRequest's gains.asset_id/gains.loop_id must name the request's own loop.
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sintonia/controller/loop_host.h"
+#include "sintonia/fleet/fleet_file.h"
+#include "typed.h"
+
+namespace sintonia::controller {
+
+// r(k) of an asset's outermost level, k = plant step, t = k·ts_s of that level:
+//   constant: offset;  square: offset + amplitude·(+1 for the first half period, −1 after);
+//   sine: offset + amplitude·sin(2π t / period_s).
+struct ReferenceConfig {
+  enum class Kind { kConstant, kSquare, kSine } kind = Kind::kConstant;
+  double offset = 0.0;
+  double amplitude = 0.0;
+  double period_s = 1.0;  // > 0
+  double value(std::int64_t k, double ts_s) const noexcept;
+};
+
+struct LevelConfig {
+  std::string loop_id;        // wire loop id (unique within the asset)
+  HostedLoopConfig hosted;    // spec.loop_id = core_loop_id(asset, loop_id)
+  int measure_index = 0;      // index into PlantOutput.y of this level's measurement
+  int schedule_index = -1;    // index into y of the scheduling signal (lpv_pid), −1: none
+};
+
+struct AssetConfig {
+  std::string asset_id;
+  ReferenceConfig reference;
+  std::vector<LevelConfig> levels;  // outermost first; each level's control is the next's reference
+  int control_input = 0;            // index into Actuation.u driven by the innermost control
+  int num_inputs = 1;               // length of Actuation.u (other inputs are 0)
+  int batch = 100;                  // samples per SampleBatch, 1..10000
+};
+
+std::string core_loop_id(const std::string& asset_id, const std::string& loop_id);
+
+// The [asset <asset>] and [loop <asset> <loop>] sections (format in deploy/fleet/README.md).
+// Every loop is validated here (its spec and initial gains). Throws fleet::ConfigError naming
+// the file, line and key.
+std::vector<AssetConfig> controller_assets_from(const fleet::FleetFile& file);
+
+wire::ControllerClass controller_class_of(Structure s);
+
+struct ControllerCounters {
+  std::int64_t steps = 0;          // plant outputs answered by stepping
+  std::int64_t repeats = 0;        // repeated steps answered from the last actuation
+  std::int64_t ignored = 0;        // older steps, unknown assets, wrong-size outputs
+  std::int64_t gain_requests = 0;
+  std::int64_t experiment_commands = 0;
+};
+
+class ControllerNode {
+ public:
+  // Builds every loop (restoring each from `store` when given; see LoopHost) and the topics.
+  // Throws std::invalid_argument or StoreError naming the loop or file.
+  ControllerNode(transport::Transport& transport, std::vector<AssetConfig> assets, const GainStore* store,
+                 std::string service_id);
+  ~ControllerNode();
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+
+  // Publishes the descriptors and the initial GainStates, subscribes to PlantOutput and starts
+  // the command workers.
+  void start();
+  // Stops the workers, unsubscribes and flushes the partial sample batches.
+  void stop();
+  ControllerCounters counters() const;
+
+ private:
+  struct Level;
+  struct Asset;
+  void on_output(const wire::PlantOutput& y);
+  void record(Asset& a, Level& l, const LoopStep& s, std::int64_t step, std::int64_t stamp_ns);
+  void flush(Asset& a, Level& l);
+  void event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
+             const std::string& reason);
+  void gains_worker();
+  void experiments_worker();
+  wire::GainReply handle_gain(const wire::GainRequest& req);
+  wire::ExperimentAck handle_experiment(const wire::ExperimentCommand& cmd);
+  void publish_state(Asset& a, Level& l);
+  Level* find(const std::string& asset_id, const std::string& loop_id, Asset** asset);
+  bool wait_while_running(Asset& a, const std::function<bool()>& done);
+
+  transport::Transport& transport_;
+  std::string service_id_;
+  ControllerHost host_;
+  std::vector<std::unique_ptr<Asset>> assets_;
+  std::map<std::string, Asset*, std::less<>> by_asset_;
+
+  transport::Writer<wire::Actuation> actuation_;
+  transport::Writer<wire::SampleBatch> samples_;
+  transport::Writer<wire::ExperimentEvent> events_;
+  transport::Writer<wire::GainState> gain_state_;
+  transport::Writer<wire::LoopDescriptor> loop_descriptors_;
+  transport::Writer<wire::AssetDescriptor> asset_descriptors_;
+  transport::Writer<wire::GainReply> gain_replies_;
+  transport::Writer<wire::ExperimentAck> experiment_acks_;
+  std::unique_ptr<transport::Reader<wire::GainRequest>> gain_requests_;
+  std::unique_ptr<transport::Reader<wire::ExperimentCommand>> experiment_commands_;
+  std::unique_ptr<transport::Subscription<wire::PlantOutput>> outputs_;
+
+  std::atomic<bool> stop_{false};
+  std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0};
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace sintonia::controller
