@@ -29,19 +29,86 @@ class NoSyncSink : public ByteSink {
 
 }  // namespace
 
+BackgroundSyncer::BackgroundSyncer() : thread_([this] { run(); }) {}
+
+BackgroundSyncer::~BackgroundSyncer() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  thread_.join();
+}
+
+void BackgroundSyncer::request(int fd, const std::string& path) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& p : pending_) {
+      if (p.first == fd) return;  // coalesced: one fdatasync covers every write before it runs
+    }
+    pending_.emplace_back(fd, path);
+  }
+  cv_.notify_all();
+}
+
+void BackgroundSyncer::forget(int fd) {
+  std::unique_lock<std::mutex> lock(mu_);
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    it = it->first == fd ? pending_.erase(it) : std::next(it);
+  }
+  cv_.wait(lock, [&] { return busy_ != fd; });
+  errors_.erase(fd);
+}
+
+std::string BackgroundSyncer::take_error(int fd) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = errors_.find(fd);
+  if (it == errors_.end()) return "";
+  std::string e = std::move(it->second);
+  errors_.erase(it);
+  return e;
+}
+
+std::uint64_t BackgroundSyncer::completed() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return completed_;
+}
+
+void BackgroundSyncer::run() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (true) {
+    cv_.wait(lock, [&] { return stop_ || !pending_.empty(); });
+    if (pending_.empty()) return;  // stop_ and nothing left
+    auto [fd, path] = pending_.front();
+    pending_.pop_front();
+    busy_ = fd;
+    lock.unlock();
+    const int r = ::fdatasync(fd);
+    const int e = errno;
+    lock.lock();
+    busy_ = -1;
+    ++completed_;
+    if (r != 0) errors_[fd] = err("fdatasync", path, e);
+    cv_.notify_all();
+  }
+}
+
 std::unique_ptr<PosixFileSink> PosixFileSink::create(const std::string& path, IoStatus& status,
-                                                     std::uint64_t limit_bytes) {
+                                                     std::uint64_t limit_bytes, BackgroundSyncer* syncer) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) {
     status = IoStatus::Fail(err("create", path, errno));
     return nullptr;
   }
   status = IoStatus::Ok();
-  return std::unique_ptr<PosixFileSink>(new PosixFileSink(fd, path, limit_bytes));
+  return std::unique_ptr<PosixFileSink>(new PosixFileSink(fd, path, limit_bytes, syncer));
 }
 
 PosixFileSink::~PosixFileSink() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    if (syncer_ != nullptr) syncer_->forget(fd_);
+    ::close(fd_);
+  }
 }
 
 IoStatus PosixFileSink::write(mcap::ByteView data) {
@@ -66,15 +133,31 @@ IoStatus PosixFileSink::write(mcap::ByteView data) {
 
 IoStatus PosixFileSink::sync() {
   if (fd_ < 0) return IoStatus::Fail("sync " + path_ + ": file closed");
+  if (syncer_ != nullptr) {
+    // A failure of the previous background sync surfaces here, one chunk late.
+    const std::string e = syncer_->take_error(fd_);
+    if (!e.empty()) return IoStatus::Fail(e);
+    syncer_->request(fd_, path_);
+    return IoStatus::Ok();
+  }
   if (::fdatasync(fd_) != 0) return IoStatus::Fail(err("fdatasync", path_, errno));
   return IoStatus::Ok();
 }
 
 IoStatus PosixFileSink::close() {
   if (fd_ < 0) return IoStatus::Ok();
+  std::string sync_error;
+  if (syncer_ != nullptr) {
+    syncer_->forget(fd_);
+    sync_error = syncer_->take_error(fd_);
+    // The request forget() dropped, done here: a closed file is durable.
+    if (sync_error.empty() && ::fdatasync(fd_) != 0) sync_error = err("fdatasync", path_, errno);
+  }
   const int r = ::close(fd_);
+  const int e = errno;
   fd_ = -1;
-  if (r != 0) return IoStatus::Fail(err("close", path_, errno));
+  if (!sync_error.empty()) return IoStatus::Fail(sync_error);
+  if (r != 0) return IoStatus::Fail(err("close", path_, e));
   return IoStatus::Ok();
 }
 
@@ -98,10 +181,15 @@ IoStatus PosixFileSystem::make_directories(const std::string& path) {
   return IoStatus::Ok();
 }
 
+PosixFileSystem::PosixFileSystem(SyncMode mode, std::uint64_t limit_bytes_per_file)
+    : mode_(mode), limit_(limit_bytes_per_file) {
+  if (mode_ == SyncMode::kBackground) syncer_ = std::make_unique<BackgroundSyncer>();
+}
+
 std::unique_ptr<ByteSink> PosixFileSystem::create(const std::string& path, IoStatus& status) {
-  auto s = PosixFileSink::create(path, status, limit_);
+  auto s = PosixFileSink::create(path, status, limit_, syncer_.get());
   if (!s) return nullptr;
-  if (sync_) return s;
+  if (mode_ != SyncMode::kOff) return s;
   return std::make_unique<NoSyncSink>(std::move(s));
 }
 

@@ -164,6 +164,54 @@ TEST_P(CrashTest, Kill9MidChunkLosesAtMostTheOpenChunk) {
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
 }
 
+TEST_P(CrashTest, SigtermClosesEveryFileCleanly) {
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  Child child;
+  child.pid = ::fork();
+  ASSERT_GE(child.pid, 0);
+  if (child.pid == 0) {
+    ::dup2(fds[1], 1);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    ::execl(SINTONIA_CRASH_WRITER, SINTONIA_CRASH_WRITER, dir_.c_str(), GetParam(), "2", nullptr);
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  child.out = fds[0];
+  std::string buf, line;
+  bool ready = false;
+  while (!ready && read_line(child.out, buf, line, 30'000)) ready = line == "ready";
+  ASSERT_TRUE(ready);
+  ASSERT_EQ(::kill(child.pid, SIGTERM), 0);
+  std::map<std::string, std::uint64_t> closed;
+  while (read_line(child.out, buf, line, 10'000)) {
+    std::istringstream in(line);
+    std::string word, loop;
+    std::uint64_t n = 0;
+    if (in >> word >> loop >> n && word == "closed") closed[loop] = n;
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child.pid, &status, 0), child.pid);
+  child.pid = -1;
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  ASSERT_EQ(closed.size(), 2U);
+  for (const auto& [key, n] : closed) {
+    std::vector<std::string> files;
+    for (const auto& e : fsys::directory_iterator(dir_ + "/" + key)) files.push_back(e.path());
+    ASSERT_EQ(files.size(), 1U);
+    mcap::Bytes bytes;
+    std::string err;
+    ASSERT_TRUE(read_file(files[0], bytes, err)) << err;
+    const auto info = inspect_file(bytes);
+    EXPECT_TRUE(info.scan.complete) << info.scan.problem;  // no recovery needed
+    EXPECT_EQ(info.index_problem, "");
+    ASSERT_EQ(info.streams.size(), 1U);
+    EXPECT_EQ(info.streams[0].samples, n) << key << ": every sample recorded is in the closed file";
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Compression, CrashTest, ::testing::Values("zstd", "lz4", "none"));
 
 }  // namespace

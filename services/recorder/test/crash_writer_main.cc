@@ -3,9 +3,15 @@
 // every batch that closed a chunk, how many samples of each loop are durable:
 //   durable quad/roll <n>
 // After `chunks` chunks of quad/roll it prints "ready" and keeps recording, one batch per ms, so
-// that the SIGKILL the test sends lands while a chunk is open. It never exits by itself.
+// that the SIGKILL the test sends lands while a chunk is open. On SIGTERM it stops ingesting,
+// closes every file cleanly (Recorder::close(): summary, indexes, footer), prints
+//   closed quad/roll <samples recorded>
+// per loop and exits 0: the shutdown path the daemon uses.
 //   recorder_crash_writer DIR none|zstd|lz4 CHUNKS
+#include <signal.h>
 #include <time.h>
+
+#include <csignal>
 
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +23,11 @@
 #include "test_streams.h"
 
 using namespace sintonia::recorder;
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void on_term(int) { g_stop = 1; }
+}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 4) {
@@ -30,14 +41,17 @@ int main(int argc, char** argv) {
   cfg.rotate_bytes = 0;
   cfg.rotate_period_ns = 0;
   const int chunks = std::atoi(argv[3]);
-  PosixFileSystem fs(true);
+  struct sigaction sa {};
+  sa.sa_handler = on_term;
+  sigaction(SIGTERM, &sa, nullptr);
+  PosixFileSystem fs(SyncMode::kInline);
   Recorder rec(cfg, fs);
   const testing::StreamGenerator roll("quad", "roll", 21, 10, 0.001);
   const testing::StreamGenerator vout("ups", "vout", 22, 7, 0.0002);
   std::map<std::string, std::uint64_t> durable;
   int roll_chunks = 0;
   bool ready = false;
-  for (std::uint64_t b = 0;; ++b) {
+  for (std::uint64_t b = 0; !g_stop; ++b) {
     const std::int64_t now = 1'700'000'000'000'000'000LL + static_cast<std::int64_t>(b) * 1'000'000;
     if (rec.ingest(roll.batch(b), now).result != IngestResult::kRecorded ||
         rec.ingest(vout.batch(b), now).result != IngestResult::kRecorded) {
@@ -66,4 +80,10 @@ int main(int argc, char** argv) {
       nanosleep(&ms, nullptr);
     }
   }
+  rec.close();
+  for (const auto& s : rec.status()) {
+    std::printf("closed %s %llu\n", s.loop.c_str(), static_cast<unsigned long long>(s.samples_recorded));
+  }
+  std::fflush(stdout);
+  return 0;
 }
