@@ -31,6 +31,14 @@ void StreamingLeastSquares::flush() {
   filled_ = 0;
 }
 
+void StreamingLeastSquares::commit(std::size_t n) {
+  if (n > block_rows_ || filled_ != 0)
+    throw std::invalid_argument("n must be <= block_rows with no pending rows (got " + std::to_string(n) + ")");
+  filled_ = n;
+  rows_ += n;
+  flush();
+}
+
 const Eigen::MatrixXd& StreamingLeastSquares::r_augmented() {
   flush();
   return r_;

@@ -145,50 +145,72 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
     for (const auto& t : c) v.push_back({t.sig, Filter(TransferFunction(t.f.num(), shift_den(t.f.den(), d)))});
     return v;
   };
+  // Column p of the block is the target.
   std::vector<std::vector<Fl>> cf, zf;
   for (const auto& c : columns) cf.push_back(build(c));
-  std::vector<Fl> tf = build(target);
+  cf.push_back(build(target));
   if (instruments)
     for (const auto& c : *instruments) zf.push_back(build(c));
 
   const std::size_t p = columns.size();
-  EngineResult out{StreamingLeastSquares(p, opt.block_rows), Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(p)),
+  EngineResult out{StreamingLeastSquares(p, opt.block_rows),
+                   Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(p)),
                    Eigen::VectorXd::Zero(static_cast<Eigen::Index>(p)), 0, d};
-  std::vector<double> phi(p), z(p);
+  const std::size_t bsz = out.ls.block_rows();
+  Eigen::MatrixXd& buf = out.ls.buffer();
+  Eigen::MatrixXd zbuf(instruments ? static_cast<Eigen::Index>(bsz) : 0, static_cast<Eigen::Index>(p));
+  std::vector<double> tmp(bsz);
   for (const auto& e : exps) {
     for (auto& c : cf)
       for (auto& f : c) f.f.reset();
-    for (auto& f : tf) f.f.reset();
     for (auto& c : zf)
       for (auto& f : c) f.f.reset();
-    const std::size_t n = e.u.size();
-    auto sample = [&e](Sig s, std::size_t k) {
+    auto source = [&e](Sig s) -> const std::vector<double>& {
       switch (s) {
-        case Sig::kU: return e.u[k];
-        case Sig::kY: return e.y[k];
-        case Sig::kY2: return e.y2[k];
-        case Sig::kP: return e.p[k];
+        case Sig::kU: return e.u;
+        case Sig::kY: return e.y;
+        case Sig::kY2: return e.y2;
+        case Sig::kP: return e.p;
       }
-      return 0.0;
+      return e.u;
     };
-    auto eval = [&](std::vector<Fl>& c, std::size_t k) {
-      double acc = 0.0;
-      for (auto& f : c) acc += f.f.step(sample(f.sig, k));
-      return acc;
+    // Filters one column over [start, start+len) into dst (a contiguous column of length len).
+    auto fill = [&](std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst) {
+      for (std::size_t t = 0; t < c.size(); ++t) {
+        const double* src = source(c[t].sig).data() + start;
+        double* w = (t == 0) ? dst : tmp.data();
+        std::copy(src, src + len, w);
+        c[t].f.process(std::span<double>(w, len));
+        if (t > 0)
+          for (std::size_t k = 0; k < len; ++k) dst[k] += w[k];
+      }
+      if (c.empty()) std::fill(dst, dst + len, 0.0);
     };
-    for (std::size_t k = 0; k < n; ++k) {
-      for (std::size_t j = 0; j < p; ++j) phi[j] = eval(cf[j], k);
-      const double b = eval(tf, k);
-      for (std::size_t j = 0; j < zf.size(); ++j) z[j] = eval(zf[j], k);
-      if (k < d + opt.skip_initial_rows) continue;
-      out.ls.add_row(phi, b);
+    const std::size_t n = e.u.size();
+    const std::size_t first = d + opt.skip_initial_rows;  // first row kept (stream index)
+    for (std::size_t start = 0; start < n; start += bsz) {
+      const std::size_t len = std::min(bsz, n - start);
+      for (std::size_t j = 0; j <= p; ++j) fill(cf[j], start, len, buf.col(static_cast<Eigen::Index>(j)).data());
+      for (std::size_t j = 0; j < zf.size(); ++j) fill(zf[j], start, len, zbuf.col(static_cast<Eigen::Index>(j)).data());
+      const std::size_t off = first > start ? std::min(len, first - start) : 0;
+      const std::size_t kept = len - off;
+      if (kept == 0) continue;
+      const auto ko = static_cast<Eigen::Index>(off), kk = static_cast<Eigen::Index>(kept);
+      if (off > 0) {
+        // Only the first block of an experiment: move the kept rows to the top.
+        Eigen::MatrixXd keep = buf.middleRows(ko, kk);
+        buf.topRows(kk) = keep;
+        if (instruments) {
+          Eigen::MatrixXd zk = zbuf.middleRows(ko, kk);
+          zbuf.topRows(kk) = zk;
+        }
+      }
       if (instruments) {
-        const Eigen::Map<const Eigen::VectorXd> ph(phi.data(), static_cast<Eigen::Index>(p));
-        const Eigen::Map<const Eigen::VectorXd> zz(z.data(), static_cast<Eigen::Index>(p));
-        out.ztphi.noalias() += zz * ph.transpose();
-        out.ztb += zz * b;
+        out.ztphi.noalias() += zbuf.topRows(kk).transpose() * buf.topLeftCorner(kk, static_cast<Eigen::Index>(p));
+        out.ztb.noalias() += zbuf.topRows(kk).transpose() * buf.col(static_cast<Eigen::Index>(p)).head(kk);
       }
-      ++out.rows;
+      out.ls.commit(kept);
+      out.rows += kept;
     }
   }
   return out;

@@ -23,6 +23,12 @@ class StreamingLeastSquares {
   }
   /// Folds the buffered rows into R.
   void flush();
+  /// Block interface (no per-row call): fill rows [0, n) of buffer() (block_rows x (p+1), column
+  /// p = target), then commit(n). Requires no rows pending from add_row().
+  Eigen::MatrixXd& buffer() { return buffer_; }
+  std::size_t block_rows() const { return block_rows_; }
+  /// Throws std::invalid_argument naming "n" if n > block_rows or rows are pending from add_row().
+  void commit(std::size_t n);
 
   std::size_t rows() const { return rows_; }
   std::size_t num_params() const { return p_; }
