@@ -322,6 +322,18 @@ void Recorder::tick(std::int64_t now_ns) {
   }
 }
 
+IoStatus Recorder::flush(const std::string& asset_id, const std::string& loop_id) {
+  const std::string key = asset_id + "/" + loop_id;
+  auto it = loops_.find(key);
+  if (it == loops_.end()) return IoStatus::Fail("unknown loop " + key + " (not recorded by this recorder)");
+  Loop& l = *it->second;
+  if (!l.file) return IoStatus::Fail(l.status.error.empty() ? "loop " + key + " has no open file" : l.status.error);
+  const IoStatus st = l.file->writer().flush_chunk();
+  l.chunk_open_since_ns = -1;
+  if (!st.ok) fail(l, st.error, l.failed_at_ns);
+  return st;
+}
+
 void Recorder::close() {
   if (closed_) return;
   for (auto& [key, l] : loops_) close_file(*l);

@@ -102,6 +102,9 @@ class Recorder {
   void tick(std::int64_t now_ns);
   /// Closes every file cleanly (summary, indexes, footer): the SIGTERM path. Idempotent.
   void close();
+  /// Closes the open chunk of one loop now, so that its files on disk hold every sample received
+  /// (before answering a dataset request). Unknown or failed loop: a failing IoStatus saying so.
+  IoStatus flush(const std::string& asset_id, const std::string& loop_id);
 
   std::vector<LoopStatus> status() const;
   /// Selected loops (config.loops) that never sent anything: an "unknown loop" in the config.

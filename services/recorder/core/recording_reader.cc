@@ -455,6 +455,27 @@ void write_samples_csv(const std::string& asset_id, const std::string& loop_id,
   }
 }
 
+DatasetReply answer_dataset_request(const std::vector<ByteView>& files, const DatasetRequest& req,
+                                    ByteSink& out) {
+  DatasetReply r;
+  try {
+    const Dataset d = extract_dataset(load_loops(files), req);
+    r.outcome = d.outcome;
+    r.start_ns = d.start_ns;
+    r.end_ns = d.end_ns;
+    r.loss = d.loss;
+    const IoStatus st = write_dataset_mcap(d, out);
+    if (!st.ok) {
+      r.error = st.error;
+      return r;
+    }
+    r.ok = true;
+  } catch (const std::exception& e) {
+    r.error = e.what();
+  }
+  return r;
+}
+
 IoStatus write_dataset_mcap(const Dataset& d, ByteSink& sink, mcap::WriterOptions options) {
   LoopFile f(sink, d.request.asset_id, d.request.loop_id, std::move(options));
   for (const auto& g : d.gain_commits) f.write_gain_commit(g);

@@ -177,3 +177,40 @@ TEST_F(DatasetTest, DatasetFileCarriesTheSamplesAndTheLossFigures) {
 
 }  // namespace
 }  // namespace sintonia::recorder
+
+namespace sintonia::recorder {
+namespace {
+
+TEST(AnswerDatasetRequest, ReadsTheFileBeingWrittenAfterAFlushAndReportsLoss) {
+  testing::MemoryFileSystem fs;
+  RecorderConfig c;
+  c.output_dir = "/rec";
+  Recorder rec(c, fs);
+  const testing::StreamGenerator g("quad", "roll", 3);
+  const std::int64_t t0 = 1'700'000'000'000'000'000LL;
+  rec.ingest(ExperimentEvent{"quad", "roll", "x", ExperimentPhase::kStarted, 1000, g.stamp_ns(0), ""}, t0);
+  for (std::uint64_t b = 0; b < 30; ++b) {
+    if (b != 7) rec.ingest(g.batch(b), t0);
+  }
+  rec.ingest(ExperimentEvent{"quad", "roll", "x", ExperimentPhase::kFinished, 1299, g.stamp_ns(299), ""}, t0);
+  // Still recording: the data is in the open chunk until flushed.
+  ASSERT_TRUE(rec.flush("quad", "roll").ok);
+  EXPECT_FALSE(rec.flush("quad", "nope").ok);
+  MemorySink out("dataset.mcap");
+  const auto reply = answer_dataset_request({fs.files.at(fs.order[0])->bytes()}, {"quad", "roll", "x", 0, 0}, out);
+  ASSERT_TRUE(reply.ok) << reply.error;
+  EXPECT_EQ(reply.outcome, "FINISHED");
+  EXPECT_EQ(reply.loss.expected, 300U);
+  EXPECT_EQ(reply.loss.missing, 10U);
+  EXPECT_EQ(reply.loss.gaps, (std::vector<SeqRange>{{70, 10}}));
+  EXPECT_FALSE(reply.loss.complete());
+  EXPECT_EQ(load_loops({out.bytes()}).at("quad/roll").samples.size(), 290U);
+  MemorySink out2;
+  const auto bad = answer_dataset_request({fs.files.at(fs.order[0])->bytes()}, {"quad", "yaw", "x", 0, 0}, out2);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(bad.error, "unknown loop quad/yaw (recorded loops: quad/roll)");
+  rec.close();
+}
+
+}  // namespace
+}  // namespace sintonia::recorder

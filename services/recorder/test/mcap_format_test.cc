@@ -124,3 +124,41 @@ TEST(ByteReader, ThrowsFormatErrorOnOverrun) {
 
 }  // namespace
 }  // namespace sintonia::recorder::mcap
+
+#include <google/protobuf/api.pb.h>
+#include <google/protobuf/descriptor.pb.h>
+
+#include "protobuf_schema.h"
+#include "recording.pb.h"
+
+namespace sintonia::recorder {
+namespace {
+
+// MCAP's protobuf profile: the schema must carry the message's file and all its dependencies.
+TEST(FileDescriptorSet, HoldsDependenciesBeforeDependantsAndBuildsAPool) {
+  const auto bytes = file_descriptor_set(google::protobuf::Api::descriptor());
+  google::protobuf::FileDescriptorSet set;
+  ASSERT_TRUE(set.ParseFromArray(bytes.data(), static_cast<int>(bytes.size())));
+  std::vector<std::string> names;
+  for (const auto& f : set.file()) names.push_back(f.name());
+  EXPECT_EQ(names, (std::vector<std::string>{"google/protobuf/source_context.proto", "google/protobuf/any.proto",
+                                             "google/protobuf/type.proto", "google/protobuf/api.proto"}));
+  google::protobuf::DescriptorPool pool;
+  for (const auto& f : set.file()) ASSERT_NE(pool.BuildFile(f), nullptr) << f.name();
+  EXPECT_NE(pool.FindMessageTypeByName("google.protobuf.Api"), nullptr);
+}
+
+TEST(FileDescriptorSet, OfTheRecordingSchemaNamesItsMessages) {
+  const auto bytes = file_descriptor_set(recording::Sample::descriptor());
+  google::protobuf::FileDescriptorSet set;
+  ASSERT_TRUE(set.ParseFromArray(bytes.data(), static_cast<int>(bytes.size())));
+  ASSERT_EQ(set.file_size(), 1);
+  EXPECT_EQ(set.file(0).name(), "recording.proto");
+  EXPECT_EQ(set.file(0).package(), "sintonia.recording");
+  google::protobuf::DescriptorPool pool;
+  ASSERT_NE(pool.BuildFile(set.file(0)), nullptr);
+  EXPECT_NE(pool.FindMessageTypeByName("sintonia.recording.StreamGap"), nullptr);
+}
+
+}  // namespace
+}  // namespace sintonia::recorder
