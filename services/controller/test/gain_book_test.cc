@@ -84,6 +84,10 @@ TEST_F(GainBookTest, RejectionsNameTheReasonAndChangeNothing) {
        "expected_version must be the active version 1 of loop 'quad.roll.velocity' (got 0)"},
       {request({0.2}), GainError::kWrongLength, "values must hold 2 gains for loop 'quad.roll.velocity' (got 1)"},
       {request({0.2, 0.001, 0.0}), GainError::kWrongLength, "(got 3)"},
+      {{"quad.roll.velocity", 1, {0.2, 0.001}, {"ki", "kp"}, std::nullopt}, GainError::kWrongNames,
+       "names must be [kp,ki] in this order (got [ki,kp])"},
+      {{"quad.roll.velocity", 1, {0.2, 0.001}, {}, Structure::kPid}, GainError::kWrongStructure,
+       "structure must be pi for loop 'quad.roll.velocity' (got pid)"},
   };
   for (const Case& c : cases) {
     const GainStatus v = book_.validate(c.req);

@@ -85,6 +85,14 @@ TEST_F(LoopCoreTest, OfferRefusesSetsOfAnotherLoopOrShape) {
   structure->version = 99;
   EXPECT_FALSE(core_.offer(structure));
   EXPECT_FALSE(core_.offer(nullptr));
+  auto nan = std::make_shared<GainSet>(*book_.active());
+  nan->values = {NAN, 0.05};
+  nan->version = 99;
+  EXPECT_FALSE(core_.offer(nan));
+  auto out_of_bounds = std::make_shared<GainSet>(*book_.active());
+  out_of_bounds->values = {50.0, 0.05};
+  out_of_bounds->version = 99;
+  EXPECT_FALSE(core_.offer(out_of_bounds));
   EXPECT_EQ(core_.step(0.0, 0.0).version, 1u);
 }
 

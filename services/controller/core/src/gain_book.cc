@@ -25,6 +25,8 @@ std::string_view gain_error_name(GainError e) {
     case GainError::kUnstable: return "unstable";
     case GainError::kResonantOffF0: return "resonant_off_f0";
     case GainError::kBadZero: return "bad_zero";
+    case GainError::kWrongNames: return "wrong_names";
+    case GainError::kWrongStructure: return "wrong_structure";
     case GainError::kNothingStaged: return "nothing_staged";
     case GainError::kUnknownVersion: return "unknown_version";
     case GainError::kCorrupt: return "corrupt";
@@ -88,6 +90,17 @@ GainStatus GainBook::check_request(const GainRequest& r) const {
     os << "expected_version must be the active version " << active_->version << " of loop '"
        << spec_.loop_id << "' (got " << r.expected_version << ")";
     return error(GainError::kStaleVersion, os.str());
+  }
+  if (r.structure && *r.structure != spec_.structure) {
+    return error(GainError::kWrongStructure, "structure must be " + std::string(structure_name(spec_.structure)) +
+                                                 " for loop '" + spec_.loop_id + "' (got " +
+                                                 std::string(structure_name(*r.structure)) + ")");
+  }
+  if (!r.names.empty() && r.names != spec_.gain_names) {
+    std::string want, got;
+    for (const auto& n : spec_.gain_names) want += (want.empty() ? "" : ",") + n;
+    for (const auto& n : r.names) got += (got.empty() ? "" : ",") + n;
+    return error(GainError::kWrongNames, "names must be [" + want + "] in this order (got [" + got + "])");
   }
   return check_values(spec_, r.values);
 }

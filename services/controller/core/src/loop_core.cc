@@ -1,6 +1,7 @@
 #include "sintonia/controller/loop_core.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -34,6 +35,12 @@ bool LoopCore::offer(std::shared_ptr<const GainSet> set) noexcept {
   }
   const std::uint64_t newest = pending_ ? pending_->version : current_->version;
   if (set->version <= newest) return false;
+  // The book validated it; re-check the cheap part so a set offered around the book can never
+  // leave the controller and the reported version apart.
+  for (std::size_t i = 0; i < set->values.size(); ++i) {
+    const double v = set->values[i];
+    if (!std::isfinite(v) || v < spec_.bounds[i].min || v > spec_.bounds[i].max) return false;
+  }
   pending_ = std::move(set);
   return true;
 }
@@ -84,12 +91,14 @@ LoopStep LoopCore::step(double r, double y, double p) noexcept {
   out.step = k_;
   out.measurement = y;
   if (pending_) {
-    // Validated at offer(): same length, finite (the book checked); cannot fail.
-    controller_->set_gains(pending_->values, /*bumpless=*/true);
-    current_.swap(pending_);
+    // Validated at offer() (length, finite, bounds), so set_gains cannot refuse it; if it ever
+    // did, the old set stays in use and is reported as such.
+    if (controller_->set_gains(pending_->values, /*bumpless=*/true)) {
+      current_.swap(pending_);
+      out.applied_commit = true;
+    }
     pending_.reset();
-    out.applied_commit = true;
-    if (running_) {
+    if (running_ && out.applied_commit) {
       report_.decision = supervisor_->abort(exp_k_, AbortReason::kGainsCommitted);
       restore(ExperimentState::kAborted);
       out.experiment = ExperimentState::kAborted;

@@ -11,6 +11,8 @@ ReplyCode code_for(GainError e) {
   switch (e) {
     case GainError::kOk: return ReplyCode::kOk;
     case GainError::kNotFinite:
+    case GainError::kWrongNames:
+    case GainError::kWrongStructure:
     case GainError::kWrongLength: return ReplyCode::kInvalid;
     case GainError::kUnknownVersion: return ReplyCode::kNotFound;
     case GainError::kCorrupt: return ReplyCode::kError;
@@ -81,7 +83,7 @@ CommandReply LoopHost::handle_gain(const GainCommand& c) {
   GainStatus s;
   switch (c.action) {
     case GainAction::kStage:
-      s = book_.stage({c.gains_loop_id, c.expected_version, c.values});
+      s = book_.stage({c.gains_loop_id, c.expected_version, c.values, c.names, c.structure});
       return reply(code_for(s.code), s.message);
     case GainAction::kDiscard:
       book_.discard_staged();

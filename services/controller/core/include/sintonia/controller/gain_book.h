@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sintonia/controller/gain_set.h"
@@ -26,6 +27,8 @@ enum class GainError : std::uint8_t {
   kUnstable,         // a controller pole outside the unit circle (other than the allowed ones)
   kResonantOffF0,    // the resonant pair is not on e^(±j2πf₀ts)
   kBadZero,          // require_stable_positive_zeros: a zero outside the unit circle or Re ≤ 0
+  kWrongNames,       // the request names its gains differently from the declaration
+  kWrongStructure,   // the request is for another controller structure
   kNothingStaged,    // commit without a staged set
   kUnknownVersion,   // rollback to a version that was never committed
   kCorrupt           // restore: a set's hash, loop, structure or ordering is inconsistent
@@ -42,9 +45,23 @@ struct GainStatus {
 // based on the active version (expected_version), so concurrent editors cannot overwrite each
 // other silently.
 struct GainRequest {
+  GainRequest() = default;
+  GainRequest(std::string loop_id_in, std::uint64_t expected_version_in, std::vector<double> values_in,
+              std::vector<std::string> names_in = {}, std::optional<Structure> structure_in = std::nullopt)
+      : loop_id(std::move(loop_id_in)),
+        expected_version(expected_version_in),
+        values(std::move(values_in)),
+        names(std::move(names_in)),
+        structure(structure_in) {}
+
   std::string loop_id;
   std::uint64_t expected_version = 0;
   std::vector<double> values;
+  // Optional: when non-empty, must equal the declared gain names in order (so that a requester
+  // with another ordering is refused instead of silently mis-assigning gains).
+  std::vector<std::string> names;
+  // Optional: when set, must equal the loop's structure.
+  std::optional<Structure> structure;
 };
 
 // Checks a value vector against the declaration: length, finiteness, bounds, then the

@@ -70,8 +70,8 @@ class LoopCore {
 
   // Hands over a committed set; it takes effect at the start of the next step(). A set offered
   // before an earlier one was applied supersedes it (latest wins). Returns false (and changes
-  // nothing) if the set is null, of another loop or structure, of the wrong length, or not newer
-  // than the set in use. Never throws, never allocates. The caller keeps the set referenced
+  // nothing) if the set is null, of another loop or structure, of the wrong length, has a value
+  // not finite or outside its declared bound, or is not newer than the set in use or pending. Never throws, never allocates. The caller keeps the set referenced
   // elsewhere too (the GainBook's history does), so releasing it here never frees memory.
   bool offer(std::shared_ptr<const GainSet> set) noexcept;
 

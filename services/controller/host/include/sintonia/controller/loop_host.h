@@ -44,6 +44,8 @@ struct GainCommand {
   GainAction action = GainAction::kStage;
   std::string gains_loop_id;          // the loop the candidate set names (must equal loop_id)
   std::vector<double> values;         // kStage
+  std::vector<std::string> names;     // kStage, optional: must match the declaration's order
+  std::optional<Structure> structure; // kStage, optional: must match the loop's structure
   std::uint64_t expected_version = 0; // the active version the requester saw
   std::uint64_t target_version = 0;   // kRollback
 };
