@@ -19,6 +19,7 @@
 // assets; a GainRequest's gains.asset_id/gains.loop_id must name the request's own loop.
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -97,7 +98,7 @@ class ControllerNode {
   struct Level;
   struct Asset;
   void on_output(const wire::PlantOutput& y);
-  void record(Asset& a, Level& l, const LoopStep& s, std::int64_t step, std::int64_t stamp_ns);
+  void record(Asset& a, Level& l, const LoopStep& s, double schedule, std::int64_t step, std::int64_t stamp_ns);
   void flush(Asset& a, Level& l);
   void event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
              const std::string& reason);

@@ -1,0 +1,469 @@
+#include "sintonia/controller/controller_node.h"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "topics.h"
+
+namespace sintonia::controller {
+namespace {
+
+std::int64_t mono_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+wire::ReplyStatus status_of(ReplyCode c) {
+  switch (c) {
+    case ReplyCode::kOk: return wire::ReplyStatus::STATUS_OK;
+    case ReplyCode::kRejected: return wire::ReplyStatus::STATUS_REJECTED;
+    case ReplyCode::kInvalid: return wire::ReplyStatus::STATUS_INVALID;
+    case ReplyCode::kNotFound: return wire::ReplyStatus::STATUS_NOT_FOUND;
+    case ReplyCode::kBusy: return wire::ReplyStatus::STATUS_BUSY;
+    case ReplyCode::kUnauthorized: return wire::ReplyStatus::STATUS_UNAUTHORIZED;
+    case ReplyCode::kError: return wire::ReplyStatus::STATUS_ERROR;
+  }
+  return wire::ReplyStatus::STATUS_ERROR;
+}
+
+constexpr std::int64_t kActiveWindowNs = 300'000'000;  // an asset stepped this recently is "running"
+constexpr std::int64_t kApplyTimeoutNs = 2'000'000'000;
+
+}  // namespace
+
+struct ControllerNode::Level {
+  LevelConfig config;
+  LoopHost* host = nullptr;
+  wire::SampleBatch batch;
+  std::uint64_t next_seq = 0;
+  ExperimentState last_experiment = ExperimentState::kIdle;
+  std::string pending_experiment_id;  // set by the experiments worker under the asset mutex
+  std::atomic<std::uint64_t> applied_version{0};
+  std::atomic<std::int64_t> applied_step{-1};     // plant step from which applied_version runs
+  std::atomic<std::int64_t> experiment_start{-1}; // plant step of the last experiment start
+  std::atomic<std::uint64_t> experiment_serial{0};
+};
+
+struct ControllerNode::Asset {
+  AssetConfig config;
+  std::vector<std::unique_ptr<Level>> levels;
+  std::mutex mutex;  // loop side of this asset (the listener may run on more than one thread)
+  std::int64_t last_step = -1;
+  std::int64_t step_offset = 0;  // plant step of core step 0
+  bool started = false;
+  wire::Actuation actuation;
+  std::atomic<std::int64_t> last_step_ns{0};
+  std::atomic<std::int64_t> steps{0}, repeats{0};
+};
+
+ControllerNode::ControllerNode(transport::Transport& transport, std::vector<AssetConfig> assets,
+                               const GainStore* store, std::string service_id)
+    : transport_(transport),
+      service_id_(std::move(service_id)),
+      host_(store),
+      actuation_(transport, transport::topics::actuation()),
+      samples_(transport, transport::topics::loop_samples()),
+      events_(transport, transport::topics::experiment_events()),
+      gain_state_(transport, transport::topics::gain_state()),
+      loop_descriptors_(transport, transport::topics::loops()),
+      asset_descriptors_(transport, transport::topics::assets()),
+      gain_replies_(transport, transport::topic<wire::GainReply>(std::string(transport::topics::kServiceGains) + "/reply",
+                                                                 transport::QosClass::kCommand)),
+      experiment_acks_(transport, transport::topic<wire::ExperimentAck>(
+                                      std::string(transport::topics::kServiceExperiments) + "/reply",
+                                      transport::QosClass::kCommand)) {
+  for (auto& ac : assets) {
+    if (by_asset_.count(ac.asset_id)) throw std::invalid_argument("asset_id '" + ac.asset_id + "' is configured twice");
+    auto a = std::make_unique<Asset>();
+    a->config = ac;
+    a->actuation.asset_id = ac.asset_id;
+    a->actuation.u.assign(static_cast<std::size_t>(ac.num_inputs), 0.0);
+    for (auto& lc : ac.levels) {
+      auto l = std::make_unique<Level>();
+      l->config = lc;
+      l->host = &host_.add_loop(lc.hosted);
+      l->applied_version = l->host->state().live_version;
+      l->batch.asset_id = ac.asset_id;
+      l->batch.loop_id = lc.loop_id;
+      l->batch.ts_s = lc.hosted.spec.ts_s;
+      for (auto* v : {&l->batch.reference, &l->batch.measurement, &l->batch.control, &l->batch.schedule}) {
+        v->reserve(static_cast<std::size_t>(ac.batch));
+      }
+      l->pending_experiment_id.reserve(64);
+      a->levels.push_back(std::move(l));
+    }
+    by_asset_[ac.asset_id] = a.get();
+    assets_.push_back(std::move(a));
+  }
+}
+
+ControllerNode::~ControllerNode() { stop(); }
+
+void ControllerNode::start() {
+  for (auto& a : assets_) {
+    wire::AssetDescriptor ad;
+    ad.asset_id = a->config.asset_id;
+    ad.kind = wire::AssetKind::ASSET_GENERIC;
+    ad.description = "hosted by " + service_id_;
+    for (std::size_t i = 0; i < a->levels.size(); ++i) {
+      Level& l = *a->levels[i];
+      ad.loop_ids.push_back(l.config.loop_id);
+      wire::LoopDescriptor d;
+      d.asset_id = a->config.asset_id;
+      d.loop_id = l.config.loop_id;
+      const LoopSpec& spec = l.host->spec();
+      d.controller_class = controller_class_of(spec.structure);
+      d.ts_s = spec.ts_s;
+      d.outer_loop_id = i > 0 ? a->levels[i - 1]->config.loop_id : "";
+      d.measured_signal = "y[" + std::to_string(l.config.measure_index) + "]";
+      d.schedule_signal = l.config.schedule_index >= 0 ? "y[" + std::to_string(l.config.schedule_index) + "]" : "";
+      for (std::size_t g = 0; g < spec.gain_names.size(); ++g) {
+        d.bounds.push_back({spec.gain_names[g], spec.bounds[g].min, spec.bounds[g].max});
+      }
+      d.allowed_requesters = l.config.hosted.allowed_requesters;
+      loop_descriptors_.write(d);
+      publish_state(*a, l);
+    }
+    asset_descriptors_.write(ad);
+  }
+  gain_requests_ = std::make_unique<transport::Reader<wire::GainRequest>>(
+      transport_, transport::topic<wire::GainRequest>(std::string(transport::topics::kServiceGains) + "/request",
+                                                      transport::QosClass::kCommand));
+  experiment_commands_ = std::make_unique<transport::Reader<wire::ExperimentCommand>>(
+      transport_, transport::topic<wire::ExperimentCommand>(
+                      std::string(transport::topics::kServiceExperiments) + "/request", transport::QosClass::kCommand));
+  workers_.emplace_back([this] { gains_worker(); });
+  workers_.emplace_back([this] { experiments_worker(); });
+  outputs_ = std::make_unique<transport::Subscription<wire::PlantOutput>>(
+      transport_, transport::topics::plant_output(), [this](const wire::PlantOutput& y) { on_output(y); });
+}
+
+void ControllerNode::stop() {
+  stop_ = true;
+  for (auto& w : workers_) {
+    if (w.joinable()) w.join();
+  }
+  workers_.clear();
+  outputs_.reset();
+  gain_requests_.reset();
+  experiment_commands_.reset();
+  for (auto& a : assets_) {
+    std::lock_guard lock(a->mutex);
+    for (auto& l : a->levels) flush(*a, *l);
+  }
+}
+
+ControllerCounters ControllerNode::counters() const {
+  ControllerCounters c;
+  for (const auto& a : assets_) {
+    c.steps += a->steps.load();
+    c.repeats += a->repeats.load();
+  }
+  c.ignored = ignored_.load();
+  c.gain_requests = gain_requests_count_.load();
+  c.experiment_commands = experiment_commands_count_.load();
+  return c;
+}
+
+// ---------------------------------------------------------------- loop side (listener thread)
+
+void ControllerNode::on_output(const wire::PlantOutput& y) {
+  auto it = by_asset_.find(y.asset_id);
+  if (it == by_asset_.end()) {
+    ++ignored_;
+    return;
+  }
+  Asset& a = *it->second;
+  std::lock_guard lock(a.mutex);
+  if (a.started && y.step <= a.last_step) {
+    if (y.step == a.last_step) {
+      actuation_.write(a.actuation);  // the plant did not get it: same answer, loops not stepped
+      a.repeats.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      ++ignored_;
+    }
+    return;
+  }
+  for (const auto& l : a.levels) {
+    const int need = std::max(l->config.measure_index, l->config.schedule_index);
+    if (need >= static_cast<int>(y.y.size())) {
+      ++ignored_;
+      return;
+    }
+  }
+  if (!a.started) {
+    a.started = true;
+    a.step_offset = y.step;
+  }
+  double r = a.config.reference.value(y.step, a.levels.front()->host->spec().ts_s);
+  for (auto& lp : a.levels) {
+    Level& l = *lp;
+    const double m = y.y[static_cast<std::size_t>(l.config.measure_index)];
+    const double p = l.config.schedule_index >= 0 ? y.y[static_cast<std::size_t>(l.config.schedule_index)] : 0.0;
+    const LoopStep s = l.host->step(r, m, p);
+    record(a, l, s, p, y.step, y.stamp_ns);
+    r = s.control;
+  }
+  std::fill(a.actuation.u.begin(), a.actuation.u.end(), 0.0);
+  a.actuation.u[static_cast<std::size_t>(a.config.control_input)] = r;
+  a.actuation.step = y.step;
+  actuation_.write(a.actuation);
+  ++a.actuation.seq;
+  a.last_step = y.step;
+  a.last_step_ns.store(mono_ns(), std::memory_order_release);
+  a.steps.fetch_add(1, std::memory_order_relaxed);
+}
+
+void ControllerNode::record(Asset& a, Level& l, const LoopStep& s, double schedule, std::int64_t step,
+                            std::int64_t stamp_ns) {
+  if (s.applied_commit) {
+    l.applied_step.store(step, std::memory_order_release);
+    l.applied_version.store(s.version, std::memory_order_release);
+  }
+  const bool running = s.experiment == ExperimentState::kRunning;
+  if (running && l.last_experiment != ExperimentState::kRunning) {
+    flush(a, l);
+    l.batch.experiment_id = l.pending_experiment_id;
+    event(a, l, wire::ExperimentPhase::EXPERIMENT_STARTED, step, stamp_ns, "");
+    l.experiment_start.store(step, std::memory_order_release);
+    l.experiment_serial.fetch_add(1, std::memory_order_acq_rel);
+  } else if (s.experiment == ExperimentState::kFinished || s.experiment == ExperimentState::kAborted) {
+    flush(a, l);
+    std::string reason;
+    l.host->experiment_report(&reason);
+    event(a, l,
+          s.experiment == ExperimentState::kFinished ? wire::ExperimentPhase::EXPERIMENT_FINISHED
+                                                     : wire::ExperimentPhase::EXPERIMENT_ABORTED,
+          step, stamp_ns, reason);
+    l.batch.experiment_id.clear();
+  }
+  l.last_experiment = s.experiment;
+  if (!l.batch.reference.empty() && l.batch.gain_version != s.version) flush(a, l);
+  if (l.batch.reference.empty()) {
+    l.batch.first_seq = l.next_seq;
+    l.batch.first_step = step;
+    l.batch.first_stamp_ns = stamp_ns;
+    l.batch.gain_version = s.version;
+  }
+  l.batch.reference.push_back(s.reference);
+  l.batch.measurement.push_back(s.measurement);
+  l.batch.control.push_back(s.control);
+  l.batch.schedule.push_back(schedule);
+  ++l.next_seq;
+  if (static_cast<int>(l.batch.reference.size()) >= a.config.batch) flush(a, l);
+}
+
+void ControllerNode::flush(Asset&, Level& l) {
+  if (l.batch.reference.empty()) return;
+  samples_.write(l.batch);
+  l.batch.reference.clear();
+  l.batch.measurement.clear();
+  l.batch.control.clear();
+  l.batch.schedule.clear();
+}
+
+void ControllerNode::event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
+                           const std::string& reason) {
+  wire::ExperimentEvent e;
+  e.asset_id = a.config.asset_id;
+  e.loop_id = l.config.loop_id;
+  e.experiment_id = l.batch.experiment_id;
+  e.phase = phase;
+  e.step = step;
+  e.stamp_ns = stamp_ns;
+  e.reason = reason;
+  events_.write(e);
+}
+
+// ---------------------------------------------------------------- command side (worker threads)
+
+ControllerNode::Level* ControllerNode::find(const std::string& asset_id, const std::string& loop_id, Asset** asset) {
+  auto it = by_asset_.find(asset_id);
+  if (it == by_asset_.end()) return nullptr;
+  for (auto& l : it->second->levels) {
+    if (l->config.loop_id == loop_id) {
+      *asset = it->second;
+      return l.get();
+    }
+  }
+  return nullptr;
+}
+
+bool ControllerNode::wait_while_running(Asset& a, const std::function<bool()>& done) {
+  const std::int64_t start = mono_ns();
+  while (!done()) {
+    const std::int64_t now = mono_ns();
+    if (stop_ || now - a.last_step_ns.load(std::memory_order_acquire) > kActiveWindowNs ||
+        now - start > kApplyTimeoutNs) {
+      return done();
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(20));
+  }
+  return true;
+}
+
+void ControllerNode::publish_state(Asset& a, Level& l) {
+  const GainStateSnapshot snap = l.host->state();
+  wire::GainState g;
+  g.asset_id = a.config.asset_id;
+  g.loop_id = l.config.loop_id;
+  g.active.asset_id = a.config.asset_id;
+  g.active.loop_id = l.config.loop_id;
+  g.active.controller_class = controller_class_of(snap.committed->structure);
+  g.active.version = snap.committed->version;
+  g.active.hash = snap.committed->hash;
+  g.active.names = snap.committed->names;
+  g.active.values = snap.committed->values;
+  // The step the committed version runs since, or −1 while the loop has not applied it yet (not
+  // stepping) or has run it since before this process started.
+  const std::int64_t applied = l.applied_step.load(std::memory_order_acquire);
+  g.active_since_step = l.applied_version.load() == snap.committed->version ? applied : -1;
+  g.staged_version = snap.staged_version;
+  g.history = snap.history;
+  g.stamp_ns = wall_ns();
+  gain_state_.write(g);
+}
+
+wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
+  wire::GainReply rep;
+  rep.rep.request_id = req.req.request_id;
+  rep.rep.responder = service_id_;
+  rep.asset_id = req.asset_id;
+  rep.loop_id = req.loop_id;
+  rep.effective_step = -1;
+  Asset* a = nullptr;
+  Level* l = find(req.asset_id, req.loop_id, &a);
+  if (!l) {
+    rep.rep.status = wire::ReplyStatus::STATUS_NOT_FOUND;
+    rep.rep.reason = "asset_id/loop_id '" + req.asset_id + "/" + req.loop_id + "' is not hosted by " + service_id_;
+    return rep;
+  }
+  GainCommand c;
+  c.requester = req.req.requester;
+  c.loop_id = l->host->spec().loop_id;
+  c.expected_version = req.expected_version;
+  c.target_version = req.target_version;
+  switch (req.action) {
+    case wire::GainAction::GAIN_STAGE: c.action = GainAction::kStage; break;
+    case wire::GainAction::GAIN_COMMIT: c.action = GainAction::kCommit; break;
+    case wire::GainAction::GAIN_ROLLBACK: c.action = GainAction::kRollback; break;
+    case wire::GainAction::GAIN_DISCARD: c.action = GainAction::kDiscard; break;
+    default:
+      rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
+      rep.rep.reason = "action must be GAIN_STAGE, GAIN_COMMIT, GAIN_ROLLBACK or GAIN_DISCARD";
+      return rep;
+  }
+  if (c.action == GainAction::kStage) {
+    c.gains_loop_id = core_loop_id(req.gains.asset_id, req.gains.loop_id);
+    c.values = req.gains.values;
+    const auto& names = l->host->spec().gain_names;
+    if (!req.gains.names.empty() && req.gains.names != names) {
+      std::string want;
+      for (const auto& n : names) want += (want.empty() ? "" : " ") + n;
+      rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
+      rep.rep.reason = "gains.names must be empty or exactly [" + want + "]";
+      return rep;
+    }
+  }
+  const CommandReply r = l->host->handle_gain(c);
+  rep.rep.status = status_of(r.code);
+  rep.rep.reason = r.reason;
+  rep.active_version = r.active_version;
+  rep.staged_version = r.staged_version;
+  if (r.code == ReplyCode::kOk && (c.action == GainAction::kCommit || c.action == GainAction::kRollback)) {
+    // Off the loop: wait until the loop has run the new version, so the reply names its step.
+    const std::uint64_t v = r.active_version;
+    if (wait_while_running(*a, [&] { return l->applied_version.load(std::memory_order_acquire) >= v; }) &&
+        l->applied_version.load() == v) {
+      rep.effective_step = l->applied_step.load(std::memory_order_acquire);
+    }
+  }
+  if (r.code == ReplyCode::kOk) publish_state(*a, *l);
+  return rep;
+}
+
+void ControllerNode::gains_worker() {
+  while (!stop_) {
+    auto req = gain_requests_->take(std::chrono::milliseconds(50));
+    if (!req) continue;
+    ++gain_requests_count_;
+    gain_replies_.write(handle_gain(*req));
+  }
+}
+
+wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentCommand& cmd) {
+  wire::ExperimentAck ack;
+  ack.rep.request_id = cmd.req.request_id;
+  ack.rep.responder = service_id_;
+  ack.asset_id = cmd.asset_id;
+  ack.loop_id = cmd.loop_id;
+  ack.experiment_id = cmd.experiment_id;
+  ack.start_step = -1;
+  Asset* a = nullptr;
+  Level* l = find(cmd.asset_id, cmd.loop_id, &a);
+  if (!l) {
+    ack.rep.status = wire::ReplyStatus::STATUS_NOT_FOUND;
+    ack.rep.reason = "asset_id/loop_id '" + cmd.asset_id + "/" + cmd.loop_id + "' is not hosted by " + service_id_;
+    return ack;
+  }
+  ExperimentCommandCore c;
+  c.requester = cmd.req.requester;
+  c.loop_id = l->host->spec().loop_id;
+  c.experiment_id = cmd.experiment_id;
+  c.start = cmd.action == wire::ExperimentAction::EXPERIMENT_START;
+  if (c.start && cmd.experiment_id.empty()) {
+    ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
+    ack.rep.reason = "experiment_id must be non-empty";
+    return ack;
+  }
+  const auto& d = cmd.design;
+  c.design.excitation = static_cast<ExcitationKind>(static_cast<int>(d.excitation));
+  if (static_cast<int>(d.excitation) < 0 || static_cast<int>(d.excitation) > 7) {
+    ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
+    ack.rep.reason = "design.excitation is not a known ExcitationKind";
+    return ack;
+  }
+  c.design.amplitude = d.amplitude;
+  c.design.offset = d.offset;
+  c.design.duration_s = d.duration_s;
+  c.design.period_s = d.period_s;
+  c.design.tones_hz = d.tones_hz;
+  c.design.seed = d.seed;
+  c.design.output_limit = d.output_limit;
+  c.design.max_saturation_s = d.max_saturation_s;
+  std::string previous;
+  const std::uint64_t serial = l->experiment_serial.load();
+  if (c.start) {
+    std::lock_guard lock(a->mutex);
+    previous = l->pending_experiment_id;
+    l->pending_experiment_id = cmd.experiment_id;
+  }
+  const CommandReply r = l->host->handle_experiment(c);
+  ack.rep.status = status_of(r.code);
+  ack.rep.reason = r.reason;
+  if (c.start && r.code != ReplyCode::kOk) {
+    std::lock_guard lock(a->mutex);
+    l->pending_experiment_id = previous;
+  }
+  if (c.start && r.code == ReplyCode::kOk &&
+      wait_while_running(*a, [&] { return l->experiment_serial.load(std::memory_order_acquire) > serial; })) {
+    ack.start_step = l->experiment_start.load(std::memory_order_acquire);
+  }
+  return ack;
+}
+
+void ControllerNode::experiments_worker() {
+  while (!stop_) {
+    auto cmd = experiment_commands_->take(std::chrono::milliseconds(50));
+    if (!cmd) continue;
+    ++experiment_commands_count_;
+    experiment_acks_.write(handle_experiment(*cmd));
+  }
+}
+
+}  // namespace sintonia::controller

@@ -1,0 +1,16 @@
+# The fleet file reader (shared by both daemons) and the plantsim node + daemon.
+add_library(sintonia_fleet_config STATIC src/fleet_file.cc)
+target_include_directories(sintonia_fleet_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+sintonia_strict(sintonia_fleet_config)
+
+# The node: transport interface only (works over the in-process bus too).
+add_library(sintonia_plantsim_node STATIC src/plant_node.cc)
+target_include_directories(sintonia_plantsim_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sintonia_plantsim_node PUBLIC sintonia_plantsim_core sintonia_fleet_config sintonia_transport_core)
+sintonia_strict(sintonia_plantsim_node)
+
+if(SINTONIA_WITH_DDS)
+  add_executable(sintonia-plantsim ${CMAKE_CURRENT_SOURCE_DIR}/../main/plantsim_main.cc)
+  target_link_libraries(sintonia-plantsim PRIVATE sintonia_plantsim_node sintonia_transport)
+  sintonia_strict(sintonia-plantsim)
+endif()
