@@ -77,3 +77,4 @@ target_compile_options(controller_realtime_test PRIVATE -Wno-mismatched-new-dele
 add_executable(controller_bench bench/loop_core_bench.cc)
 target_link_libraries(controller_bench PRIVATE sintonia_controller_core benchmark::benchmark)
 sintonia_strict(controller_bench)
+add_subdirectory(node)
