@@ -9,7 +9,9 @@
 //   bytes       bytes on disk vs raw payload; raw payload = 56 bytes per sample (seq, step,
 //               stamp_ns as 8-byte integers and reference, measurement, control, schedule as doubles)
 // Usage: bench_recorder [--streams 100] [--batch 10] [--batches 1000] [--dir /tmp/...]
-//                       [--compression none,zstd,lz4] [--sync inline|background|off]
+//                       [--compression none,zstd,lz4] [--sync inline|background|off] [--rate S]
+// --rate S offers S samples/s (paced per round of one batch per stream) instead of as fast as
+// possible: cpu% is then the CPU the recorder needs at that rate.
 // --sync: fdatasync per chunk in the ingest thread, on a background thread (default, what the
 // daemon uses), or not at all.
 #include <sys/resource.h>
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
   int streams = 100;
   int batch = 10;
   int batches = 1000;
+  double rate = 0;  // samples/s offered; 0 = as fast as possible
   SyncMode sync = SyncMode::kBackground;
   std::string dir = "/tmp/sintonia_bench_recorder";
   std::vector<std::string> comps = {"none", "zstd", "lz4"};
@@ -65,6 +68,7 @@ int main(int argc, char** argv) {
     else if (a == "--batch") batch = std::atoi(next().c_str());
     else if (a == "--batches") batches = std::atoi(next().c_str());
     else if (a == "--dir") dir = next();
+    else if (a == "--rate") rate = std::atof(next().c_str());
     else if (a == "--sync") {
       const std::string m = next();
       if (m == "inline") sync = SyncMode::kInline;
@@ -115,8 +119,9 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("bench_recorder: %d streams x %d batches x %d samples = %llu samples per run, sync=%s\n",
+  std::printf("bench_recorder: %d streams x %d batches x %d samples = %llu samples per run, offered %s, sync=%s\n",
               streams, batches, batch, static_cast<unsigned long long>(streams) * batches * batch,
+              rate > 0 ? (std::to_string(static_cast<long long>(rate)) + " samples/s").c_str() : "as fast as possible",
               sync == SyncMode::kInline ? "inline fdatasync per chunk"
               : sync == SyncMode::kBackground ? "background fdatasync per chunk" : "off");
   std::printf("%-5s %12s %8s %10s %8s %12s %12s %7s %6s\n", "comp", "samples/s", "cpu%", "cpu_ns/smp",
@@ -135,6 +140,15 @@ int main(int argc, char** argv) {
     {
       Recorder rec(cfg, pfs);
       for (int k = 0; k < batches; ++k) {
+        if (rate > 0) {
+          // Pace: round k is due at k * streams * batch / rate seconds.
+          const double due = w0 + static_cast<double>(k) * streams * batch / rate;
+          const double wait = due - now_s(CLOCK_MONOTONIC);
+          if (wait > 0) {
+            const timespec t{static_cast<time_t>(wait), static_cast<long>((wait - std::floor(wait)) * 1e9)};
+            nanosleep(&t, nullptr);
+          }
+        }
         for (int s = 0; s < streams; ++s) {
           auto& b = proto[static_cast<std::size_t>(s)];
           b.first_seq = static_cast<std::uint64_t>(k) * batch;
