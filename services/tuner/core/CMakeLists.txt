@@ -25,8 +25,7 @@ sintonia_gtest(vrft_closed_loop_test unit
   test/lpv_cases_test.cc)
 target_link_libraries(vrft_closed_loop_test PRIVATE sintonia_vrft_sim)
 
-if(FALSE)
+# Benchmark (not a test): bench_vrft, see bench/bench_vrft.cc.
 add_executable(bench_vrft bench/bench_vrft.cc)
 target_link_libraries(bench_vrft PRIVATE sintonia_vrft benchmark::benchmark)
 sintonia_strict(bench_vrft)
-endif()

@@ -56,13 +56,23 @@ void check_signal(const std::vector<double>& s, const std::string& who, const ch
                                   (std::isnan(s[k]) ? "NaN" : "Inf") + " (samples must be finite)");
 }
 
-enum class Sig { kU, kY, kY2, kP };
+// kW0/kW1: shared derived signals (one IIR filter of y or y2 per block), see Shared.
+enum class Sig { kU, kY, kY2, kP, kW0, kW1 };
 
 struct Term {
   Sig sig;
   TransferFunction f;
 };
 using Column = std::vector<Term>;
+
+// A derived signal w = W src computed once per block and shared by FIR column terms (Sig::kW0 for
+// shared[0], kW1 for shared[1]). With a common controller denominator D, every column
+// L beta_i (1-Td)/Td = [n_i / z^M] [L (1-Td)/Td z^M/D] is an FIR of one IIR output, so the IIR
+// recursion (latency-bound) runs once instead of p times.
+struct Shared {
+  Sig src;
+  TransferFunction w;
+};
 
 // Cancels common factors that are known candidates (Td's numerator and denominator, the basis
 // denominators, z - 1) by exact polynomial division, so that e.g. L = Td(1-Td) removes Td^-1
@@ -125,10 +135,15 @@ Poly shift_den(Poly den, std::size_t d) {
 // Streams every experiment through the column filters (each experiment from rest) and accumulates
 // the QR of [Phi | target] (and Z^T Phi, Z^T target when instruments are given).
 EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<Column>& columns, const Column& target,
-                        const std::vector<Column>* instruments, const Options& opt) {
+                        const std::vector<Column>* instruments, const Options& opt,
+                        const std::vector<Shared>& shared = {}) {
   int adv = 0;
-  auto scan = [&adv](const Column& c) {
-    for (const auto& t : c) adv = std::max(adv, -t.f.relative_degree());
+  auto scan = [&adv, &shared](const Column& c) {
+    for (const auto& t : c) {
+      int rd = t.f.relative_degree();
+      if (t.sig == Sig::kW0 || t.sig == Sig::kW1) rd += shared.at(t.sig == Sig::kW0 ? 0 : 1).w.relative_degree();
+      adv = std::max(adv, -rd);
+    }
   };
   for (const auto& c : columns) scan(c);
   scan(target);
@@ -139,11 +154,26 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
   struct Fl {
     Sig sig;
     Filter f;
+    std::vector<double> fir;  // shared terms: b_j of z^-j
   };
   auto build = [d](const Column& c) {
     std::vector<Fl> v;
-    for (const auto& t : c) v.push_back({t.sig, Filter(TransferFunction(t.f.num(), shift_den(t.f.den(), d)))});
+    for (const auto& t : c) {
+      if (t.sig == Sig::kW0 || t.sig == Sig::kW1) {
+        std::vector<double> b, a;
+        t.f.z_inverse_coefficients(b, a);
+        for (std::size_t i = 1; i < a.size(); ++i)
+          if (a[i] != 0.0) throw std::logic_error("run_engine: shared-signal terms must be FIR");
+        v.push_back({t.sig, Filter(TransferFunction()), b});
+      } else {
+        v.push_back({t.sig, Filter(TransferFunction(t.f.num(), shift_den(t.f.den(), d))), {}});
+      }
+    }
     return v;
+  };
+  std::size_t fir_len = 1;
+  auto scan_fir = [&fir_len](const std::vector<Fl>& c) {
+    for (const auto& f : c) fir_len = std::max(fir_len, f.fir.size());
   };
   // Column p of the block is the target.
   std::vector<std::vector<Fl>> cf, zf;
@@ -151,6 +181,14 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
   cf.push_back(build(target));
   if (instruments)
     for (const auto& c : *instruments) zf.push_back(build(c));
+  for (const auto& c : cf) scan_fir(c);
+  for (const auto& c : zf) scan_fir(c);
+  std::vector<Filter> sf;
+  for (const auto& sh : shared) {
+    if (sh.w.relative_degree() + adv < 0) throw std::logic_error("run_engine: shared filter is not causal after the shift");
+    sf.emplace_back(TransferFunction(sh.w.num(), shift_den(sh.w.den(), d)));
+  }
+  const std::size_t hist = fir_len - 1;
 
   const std::size_t p = columns.size();
   EngineResult out{StreamingLeastSquares(p, opt.block_rows),
@@ -160,27 +198,45 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
   Eigen::MatrixXd& buf = out.ls.buffer();
   Eigen::MatrixXd zbuf(instruments ? static_cast<Eigen::Index>(bsz) : 0, static_cast<Eigen::Index>(p));
   std::vector<double> tmp(bsz);
+  // Shared signals with `hist` samples of history in front of each block.
+  std::vector<std::vector<double>> wext(shared.size(), std::vector<double>(hist + bsz, 0.0));
   for (const auto& e : exps) {
     for (auto& c : cf)
       for (auto& f : c) f.f.reset();
     for (auto& c : zf)
       for (auto& f : c) f.f.reset();
+    for (auto& f : sf) f.reset();
+    for (auto& w : wext) std::fill(w.begin(), w.end(), 0.0);
     auto source = [&e](Sig s) -> const std::vector<double>& {
       switch (s) {
         case Sig::kU: return e.u;
         case Sig::kY: return e.y;
         case Sig::kY2: return e.y2;
         case Sig::kP: return e.p;
+        case Sig::kW0:
+        case Sig::kW1: break;
       }
       return e.u;
     };
     // Filters one column over [start, start+len) into dst (a contiguous column of length len).
     auto fill = [&](std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst) {
       for (std::size_t t = 0; t < c.size(); ++t) {
-        const double* src = source(c[t].sig).data() + start;
         double* w = (t == 0) ? dst : tmp.data();
-        std::copy(src, src + len, w);
-        c[t].f.process(std::span<double>(w, len));
+        if (c[t].sig == Sig::kW0 || c[t].sig == Sig::kW1) {
+          const double* x = wext[c[t].sig == Sig::kW0 ? 0 : 1].data() + hist;
+          const auto& b = c[t].fir;
+          std::fill(w, w + len, 0.0);
+          for (std::size_t j = 0; j < b.size(); ++j) {
+            if (b[j] == 0.0) continue;
+            const double bj = b[j];
+            const double* xs = x - j;
+            for (std::size_t k = 0; k < len; ++k) w[k] += bj * xs[k];
+          }
+        } else {
+          const double* src = source(c[t].sig).data() + start;
+          std::copy(src, src + len, w);
+          c[t].f.process(std::span<double>(w, len));
+        }
         if (t > 0)
           for (std::size_t k = 0; k < len; ++k) dst[k] += w[k];
       }
@@ -190,6 +246,14 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
     const std::size_t first = d + opt.skip_initial_rows;  // first row kept (stream index)
     for (std::size_t start = 0; start < n; start += bsz) {
       const std::size_t len = std::min(bsz, n - start);
+      for (std::size_t s_i = 0; s_i < shared.size(); ++s_i) {
+        auto& w = wext[s_i];
+        // Keep the last `hist` samples of the previous block as history.
+        if (hist > 0 && start > 0) std::copy(w.begin() + static_cast<std::ptrdiff_t>(bsz), w.begin() + static_cast<std::ptrdiff_t>(bsz + hist), w.begin());
+        const double* src = source(shared[s_i].src).data() + start;
+        std::copy(src, src + len, w.begin() + static_cast<std::ptrdiff_t>(hist));
+        sf[s_i].process(std::span<double>(w.data() + hist, len));
+      }
       for (std::size_t j = 0; j <= p; ++j) fill(cf[j], start, len, buf.col(static_cast<Eigen::Index>(j)).data());
       for (std::size_t j = 0; j < zf.size(); ++j) fill(zf[j], start, len, zbuf.col(static_cast<Eigen::Index>(j)).data());
       const std::size_t off = first > start ? std::min(len, first - start) : 0;
@@ -465,14 +529,40 @@ VrftResult design_standard(const std::vector<Experiment>& experiments, const Tra
   const TransferFunction ebar_filter(signal::poly_sub(td.den(), td.num()), td.num());  // (1-Td)/Td
   const auto cand = candidates_for(td, lf, beta);
   std::vector<Column> cols, inst;
-  for (std::size_t i = 0; i < p; ++i) {
-    const TransferFunction f = simplify(lf * beta[i] * ebar_filter, cand);
-    check_filter_stable(f, "L beta_" + std::to_string(i) + " (1-Td)/Td");
-    cols.push_back({{Sig::kY, f}});
-    inst.push_back({{Sig::kY2, f}});
+  std::vector<Shared> shared;
+  // Fast path: a common denominator D (as every LinearController basis has) and one biproper
+  // element, so that the shared filter's advance equals the largest column advance.
+  const Poly d0 = beta[0].normalized().den();
+  bool common = true;
+  int max_num = 0;
+  for (const auto& b : beta) {
+    common = common && b.normalized().den() == d0;
+    max_num = std::max(max_num, b.num_degree());
+  }
+  const int m = static_cast<int>(d0.size()) - 1;
+  if (common && max_num == m && !beta[0].is_zero()) {
+    Poly zm(static_cast<std::size_t>(m) + 1, 0.0);
+    zm[0] = 1.0;
+    const TransferFunction w = simplify(lf * ebar_filter * TransferFunction(zm, d0), cand);
+    check_filter_stable(w, "L (1-Td)/Td / D");
+    shared.push_back({Sig::kY, w});
+    if (iv) shared.push_back({Sig::kY2, w});
+    for (std::size_t i = 0; i < p; ++i) {
+      const TransferFunction bn = beta[i].normalized();
+      const TransferFunction fir(bn.num(), zm);
+      cols.push_back({{Sig::kW0, fir}});
+      inst.push_back({{Sig::kW1, fir}});
+    }
+  } else {
+    for (std::size_t i = 0; i < p; ++i) {
+      const TransferFunction f = simplify(lf * beta[i] * ebar_filter, cand);
+      check_filter_stable(f, "L beta_" + std::to_string(i) + " (1-Td)/Td");
+      cols.push_back({{Sig::kY, f}});
+      inst.push_back({{Sig::kY2, f}});
+    }
   }
   const Column target{{Sig::kU, lf}};
-  EngineResult eng = run_engine(experiments, cols, target, iv ? &inst : nullptr, opt);
+  EngineResult eng = run_engine(experiments, cols, target, iv ? &inst : nullptr, opt, shared);
   VrftResult res = finish(eng, opt, p, iv, constant_input_reason(experiments));
   check_controller(res, beta, opt);
   return res;

@@ -126,3 +126,25 @@ TEST(StandardVrft, WarnsAboutControllerZeroWithNegativeRealPart) {
 
 }  // namespace
 }  // namespace sintonia::vrft
+
+namespace sintonia::vrft {
+namespace {
+
+TEST(StandardVrft, SharedFilterFastPathEqualsPerColumnFilters) {
+  // A basis with a common denominator takes the shared-IIR path; the same controller written with
+  // different denominators per element takes the per-column path. Both must agree to rounding.
+  const auto e = testing::lti_experiment(kG, testing::random_steps(3000, 17));
+  const std::vector<TransferFunction> mixed{TransferFunction(), TransferFunction({1.0, 0.0}, {1.0, -1.0})};
+  for (const auto& l : {Prefilter::td_one_minus_td(), Prefilter::unity()}) {
+    const VrftResult fast = design_standard({e}, kTd, control::PiController().basis(), l);
+    const VrftResult slow = design_standard({e}, kTd, mixed, l);
+    ASSERT_TRUE(fast.ok() && slow.ok());
+    EXPECT_NEAR(fast.rho(0), slow.rho(0), 1e-11);
+    EXPECT_NEAR(fast.rho(1), slow.rho(1), 1e-11);
+    EXPECT_EQ(fast.diagnostics.samples_used, slow.diagnostics.samples_used);
+    EXPECT_NEAR(slow.rho(0), 0.72, 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace sintonia::vrft

@@ -1,0 +1,160 @@
+// Throughput of standard VRFT (streaming blocked QR) against two baselines, on N = 1e5..1e7
+// samples and p = 3..12 parameters:
+//   - BM_StreamingFloor: one pass that reads u and y once (the memory-bandwidth floor);
+//   - BM_NormalEquations: the straightforward way: build the full N x p regressor with the same
+//     filters, then solve (Phi^T Phi) rho = Phi^T u_L by Cholesky (not numerically sound; baseline).
+// Peak memory: `bench_vrft --peak-memory N P` runs one design in this process and prints the peak
+// RSS growth (getrusage) against the dataset size (u and y: 16 N bytes).
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "sintonia/control/controller.h"
+#include "sintonia/signal/filter.h"
+#include "sintonia/vrft/vrft.h"
+
+namespace {
+
+using sintonia::signal::Poly;
+using sintonia::signal::TransferFunction;
+namespace vrft = sintonia::vrft;
+
+// The plant and reference model of the exact-recovery test; u random steps (seed 1).
+vrft::Experiment make_data(std::size_t n) {
+  std::mt19937 gen(1);
+  std::uniform_real_distribution<double> d(-1.0, 1.0);
+  vrft::Experiment e;
+  e.u.resize(n);
+  double lv = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k % 7 == 0) lv = d(gen);
+    e.u[k] = lv;
+  }
+  e.y = sintonia::signal::filter(TransferFunction({0.5}, {1.0, -0.9}), e.u);
+  return e;
+}
+
+const vrft::Experiment& data(std::size_t n) {
+  static std::map<std::size_t, vrft::Experiment> cache;
+  auto it = cache.find(n);
+  if (it == cache.end()) it = cache.emplace(n, make_data(n)).first;
+  return it->second;
+}
+
+// A velocity-form controller with p taps: C = sum_i rho_i z^(p-i) / (z^(p-1) (z - 1)).
+std::vector<TransferFunction> basis(int p) {
+  Poly den{1.0, -1.0};
+  for (int i = 1; i < p; ++i) den.push_back(0.0);
+  std::vector<TransferFunction> b;
+  for (int i = 0; i < p; ++i) {
+    Poly num(static_cast<std::size_t>(p - i) + 1, 0.0);
+    num[0] = 1.0;
+    b.emplace_back(num, den);
+  }
+  return b;
+}
+
+const TransferFunction kTd({0.4}, {1.0, -0.6});
+
+void BM_StreamingFloor(benchmark::State& st) {
+  const auto& e = data(static_cast<std::size_t>(st.range(0)));
+  for (auto _ : st) {
+    double su = 0.0, sy = 0.0;
+    for (std::size_t k = 0; k < e.u.size(); ++k) {
+      su += e.u[k];
+      sy += e.y[k] * e.y[k];
+    }
+    benchmark::DoNotOptimize(su);
+    benchmark::DoNotOptimize(sy);
+  }
+  st.SetItemsProcessed(st.iterations() * st.range(0));
+  st.SetBytesProcessed(st.iterations() * st.range(0) * 16);
+}
+
+void BM_Vrft(benchmark::State& st) {
+  const auto& e = data(static_cast<std::size_t>(st.range(0)));
+  const auto b = basis(static_cast<int>(st.range(1)));
+  const std::vector<vrft::Experiment> exps{e};  // the copy is outside the timed loop
+  for (auto _ : st) {
+    const auto r = vrft::design_standard(exps, kTd, b);
+    benchmark::DoNotOptimize(r.rho.data());
+    if (r.rho.size() != st.range(1)) st.SkipWithError("design failed");
+  }
+  st.SetItemsProcessed(st.iterations() * st.range(0));
+}
+
+void BM_NormalEquations(benchmark::State& st) {
+  const auto& e = data(static_cast<std::size_t>(st.range(0)));
+  const int p = static_cast<int>(st.range(1));
+  const auto b = basis(p);
+  const TransferFunction l = kTd * (TransferFunction() - kTd);
+  std::vector<TransferFunction> f;
+  for (const auto& bi : b) f.push_back((l * bi * TransferFunction(sintonia::signal::poly_sub(kTd.den(), kTd.num()), kTd.num())).minreal(1e-9));
+  const auto n = static_cast<Eigen::Index>(e.u.size());
+  for (auto _ : st) {
+    Eigen::MatrixXd phi(n, p);
+    for (int i = 0; i < p; ++i) {
+      sintonia::signal::Filter fi(f[static_cast<std::size_t>(i)]);
+      for (Eigen::Index k = 0; k < n; ++k) phi(k, i) = fi.step(e.y[static_cast<std::size_t>(k)]);
+    }
+    sintonia::signal::Filter fl(l);
+    Eigen::VectorXd ul(n);
+    for (Eigen::Index k = 0; k < n; ++k) ul(k) = fl.step(e.u[static_cast<std::size_t>(k)]);
+    const Eigen::MatrixXd g = phi.transpose() * phi;
+    const Eigen::VectorXd rho = g.llt().solve(phi.transpose() * ul);
+    benchmark::DoNotOptimize(rho.data());
+  }
+  st.SetItemsProcessed(st.iterations() * st.range(0));
+}
+
+void sizes(benchmark::internal::Benchmark* b) {
+  for (long n : {100000L, 1000000L, 10000000L})
+    for (long p : {3L, 6L, 12L}) b->Args({n, p});
+}
+void dense_sizes(benchmark::internal::Benchmark* b) {
+  // The dense baseline stores N x p doubles: stop at 1e6 x 12 (96 MB); 1e7 x 12 would need ~1 GB.
+  for (long n : {100000L, 1000000L, 10000000L})
+    for (long p : {3L, 6L, 12L})
+      if (n * p <= 30000000L) b->Args({n, p});
+}
+
+BENCHMARK(BM_StreamingFloor)->Arg(100000)->Arg(1000000)->Arg(10000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Vrft)->Apply(sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NormalEquations)->Apply(dense_sizes)->Unit(benchmark::kMillisecond);
+
+long max_rss_kb() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc == 4 && std::strcmp(argv[1], "--peak-memory") == 0) {
+    const auto n = static_cast<std::size_t>(std::atol(argv[2]));
+    const int p = std::atoi(argv[3]);
+    const long before = max_rss_kb();
+    const std::vector<vrft::Experiment> exps{make_data(n)};
+    const long with_data = max_rss_kb();
+    const auto r = vrft::design_standard(exps, kTd, basis(p));
+    const long after = max_rss_kb();
+    const double dataset_mb = 16.0 * static_cast<double>(n) / 1e6;
+    std::printf("N = %zu, p = %d: dataset (u, y) %.1f MB; peak RSS growth: data %.1f MB, whole run %.1f MB "
+                "(%.2fx the dataset); design status %s, J_VR %.3g\n",
+                n, p, dataset_mb, (with_data - before) / 1024.0, (after - before) / 1024.0,
+                (after - before) / 1024.0 / dataset_mb, vrft::to_string(r.status).c_str(), r.diagnostics.j_vr);
+    return 0;
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
