@@ -16,6 +16,7 @@ sintonia_strict(sintonia_plantsim_core)
 
 sintonia_gtest(plantsim_core_test unit
   test/quad_roll_axis_test.cc
+  test/quad_closed_loop_test.cc
   test/ups_inverter_test.cc
   test/lpv_plant_test.cc
   test/cstr_test.cc
@@ -25,3 +26,7 @@ sintonia_gtest(plantsim_core_test unit
   test/lockstep_stepper_test.cc
   test/plant_host_test.cc)
 target_link_libraries(plantsim_core_test PRIVATE sintonia_plantsim_core)
+
+# Its own executable: it replaces the global operator new to count allocations.
+sintonia_gtest(plantsim_no_allocation_test unit test/no_allocation_test.cc)
+target_link_libraries(plantsim_no_allocation_test PRIVATE sintonia_plantsim_core)
