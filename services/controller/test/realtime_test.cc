@@ -72,12 +72,17 @@ TEST(RealTime, StepNeverAllocatesAcrossCommitsAndExperiments) {
       sets.push_back(book.active());
     }
     auto sig = std::make_shared<SquareWave>(SquareWaveSpec{0.5, 0.04, 0.01, 1.0, 0.0}, ExperimentBounds{1.0, 10.0});
-    core.start_experiment({"sq", ExperimentKind::kOpenLoop, sig, AbortLimits{-2.0, 2.0, 0.02, 10.0}, false});
+    ExperimentPlan first{"square-wave-trial-one", ExperimentKind::kOpenLoop, sig, AbortLimits{-2.0, 2.0, 0.02, 10.0}, false};
+    ExperimentPlan second{"step-profile-trial-two", ExperimentKind::kClosedLoop,
+                          std::make_shared<StepSequence>(StepSequenceSpec{{0.2}, {5.0}, 0.01}, ExperimentBounds{1.0, 10.0}),
+                          AbortLimits{-2.0, 2.0, 100.0, 10.0}, false};
 
     allocations = 0;
     counting = true;
     double y = 0.0;
+    core.start_experiment(std::move(first));  // ids longer than the small-string buffer
     for (int k = 0; k < 2000; ++k) {
+      if (k == 40) core.start_experiment(std::move(second));  // after the first aborted
       if (k % 100 == 50) mailbox.post(sets[static_cast<std::size_t>(k / 100)]);
       if (auto s = mailbox.take()) core.offer(std::move(s));
       if (k == 30) y = 3.0;  // trips the envelope: abort + restore inside step()
@@ -88,7 +93,10 @@ TEST(RealTime, StepNeverAllocatesAcrossCommitsAndExperiments) {
     counting = false;
     EXPECT_EQ(allocations.load(), 0) << c.spec.loop_id;
     EXPECT_EQ(core.active()->version, 21u) << c.spec.loop_id;
+    // The second experiment was superseded by the commit at k = 50.
     EXPECT_EQ(core.experiment_report().state, ExperimentState::kAborted) << c.spec.loop_id;
+    EXPECT_EQ(core.experiment_report().decision.reason, AbortReason::kGainsCommitted) << c.spec.loop_id;
+    EXPECT_EQ(core.experiment_report().experiment_id, "step-profile-trial-two");
   }
 }
 

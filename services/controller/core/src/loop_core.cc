@@ -60,8 +60,12 @@ void LoopCore::start_experiment(ExperimentPlan plan) {
   ExperimentSupervisor sup(plan.limits, spec_.ts_s, plan.signal->length());  // validates the limits
   plan_ = std::move(plan);
   supervisor_.emplace(sup);
-  report_ = ExperimentReport{};
-  report_.experiment_id = plan_.experiment_id;
+  // The id is copied into reports by experiment_report(), off the loop thread's hot path, so a
+  // start with a moved-in plan allocates nothing.
+  report_.decision = Decision{};
+  report_.start_step = -1;
+  report_.end_step = -1;
+  report_.restored_version = 0;
   report_.state = ExperimentState::kRunning;
   running_ = true;
   abort_requested_ = false;
@@ -165,7 +169,9 @@ LoopStep LoopCore::step(double r, double y, double p) noexcept {
 
 ExperimentReport LoopCore::experiment_report(std::string* reason_text) const {
   if (reason_text) *reason_text = supervisor_ ? supervisor_->describe() : std::string("no experiment");
-  return report_;
+  ExperimentReport r = report_;
+  r.experiment_id = plan_.experiment_id;
+  return r;
 }
 
 }  // namespace sintonia::controller

@@ -131,9 +131,9 @@ CommandReply LoopHost::handle_experiment(const ExperimentCommandCore& c) {
   if (experiment_running_.load(std::memory_order_acquire) || plan_mailbox_.load()) {
     return reply(ReplyCode::kBusy, "loop '" + spec_.loop_id + "' already runs an experiment");
   }
-  std::shared_ptr<const ExperimentPlan> plan;
+  std::shared_ptr<ExperimentPlan> plan;
   try {
-    plan = std::make_shared<const ExperimentPlan>(make_experiment_plan(c.experiment_id, c.design, spec_, experiment_bounds_));
+    plan = std::make_shared<ExperimentPlan>(make_experiment_plan(c.experiment_id, c.design, spec_, experiment_bounds_));
   } catch (const std::invalid_argument& e) {
     return reply(ReplyCode::kInvalid, e.what());
   }
@@ -158,7 +158,7 @@ LoopStep LoopHost::step(double reference, double measurement, double schedule) n
     // Validated on the command side; start_experiment only rejects a second experiment, which
     // handle_experiment already excluded.
     try {
-      core_.start_experiment(*plan);
+      core_.start_experiment(std::move(*plan));
     } catch (...) {
     }
   }

@@ -94,6 +94,8 @@ class LoopCore {
 
   // Starts an experiment at the next step. Throws std::invalid_argument naming the field if one
   // is running, the signal is null, its ts_s differs from the loop's, or the limits are invalid.
+  // With a moved-in plan a successful start allocates nothing (it may free the previous
+  // experiment's signal), so the node may call it on the loop thread between steps.
   void start_experiment(ExperimentPlan plan);
   // Operator abort: takes effect at the next step (reason kOperator).
   void request_abort() noexcept { abort_requested_ = true; }

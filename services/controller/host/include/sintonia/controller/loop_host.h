@@ -111,7 +111,7 @@ class LoopHost {
   GainBook book_;
 
   GainMailbox gains_mailbox_;
-  std::atomic<std::shared_ptr<const ExperimentPlan>> plan_mailbox_;
+  std::atomic<std::shared_ptr<ExperimentPlan>> plan_mailbox_;
   std::atomic<bool> abort_requested_{false};
   std::atomic<bool> experiment_running_{false};
   std::atomic<std::uint64_t> live_version_{0};
