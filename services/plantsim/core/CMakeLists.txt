@@ -30,3 +30,8 @@ target_link_libraries(plantsim_core_test PRIVATE sintonia_plantsim_core)
 # Its own executable: it replaces the global operator new to count allocations.
 sintonia_gtest(plantsim_no_allocation_test unit test/no_allocation_test.cc)
 target_link_libraries(plantsim_no_allocation_test PRIVATE sintonia_plantsim_core)
+
+# Not a test: `plantsim_core_bench --benchmark_min_time=0.05` prints the cost of one step per plant.
+add_executable(plantsim_core_bench bench/plant_step_bench.cc)
+target_link_libraries(plantsim_core_bench PRIVATE sintonia_plantsim_core benchmark::benchmark)
+sintonia_strict(plantsim_core_bench)
