@@ -168,6 +168,19 @@ TEST_F(GainStoreTest, CorruptFileIsRejectedNamingTheFileAndChangesNothing) {
   }
 }
 
+TEST_F(GainStoreTest, UnreadableFileIsAnErrorNamingTheFile) {
+  GainStore store(dir_);
+  // A directory where the file should be: open() works but read() fails (EISDIR).
+  std::filesystem::create_directories(store.path_for("quad.roll.velocity"));
+  try {
+    store.load("quad.roll.velocity");
+    FAIL();
+  } catch (const StoreError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("'" + store.path_for("quad.roll.velocity").string() + "'"));
+    EXPECT_THAT(e.what(), HasSubstr("Is a directory"));
+  }
+}
+
 TEST_F(GainStoreTest, EncodingIsTheDocumentedFormat) {
   GainBook b(pi_spec(), {0.5, 0.0});
   const std::string text = encode_history(history_of(b));

@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 namespace sintonia::controller {
@@ -244,15 +243,27 @@ void GainStore::save(const GainHistory& history) const {
 
 std::optional<GainHistory> GainStore::load(std::string_view loop_id) const {
   const std::filesystem::path file = path_for(loop_id);
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    if (errno == ENOENT || !std::filesystem::exists(file)) return std::nullopt;
+  // Read with POSIX calls so that errno reliably explains a failure.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT) return std::nullopt;
     io_fail(file, "cannot open", errno);
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) io_fail(file, "read failed", errno);
-  GainHistory h = decode_history(ss.str(), file);
+  std::string text;
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      io_fail(file, "read failed", err);
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  GainHistory h = decode_history(text, file);
   if (h.loop_id != loop_id) {
     throw StoreError(file, "gain store file '" + file.string() + "' holds loop '" + h.loop_id + "', expected '" +
                                std::string(loop_id) + "'");
