@@ -1,21 +1,26 @@
 #include "sintonia/plantsim/check.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
 namespace sintonia::plantsim::detail {
 namespace {
 
+// Shortest text that reads back as the same double: 1.6 prints "1.6", not 1.6000000000000001,
+// and the value in the message is still exact.
+std::string num(double v) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, res.ptr);
+}
+
 [[noreturn]] void fail(std::string_view field, std::string_view condition, double value) {
-  std::ostringstream os;
-  // max precision so that the message shows the offending value exactly
-  os.precision(17);
-  os << field << " must be " << condition << " (got " << value << ")";
-  throw std::invalid_argument(os.str());
+  throw std::invalid_argument(std::string(field) + " must be " + std::string(condition) +
+                              " (got " + num(value) + ")");
 }
 
 }  // namespace
@@ -33,12 +38,7 @@ void require_finite(std::string_view field, double value) {
 }
 
 void require_in_range(std::string_view field, double value, double lo, double hi) {
-  if (!(value >= lo && value <= hi)) {
-    std::ostringstream os;
-    os.precision(17);
-    os << "in [" << lo << ", " << hi << "]";
-    fail(field, os.str(), value);
-  }
+  if (!(value >= lo && value <= hi)) fail(field, "in [" + num(lo) + ", " + num(hi) + "]", value);
 }
 
 void require_not_nan(std::string_view field, double value) {
@@ -49,10 +49,18 @@ void require_less(std::string_view field_lo, double lo, std::string_view field_h
   require_not_nan(field_lo, lo);
   require_not_nan(field_hi, hi);
   if (!(lo < hi)) {
-    std::ostringstream os;
-    os.precision(17);
-    os << field_lo << " must be < " << field_hi << " (got " << lo << " >= " << hi << ")";
-    throw std::invalid_argument(os.str());
+    throw std::invalid_argument(std::string(field_lo) + " must be < " + std::string(field_hi) +
+                                " (got " + num(lo) + " >= " + num(hi) + ")");
+  }
+}
+
+void require_less_equal(std::string_view field_lo, double lo, std::string_view field_hi,
+                        double hi) {
+  require_not_nan(field_lo, lo);
+  require_not_nan(field_hi, hi);
+  if (!(lo <= hi)) {
+    throw std::invalid_argument(std::string(field_lo) + " must be <= " + std::string(field_hi) +
+                                " (got " + num(lo) + " > " + num(hi) + ")");
   }
 }
 

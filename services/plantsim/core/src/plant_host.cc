@@ -184,8 +184,11 @@ std::unique_ptr<Plant> make_ups(const ParamMap& params) {
     const double at_s = params.find("load_step_at_s")->second;
     detail::require_non_negative("load_step_at_s", at_s);
     detail::require_positive("fs_hz", p.fs_hz);
-    std::vector<LoadStep> steps{{LoadStepSchedule::sample_of_time(at_s, p.fs_hz),
-                                 get_or(params, "load_step_admittance_s", 0.2)}};
+    const double stepped_s = get_or(params, "load_step_admittance_s", 0.2);
+    // checked here so that the message names the key the user wrote, not load_steps[0]
+    detail::require_non_negative("load_step_admittance_s", stepped_s);
+    detail::require_non_negative("load_admittance_s", initial_s);
+    std::vector<LoadStep> steps{{LoadStepSchedule::sample_of_time(at_s, p.fs_hz), stepped_s}};
     if (const auto it = params.find("load_restore_at_s"); it != params.end()) {
       detail::require_finite("load_restore_at_s", it->second);
       if (!(it->second > at_s)) {
@@ -204,11 +207,18 @@ std::unique_ptr<Plant> make_lpv(const ParamMap& params) {
   const bool profile = std::any_of(kLpvProfileNames.begin(), kLpvProfileNames.end(),
                                    [&](const std::string& n) { return params.count(n) > 0; });
   if (profile) {
+    const double lo = get_or(params, "p_profile_lo", 0.4);
+    const double hi = get_or(params, "p_profile_hi", 1.6);
+    const double period_s = get_or(params, "p_profile_period_s", 90.0);
+    const double phase_rad = get_or(params, "p_profile_phase_rad", 0.0);
+    // checked here so that the messages name the keys the user wrote
+    detail::require_finite("p_profile_lo", lo);
+    detail::require_finite("p_profile_hi", hi);
+    if (lo > hi) detail::require_less_equal("p_profile_lo", lo, "p_profile_hi", hi);
+    detail::require_positive("p_profile_period_s", period_s);
+    detail::require_finite("p_profile_phase_rad", phase_rad);
     detail::require_positive("ts_s", p.ts_s);
-    p.p_profile = SinusoidProfile(get_or(params, "p_profile_lo", 0.4),
-                                  get_or(params, "p_profile_hi", 1.6),
-                                  get_or(params, "p_profile_period_s", 90.0), p.ts_s,
-                                  get_or(params, "p_profile_phase_rad", 0.0));
+    p.p_profile = SinusoidProfile(lo, hi, period_s, p.ts_s, phase_rad);
   }
   return std::make_unique<LpvPlant>(p);
 }

@@ -15,7 +15,7 @@ SinusoidProfile::SinusoidProfile(double lo, double hi, double period_s, double t
     : lo_(lo), hi_(hi), period_s_(period_s), ts_s_(ts_s), phase_rad_(phase_rad) {
   detail::require_finite("lo", lo);
   detail::require_finite("hi", hi);
-  if (lo > hi) detail::require_less("lo", lo, "hi", hi);
+  if (lo > hi) detail::require_less_equal("lo", lo, "hi", hi);
   detail::require_positive("period_s", period_s);
   detail::require_positive("ts_s", ts_s);
   detail::require_finite("phase_rad", phase_rad);

@@ -97,6 +97,14 @@ TEST(PlantHost, ErrorsNameTheKindTheParameterAndTheRange) {
   EXPECT_THAT(error_of({"a", "p", "lpv", {{"substeps", 0}}}), HasSubstr("substeps"));
   EXPECT_THAT(error_of({"a", "p", "cstr", {{"u_min", -1}}}), HasSubstr("u_min"));
   EXPECT_THAT(error_of({"", "p", "cstr", {}}), HasSubstr("asset_id must be non-empty"));
+  EXPECT_THAT(error_of({"a", "p", "lpv", {{"p_profile_period_s", -80}}}),
+              HasSubstr("p_profile_period_s must be finite and > 0 (got -80)"));
+  EXPECT_THAT(error_of({"a", "p", "lpv", {{"p_profile_lo", 2.0}}}),
+              HasSubstr("p_profile_lo must be <= p_profile_hi (got 2 > 1.6)"));
+  EXPECT_THAT(error_of({"a", "p", "ups", {{"load_step_at_s", 0.03}, {"load_step_admittance_s", -1}}}),
+              HasSubstr("load_step_admittance_s must be finite and >= 0 (got -1)"));
+  EXPECT_THAT(error_of({"a", "p", "ups", {{"load_admittance_s", std::nan("")}}}),
+              HasSubstr("load_admittance_s"));
 }
 
 TEST(PlantHost, DuplicateKeysAreRejectedAndAddAllIsAllOrNothing) {

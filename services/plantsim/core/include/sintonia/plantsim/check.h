@@ -14,7 +14,10 @@ void require_non_negative(std::string_view field, double value);      // value >
 void require_finite(std::string_view field, double value);            // finite
 void require_in_range(std::string_view field, double value, double lo, double hi);  // lo <= v <= hi
 void require_not_nan(std::string_view field, double value);           // any value but NaN (±inf ok)
+// "<field_lo> must be < <field_hi> (got lo >= hi)"; NaN in either fails.
 void require_less(std::string_view field_lo, double lo, std::string_view field_hi, double hi);
+// "<field_lo> must be <= <field_hi> (got lo > hi)"; NaN in either fails.
+void require_less_equal(std::string_view field_lo, double lo, std::string_view field_hi, double hi);
 
 // Aborts (prints to stderr, then std::abort) when a span handed to a real-time step path has the
 // wrong size: an internal invariant, not a user error.
