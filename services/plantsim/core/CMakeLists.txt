@@ -19,6 +19,7 @@ sintonia_gtest(plantsim_core_test unit
   test/quad_closed_loop_test.cc
   test/ups_inverter_test.cc
   test/lpv_plant_test.cc
+  test/lpv_closed_loop_test.cc
   test/cstr_test.cc
   test/profiles_test.cc
   test/gaussian_noise_test.cc
