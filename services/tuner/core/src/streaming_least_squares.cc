@@ -6,14 +6,17 @@
 namespace sintonia::vrft {
 
 StreamingLeastSquares::StreamingLeastSquares(std::size_t num_params, std::size_t block_rows)
-    : p_(num_params), block_rows_(block_rows) {
-  if (p_ == 0) throw std::invalid_argument("num_params must be >= 1 (got 0)");
-  if (block_rows_ < 1) throw std::invalid_argument("block_rows must be >= 1 (got 0)");
-  const auto c = static_cast<Eigen::Index>(p_ + 1);
-  buffer_ = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(block_rows_), c);
-  stack_ = Eigen::MatrixXd::Zero(c + static_cast<Eigen::Index>(block_rows_), c);
-  r_ = Eigen::MatrixXd::Zero(c, c);
-  qr_ = Eigen::HouseholderQR<Eigen::MatrixXd>(stack_.rows(), stack_.cols());
+    : p_(check_params(num_params, block_rows)),
+      block_rows_(block_rows),
+      stack_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1 + block_rows),
+                                   static_cast<Eigen::Index>(num_params + 1))),
+      r_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1), static_cast<Eigen::Index>(num_params + 1))),
+      qr_(stack_) {}
+
+std::size_t StreamingLeastSquares::check_params(std::size_t num_params, std::size_t block_rows) {
+  if (num_params == 0) throw std::invalid_argument("num_params must be >= 1 (got 0)");
+  if (block_rows < 1) throw std::invalid_argument("block_rows must be >= 1 (got 0)");
+  return num_params;
 }
 
 void StreamingLeastSquares::flush() {
@@ -23,11 +26,10 @@ void StreamingLeastSquares::flush() {
   // Zero rows leave R unchanged, so a partial block is padded with zeros and the sizes stay fixed
   // (HouseholderQR then reuses its storage: no allocation per block).
   stack_.topRows(c) = r_;
-  stack_.middleRows(c, f) = buffer_.topRows(f);
   if (f < static_cast<Eigen::Index>(block_rows_))
     stack_.bottomRows(static_cast<Eigen::Index>(block_rows_) - f).setZero();
-  qr_.compute(stack_);
-  r_ = qr_.matrixQR().topRows(c).triangularView<Eigen::Upper>();
+  qr_.compute(stack_);  // in place: stack_ now holds R above the Householder vectors
+  r_ = stack_.topRows(c).triangularView<Eigen::Upper>();
   filled_ = 0;
 }
 

@@ -195,7 +195,7 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
                    Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(p)),
                    Eigen::VectorXd::Zero(static_cast<Eigen::Index>(p)), 0, d};
   const std::size_t bsz = out.ls.block_rows();
-  Eigen::MatrixXd& buf = out.ls.buffer();
+  auto buf = out.ls.buffer();  // a view of the QR stack: columns are contiguous
   Eigen::MatrixXd zbuf(instruments ? static_cast<Eigen::Index>(bsz) : 0, static_cast<Eigen::Index>(p));
   std::vector<double> tmp(bsz);
   // Shared signals with `hist` samples of history in front of each block.

@@ -3,6 +3,7 @@
 // updated block by block: R <- qr([R; A_block | b_block]).R). Memory O(block_rows * (p+1)), never the
 // full N x p matrix; numerically this is the QR of [A | b], not the normal equations.
 #include <cstddef>
+#include <memory>
 #include <span>
 
 #include <Eigen/Dense>
@@ -13,11 +14,17 @@ class StreamingLeastSquares {
  public:
   /// Throws std::invalid_argument naming "num_params" (0) or "block_rows" (< 1).
   explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512);
+  // The in-place QR refers to stack_'s heap storage: moving keeps it valid, copying would not.
+  StreamingLeastSquares(StreamingLeastSquares&&) = default;
+  StreamingLeastSquares(const StreamingLeastSquares&) = delete;
+  StreamingLeastSquares& operator=(const StreamingLeastSquares&) = delete;
+  StreamingLeastSquares& operator=(StreamingLeastSquares&&) = delete;
 
   /// Appends one row phi (length num_params) with target b. No allocation.
   void add_row(std::span<const double> phi, double b) noexcept {
-    for (std::size_t j = 0; j < p_; ++j) buffer_(static_cast<Eigen::Index>(filled_), static_cast<Eigen::Index>(j)) = phi[j];
-    buffer_(static_cast<Eigen::Index>(filled_), static_cast<Eigen::Index>(p_)) = b;
+    const auto row = static_cast<Eigen::Index>(p_ + 1 + filled_);
+    for (std::size_t j = 0; j < p_; ++j) stack_(row, static_cast<Eigen::Index>(j)) = phi[j];
+    stack_(row, static_cast<Eigen::Index>(p_)) = b;
     ++rows_;
     if (++filled_ == block_rows_) flush();
   }
@@ -25,7 +32,9 @@ class StreamingLeastSquares {
   void flush();
   /// Block interface (no per-row call): fill rows [0, n) of buffer() (block_rows x (p+1), column
   /// p = target), then commit(n). Requires no rows pending from add_row().
-  Eigen::MatrixXd& buffer() { return buffer_; }
+  Eigen::Block<Eigen::MatrixXd> buffer() {
+    return stack_.bottomRows(static_cast<Eigen::Index>(block_rows_));
+  }
   std::size_t block_rows() const { return block_rows_; }
   /// Throws std::invalid_argument naming "n" if n > block_rows or rows are pending from add_row().
   void commit(std::size_t n);
@@ -45,14 +54,16 @@ class StreamingLeastSquares {
   double residual_sum_squares(const Eigen::VectorXd& x);
 
  private:
+  static std::size_t check_params(std::size_t num_params, std::size_t block_rows);
   std::size_t p_;
   std::size_t block_rows_;
   std::size_t filled_ = 0;
   std::size_t rows_ = 0;
-  Eigen::MatrixXd buffer_;  // block_rows x (p+1)
-  Eigen::MatrixXd stack_;   // (p+1 + block_rows) x (p+1)
-  Eigen::MatrixXd r_;       // (p+1) x (p+1)
-  Eigen::HouseholderQR<Eigen::MatrixXd> qr_;
+  // [R; block]: (p+1 + block_rows) x (p+1). Rows are written straight into the bottom part and
+  // the QR runs in place, so a block is never copied.
+  Eigen::MatrixXd stack_;
+  Eigen::MatrixXd r_;  // (p+1) x (p+1)
+  Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr_;
 };
 
 }  // namespace sintonia::vrft
