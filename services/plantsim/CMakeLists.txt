@@ -1,3 +1,4 @@
-# plantsim: pure plant simulators (core/); the DDS daemon that hosts them comes later.
+# plantsim: pure plant simulators (core/), the node that hosts them over the transport (node/) and
+# the daemon (main/).
 add_subdirectory(core)
 add_subdirectory(node)
