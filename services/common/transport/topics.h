@@ -7,8 +7,8 @@
 namespace sintonia::transport::topics {
 
 // Plant <-> controller, one pair per plant instance (keyed by asset_id).
-inline TopicSpec plant_output() { return topic<wire::PlantOutput>("sintonia/plant/output", QosClass::kStreamReliable, 256); }
-inline TopicSpec actuation() { return topic<wire::Actuation>("sintonia/plant/actuation", QosClass::kStreamReliable, 256); }
+inline TopicSpec plant_output() { return topic<wire::PlantOutput>("sintonia/plant/output", QosClass::kCommand, 256); }
+inline TopicSpec actuation() { return topic<wire::Actuation>("sintonia/plant/actuation", QosClass::kCommand, 256); }
 
 // What each loop level did, sample by sample (batched), for the recorder and the tuner.
 inline TopicSpec loop_samples() { return topic<wire::SampleBatch>("sintonia/loop/samples", QosClass::kStreamReliable, 1024); }
