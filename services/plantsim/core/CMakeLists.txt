@@ -21,6 +21,7 @@ sintonia_gtest(plantsim_core_test unit
   test/lpv_plant_test.cc
   test/lpv_closed_loop_test.cc
   test/cstr_test.cc
+  test/cstr_closed_loop_test.cc
   test/profiles_test.cc
   test/gaussian_noise_test.cc
   test/real_time_schedule_test.cc
