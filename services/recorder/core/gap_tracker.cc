@@ -22,6 +22,7 @@ const char* gap_kind_name(GapKind k) {
     case GapKind::kGap: return "GAP";
     case GapKind::kLate: return "LATE";
     case GapKind::kDuplicate: return "DUPLICATE";
+    case GapKind::kRestart: return "RESTART";
   }
   return "?";
 }
@@ -34,8 +35,8 @@ void GapTracker::open_gap(std::uint64_t a, std::uint64_t b, std::vector<SeqAnoma
   if (gaps_.size() > kMaxOpenGaps) gaps_.erase(gaps_.begin());  // stays counted as missing
 }
 
-void GapTracker::observe(std::uint64_t a, std::uint64_t n, std::vector<SeqAnomaly>& anomalies,
-                         std::vector<SeqRange>& accepted) {
+void GapTracker::observe(std::uint64_t a, std::uint64_t n, std::int64_t first_stamp_ns,
+                         std::vector<SeqAnomaly>& anomalies, std::vector<SeqRange>& accepted) {
   anomalies.clear();
   accepted.clear();
   if (n == 0) return;
@@ -44,7 +45,17 @@ void GapTracker::observe(std::uint64_t a, std::uint64_t n, std::vector<SeqAnomal
     started_ = true;
     first_seq_ = a;
     next_expected_ = a;
+    newest_stamp_ns_ = first_stamp_ns;
+  } else if (b <= next_expected_ && first_stamp_ns > newest_stamp_ns_) {
+    // Seqs went back while time went on: the publisher restarted. A new run starts at a.
+    anomalies.push_back({GapKind::kRestart, {a, n}, next_expected_});
+    ++restarts_;
+    expected_before_ += next_expected_ - first_seq_;
+    gaps_.clear();  // their samples stay counted in missing_
+    first_seq_ = a;
+    next_expected_ = a;
   }
+  if (b > next_expected_) newest_stamp_ns_ = std::max(newest_stamp_ns_, first_stamp_ns);
   if (a < first_seq_) {
     // Older than anything seen: extend the stream backwards.
     const std::uint64_t old_first = first_seq_;

@@ -128,6 +128,7 @@ void Recorder::close_file(Loop& l) {
                   {"stream.missing", std::to_string(t.missing())},
                   {"stream.duplicates", std::to_string(t.duplicates())},
                   {"stream.late", std::to_string(t.late())},
+                  {"stream.restarts", std::to_string(t.restarts())},
                   {"stream.lost_io", std::to_string(l.status.samples_lost_io)}});
   const IoStatus st = w.close();
   if (!st.ok) {
@@ -161,6 +162,10 @@ Recorder::Loop* Recorder::loop_for(const std::string& asset_id, const std::strin
     st = {IngestResult::kRejected, e};
     return nullptr;
   }
+  if (closed_) {
+    st = {IngestResult::kFailed, "recorder is closed"};
+    return nullptr;
+  }
   const std::string key = asset_id + "/" + loop_id;
   auto it = loops_.find(key);
   if (it == loops_.end()) {
@@ -177,10 +182,6 @@ Recorder::Loop* Recorder::loop_for(const std::string& asset_id, const std::strin
     open_file(*it->second, now_ns);
   }
   Loop* l = it->second.get();
-  if (closed_) {
-    st = {IngestResult::kFailed, "recorder is closed"};
-    return nullptr;
-  }
   if (!l->file) {
     st = {IngestResult::kFailed, l->status.error};
   }
@@ -226,7 +227,7 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
     l->status.samples_lost_io += n;
     return st;
   }
-  l->tracker.observe(b.first_seq, n, anomalies_, accepted_);
+  l->tracker.observe(b.first_seq, n, b.first_stamp_ns, anomalies_, accepted_);
   for (const auto& a : anomalies_) {
     l->file->write_gap(a, b.first_stamp_ns);
     if (a.kind == GapKind::kGap) {
@@ -234,7 +235,7 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
       l->file_gap_samples += a.range.count;
     } else if (a.kind == GapKind::kLate) {
       l->file_late += a.range.count;
-    } else {
+    } else if (a.kind == GapKind::kDuplicate) {
       l->file_duplicates += a.range.count;
     }
   }

@@ -151,6 +151,9 @@ FileInfo inspect_file(ByteView file) {
         case GapKind::kDuplicate:
           s.duplicate_samples += g.anomaly.range.count;
           break;
+        case GapKind::kRestart:
+          ++s.restarts;
+          break;
       }
     }
     info.streams.push_back(s);
@@ -191,8 +194,8 @@ std::string info_text(const std::string& path, const FileInfo& info) {
   bool any = false;
   for (const auto& st : info.streams) {
     o << "  " << st.topic << ": " << st.gap_events << " gap(s), " << st.gap_samples << " samples skipped, "
-      << st.late_samples << " late, " << st.duplicate_samples << " duplicate, net missing "
-      << st.net_missing() << "\n";
+      << st.late_samples << " late, " << st.duplicate_samples << " duplicate, " << st.restarts
+      << " publisher restart(s), net missing " << st.net_missing() << "\n";
     any = true;
   }
   for (const auto& g : info.gaps) {
@@ -232,6 +235,7 @@ std::string info_json(const std::string& path, const FileInfo& info) {
     o << (i ? "," : "") << "{\"topic\":" << q(st.topic) << ",\"samples\":" << st.samples
       << ",\"gap_events\":" << st.gap_events << ",\"gap_samples\":" << st.gap_samples
       << ",\"late_samples\":" << st.late_samples << ",\"duplicate_samples\":" << st.duplicate_samples
+      << ",\"restarts\":" << st.restarts
       << ",\"net_missing\":" << st.net_missing() << "}";
   }
   o << "],\"gaps\":[";
@@ -372,9 +376,12 @@ Dataset extract_dataset(const std::map<std::string, LoopRecording>& loops, const
     }
   }
 
-  std::sort(rows.begin(), rows.end(), [](const SampleRow& a, const SampleRow& b) { return a.seq < b.seq; });
+  // Time order, not seq order: seqs restart with the publisher, time does not.
+  std::sort(rows.begin(), rows.end(), [](const SampleRow& a, const SampleRow& b) {
+    return a.stamp_ns != b.stamp_ns ? a.stamp_ns < b.stamp_ns : a.seq < b.seq;
+  });
   for (const auto& r : rows) {
-    if (!d.samples.empty() && d.samples.back().seq == r.seq) {
+    if (!d.samples.empty() && d.samples.back().seq == r.seq && d.samples.back().stamp_ns == r.stamp_ns) {
       ++d.loss.duplicates;
       continue;
     }
@@ -401,8 +408,8 @@ Dataset extract_dataset(const std::map<std::string, LoopRecording>& loops, const
     const SampleRow* before = nullptr;
     const SampleRow* after = nullptr;
     for (const auto& s : lr.samples) {
-      if (s.stamp_ns < req.from_ns && (before == nullptr || s.seq > before->seq)) before = &s;
-      if (s.stamp_ns > req.to_ns && (after == nullptr || s.seq < after->seq)) after = &s;
+      if (s.stamp_ns < req.from_ns && (before == nullptr || s.stamp_ns > before->stamp_ns)) before = &s;
+      if (s.stamp_ns > req.to_ns && (after == nullptr || s.stamp_ns < after->stamp_ns)) after = &s;
     }
     if (before != nullptr && d.samples.front().seq > before->seq + 1) {
       d.loss.gaps.insert(d.loss.gaps.begin(),

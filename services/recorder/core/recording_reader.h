@@ -46,6 +46,7 @@ struct StreamLossInfo {
   std::uint64_t gap_samples = 0;
   std::uint64_t late_samples = 0;
   std::uint64_t duplicate_samples = 0;
+  std::uint64_t restarts = 0;  // publisher restarts (seq reset)
   /// gap_samples - late_samples, floored at 0 (a late fill may land in a later file).
   std::uint64_t net_missing() const { return gap_samples > late_samples ? gap_samples - late_samples : 0; }
 };
@@ -92,7 +93,8 @@ struct DatasetRequest {
   std::int64_t to_ns = 0;
 };
 
-/// Loss figures of a dataset. expected = received + missing. Gaps are runs of missing seqs;
+/// Loss figures of a dataset. expected = received + missing. Gaps are runs of missing seqs
+/// between consecutive samples in time order (a seq going back, a publisher restart, is no gap);
 /// at the edges they are inferred from the markers' steps (experiment) or from the neighbouring
 /// samples just outside the range (time range), so a loss at an edge is never hidden.
 struct LossFigures {
@@ -106,7 +108,7 @@ struct LossFigures {
 
 struct Dataset {
   DatasetRequest request;
-  std::vector<SampleRow> samples;             // ordered by seq, each seq once
+  std::vector<SampleRow> samples;             // ordered by stamp (then seq), each sample once
   std::vector<ExperimentEvent> markers;       // the experiment's STARTED and end markers
   std::vector<GainCommitEvent> gain_commits;  // the one in force at the start, and those inside
   std::string outcome;                        // "FINISHED", "ABORTED", or "" for a time range

@@ -66,7 +66,7 @@ struct SampleRow {
 };
 
 /// Kinds of sequence anomalies (mirrors sintonia.recording.StreamGap.Kind).
-enum class GapKind { kGap = 1, kLate = 2, kDuplicate = 3 };
+enum class GapKind { kGap = 1, kLate = 2, kDuplicate = 3, kRestart = 4 };
 
 /// A run of sequence numbers [first_seq, first_seq + count).
 struct SeqRange {

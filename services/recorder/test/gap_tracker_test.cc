@@ -9,7 +9,9 @@ struct Fixture {
   GapTracker t;
   std::vector<SeqAnomaly> a;
   std::vector<SeqRange> acc;
-  void feed(std::uint64_t first, std::uint64_t n) { t.observe(first, n, a, acc); }
+  // Stamps follow seq (1 ms per sample) unless given: a resend carries its original stamps.
+  void feed(std::uint64_t first, std::uint64_t n) { t.observe(first, n, static_cast<std::int64_t>(first) * 1'000'000, a, acc); }
+  void feed_at(std::uint64_t first, std::uint64_t n, std::int64_t stamp_ns) { t.observe(first, n, stamp_ns, a, acc); }
 };
 
 TEST(GapTracker, ContiguousBatchesHaveNoAnomalies) {
@@ -86,6 +88,25 @@ TEST(GapTracker, ABatchOlderThanTheFirstExtendsTheStreamBackwards) {
   EXPECT_EQ(f.t.missing(), 5U);
   f.feed(95, 5);
   EXPECT_EQ(f.t.missing(), 0U);
+}
+
+TEST(GapTracker, ASeqResetWithNewerStampsIsAPublisherRestartAndIsRecorded) {
+  Fixture f;
+  f.feed(0, 10);
+  f.feed(10, 10);
+  f.feed(30, 10);  // gap 20..29 in the first run
+  f.feed_at(0, 10, 1'000'000'000);  // seq back to 0, time moved on: restart
+  EXPECT_EQ(f.a, (std::vector<SeqAnomaly>{{GapKind::kRestart, {0, 10}, 40}}));
+  EXPECT_EQ(f.acc, (std::vector<SeqRange>{{0, 10}}));
+  EXPECT_EQ(f.t.restarts(), 1U);
+  f.feed_at(10, 10, 1'010'000'000);
+  EXPECT_TRUE(f.a.empty());
+  EXPECT_EQ(f.t.expected(), 60U);  // 40 of the first run + 20 of the second
+  EXPECT_EQ(f.t.received(), 50U);
+  EXPECT_EQ(f.t.missing(), 10U);   // the first run's gap stays missing
+  // A resend of the first run's batch (old stamps) after the restart is a duplicate, not a restart.
+  f.feed_at(0, 10, 1'000'000'000);
+  EXPECT_EQ(f.a, (std::vector<SeqAnomaly>{{GapKind::kDuplicate, {0, 10}, 20}}));
 }
 
 }  // namespace

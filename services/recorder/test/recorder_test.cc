@@ -124,6 +124,32 @@ TEST(Recorder, RecordsGapsInsideTheFileAndInfoShowsThem) {
   EXPECT_TRUE(found);
 }
 
+TEST(Recorder, KeepsRecordingAcrossAPublisherRestart) {
+  MemoryFileSystem fs;
+  Recorder rec(config(), fs);
+  const StreamGenerator first("quad", "roll", 1);
+  const StreamGenerator second("quad", "roll", 2, 10, 0.001, kT0 + 3'600'000'000'000LL);  // an hour later
+  for (std::uint64_t i = 0; i < 50; ++i) rec.ingest(first.batch(i), kT0);
+  for (std::uint64_t i = 0; i < 30; ++i) {
+    ASSERT_EQ(rec.ingest(second.batch(i), kT0).result, IngestResult::kRecorded);
+  }
+  rec.close();
+  const auto info = inspect_file(fs.files.at(fs.order[0])->bytes());
+  ASSERT_EQ(info.gaps.size(), 1U);
+  EXPECT_EQ(info.gaps[0].anomaly, (SeqAnomaly{GapKind::kRestart, {0, 10}, 500}));
+  EXPECT_EQ(info.streams.at(0).restarts, 1U);
+  auto expect = expected_rows(first, 50);
+  const auto more = expected_rows(second, 30);
+  expect.insert(expect.end(), more.begin(), more.end());
+  EXPECT_EQ(load_loops(files_of(fs)).at("quad/roll").samples, expect);
+  EXPECT_EQ(rec.status().at(0).samples_expected, 800U);
+  EXPECT_EQ(rec.status().at(0).samples_missing, 0U);
+  // A dataset over both runs has no false gaps.
+  const auto d = extract_dataset(load_loops(files_of(fs)), {"quad", "roll", "", kT0, kT0 + 4'000'000'000'000LL});
+  EXPECT_TRUE(d.loss.complete());
+  EXPECT_EQ(d.loss.received, 800U);
+}
+
 TEST(Recorder, RotatesBySizeWithoutLosingOrInventingSamples) {
   MemoryFileSystem fs;
   auto cfg = config();
@@ -302,6 +328,16 @@ TEST(Recorder, RetriesAFailedLoopAndTheHoleShowsAsAGapInTheNewFile) {
   // Batches failed_at + 1 .. failed_at + 5 were never seen by the tracker.
   EXPECT_EQ(info.gaps[0].anomaly, (SeqAnomaly{GapKind::kGap, {(failed_at + 1) * 10, 50}, (failed_at + 1) * 10}));
   EXPECT_EQ(info.streams.at(0).samples, 140U);
+}
+
+TEST(Recorder, RefusesInputAfterCloseWithoutOpeningFiles) {
+  MemoryFileSystem fs;
+  Recorder rec(config(), fs);
+  rec.close();
+  const auto st = rec.ingest(StreamGenerator("quad", "roll", 1).batch(0), kT0);
+  EXPECT_EQ(st.result, IngestResult::kFailed);
+  EXPECT_EQ(st.error, "recorder is closed");
+  EXPECT_TRUE(fs.order.empty());
 }
 
 TEST(RecorderConfig, RejectsBadValuesNamingTheField) {
