@@ -87,7 +87,12 @@ void Compressor::compress(ByteView in, Bytes& out) {
 
 void decompress(std::string_view compression, ByteView in, std::uint64_t uncompressed_size,
                 Bytes& out) {
-  out.resize(uncompressed_size);
+  // A corrupt size must not turn into a huge allocation.
+  constexpr std::uint64_t kMaxChunkBytes = 1ULL << 30;
+  if (uncompressed_size > kMaxChunkBytes) {
+    throw FormatError("chunk claims " + std::to_string(uncompressed_size) +
+                      " uncompressed bytes (more than 1 GiB): corrupt");
+  }
   if (compression.empty()) {
     if (in.size() != uncompressed_size) {
       throw FormatError("uncompressed chunk holds " + std::to_string(in.size()) +
@@ -96,6 +101,7 @@ void decompress(std::string_view compression, ByteView in, std::uint64_t uncompr
     out.assign(in.begin(), in.end());
     return;
   }
+  out.resize(uncompressed_size);
   if (compression == "zstd") {
     const std::size_t n = ZSTD_decompress(out.data(), out.size(), in.data(), in.size());
     if (ZSTD_isError(n)) throw FormatError(std::string("zstd chunk: ") + ZSTD_getErrorName(n));

@@ -256,6 +256,26 @@ TEST(Recover, StopsAtACorruptChunkAndKeepsEverythingBefore) {
   EXPECT_EQ(got.msgs.size(), before);
 }
 
+TEST(ScanMcap, TreatsAnAbsurdChunkSizeAsCorruptionNotAnAllocation) {
+  MemorySink sink;
+  WriterOptions o;
+  o.compression = Compression::kZstd;
+  o.chunk_size_bytes = 2048;
+  McapWriter w(sink, o);
+  write_all(w, make_messages(100));
+  ASSERT_TRUE(w.close().ok);
+  Collect full;
+  const auto rep = scan_mcap(sink.bytes(), full);
+  Bytes b = sink.bytes();
+  const auto& second = rep.chunk_indexes.at(1);
+  b[second.chunk_start_offset + 9 + 16 + 7] = 0x7F;  // uncompressed_size's top byte
+  Collect c;
+  const auto r = scan_mcap(b, c);
+  EXPECT_FALSE(r.complete);
+  EXPECT_NE(r.problem.find("more than 1 GiB"), std::string::npos) << r.problem;
+  EXPECT_EQ(r.valid_end, second.chunk_start_offset);
+}
+
 TEST(Recover, DetectsASectionCrcMismatchInAClosedFile) {
   MemorySink sink;
   McapWriter w(sink, WriterOptions{});
