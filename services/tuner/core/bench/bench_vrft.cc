@@ -142,15 +142,17 @@ int main(int argc, char** argv) {
     const auto n = static_cast<std::size_t>(std::atol(argv[2]));
     const int p = std::atoi(argv[3]);
     const long before = max_rss_kb();
-    const std::vector<vrft::Experiment> exps{make_data(n)};
+    std::vector<vrft::Experiment> exps;
+    exps.push_back(make_data(n));  // moved, not copied (an initializer list would copy it)
     const long with_data = max_rss_kb();
     const auto r = vrft::design_standard(exps, kTd, basis(p));
     const long after = max_rss_kb();
     const double dataset_mb = 16.0 * static_cast<double>(n) / 1e6;
-    std::printf("N = %zu, p = %d: dataset (u, y) %.1f MB; peak RSS growth: data %.1f MB, whole run %.1f MB "
-                "(%.2fx the dataset); design status %s, J_VR %.3g\n",
+    std::printf("N = %zu, p = %d: dataset (u, y) %.1f MB; peak RSS growth: after generating the data %.1f MB, "
+                "whole run %.1f MB (%.2fx the dataset; the design itself added %.1f MB); status %s, J_VR %.3g\n",
                 n, p, dataset_mb, (with_data - before) / 1024.0, (after - before) / 1024.0,
-                (after - before) / 1024.0 / dataset_mb, vrft::to_string(r.status).c_str(), r.diagnostics.j_vr);
+                (after - before) / 1024.0 / dataset_mb, (after - with_data) / 1024.0, vrft::to_string(r.status).c_str(),
+                r.diagnostics.j_vr);
     return 0;
   }
   benchmark::Initialize(&argc, argv);
