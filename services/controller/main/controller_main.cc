@@ -110,6 +110,9 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     node->stop();
+    // The last partial sample batches were just written: give reliable delivery a moment before
+    // the participant goes away.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
     const sc::ControllerCounters c = node->counters();
     std::cout << "STOPPED controller steps=" << c.steps << " repeats=" << c.repeats << " ignored=" << c.ignored
               << " gain_requests=" << c.gain_requests << std::endl;
