@@ -29,4 +29,5 @@ if(SINTONIA_WITH_DDS)
 
   sintonia_gtest(transport_errors_test dds transport/transport_errors_test.cc)
   target_link_libraries(transport_errors_test PRIVATE sintonia_transport sintonia_test_support)
+  add_subdirectory(e2e/loops)
 endif()
