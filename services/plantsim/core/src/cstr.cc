@@ -13,6 +13,7 @@ void Cstr::Params::validate() const {
   detail::require_in_range("substeps", substeps, 1, 100000);
   detail::require_finite("x1_0", x1_0);
   detail::require_finite("x2_0", x2_0);
+  detail::require_non_negative("noise_y", noise_y);
   detail::require_non_negative("u_min", u_min);
   detail::require_less("u_min", u_min, "u_max", u_max);
 }
@@ -45,11 +46,13 @@ void Cstr::reset() {
   x_ << p_.x1_0, p_.x2_0;
   k_ = 0;
   clipped_ = 0;
+  noise_.reseed(p_.noise_seed);
+  y_out_ = x_(1) + p_.noise_y * noise_.next();
 }
 
 void Cstr::outputs(std::span<double> y) const {
   detail::check_size("Cstr::outputs y", y.size(), 1);
-  y[0] = x_(1);
+  y[0] = y_out_;
 }
 
 void Cstr::advance(std::span<const double> u) {
@@ -62,6 +65,7 @@ void Cstr::advance(std::span<const double> u) {
   const double h = p_.ts_s / static_cast<double>(p_.substeps);
   x_ = rk4_integrate<2>(f, static_cast<double>(k_) * p_.ts_s, x_, h, p_.substeps);
   ++k_;
+  y_out_ = x_(1) + p_.noise_y * noise_.next();
 }
 
 }  // namespace sintonia::plantsim

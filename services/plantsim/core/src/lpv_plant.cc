@@ -13,6 +13,7 @@ void LpvPlant::Params::validate() const {
   detail::require_finite("p0", p0);
   detail::require_finite("y0", y0);
   detail::require_finite("ydot0", ydot0);
+  detail::require_non_negative("noise_y", noise_y);
   if (p_profile && p_profile->ts_s() != ts_s) {
     detail::require_in_range("p_profile.ts_s", p_profile->ts_s(), ts_s, ts_s);
   }
@@ -39,11 +40,13 @@ void LpvPlant::reset() {
   x_ << p_.y0, p_.ydot0;
   k_ = 0;
   p_out_ = p_.p_profile ? p_.p_profile->at_sample(0) : p_.p0;
+  noise_.reseed(p_.noise_seed);
+  y_out_ = x_(0) + p_.noise_y * noise_.next();
 }
 
 void LpvPlant::outputs(std::span<double> y) const {
   detail::check_size("LpvPlant::outputs y", y.size(), 2);
-  y[0] = x_(0);
+  y[0] = y_out_;
   y[1] = p_out_;
 }
 
@@ -69,6 +72,7 @@ void LpvPlant::advance(std::span<const double> u) {
     ++k_;
     p_out_ = p_held;
   }
+  y_out_ = x_(0) + p_.noise_y * noise_.next();
 }
 
 }  // namespace sintonia::plantsim

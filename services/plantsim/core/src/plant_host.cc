@@ -127,6 +127,8 @@ const std::vector<Binding<LpvPlant::Params>>& lpv_bindings() {
       field("p0", &P::p0),
       field("y0", &P::y0),
       field("ydot0", &P::ydot0),
+      field("noise_y", &P::noise_y),
+      seed_field<P>(),
   };
   return kB;
 }
@@ -142,6 +144,8 @@ const std::vector<Binding<Cstr::Params>>& cstr_bindings() {
       field("x2_0", &P::x2_0),
       field("u_min", &P::u_min),
       field("u_max", &P::u_max),
+      field("noise_y", &P::noise_y),
+      seed_field<P>(),
   };
   return kB;
 }

@@ -101,3 +101,30 @@ TEST(Cstr, BadParametersThrowNamingTheField) {
 
 }  // namespace
 }  // namespace sintonia::plantsim
+
+namespace sintonia::plantsim {
+namespace {
+
+TEST(Cstr, NoiseIsSeededAndZeroMean) {
+  Cstr::Params p;
+  p.noise_y = 0.002;
+  p.noise_seed = 11;
+  Cstr a(p), b(p);
+  const int n = 50000;
+  double s = 0, s2 = 0;
+  for (int k = 0; k < n; ++k) {
+    ASSERT_EQ(y_of(a), y_of(b));
+    const double e = y_of(a) - a.state()(1);
+    s += e;
+    s2 += e * e;
+    step(a, 1.0);
+    step(b, 1.0);
+  }
+  EXPECT_LT(std::abs(s / n), 4.5 * 0.002 / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(s2 / n), 0.002, 4.5 * 0.002 / std::sqrt(2.0 * n));
+  p.noise_y = -1;
+  EXPECT_THAT([&] { Cstr c(p); }, ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr("noise_y")));
+}
+
+}  // namespace
+}  // namespace sintonia::plantsim

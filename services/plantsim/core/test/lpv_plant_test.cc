@@ -130,3 +130,39 @@ TEST(LpvPlant, BadParametersThrowNamingTheField) {
 
 }  // namespace
 }  // namespace sintonia::plantsim
+
+namespace sintonia::plantsim {
+namespace {
+
+TEST(LpvPlant, NoiseIsSeededZeroMeanAndIndependentAcrossSeeds) {
+  // two experiments with the same excitation and independent noise (the IV set-up of methods §1)
+  LpvPlant::Params prm;
+  prm.noise_y = 0.05;
+  prm.noise_seed = 1;
+  LpvPlant a(prm), a2(prm);
+  prm.noise_seed = 2;
+  LpvPlant b(prm);
+  const int n = 50000;
+  double s_a = 0, s_aa = 0, s_ab = 0;
+  for (int k = 0; k < n; ++k) {
+    const double na = y_of(a) - a.state()(0);
+    const double nb = y_of(b) - b.state()(0);
+    ASSERT_EQ(y_of(a), y_of(a2));
+    ASSERT_EQ(a.state()(0), b.state()(0));  // noise never feeds back into the state
+    s_a += na;
+    s_aa += na * na;
+    s_ab += na * nb;
+    const double u = (k / 50) % 2 == 0 ? 1.0 : -1.0;
+    step(a, u, 1.0);
+    step(a2, u, 1.0);
+    step(b, u, 1.0);
+  }
+  const double sigma = 0.05;
+  EXPECT_LT(std::abs(s_a / n), 4.5 * sigma / std::sqrt(n));
+  EXPECT_NEAR(std::sqrt(s_aa / n), sigma, 4.5 * sigma / std::sqrt(2.0 * n));
+  // correlation of the two noise sequences: standard error 1/√N
+  EXPECT_LT(std::abs(s_ab / n) / (sigma * sigma), 4.5 / std::sqrt(n));
+}
+
+}  // namespace
+}  // namespace sintonia::plantsim

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "sintonia/plantsim/gaussian_noise.h"
 #include "sintonia/plantsim/plant.h"
 
 namespace sintonia::plantsim {
@@ -22,7 +23,7 @@ namespace sintonia::plantsim {
 // Measured max |y error| over 3600 samples of u steps every 6 s (0.12 … 4), against 2000
 // substeps: 2.1e-7 (5 substeps), 1.3e-8 (10), 7.7e-10 (20), 4.7e-11 (40), 2.9e-12 (80).
 // (cstr_test.cc, RungeKuttaMatchesFineReference.)
-// Inputs {u}; outputs {y}.
+// Inputs {u}; outputs {y}: x₂ plus optional seeded white Gaussian noise (noise_y).
 class Cstr final : public Plant {
  public:
   struct Params {
@@ -32,9 +33,11 @@ class Cstr final : public Plant {
     double x2_0 = 0.25;
     double u_min = 0.0;
     double u_max = std::numeric_limits<double>::infinity();
+    double noise_y = 0.0;  // standard deviation of the noise on y, >= 0
+    std::uint64_t noise_seed = 1;
 
     // Throws std::invalid_argument naming the field: ts_s > 0; substeps in [1, 100000];
-    // x1_0, x2_0 finite; u_min < u_max, u_min >= 0 (a negative flow has no physical meaning
+    // x1_0, x2_0 finite; noise_y >= 0; u_min < u_max, u_min >= 0 (a negative flow has no physical meaning
     // and makes the model escape to infinity).
     void validate() const;
   };
@@ -64,6 +67,8 @@ class Cstr final : public Plant {
  private:
   Params p_;
   Eigen::Vector2d x_;
+  double y_out_ = 0.0;
+  GaussianNoise noise_;
   std::int64_t k_ = 0;
   std::int64_t clipped_ = 0;
 };

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "sintonia/plantsim/gaussian_noise.h"
 #include "sintonia/plantsim/plant.h"
 #include "sintonia/plantsim/profiles.h"
 
@@ -26,7 +27,8 @@ namespace sintonia::plantsim {
 // the exact ZOH solution (matrix exponential): 1.1e-7 (5 substeps), 6.7e-9 (10), 4.2e-10 (20),
 // 2.6e-11 (40), 1.6e-12 (80): the O(h⁴) of RK4. Profile mode against 2000 substeps: the same.
 // (lpv_plant_test.cc, RungeKuttaMatchesExactZohForHeldP.)
-// Inputs {u, p}; outputs {y, p}.
+// Inputs {u, p}; outputs {y, p}; y plus optional seeded white Gaussian noise (noise_y, for the
+// instrumental-variable experiments of methods §1; the p output is noise-free).
 class LpvPlant final : public Plant {
  public:
   struct Params {
@@ -35,10 +37,13 @@ class LpvPlant final : public Plant {
     double p0 = 1.0;             // the "p" output before the first advance() (input mode)
     double y0 = 0.0;             // initial y
     double ydot0 = 0.0;          // initial ẏ
+    double noise_y = 0.0;        // standard deviation of the noise on the y output, >= 0
+    std::uint64_t noise_seed = 1;
     std::optional<SinusoidProfile> p_profile;  // set: p(t) comes from it, not from the input
 
     // Throws std::invalid_argument naming the field: ts_s > 0 ("ts_s"); substeps in [1, 100000]
-    // ("substeps"); p0, y0, ydot0 finite; p_profile's ts_s equal to ts_s ("p_profile.ts_s").
+    // ("substeps"); p0, y0, ydot0 finite; noise_y >= 0; p_profile's ts_s equal to ts_s
+    // ("p_profile.ts_s").
     void validate() const;
   };
 
@@ -62,7 +67,9 @@ class LpvPlant final : public Plant {
  private:
   Params p_;
   Eigen::Vector2d x_;
+  double y_out_ = 0.0;
   double p_out_ = 0.0;
+  GaussianNoise noise_;
   std::int64_t k_ = 0;
 };
 

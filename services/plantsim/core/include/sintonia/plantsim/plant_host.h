@@ -23,9 +23,9 @@ using ParamMap = std::map<std::string, double, std::less<>>;
 //   ups: noise_seed as above; the load is load_admittance_s (initial, S) and optionally
 //        load_step_at_s (time of the step, rounded to the nearest sample), load_step_admittance_s
 //        (default 0.2 S = 5 Ω) and load_restore_at_s (back to load_admittance_s; > load_step_at_s).
-//   lpv: substeps is an integer; any of p_profile_lo (default 0.4), p_profile_hi (1.6),
+//   lpv: substeps and noise_seed are integers; any of p_profile_lo (default 0.4), p_profile_hi (1.6),
 //        p_profile_period_s (90), p_profile_phase_rad (0) switches p to the profile mode.
-//   cstr: substeps is an integer.
+//   cstr: substeps and noise_seed are integers.
 // Missing parameters keep the Params defaults (the theses' values).
 const std::vector<std::string>& plant_kinds();
 // The accepted parameter names of a kind, sorted. Throws std::invalid_argument naming "kind" for
