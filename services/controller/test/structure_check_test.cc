@@ -43,6 +43,30 @@ TEST(StructureCheck, ResonantPairOnF0IsAccepted) {
   EXPECT_TRUE(check_structure(s, {1.0, -3.0, 3.5, -1.9, 0.4}).ok());
 }
 
+TEST(StructureCheck, ResonantDenominatorOfTheUpsThesis) {
+  // methods.md §4: Ω = 2π·60/21600, z² − 2cos(Ω) z + 1 = z² − 1.99970 z + 1.
+  const auto den = control::ResonantController::denominator(2, 60.0, 21600.0);
+  ASSERT_EQ(den.size(), 3u);
+  EXPECT_NEAR(den[1], -1.99970, 5e-6);
+  // A linear-TF controller declaring the 60 Hz resonance: the correct denominator passes, the
+  // thesis's misprint z² + 0.999856 z + 1 (poles on the unit circle at ≈ 7.2 kHz) is refused as
+  // off f0, and a denominator without the pair as missing it.
+  LoopSpec s = base(Structure::kLinearTf, {"b0", "b1", "b2"});
+  s.ts_s = 1.0 / 21600.0;
+  s.resonant_f0_hz = 60.0;
+  s.linear_tf_basis = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}};
+  s.linear_tf_den = den;
+  EXPECT_TRUE(check_structure(s, {1.0, -1.7, 0.72}).ok());
+  s.linear_tf_den = {1.0, 0.999856, 1.0};
+  GainStatus st = check_structure(s, {1.0, -1.7, 0.72});
+  EXPECT_EQ(st.code, GainError::kResonantOffF0);
+  EXPECT_THAT(st.message, HasSubstr("f0 = 60 Hz (got a pole at 7"));
+  s.linear_tf_den = {1.0, -1.0, 0.0};  // integrator and a delay: no resonance
+  st = check_structure(s, {1.0, -1.7, 0.72});
+  EXPECT_EQ(st.code, GainError::kResonantOffF0);
+  EXPECT_THAT(st.message, HasSubstr("the pair is missing"));
+}
+
 TEST(StructureCheck, ZeroAcceptanceDependsOnTheGains) {
   LoopSpec s = base(Structure::kResonant, {"r0", "r1", "r2"});
   s.ts_s = 1.0 / 21600.0;

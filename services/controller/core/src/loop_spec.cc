@@ -72,6 +72,12 @@ void validate_loop_spec(const LoopSpec& s) {
       fail(os.str());
     }
     if (s.linear_tf_den.empty()) fail("linear_tf_den must be a nonzero polynomial (got empty)");
+    const double nyquist = 0.5 / s.ts_s;
+    if (!std::isfinite(s.resonant_f0_hz) || s.resonant_f0_hz < 0.0 || s.resonant_f0_hz >= nyquist) {
+      os << "resonant_f0_hz must be 0 (none) or in (0, " << nyquist << ") for linear_tf (got " << s.resonant_f0_hz
+         << ")";
+      fail(os.str());
+    }
   }
   if (s.structure == Structure::kLpvPid && (s.lpv_degree < 0 || s.lpv_degree > 8)) {
     os << "lpv_degree must be in [0, 8] (got " << s.lpv_degree << ")";

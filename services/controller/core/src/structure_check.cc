@@ -44,7 +44,11 @@ GainStatus check_structure(const LoopSpec& spec, const std::vector<double>& valu
 
   const double omega0 = 2.0 * std::numbers::pi * spec.resonant_f0_hz * spec.ts_s;
   const std::complex<double> res(std::cos(omega0), std::sin(omega0));
-  const bool resonant = spec.structure == Structure::kResonant;
+  // A linear TF may declare a resonance too (resonant_f0_hz > 0): its pair is then allowed, and
+  // required, exactly like the resonant structure's.
+  const bool resonant = spec.structure == Structure::kResonant ||
+                        (spec.structure == Structure::kLinearTf && spec.resonant_f0_hz > 0.0);
+  const bool integrator_allowed = spec.structure != Structure::kResonant;
   bool integrator_used = false, res_pos = false, res_neg = false;
   for (Eigen::Index i = 0; i < poles.size(); ++i) {
     const std::complex<double> p = poles[i];
@@ -57,18 +61,27 @@ GainStatus check_structure(const LoopSpec& spec, const std::vector<double>& valu
       res_neg = true;
       continue;
     }
-    if (!resonant && std::abs(p - 1.0) < kPoleTol && !integrator_used) {
+    if (integrator_allowed && std::abs(p - 1.0) < kPoleTol && !integrator_used) {
       integrator_used = true;
       continue;
     }
+    if (resonant && std::abs(std::abs(p) - 1.0) < 1e-6 && std::abs(p.imag()) > kPoleTol) {
+      // On the unit circle but at another frequency: a resonant denominator with wrong
+      // coefficients (e.g. the UPS thesis's misprinted z^2 + 0.99986 z + 1).
+      os << "resonant poles of loop '" << spec.loop_id << "' must lie on e^(+-j 2pi f0 ts), f0 = "
+         << spec.resonant_f0_hz << " Hz (got a pole at " << std::abs(std::arg(p)) / (2.0 * std::numbers::pi * spec.ts_s)
+         << " Hz)";
+      return {GainError::kResonantOffF0, os.str()};
+    }
     os << "controller of loop '" << spec.loop_id << "' has a pole at " << p.real() << (p.imag() < 0 ? "-" : "+")
        << std::abs(p.imag()) << "j (|z| = " << std::abs(p) << "); only |z| < 1"
-       << (resonant ? " and the resonant pair" : " and one integrator at z = 1") << " are allowed";
+       << (resonant ? ", the resonant pair" : "") << (integrator_allowed ? " and one integrator at z = 1" : "")
+       << " are allowed";
     return {GainError::kUnstable, os.str()};
   }
   if (resonant && !(res_pos && res_neg)) {
     os << "resonant poles of loop '" << spec.loop_id << "' must lie on e^(+-j 2pi f0 ts), f0 = "
-       << spec.resonant_f0_hz << " Hz";
+       << spec.resonant_f0_hz << " Hz (the pair is missing)";
     return {GainError::kResonantOffF0, os.str()};
   }
   if (spec.require_stable_positive_zeros) {

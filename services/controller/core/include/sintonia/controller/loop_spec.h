@@ -29,6 +29,8 @@ struct LoopSpec {
   int resonant_num_poles = 2;
   // kLinearTf (LinearController): C(z, ρ) = Σ ρ_i n_i(z) / D(z); one basis numerator per gain,
   // polynomials in positive powers of z, highest power first; deg n_i ≤ deg D.
+  // A kLinearTf may also declare resonant_f0_hz > 0: its denominator must then hold the resonant
+  // pair e^(±j2πf₀ts) (checked like the resonant structure's).
   std::vector<std::vector<double>> linear_tf_basis;
   std::vector<double> linear_tf_den;
   // kLpvPid (LpvController::pid): scheduling basis f_j(p) = p^j, j = 0..lpv_degree; gains are
