@@ -137,7 +137,11 @@ CommandReply LoopHost::handle_experiment(const ExperimentCommandCore& c) {
   } catch (const std::invalid_argument& e) {
     return reply(ReplyCode::kInvalid, e.what());
   }
-  plan_mailbox_.store(std::move(plan), std::memory_order_release);
+  // Only into an empty slot: a plan not yet taken is never replaced.
+  std::shared_ptr<ExperimentPlan> empty;
+  if (!plan_mailbox_.compare_exchange_strong(empty, std::move(plan), std::memory_order_acq_rel)) {
+    return reply(ReplyCode::kBusy, "loop '" + spec_.loop_id + "' already has an experiment pending");
+  }
   return reply(ReplyCode::kOk, "");
 }
 
@@ -148,6 +152,7 @@ GainStateSnapshot LoopHost::state() const {
   s.live_version = live_version_.load(std::memory_order_acquire);
   s.live_since_step = live_since_step_.load(std::memory_order_acquire);
   s.staged_version = book_.staged() ? book_.last_version() + 1 : 0;
+  s.refused_experiments = refused_experiments_.load(std::memory_order_relaxed);
   for (const auto& h : book_.history()) s.history.push_back(h->version);
   return s;
 }
@@ -155,11 +160,14 @@ GainStateSnapshot LoopHost::state() const {
 LoopStep LoopHost::step(double reference, double measurement, double schedule) noexcept {
   if (auto set = gains_mailbox_.take()) core_.offer(std::move(set));
   if (auto plan = plan_mailbox_.exchange(nullptr, std::memory_order_acq_rel)) {
-    // Validated on the command side; start_experiment only rejects a second experiment, which
-    // handle_experiment already excluded.
+    experiment_running_.store(true, std::memory_order_release);
+    // Validated on the command side; start_experiment can only refuse a second experiment, which
+    // handle_experiment excludes except in the few instructions between the take above and the
+    // store; such a plan is counted, not lost silently.
     try {
       core_.start_experiment(std::move(*plan));
     } catch (...) {
+      refused_experiments_.fetch_add(1, std::memory_order_relaxed);
     }
   }
   if (abort_requested_.exchange(false, std::memory_order_acq_rel)) core_.request_abort();
@@ -168,7 +176,8 @@ LoopStep LoopHost::step(double reference, double measurement, double schedule) n
     live_since_step_.store(s.step, std::memory_order_release);
     live_version_.store(s.version, std::memory_order_release);
   }
-  experiment_running_.store(core_.experiment_running(), std::memory_order_release);
+  experiment_running_.store(core_.experiment_running() || static_cast<bool>(plan_mailbox_.load()),
+                            std::memory_order_release);
   return s;
 }
 

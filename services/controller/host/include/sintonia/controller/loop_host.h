@@ -64,6 +64,7 @@ struct GainStateSnapshot {
   std::int64_t live_since_step = 0;          // the step from which it runs it
   std::uint64_t staged_version = 0;
   std::vector<std::uint64_t> history;        // committed versions, oldest first
+  std::int64_t refused_experiments = 0;      // accepted plans the loop could not start (race)
 };
 
 struct ExperimentCommandCore {
@@ -114,6 +115,7 @@ class LoopHost {
   std::atomic<std::shared_ptr<ExperimentPlan>> plan_mailbox_;
   std::atomic<bool> abort_requested_{false};
   std::atomic<bool> experiment_running_{false};
+  std::atomic<std::int64_t> refused_experiments_{0};
   std::atomic<std::uint64_t> live_version_{0};
   std::atomic<std::int64_t> live_since_step_{0};
 
