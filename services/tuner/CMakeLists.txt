@@ -1,3 +1,4 @@
 # The tuner: the pure VRFT core (core/) and the offline command-line front end (cli/).
 add_subdirectory(core)
 add_subdirectory(cli)
+add_subdirectory(verify)

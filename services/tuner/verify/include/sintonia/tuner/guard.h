@@ -1,0 +1,78 @@
+#pragma once
+// Guarded trial after a commit: a per-sample monitor that says continue or roll back, and the
+// UPS RMS-voltage envelope checks (IEC 62040-3, IEEE 944).
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace sintonia::tuner {
+
+struct GuardOptions {
+  double ts_s = 0.0;                 // > 0
+  /// Divergence: roll back when sum_{j<=k} e(j)^2 > divergence_ratio * sum_{j<=k} e_pre(j)^2 + error_floor
+  /// (e = r - y; e_pre: the tracking error of the pre-job trial with the same reference, sample by
+  /// sample; beyond its length the last cumulative value is used).
+  double divergence_ratio = 4.0;     // > 0
+  double error_floor = 1e-9;         // >= 0, avoids a zero baseline tripping on rounding
+  /// Saturation: roll back when u stays outside (u_min, u_max) (at or beyond a limit) longer than
+  /// max_saturation_s (0 = never).
+  double u_min = -std::numeric_limits<double>::infinity();
+  double u_max = std::numeric_limits<double>::infinity();
+  double max_saturation_s = 0.0;
+  /// Hard limit on |y| (0 = none).
+  double output_limit = 0.0;
+};
+
+enum class GuardDecision { kContinue, kRollback };
+
+struct GuardVerdict {
+  GuardDecision decision = GuardDecision::kContinue;
+  std::string reason;                // empty while continuing
+  std::size_t sample = 0;            // the sample that tripped it
+};
+
+/// Real-time safe after construction: step() does not allocate and does not throw.
+class GuardedTrialMonitor {
+ public:
+  /// Throws std::invalid_argument naming "ts_s", "divergence_ratio", "error_floor",
+  /// "max_saturation_s", "u_min"/"u_max" (u_min < u_max) or "baseline_error" (non-finite).
+  GuardedTrialMonitor(const GuardOptions& opt, std::vector<double> baseline_error);
+  /// Once kRollback is returned, every later call returns the same verdict.
+  GuardVerdict step(double r, double y, double u) noexcept;
+  const GuardVerdict& verdict() const noexcept { return verdict_; }
+  std::size_t samples() const noexcept { return k_; }
+  double cumulative_error_sq() const noexcept { return cum_e2_; }
+  double cumulative_baseline_sq() const noexcept { return cum_base_; }
+
+ private:
+  GuardOptions opt_;
+  std::vector<double> baseline_;
+  std::size_t k_ = 0;
+  std::size_t saturated_run_ = 0;
+  double cum_e2_ = 0.0;
+  double cum_base_ = 0.0;
+  GuardVerdict verdict_;
+};
+
+/// RMS over a sliding window of `window` samples (one fundamental cycle): rms[k] over
+/// v[k-window+1 .. k]; for k < window-1 over the samples seen so far. Throws std::invalid_argument
+/// naming "window" (0).
+std::vector<double> sliding_rms(const std::vector<double>& v, std::size_t window);
+
+struct EnvelopeResult {
+  bool ok = true;
+  std::string reason;                // which standard, when, the value and the band
+  double worst_deviation_pct = 0.0;  // max |rms/nominal - 1| * 100 from the load step on
+  double value_pct_after_2s = std::numeric_limits<double>::quiet_NaN();  // rms/nominal at the end
+};
+
+/// RMS-voltage envelope after a load step at t_step_s (times t = k ts_s):
+///   IEC 62040-3: |rms/nominal - 1| <= 30 % from the step on, <= 10 % from t_step + 100 ms;
+///   IEEE 944:    87 % <= rms/nominal <= 106 % from t_step + 2 s.
+/// Samples before the step are not judged. Throws std::invalid_argument naming "ts_s",
+/// "nominal_rms" (> 0) or "rms" (non-finite value).
+EnvelopeResult check_voltage_envelope(const std::vector<double>& rms, double ts_s, double nominal_rms,
+                                      double t_step_s);
+
+}  // namespace sintonia::tuner
