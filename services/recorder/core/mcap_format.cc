@@ -47,6 +47,47 @@ std::uint32_t crc32(ByteView data, std::uint32_t previous) {
   return c ^ 0xFFFFFFFFU;
 }
 
+namespace {
+
+std::uint32_t gf2_times(const std::uint32_t* mat, std::uint32_t vec) {
+  std::uint32_t sum = 0;
+  for (; vec != 0; vec >>= 1, ++mat) {
+    if ((vec & 1U) != 0) sum ^= *mat;
+  }
+  return sum;
+}
+
+void gf2_square(std::uint32_t* square, const std::uint32_t* mat) {
+  for (int n = 0; n < 32; ++n) square[n] = gf2_times(mat, mat[n]);
+}
+
+}  // namespace
+
+std::uint32_t crc32_combine(std::uint32_t crc_a, std::uint32_t crc_b, std::uint64_t len_b) {
+  if (len_b == 0) return crc_a;
+  // Operators that append one zero bit (odd), then 2, 4, ... zero bytes by repeated squaring.
+  std::uint32_t even[32];
+  std::uint32_t odd[32];
+  odd[0] = 0xEDB88320U;
+  std::uint32_t row = 1;
+  for (int n = 1; n < 32; ++n) {
+    odd[n] = row;
+    row <<= 1;
+  }
+  gf2_square(even, odd);  // 2 zero bits
+  gf2_square(odd, even);  // 4 zero bits
+  do {
+    gf2_square(even, odd);
+    if ((len_b & 1U) != 0) crc_a = gf2_times(even, crc_a);
+    len_b >>= 1;
+    if (len_b == 0) break;
+    gf2_square(odd, even);
+    if ((len_b & 1U) != 0) crc_a = gf2_times(odd, crc_a);
+    len_b >>= 1;
+  } while (len_b != 0);
+  return crc_a ^ crc_b;
+}
+
 // ---- encoding ----
 
 void RecordEncoder::u16(std::uint16_t v) {

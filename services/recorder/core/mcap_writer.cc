@@ -119,6 +119,7 @@ IoStatus McapWriter::write_message(std::uint16_t channel_id, std::uint32_t seque
 
 IoStatus McapWriter::flush_chunk() {
   if (!status_.ok || chunk_messages_ == 0) return status_;
+  const std::uint32_t records_crc = crc32(chunk_);
   compressor_.compress(chunk_, compressed_);
 
   out_.clear();
@@ -130,14 +131,27 @@ IoStatus McapWriter::flush_chunk() {
   ci.compression = compression_name(options_.compression);
   ci.compressed_size = compressed_.size();
   ci.uncompressed_size = chunk_.size();
-  ci.chunk_length = e.chunk(ChunkHeader{chunk_start_ns_, chunk_end_ns_, chunk_.size(), crc32(chunk_),
+  ci.chunk_length = e.chunk(ChunkHeader{chunk_start_ns_, chunk_end_ns_, chunk_.size(), records_crc,
                                         ci.compression, compressed_});
+  const std::size_t records_end = out_.size();
   for (const auto& [id, idx] : chunk_index_entries_) {
     if (idx.entries.empty()) continue;
     ci.message_index_offsets[id] = offset_ + out_.size();
     ci.message_index_length += e.message_index(idx);
   }
-  if (!emit(out_, true).ok) return status_;
+  // Data section CRC. Uncompressed records already have their CRC: combine instead of a second
+  // pass over them (the costliest step of the write path otherwise).
+  const ByteView all(out_);
+  const std::size_t records_begin = records_end - compressed_.size();
+  std::uint32_t crc = crc32(all.subspan(0, records_begin), data_crc_);
+  if (options_.compression == Compression::kNone) {
+    crc = crc32_combine(crc, records_crc, compressed_.size());
+  } else {
+    crc = crc32(all.subspan(records_begin, compressed_.size()), crc);
+  }
+  crc = crc32(all.subspan(records_end), crc);
+  if (!emit(out_, false).ok) return status_;
+  data_crc_ = crc;
   if (options_.sync_each_chunk) {
     status_ = sink_.sync();
     if (!status_.ok) return status_;

@@ -19,6 +19,14 @@ TEST(Crc32, MatchesTheIsoHdlcCheckValue) {
   EXPECT_EQ(crc32(view("")), 0U);
 }
 
+TEST(Crc32, CombineEqualsTheCrcOfTheConcatenation) {
+  std::string a = "MCAP chunk prefix", b;
+  for (int i = 0; i < 100000; ++i) b += static_cast<char>((i * 7919) & 0xFF);
+  EXPECT_EQ(crc32_combine(crc32(view(a)), crc32(view(b)), b.size()), crc32(view(a + b)));
+  EXPECT_EQ(crc32_combine(crc32(view(a)), 0, 0), crc32(view(a)));
+  EXPECT_EQ(crc32_combine(0, crc32(view("x")), 1), crc32(view("x")));
+}
+
 TEST(Crc32, IsIncremental) {
   const std::string a = "The quick brown fox ", b = "jumps over the lazy dog";
   EXPECT_EQ(crc32(view(b), crc32(view(a))), crc32(view(a + b)));
