@@ -138,6 +138,23 @@ TEST(QuadRollCascade, PulseTrainOnTheAngleLevelIsPublishedAsThatLevelsReference)
   EXPECT_DOUBLE_EQ(c.step(FlightMode::kStabilized, 0.0, plant.y()).angle.reference, 0.0);  // back to the pilot's
 }
 
+TEST(QuadRollCascade, SwitchingALevelOffAbortsItsExperiment) {
+  QuadRollCascade c = thesis_cascade();
+  RollPlant plant;
+  auto sig = std::make_shared<PulseTrain>(quad_pulse_train_x5_spec(0.3, kTs), ExperimentBounds{0.5, 60.0});
+  c.velocity().start_experiment({"trial4", ExperimentKind::kClosedLoop, sig, AbortLimits{-5.0, 5.0, 1.0, 60.0}, false});
+  for (int k = 0; k < 10; ++k) {
+    const QuadRollStep s = c.step(FlightMode::kPosition, 0.0, plant.y());
+    ASSERT_EQ(s.velocity.experiment, ExperimentState::kRunning);
+    plant.step(s.motor_command);
+  }
+  c.step(FlightMode::kStabilized, 0.0, plant.y());
+  EXPECT_FALSE(c.velocity().experiment_running());
+  std::string why;
+  EXPECT_EQ(c.velocity().experiment_report(&why).decision.reason, AbortReason::kLevelSwitchedOff);
+  EXPECT_EQ(why, "the flight mode switched this level off at step 10");
+}
+
 TEST(UpsVoltageCascade, InnerCurrentGainInTheFeedbackPath) {
   LoopSpec v = level("ups.voltage", Structure::kResonant, {"r0", "r1", "r2"}, 1e4);
   v.ts_s = 1.0 / 21600.0;

@@ -37,6 +37,10 @@ QuadRollStep QuadRollCascade::step(FlightMode mode, double pilot, const QuadRoll
     if (mode != FlightMode::kRate && last_mode_ == FlightMode::kRate) angle_.prepare_resume(last_rate_ref_);
     if (mode == FlightMode::kPosition) velocity_.prepare_resume(last_angle_ref_);
   }
+  // A level switched off cannot run its experiment: stop it now rather than let it resume
+  // whenever the mode comes back.
+  if (mode != FlightMode::kPosition) velocity_.abort_experiment(AbortReason::kLevelSwitchedOff);
+  if (mode == FlightMode::kRate) angle_.abort_experiment(AbortReason::kLevelSwitchedOff);
   QuadRollStep out;
   out.mode = mode;
   double rate_ref = pilot;

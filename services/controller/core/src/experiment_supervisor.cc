@@ -17,6 +17,7 @@ std::string_view abort_reason_name(AbortReason r) {
     case AbortReason::kMeasurementInvalid: return "measurement_invalid";
     case AbortReason::kOperator: return "operator";
     case AbortReason::kGainsCommitted: return "gains_committed";
+    case AbortReason::kLevelSwitchedOff: return "level_switched_off";
   }
   return "unknown";
 }
@@ -115,6 +116,7 @@ std::string ExperimentSupervisor::describe() const {
     case AbortReason::kMeasurementInvalid: os << "measurement not finite (" << d.value << ")"; break;
     case AbortReason::kOperator: os << "aborted by the operator"; break;
     case AbortReason::kGainsCommitted: os << "superseded by a gain commit"; break;
+    case AbortReason::kLevelSwitchedOff: os << "the flight mode switched this level off"; break;
   }
   os << " at step " << d.step;
   return os.str();

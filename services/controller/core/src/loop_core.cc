@@ -81,6 +81,12 @@ bool LoopCore::prepare_resume(double u0) noexcept {
   return true;
 }
 
+void LoopCore::abort_experiment(AbortReason reason) noexcept {
+  if (!running_) return;
+  report_.decision = supervisor_->abort(exp_k_, reason);
+  restore(ExperimentState::kAborted);
+}
+
 void LoopCore::restore(ExperimentState state) noexcept {
   // Experiments never touch the gains or, in open loop, the controller (it is not stepped), so
   // restoring is handing u and r back to the controller and the external reference.

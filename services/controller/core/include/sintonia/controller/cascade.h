@@ -47,6 +47,7 @@ class QuadRollCascade {
 
   // One sample in the given mode. When a mode switch activates an outer level, that level is
   // resumed bumplessly from the reference its inner level was using (LoopCore::prepare_resume).
+  // An experiment on a level the mode switches off is aborted (reason kLevelSwitchedOff).
   // Never throws, never allocates.
   QuadRollStep step(FlightMode mode, double pilot_command, const QuadRollMeasurements& y) noexcept;
 

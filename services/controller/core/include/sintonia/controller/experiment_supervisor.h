@@ -24,7 +24,8 @@ enum class AbortReason : std::uint8_t {
   kDuration,            // the run reached max_duration_s before the signal ended
   kMeasurementInvalid,  // y is NaN or infinite
   kOperator,            // abort requested by the operator
-  kGainsCommitted       // a gain commit superseded the experiment's trial gains
+  kGainsCommitted,      // a gain commit landed during the experiment
+  kLevelSwitchedOff     // a flight mode switched the experiment's cascade level off
 };
 std::string_view abort_reason_name(AbortReason r);
 

@@ -99,6 +99,9 @@ class LoopCore {
   void start_experiment(ExperimentPlan plan);
   // Operator abort: takes effect at the next step (reason kOperator).
   void request_abort() noexcept { abort_requested_ = true; }
+  // Immediate abort between steps (e.g. the cascade switched this level off): the loop is
+  // restored now and the report carries `reason`. No effect without a running experiment.
+  void abort_experiment(AbortReason reason) noexcept;
   bool experiment_running() const noexcept { return running_; }
   // The last experiment's report with reason_text (e.g. "output 1.2 outside envelope [-1, 1] at
   // step 37"). Allocates: call it off the real-time path.
