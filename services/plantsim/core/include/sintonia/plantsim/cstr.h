@@ -43,6 +43,7 @@ class Cstr final : public Plant {
   };
 
   Cstr();  // the default Params
+  // Validates p (throws std::invalid_argument as Params::validate()).
   explicit Cstr(const Params& p);
 
   // The equilibrium [x₁, x₂] for a constant u > 0 (throws std::invalid_argument "u must be

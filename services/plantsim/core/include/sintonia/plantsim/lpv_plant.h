@@ -48,6 +48,7 @@ class LpvPlant final : public Plant {
   };
 
   LpvPlant();  // the default Params
+  // Validates p (throws std::invalid_argument as Params::validate()).
   explicit LpvPlant(const Params& p);
 
   std::size_t num_inputs() const override { return 2; }

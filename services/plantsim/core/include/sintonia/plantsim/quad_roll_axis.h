@@ -10,9 +10,9 @@
 #include <Eigen/Dense>
 
 #include "sintonia/plantsim/gaussian_noise.h"
-#include "sintonia/signal/filter.h"
 #include "sintonia/plantsim/plant.h"
 #include "sintonia/plantsim/profiles.h"
+#include "sintonia/signal/filter.h"
 
 namespace sintonia::plantsim {
 
@@ -30,7 +30,7 @@ namespace sintonia::plantsim {
 // white Gaussian sensor noise of the given standard deviations (0 = noise-free), then, when
 // filter_cutoff_hz > 0, each channel through a 2nd-order Butterworth low-pass (bilinear with
 // pre-warping, sintonia::signal::butterworth2_lowpass: unit DC gain, −3 dB at the cutoff). The
-// thesis filters the gyro and accelerometer signals at 10 Hz (§3.4); the filters start in the
+// thesis filters the gyro and accelerometer signals at 10 Hz (experimental set-up); the filters start in the
 // steady state of the initial (noise-free) outputs, so a plant at rest shows no start transient.
 class QuadRollAxis final : public Plant {
  public:
@@ -38,7 +38,10 @@ class QuadRollAxis final : public Plant {
     double ts_s = 0.0041;          // sampling period (the thesis's 244 Hz loop)
     double t_m_s = 0.0136;         // propulsion time constant T_m
     double b_rad_s2 = 176.0;       // roll acceleration per unit command
-    double k_drag_per_m = 0.244;   // linear drag over mass, 1/s (gives G3 ≈ 0.044/(z − 0.999))
+    // Linear drag over mass, 1/s: the velocity pole e^{−k·Ts} = 0.9990 of the thesis's identified
+    // G3 = 0.04420/(z − 0.9990); the numerator here is g(1 − e^{−k·Ts})/k = 0.04020 (9 % lower:
+    // the thesis fitted simulator data, this is the bare linear model).
+    double k_drag_per_m = 0.244;
     double g_m_s2 = 9.81;          // gravity
     // Actuator limits on the normalised command; the defaults (±inf) disable them.
     double u_min = -std::numeric_limits<double>::infinity();
@@ -69,8 +72,8 @@ class QuadRollAxis final : public Plant {
     void validate() const;
   };
 
-  // Validates p (throws std::invalid_argument as Params::validate()) and discretises.
   QuadRollAxis();  // the default Params
+  // Validates p (throws std::invalid_argument as Params::validate()) and discretises.
   explicit QuadRollAxis(const Params& p);
 
   std::size_t num_inputs() const override { return 1; }

@@ -46,6 +46,7 @@ class UpsInverter final : public Plant {
   };
 
   UpsInverter();  // the default Params
+  // Validates p (throws std::invalid_argument as Params::validate()).
   explicit UpsInverter(const Params& p);
 
   std::size_t num_inputs() const override { return 2; }
