@@ -71,8 +71,9 @@ class LoopCore {
   // Hands over a committed set; it takes effect at the start of the next step(). A set offered
   // before an earlier one was applied supersedes it (latest wins). Returns false (and changes
   // nothing) if the set is null, of another loop or structure, of the wrong length, has a value
-  // not finite or outside its declared bound, or is not newer than the set in use or pending. Never throws, never allocates. The caller keeps the set referenced
-  // elsewhere too (the GainBook's history does), so releasing it here never frees memory.
+  // not finite or outside its declared bound, or is not newer than the set in use or pending.
+  // Never throws, never allocates. The caller keeps the set referenced elsewhere too (the
+  // GainBook's history does), so releasing it here never frees memory.
   bool offer(std::shared_ptr<const GainSet> set) noexcept;
 
   // One sample: reference r(k), measurement y(k), scheduling value p(k) (LPV only).
@@ -81,8 +82,12 @@ class LoopCore {
   //   2. during an experiment the supervisor checks y(k) and the saturation of the previous
   //      experiment sample; on abort the loop is restored before computing u(k);
   //   3. e = r − y and u = C(e, p) (FeedbackGain: u = r − K·y); open loop: u = signal(k);
-  //   4. u is clamped to [u_min, u_max].
+  //   4. u is clamped to [u_min, u_max]. There is no anti-windup: the control classes keep the
+  //      unclamped u in their history and offer no hook to feed the clamped one back.
   // A commit arriving during an experiment aborts it (reason kGainsCommitted) at that step.
+  // The gain change is in place (Controller::set_gains, noexcept, no allocation) together with
+  // the swap of the immutable GainSet the step reports: the classes have no state transfer
+  // between two instances, which swapping a second, pre-built controller would need.
   // Never throws, never allocates.
   LoopStep step(double reference, double measurement, double schedule = 0.0) noexcept;
 
