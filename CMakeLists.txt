@@ -13,6 +13,7 @@ endif()
 # OFF builds only the pure cores (std + Eigen) and their tests: quick to iterate on the algorithms.
 option(SINTONIA_WITH_DDS "Build the DDS transport, the daemons and the DDS tests" ON)
 
+find_package(Python3 REQUIRED COMPONENTS Interpreter)  # wiregen.py and the purity check
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)

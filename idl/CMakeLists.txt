@@ -2,8 +2,6 @@
 #   gen/sintonia/wire/  project-owned structs and the per-vendor field lists (idl/wiregen.py)
 #   fast/               fastddsgen's C++ classes and PubSubTypes
 #   cyclone/            idlc's C structs and topic descriptors
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
-
 set(idl_file ${CMAKE_CURRENT_SOURCE_DIR}/sintonia.idl)
 set(wire_dir ${CMAKE_CURRENT_BINARY_DIR}/gen/sintonia/wire)
 set(wire_outputs
