@@ -233,4 +233,97 @@ std::string verify_indexes(ByteView file, const ScanReport& report) {
   return "";
 }
 
+IndexedMcap open_indexed(ByteView file) {
+  constexpr std::size_t kFooterRecord = kRecordPrefixBytes + 20;
+  if (file.size() < 2 * kMagic.size() + kFooterRecord ||
+      !std::equal(kMagic.begin(), kMagic.end(), file.begin())) {
+    throw FormatError("not an MCAP file: missing leading magic");
+  }
+  if (!std::equal(kMagic.begin(), kMagic.end(), file.end() - kMagic.size())) {
+    throw FormatError("no trailing magic: the file was not closed (recover it)");
+  }
+  IndexedMcap ix;
+  std::string why;
+  auto header = raw_record(file, kMagic.size(), why);
+  if (!header || header->op != Opcode::kHeader) throw FormatError("not an MCAP file: no Header record");
+  ix.header = parse_header(header->content);
+  const std::uint64_t footer_at = file.size() - kMagic.size() - kFooterRecord;
+  auto footer = raw_record(file, footer_at, why);
+  if (!footer || footer->op != Opcode::kFooter) throw FormatError("no Footer before the trailing magic");
+  ix.footer = parse_footer(footer->content);
+  if (ix.footer.summary_start == 0) throw FormatError("the file has no summary section");
+  if (ix.footer.summary_start > footer_at) throw FormatError("Footer summary_start points past the footer");
+  if (ix.footer.summary_crc != 0) {
+    const auto crc = crc32(file.subspan(ix.footer.summary_start, footer_at + kRecordPrefixBytes + 16 - ix.footer.summary_start));
+    if (crc != ix.footer.summary_crc) throw FormatError("summary CRC mismatch");
+  }
+  for (std::uint64_t pos = ix.footer.summary_start; pos < footer_at;) {
+    auto r = raw_record(ByteView(file.data(), footer_at), pos, why);
+    if (!r) throw FormatError("summary: " + why);
+    switch (r->op) {
+      case Opcode::kSchema: {
+        auto sc = parse_schema(r->content);
+        ix.schemas[sc.id] = std::move(sc);
+        break;
+      }
+      case Opcode::kChannel: {
+        auto c = parse_channel(r->content);
+        ix.channels[c.id] = std::move(c);
+        break;
+      }
+      case Opcode::kStatistics:
+        ix.statistics = parse_statistics(r->content);
+        break;
+      case Opcode::kChunkIndex:
+        ix.chunk_indexes.push_back(parse_chunk_index(r->content));
+        break;
+      case Opcode::kMetadataIndex:
+        ix.metadata_indexes.push_back(parse_metadata_index(r->content));
+        break;
+      default:
+        break;
+    }
+    pos += r->size;
+  }
+  return ix;
+}
+
+void read_indexed(ByteView file, const IndexedMcap& index, RecordVisitor& visitor, std::uint64_t start_ns,
+                  std::uint64_t end_ns, const std::set<std::uint16_t>& channel_ids) {
+  struct Entry {
+    std::uint64_t t;
+    std::size_t chunk;
+    std::uint64_t offset;
+  };
+  std::vector<Entry> entries;
+  std::vector<Bytes> chunks;
+  std::string why;
+  for (const auto& ci : index.chunk_indexes) {
+    if (ci.message_end_time_ns < start_ns || ci.message_start_time_ns > end_ns) continue;
+    const std::string at = "chunk at " + std::to_string(ci.chunk_start_offset) + ": ";
+    if (ci.chunk_start_offset >= file.size()) throw FormatError(at + "offset past the end of the file");
+    auto r = raw_record(file, ci.chunk_start_offset, why);
+    if (!r || r->op != Opcode::kChunk || r->size != ci.chunk_length) throw FormatError(at + "no Chunk record of the indexed length");
+    const ChunkHeader c = parse_chunk(r->content);
+    chunks.emplace_back();
+    decompress(c.compression, c.records, c.uncompressed_size, chunks.back());
+    if (c.uncompressed_crc != 0 && crc32(chunks.back()) != c.uncompressed_crc) throw FormatError(at + "chunk CRC mismatch");
+    for (const auto& [channel, off] : ci.message_index_offsets) {
+      if (!channel_ids.empty() && channel_ids.count(channel) == 0) continue;
+      if (off >= file.size()) throw FormatError(at + "message index offset past the end");
+      auto m = raw_record(file, off, why);
+      if (!m || m->op != Opcode::kMessageIndex) throw FormatError(at + "no MessageIndex at " + std::to_string(off));
+      for (const auto& [t, o] : parse_message_index(m->content).entries) {
+        if (t >= start_ns && t <= end_ns) entries.push_back({t, chunks.size() - 1, o});
+      }
+    }
+  }
+  std::stable_sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return a.t < b.t; });
+  for (const auto& e : entries) {
+    auto r = raw_record(chunks[e.chunk], e.offset, why);
+    if (!r || r->op != Opcode::kMessage) throw FormatError("message index entry does not point at a Message");
+    visitor.on_message(parse_message(r->content));
+  }
+}
+
 }  // namespace sintonia::recorder::mcap

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -60,5 +61,29 @@ ScanReport scan_mcap(ByteView file, RecordVisitor& visitor);
 /// that channel and log time inside the decompressed chunk. Returns "" if all hold, else the first
 /// discrepancy.
 std::string verify_indexes(ByteView file, const ScanReport& report);
+
+/// The summary of a closed file, found from its end: Footer -> summary section.
+struct IndexedMcap {
+  Header header;
+  Footer footer;
+  std::map<std::uint16_t, Schema> schemas;
+  std::map<std::uint16_t, Channel> channels;
+  std::optional<Statistics> statistics;
+  std::vector<ChunkIndex> chunk_indexes;
+  std::vector<MetadataIndex> metadata_indexes;
+};
+
+/// Opens a closed file through its footer and summary (no scan of the data section). Checks
+/// both magics and the summary CRC. Throws FormatError if the file is not MCAP, is not closed
+/// (no footer: use scan_mcap / recover_mcap) or has no summary.
+IndexedMcap open_indexed(ByteView file);
+
+/// Delivers, in log-time order, the messages with log time in [start_ns, end_ns] of the channels
+/// in `channel_ids` (empty: all), reading only the chunks whose ChunkIndex overlaps the range and,
+/// inside them, only the records their MessageIndex points at. Each chunk read is checked against
+/// its CRC. Throws FormatError on an index that does not point at what it claims.
+void read_indexed(ByteView file, const IndexedMcap& index, RecordVisitor& visitor,
+                  std::uint64_t start_ns = 0, std::uint64_t end_ns = UINT64_MAX,
+                  const std::set<std::uint16_t>& channel_ids = {});
 
 }  // namespace sintonia::recorder::mcap

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cinttypes>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "loop_file.h"
@@ -317,7 +318,20 @@ std::map<std::string, LoopRecording> load_loops(const std::vector<ByteView>& fil
   std::map<std::string, LoopRecording> loops;
   for (const auto& f : files) {
     LoopsVisitor v(loops);  // channel ids are per file
-    mcap::scan_mcap(f, v);
+    // A closed file is read through its index; one that was never closed, by a scan.
+    std::optional<mcap::IndexedMcap> ix;
+    try {
+      ix = mcap::open_indexed(f);
+    } catch (const mcap::FormatError&) {
+      ix.reset();
+    }
+    if (ix) {
+      for (const auto& [id, sc] : ix->schemas) v.on_schema(sc);
+      for (const auto& [id, c] : ix->channels) v.on_channel(c);
+      mcap::read_indexed(f, *ix, v);
+    } else {
+      mcap::scan_mcap(f, v);
+    }
   }
   return loops;
 }

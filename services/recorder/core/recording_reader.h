@@ -79,7 +79,9 @@ struct LoopRecording {
   std::vector<GainCommitEvent> gain_commits;
 };
 
-/// Decodes the loops found in `files` (closed or not; a torn tail is skipped). Key "asset/loop".
+/// Decodes the loops found in `files`. Key "asset/loop". Closed files are read through their
+/// indexes (messages in log-time order), files never closed by a linear scan (file order; a torn
+/// tail is skipped).
 /// Throws mcap::FormatError if a file is not MCAP, or if a message does not parse with its schema.
 std::map<std::string, LoopRecording> load_loops(const std::vector<mcap::ByteView>& files);
 

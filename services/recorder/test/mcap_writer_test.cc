@@ -96,6 +96,49 @@ TEST_P(WriterByCompression, ClosedFileRoundTripsWithValidCrcsAndIndexes) {
 INSTANTIATE_TEST_SUITE_P(All, WriterByCompression,
                          ::testing::Values(Compression::kNone, Compression::kZstd, Compression::kLz4));
 
+TEST_P(WriterByCompression, IndexedReadGivesTheMessagesOfATimeRangeAndChannel) {
+  MemorySink sink;
+  WriterOptions o;
+  o.compression = GetParam();
+  o.chunk_size_bytes = 2048;
+  McapWriter w(sink, o);
+  const auto msgs = make_messages(400);
+  write_all(w, msgs);
+  ASSERT_TRUE(w.close().ok);
+  const IndexedMcap ix = open_indexed(sink.bytes());
+  EXPECT_EQ(ix.header.profile, "protobuf");
+  ASSERT_EQ(ix.channels.size(), 2U);
+  EXPECT_EQ(ix.channels.at(1).topic, "/b");
+  EXPECT_EQ(ix.schemas.at(1).name, "test.Blob");
+  ASSERT_TRUE(ix.statistics);
+  EXPECT_EQ(ix.statistics->message_count, 400U);
+  Collect all;
+  read_indexed(sink.bytes(), ix, all);
+  EXPECT_EQ(all.msgs, msgs);
+  // Channel 1 (odd i) over [100 ms, 199 ms]: i = 101, 103, ..., 199.
+  Collect part;
+  read_indexed(sink.bytes(), ix, part, 100'000'000, 199'000'000, {1});
+  std::vector<Msg> expect;
+  for (const auto& m : msgs) {
+    if (m.channel == 1 && m.t >= 100'000'000 && m.t <= 199'000'000) expect.push_back(m);
+  }
+  ASSERT_EQ(expect.size(), 50U);
+  EXPECT_EQ(part.msgs, expect);
+}
+
+TEST(OpenIndexed, RefusesAFileThatWasNotClosed) {
+  MemorySink sink;
+  McapWriter w(sink, WriterOptions{});
+  write_all(w, make_messages(100));
+  w.flush_chunk();
+  try {
+    open_indexed(sink.bytes());
+    FAIL();
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()), "no trailing magic: the file was not closed (recover it)");
+  }
+}
+
 TEST(McapWriter, ClosesAChunkWhenItReachesChunkSizeBytes) {
   MemorySink sink;
   WriterOptions o;
