@@ -5,8 +5,8 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/deploy/setup.sh"
 cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build "$root/build" --target sintonia_demo -j"$(nproc)"
-demo="$root/build/services/common/transport/sintonia_demo"
+cmake --build "$root/build" --target sintonia-demo -j"$(nproc)"
+demo="$root/build/services/common/transport/sintonia-demo"
 domain=$(( 1 + $$ % 90 ))
 "$demo" listener --vendor cyclone --domain "$domain" --partition "demo-$$" &
 listener=$!

@@ -1,7 +1,7 @@
 // The smallest live Sintonia: two processes exchanging typed samples over DDS on loopback.
-//   sintonia_demo talker   <transport flags> [--samples N]  publishes N LoopSamples of a 1 Hz sine
+//   sintonia-demo talker   <transport flags> [--samples N]  publishes N LoopSamples of a 1 Hz sine
 //                                                          at 100 Hz, and its Heartbeat (state)
-//   sintonia_demo listener <transport flags> [--samples N]  prints the talker's heartbeat and every
+//   sintonia-demo listener <transport flags> [--samples N]  prints the talker's heartbeat and every
 //                                                          10th sample, checks sequence numbers; exit 0
 //                                                          when all N arrived in order
 #include <cmath>
@@ -80,14 +80,14 @@ int main(int argc, char** argv) {
     int samples = 200;
     if (args.size() == 3 && args[1] == "--samples") samples = std::stoi(args[2]);
     if (args.empty() || (args[0] != "talker" && args[0] != "listener") || (args.size() != 1 && args.size() != 3)) {
-      std::cerr << "usage: sintonia_demo talker|listener [--samples N]\n" << st::kTransportFlagsHelp;
+      std::cerr << "usage: sintonia-demo talker|listener [--samples N]\n" << st::kTransportFlagsHelp;
       return 2;
     }
     config.participant_name = "demo-" + args[0];
     auto t = st::make_transport(config);
     return args[0] == "talker" ? talker(*t, samples) : listener(*t, samples);
   } catch (const st::TransportError& e) {
-    std::cerr << "sintonia_demo: " << e.what() << "\n";
+    std::cerr << "sintonia-demo: " << e.what() << "\n";
     return 2;
   }
 }
