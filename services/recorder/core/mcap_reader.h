@@ -1,6 +1,10 @@
-// An MCAP reader over a whole file held in memory. It scans records linearly from the leading
-// magic, so it reads closed files and files that were never closed (a crashed writer) alike:
-// at the first torn or corrupt record it stops and reports where the intact data ends.
+// An MCAP reader over a whole file held in memory, two ways:
+//   scan_mcap     linear, from the leading magic: reads closed files and files never closed (a
+//                 crashed writer) alike, stopping at the first torn or corrupt record and
+//                 reporting where the intact data ends;
+//   open_indexed  from the end: Footer -> summary (schemas, channels, statistics, chunk indexes),
+//   read_indexed  then only the chunks and messages a time range / channel set needs, through
+//                 the ChunkIndex and MessageIndex records.
 //
 // Every chunk is checked against its uncompressed_crc before any of its messages is delivered;
 // the data section CRC (DataEnd) and the summary CRC (Footer) are checked when present.
