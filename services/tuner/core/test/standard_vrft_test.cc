@@ -148,3 +148,24 @@ TEST(StandardVrft, SharedFilterFastPathEqualsPerColumnFilters) {
 
 }  // namespace
 }  // namespace sintonia::vrft
+
+namespace sintonia::vrft {
+namespace {
+
+TEST(StandardVrft, SpectralPrefilterUsesReferenceSpectrumWhenGiven) {
+  auto e = testing::lti_experiment(kG, testing::random_steps(2000, 23));
+  const auto l_flat = resolve_prefilter(Prefilter::spectral(4), kTd, {e});
+  e.r = testing::random_steps(2000, 24, 40);  // a slower intended reference than the excitation
+  const auto l_r = resolve_prefilter(Prefilter::spectral(4), kTd, {e});
+  // Phi_r changes |L|: compare the gains at low frequency relative to high frequency.
+  const double ratio_flat = std::abs(l_flat.freq_response(0.05)) / std::abs(l_flat.freq_response(1.0));
+  const double ratio_r = std::abs(l_r.freq_response(0.05)) / std::abs(l_r.freq_response(1.0));
+  EXPECT_GT(ratio_r, 2.0 * ratio_flat);
+  const VrftResult r = design_standard({e}, kTd, control::PiController().basis(), Prefilter::spectral(4));
+  ASSERT_TRUE(r.ok()) << r.reason;
+  EXPECT_NEAR(r.rho(0), 0.72, 1e-9);
+  EXPECT_NEAR(r.rho(1), 0.08, 1e-9);
+}
+
+}  // namespace
+}  // namespace sintonia::vrft
