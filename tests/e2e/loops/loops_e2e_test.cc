@@ -59,7 +59,6 @@ struct Loop {
     fleet.config_path = dir.write("fleet.conf", conf);
     me = fleet.participant(vendor);
     recorder = std::make_unique<SampleRecorder>(*me);
-    states = std::make_unique<GainStateWatch>(*me);
     gains = std::make_unique<GainClient>(*me, st::topics::kServiceGains);
   }
   void start_controller(std::vector<std::string> extra = {}, const std::string& vendor = "cyclone") {
@@ -92,13 +91,22 @@ TEST(GainAtomicity, TenThousandCommitsDuringARunningLoopNeverMixVersions) {
     const auto committed = loop.call(commit_request("quad-a", "rate", active));
     ASSERT_EQ(committed.rep.status, wire::ReplyStatus::STATUS_OK) << committed.rep.reason;
     ASSERT_EQ(committed.active_version, active + 1);
-    ASSERT_GE(committed.effective_step, 0) << "the loop did not apply version " << active + 1;
+    if (committed.effective_step < 0) {
+      loop.plantsim->stop();
+      FAIL() << "the loop did not apply version " << active + 1 << " (" << committed.rep.reason << ")\n"
+             << loop.plantsim->out() << loop.plantsim->err();
+    }
     active = committed.active_version;
     effective[active] = committed.effective_step;
   }
   const std::int64_t last_effective = effective[active];
   ASSERT_TRUE(st::wait_until([&] { return loop.recorder->samples("quad-a/rate") > static_cast<std::size_t>(last_effective) + 500; }, 30s));
   loop.plantsim->stop();
+  // A late joiner sees the live version (GainState is reliable and transient-local).
+  auto me2 = loop.fleet.participant("cyclone");
+  GainStateWatch late(*me2);
+  ASSERT_TRUE(st::wait_until([&] { return late.get("quad-a/rate").has_value(); }, 10s));
+  const auto state = late.get("quad-a/rate");
   EXPECT_EQ(loop.controller->stop(), 0) << loop.controller->err();
   st::wait_until([&] { return loop.recorder->traces()["quad-a/rate"].complete(); }, 5s);
   const LevelTrace t = loop.recorder->traces()["quad-a/rate"];
@@ -127,7 +135,6 @@ TEST(GainAtomicity, TenThousandCommitsDuringARunningLoopNeverMixVersions) {
   }
   EXPECT_EQ(first_seen.size(), kCommits + 1);
   EXPECT_GT(discriminating, checked / 2);  // the check sees a mix on most steps (e(k−1) ≠ 0)
-  const auto state = loop.states->get("quad-a/rate");
   ASSERT_TRUE(state.has_value());
   EXPECT_EQ(state->active.version, kCommits + 1);
   EXPECT_EQ(state->active.values, gains_of(kCommits + 1));
@@ -166,7 +173,9 @@ TEST(GainDurability, KillNineRestartsWithTheLastCommitAndForgetsTheStagedSet) {
   const LevelTrace t = after.traces()["quad-a/rate"];
   ASSERT_GT(t.size(), 0u);
   for (std::size_t k = 0; k < t.size(); ++k) {
-    if (t.present[k]) ASSERT_EQ(t.version[k], 2u) << "seq " << k;
+    if (t.present[k]) {
+      ASSERT_EQ(t.version[k], 2u) << "seq " << k;
+    }
   }
   // The staged set is gone: committing it is refused, and nothing changes.
   const auto stale = loop.call(commit_request("quad-a", "rate", 2));
@@ -260,6 +269,7 @@ TEST(Experiments, AbortLimitTripsRestoresTheLoopAndReportsTheReason) {
 
 TEST(BadGainInput, IsRejectedWithAReasonAndChangesNothing) {
   Loop loop(kAtomicityConf);
+  loop.states = std::make_unique<GainStateWatch>(*loop.me);
   loop.start_controller();
   ASSERT_TRUE(st::wait_until([&] { return loop.states->get("quad-a/rate").has_value(); }, 10s));
   const wire::GainState before = *loop.states->get("quad-a/rate");
@@ -334,7 +344,8 @@ TEST(BadConfiguration, EachDaemonExitsTwoWithOneLineNamingTheFileAndKey) {
     ASSERT_TRUE(rc.has_value()) << c.bin << " hung on " << c.conf;
     EXPECT_EQ(*rc, 2) << p.err();
     EXPECT_NE(p.err().find(c.want), std::string::npos) << p.err();
-    EXPECT_EQ(std::count(p.err().begin(), p.err().end(), '\n'), 1) << p.err();
+    const std::string err = p.err();
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   }
   ChildProcess flag({plantsim_bin(), "--config", p1, "--clock", "sometimes"});
   ASSERT_EQ(flag.wait(10s).value_or(-1), 2);

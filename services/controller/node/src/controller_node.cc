@@ -31,8 +31,8 @@ wire::ReplyStatus status_of(ReplyCode c) {
   return wire::ReplyStatus::STATUS_ERROR;
 }
 
-constexpr std::int64_t kActiveWindowNs = 300'000'000;  // an asset stepped this recently is "running"
-constexpr std::int64_t kApplyTimeoutNs = 2'000'000'000;
+constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
+constexpr std::int64_t kApplyTimeoutNs = 5'000'000'000;
 
 }  // namespace
 
@@ -367,6 +367,9 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
       for (const auto& n : names) want += (want.empty() ? "" : " ") + n;
       rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
       rep.rep.reason = "gains.names must be empty or exactly [" + want + "]";
+      const GainStateSnapshot now = l->host->state();
+      rep.active_version = now.committed->version;
+      rep.staged_version = now.staged_version;
       return rep;
     }
   }
