@@ -22,7 +22,8 @@ target_link_libraries(vrft_test PRIVATE sintonia_vrft)
 
 sintonia_gtest(vrft_closed_loop_test unit
   test/quadcopter_test.cc
-  test/lpv_cases_test.cc)
+  test/lpv_cases_test.cc
+  test/ups_test.cc)
 target_link_libraries(vrft_closed_loop_test PRIVATE sintonia_vrft_sim)
 
 # Benchmark (not a test): bench_vrft, see bench/bench_vrft.cc.

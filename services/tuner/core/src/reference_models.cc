@@ -94,6 +94,12 @@ TransferFunction ups_current_model(const TransferFunction& td, double c_f_f, dou
   return TransferFunction({a + y0_s, -a}, {1.0, 0.0}) * td;
 }
 
+TransferFunction ups_current_model_as_printed(const TransferFunction& td, double c_f_f, double y0_s) {
+  require_positive("c_f_f", c_f_f);
+  if (!(y0_s >= 0.0) || !std::isfinite(y0_s)) throw std::invalid_argument("y0_s must be >= 0 (got " + s(y0_s) + ")");
+  return TransferFunction({c_f_f + y0_s, -c_f_f}, {1.0, 0.0}) * td;
+}
+
 TransferFunction second_order_model(double settling_time_s, double overshoot, double ts_s,
                                     std::optional<double> zero_z, int delay_samples) {
   require_positive("settling_time_s", settling_time_s);

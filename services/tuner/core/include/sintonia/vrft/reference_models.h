@@ -51,6 +51,11 @@ UpsReferenceModel ups_reference_model(double p0, double f0_hz = 60.0, double fs_
 TransferFunction ups_current_model(const TransferFunction& td, double c_f_f = 300e-6, double fs_hz = 21600.0,
                                    double y0_s = 0.0);
 
+/// T_diL exactly as the UPS thesis prints it (§3.4): [C_f (z - 1)/z + Y0] Td, i.e. WITHOUT the f_s
+/// of the backward difference. With Y0 = 0.2 S this reproduces the thesis's K_iL numbers
+/// (K_iL(0.60) = 3.955); it is kept for that comparison, ups_current_model() is the physical one.
+TransferFunction ups_current_model_as_printed(const TransferFunction& td, double c_f_f = 300e-6, double y0_s = 0.2);
+
 /// Generic second-order model with unit static gain: continuous poles with
 /// zeta = -ln(OS)/sqrt(pi^2 + ln^2 OS) (zeta = 1 for OS = 0) and omega_n = 4/(zeta t_s) (2 % settling),
 /// mapped by z = e^(s ts_s); optional zero at zero_z (|zero_z| < 1 recommended), and delay_samples
