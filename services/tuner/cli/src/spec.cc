@@ -141,11 +141,13 @@ TransferFunction read_reference(const Spec& s, const std::string& method, std::s
       throw std::invalid_argument("spec: reference " + kind + " is Td(k, z) with k free: use method = flexible");
     return kind == "quadcopter_rate" ? m.t1d_shape : m.t2d_shape;
   }
-  if (kind == "ups" || kind == "ups_current") {
+  if (kind == "ups" || kind == "ups_current" || kind == "ups_current_as_printed") {
     const double fs = s.get_double("ups.fs_hz", 21600.0);
     const auto m = vrft::ups_reference_model(s.require_double("ups.p0"), s.get_double("ups.f0_hz", 60.0), fs);
     desc = kind + " (z0 = " + std::to_string(m.z0) + ", k = " + std::to_string(m.k) + ")";
     if (kind == "ups") return m.td;
+    if (kind == "ups_current_as_printed")
+      return vrft::ups_current_model_as_printed(m.td, s.get_double("ups.c_f_f", 300e-6), s.get_double("ups.y0_s", 0.2));
     return vrft::ups_current_model(m.td, s.get_double("ups.c_f_f", 300e-6), fs, s.get_double("ups.y0_s", 0.0));
   }
   if (kind == "second_order") {
@@ -156,7 +158,7 @@ TransferFunction read_reference(const Spec& s, const std::string& method, std::s
                                     s.require_double("so.ts_s"), zero, s.get_int("so.delay", 0));
   }
   throw std::invalid_argument("spec: reference must be explicit, quadcopter_rate, quadcopter_angle, "
-                              "quadcopter_velocity, ups, ups_current or second_order (got '" + kind + "')");
+                              "quadcopter_velocity, ups, ups_current, ups_current_as_printed or second_order (got '" + kind + "')");
 }
 
 }  // namespace
