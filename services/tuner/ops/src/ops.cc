@@ -1,0 +1,279 @@
+#include "sintonia/ops/ops.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace sintonia::ops {
+
+const char* const kGainsHelp = R"(usage: sintonia gains [--asset A] [--loop L] [--history] [--json] [--timeout S] [transport flags]
+
+Prints the live gain set of every loop (or of the one asked for), as the controllers publish it on
+the GainState topic (a late joiner receives the current state of each loop).
+
+options:
+  --asset A      only this asset's loops
+  --loop L       only this loop (needs --asset)
+  --history      also print the committed versions, oldest first
+  --json         print one JSON document {"loops":[...]} instead of one line per loop
+  --timeout S    seconds to wait for the gain states (default 5)
+  -h, --help     this text
+
+examples:
+  sintonia gains --vendor cyclone --domain 7
+  sintonia gains --asset quad-a --loop rate --history
+  sintonia gains --json | jq '.loops[] | {loop_id, version}'
+
+exit codes: 0 printed; 1 the given asset/loop sent no gain state within the timeout (unknown);
+            2 usage or transport error; 3 no gain state at all within the timeout
+)";
+
+const char* const kRollbackHelp = R"(usage: sintonia rollback --asset A --loop L --to VERSION [--requester ID] [--json] [--timeout S] [transport flags]
+
+Returns a loop to the gains of a committed version. The controller commits them as a new version
+(versions only grow), applied at a sample boundary. The request names the live version read from
+the GainState topic as its expected version, so a concurrent change is refused as stale; the live
+state is read again afterwards to confirm the change (or, on refusal, that nothing changed).
+
+options:
+  --asset A        the asset (required)
+  --loop L         the loop (required)
+  --to VERSION     the committed version to return to, >= 1 (required)
+  --requester ID   identity sent with the request (default: the login name, $USER); loops with
+                   allowed_requesters refuse other identities
+  --json           print one JSON document instead of text
+  --timeout S      seconds to wait for the gain state, the service and the reply (default 5)
+  -h, --help       this text
+
+examples:
+  sintonia gains --asset quad-a --loop rate --history      # see the committed versions
+  sintonia rollback --asset quad-a --loop rate --to 1
+  sintonia rollback --asset ups-1 --loop voltage --to 3 --requester ops-alice --json
+
+exit codes: 0 rolled back (and confirmed on the GainState topic); 1 refused (unknown loop or
+            version, unauthorized requester, stale version...: the reply's status and reason are
+            printed); 2 usage or transport error; 3 timeout (no gain state/service/reply, or the
+            live state did not confirm the reply)
+)";
+
+namespace {
+
+double parse_timeout(const std::string& v) {
+  double t = 0;
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), t);
+  if (ec != std::errc() || end != v.data() + v.size() || !std::isfinite(t) || t <= 0 || t > 3600) {
+    throw UsageError("--timeout must be a number of seconds in (0, 3600] (got '" + v + "')");
+  }
+  return t;
+}
+
+std::uint64_t parse_version(const std::string& v) {
+  std::uint64_t n = 0;
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+  if (ec != std::errc() || end != v.data() + v.size() || n < 1) {
+    throw UsageError("--to must be an integer >= 1 (got '" + v + "')");
+  }
+  return n;
+}
+
+const std::string& value_of(const std::vector<std::string>& args, std::size_t& i) {
+  if (i + 1 >= args.size()) throw UsageError(args[i] + " needs a value");
+  const std::string& v = args[++i];
+  if (v.empty()) throw UsageError(args[i - 1] + " must not be empty");
+  return v;
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v) { return std::isfinite(v) ? format_double(v) : "null"; }
+
+std::string gains_text(const wire::GainSet& g) {
+  std::string out;
+  for (std::size_t i = 0; i < g.values.size(); ++i) {
+    const std::string name = i < g.names.size() ? g.names[i] : "g" + std::to_string(i);
+    out += (i ? " " : "") + name + "=" + format_double(g.values[i]);
+  }
+  return out;
+}
+
+}  // namespace
+
+GainsOptions parse_gains_args(const std::vector<std::string>& args) {
+  GainsOptions o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") o.help = true;
+    else if (a == "--history") o.history = true;
+    else if (a == "--json") o.json = true;
+    else if (a == "--asset") o.asset_id = value_of(args, i);
+    else if (a == "--loop") o.loop_id = value_of(args, i);
+    else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
+    else throw UsageError("unknown argument '" + a + "' (see --help)");
+  }
+  if (!o.help && !o.loop_id.empty() && o.asset_id.empty()) throw UsageError("--loop needs --asset");
+  return o;
+}
+
+RollbackOptions parse_rollback_args(const std::vector<std::string>& args) {
+  RollbackOptions o;
+  bool have_to = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") o.help = true;
+    else if (a == "--json") o.json = true;
+    else if (a == "--asset") o.asset_id = value_of(args, i);
+    else if (a == "--loop") o.loop_id = value_of(args, i);
+    else if (a == "--requester") o.requester = value_of(args, i);
+    else if (a == "--to") {
+      o.to_version = parse_version(value_of(args, i));
+      have_to = true;
+    } else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
+    else throw UsageError("unknown argument '" + a + "' (see --help)");
+  }
+  if (o.help) return o;
+  if (o.asset_id.empty()) throw UsageError("--asset A is required");
+  if (o.loop_id.empty()) throw UsageError("--loop L is required");
+  if (!have_to) throw UsageError("--to VERSION is required");
+  return o;
+}
+
+std::string loop_key(const std::string& asset_id, const std::string& loop_id) { return asset_id + "/" + loop_id; }
+
+bool selected(const GainsOptions& options, const wire::GainState& state) {
+  if (!options.asset_id.empty() && state.asset_id != options.asset_id) return false;
+  if (!options.loop_id.empty() && state.loop_id != options.loop_id) return false;
+  return true;
+}
+
+std::string format_double(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
+  return ec == std::errc() ? std::string(buf, end) : std::string("?");
+}
+
+std::string format_hash(std::uint64_t hash) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "0x%016llx", static_cast<unsigned long long>(hash));
+  return buf;
+}
+
+void print_gain_states(std::ostream& out, const std::map<std::string, wire::GainState>& states, bool history) {
+  for (const auto& [key, s] : states) {
+    out << key << " version=" << s.active.version << " hash=" << format_hash(s.active.hash)
+        << " class=" << enum_name(s.active.controller_class) << " " << gains_text(s.active) << " since_step="
+        << (s.active_since_step < 0 ? std::string("unknown") : std::to_string(s.active_since_step))
+        << " staged=" << (s.staged_version == 0 ? std::string("none") : std::to_string(s.staged_version));
+    if (history) {
+      out << " history=";
+      for (std::size_t i = 0; i < s.history.size(); ++i) out << (i ? "," : "") << s.history[i];
+    }
+    out << "\n";
+  }
+}
+
+std::string gain_state_json(const wire::GainState& s, bool history) {
+  std::ostringstream o;
+  o << "{\"asset_id\":" << json_string(s.asset_id) << ",\"loop_id\":" << json_string(s.loop_id)
+    << ",\"controller_class\":" << json_string(enum_name(s.active.controller_class))
+    << ",\"version\":" << s.active.version << ",\"hash\":" << json_string(format_hash(s.active.hash)) << ",\"gains\":{";
+  for (std::size_t i = 0; i < s.active.values.size() && i < s.active.names.size(); ++i) {
+    o << (i ? "," : "") << json_string(s.active.names[i]) << ":" << json_number(s.active.values[i]);
+  }
+  o << "},\"names\":[";
+  for (std::size_t i = 0; i < s.active.names.size(); ++i) o << (i ? "," : "") << json_string(s.active.names[i]);
+  o << "],\"values\":[";
+  for (std::size_t i = 0; i < s.active.values.size(); ++i) o << (i ? "," : "") << json_number(s.active.values[i]);
+  o << "],\"active_since_step\":"
+    << (s.active_since_step < 0 ? std::string("null") : std::to_string(s.active_since_step))
+    << ",\"staged_version\":" << (s.staged_version == 0 ? std::string("null") : std::to_string(s.staged_version));
+  if (history) {
+    o << ",\"history\":[";
+    for (std::size_t i = 0; i < s.history.size(); ++i) o << (i ? "," : "") << s.history[i];
+    o << "]";
+  }
+  o << "}";
+  return o.str();
+}
+
+std::string gain_states_json(const std::map<std::string, wire::GainState>& states, bool history) {
+  std::string out = "{\"loops\":[";
+  bool first = true;
+  for (const auto& [key, s] : states) {
+    out += (first ? "" : ",") + gain_state_json(s, history);
+    first = false;
+  }
+  return out + "]}";
+}
+
+int rollback_exit_code(const RollbackOutcome& o) {
+  if (!o.replied) return kExitTimeout;
+  if (o.reply.rep.status != wire::ReplyStatus::STATUS_OK) return kExitRefused;
+  return o.verified ? kExitOk : kExitTimeout;
+}
+
+void print_rollback(std::ostream& out, const RollbackOutcome& o) {
+  const std::string key = loop_key(o.asset_id, o.loop_id);
+  if (!o.replied) {
+    out << key << ": no reply to the rollback to version " << o.target_version << "\n";
+    return;
+  }
+  if (o.reply.rep.status == wire::ReplyStatus::STATUS_OK) {
+    out << key << ": rolled back to version " << o.target_version << " as version " << o.reply.active_version;
+    if (o.reply.effective_step >= 0) out << ", effective from step " << o.reply.effective_step;
+    else out << " (the loop is not stepping: applied at its next sample)";
+    if (o.live_after) out << " (live: " << gains_text(o.live_after->active) << ")";
+    if (!o.verified) {
+      out << "; the live state does not show version " << o.reply.active_version << " yet";
+    }
+    out << "\n";
+    return;
+  }
+  out << key << ": rollback to version " << o.target_version << " refused (" << enum_name(o.reply.rep.status)
+      << "): " << o.reply.rep.reason;
+  if (o.live_after) {
+    out << "; live version " << (o.verified ? "still " : "now ") << o.live_after->active.version;
+  }
+  out << "\n";
+}
+
+std::string rollback_json(const RollbackOutcome& o) {
+  std::ostringstream j;
+  const bool ok = o.replied && o.reply.rep.status == wire::ReplyStatus::STATUS_OK;
+  j << "{\"ok\":" << (ok && o.verified ? "true" : "false") << ",\"asset_id\":" << json_string(o.asset_id)
+    << ",\"loop_id\":" << json_string(o.loop_id) << ",\"target_version\":" << o.target_version
+    << ",\"previous_version\":" << o.previous_version << ",\"replied\":" << (o.replied ? "true" : "false");
+  if (o.replied) {
+    j << ",\"status\":" << json_string(enum_name(o.reply.rep.status)) << ",\"reason\":" << json_string(o.reply.rep.reason)
+      << ",\"responder\":" << json_string(o.reply.rep.responder) << ",\"active_version\":" << o.reply.active_version
+      << ",\"effective_step\":"
+      << (o.reply.effective_step < 0 ? std::string("null") : std::to_string(o.reply.effective_step));
+  }
+  j << ",\"verified\":" << (o.verified ? "true" : "false")
+    << ",\"live\":" << (o.live_after ? gain_state_json(*o.live_after, true) : std::string("null")) << "}";
+  return j.str();
+}
+
+}  // namespace sintonia::ops

@@ -1,0 +1,221 @@
+#include "sintonia/ops/ops_commands.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "flags.h"
+#include "request_reply.h"
+#include "sintonia/ops/ops.h"
+#include "topics.h"
+
+namespace sintonia::ops {
+namespace {
+
+namespace st = sintonia::transport;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+std::chrono::milliseconds to_ms(double s) { return std::chrono::milliseconds(static_cast<long long>(s * 1000.0)); }
+
+std::string where(const st::Config& c) {
+  return "vendor " + std::string(st::to_string(c.backend)) + ", domain " + std::to_string(c.domain_id) +
+         ", partition '" + c.partition + "'";
+}
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// The latest GainState per loop key among those `keep` accepts, with the time a new key or a new
+// writer was last seen (the settle rule of `gains`).
+class StateCollector {
+ public:
+  template <class Keep>
+  StateCollector(st::Transport& t, Keep keep)
+      : sub_(t, st::topics::gain_state(), [this, keep](const wire::GainState& g) {
+          if (!keep(g)) return;
+          std::lock_guard lock(mutex_);
+          const std::string key = loop_key(g.asset_id, g.loop_id);
+          if (!states_.count(key)) last_change_ = Clock::now();
+          states_[key] = g;
+          ++received_;
+        }) {}
+  std::map<std::string, wire::GainState> states() {
+    std::lock_guard lock(mutex_);
+    return states_;
+  }
+  std::optional<wire::GainState> get(const std::string& key) {
+    std::lock_guard lock(mutex_);
+    auto it = states_.find(key);
+    if (it == states_.end()) return std::nullopt;
+    return it->second;
+  }
+  bool empty() {
+    std::lock_guard lock(mutex_);
+    return states_.empty();
+  }
+  // Time since the last new key or the last change in matched controllers.
+  Clock::duration quiet_for() {
+    const int writers = sub_.matched_writers();
+    std::lock_guard lock(mutex_);
+    if (writers != writers_) {
+      writers_ = writers;
+      last_change_ = Clock::now();
+    }
+    return Clock::now() - last_change_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, wire::GainState> states_;
+  std::size_t received_ = 0;
+  int writers_ = 0;
+  Clock::time_point last_change_ = Clock::now();
+  st::Subscription<wire::GainState> sub_;  // last: destroyed first, before the state it fills
+};
+
+}  // namespace
+
+int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
+  st::Config tc;
+  GainsOptions o;
+  try {
+    tc = st::parse_transport_flags(args);
+    o = parse_gains_args(args);
+  } catch (const std::exception& e) {
+    err << "sintonia gains: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (o.help) {
+    out << kGainsHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
+    return kExitOk;
+  }
+  tc.participant_name = "sintonia-gains";
+  std::map<std::string, wire::GainState> states;
+  try {
+    auto transport = st::make_transport(tc);
+    StateCollector collector(*transport, [&o](const wire::GainState& g) { return selected(o, g); });
+    const bool one_loop = !o.loop_id.empty();
+    st::wait_until(
+        [&] {
+          if (collector.empty()) return false;
+          return one_loop || collector.quiet_for() >= 300ms;
+        },
+        to_ms(o.timeout_s));
+    states = collector.states();
+  } catch (const st::TransportError& e) {
+    err << "sintonia gains: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (states.empty()) {
+    if (o.asset_id.empty()) {
+      err << "sintonia gains: no gain state received within " << o.timeout_s << " s (" << where(tc)
+          << "): is sintonia-controller running there?\n";
+      return kExitTimeout;
+    }
+    err << "sintonia gains: unknown "
+        << (o.loop_id.empty() ? "asset '" + o.asset_id + "'" : "loop '" + loop_key(o.asset_id, o.loop_id) + "'")
+        << ": no gain state received for it within "
+        << o.timeout_s << " s (" << where(tc) << ")\n";
+    return kExitRefused;
+  }
+  if (o.json) out << gain_states_json(states, o.history) << "\n";
+  else print_gain_states(out, states, o.history);
+  return kExitOk;
+}
+
+int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
+  st::Config tc;
+  RollbackOptions o;
+  try {
+    tc = st::parse_transport_flags(args);
+    o = parse_rollback_args(args);
+  } catch (const std::exception& e) {
+    err << "sintonia rollback: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (o.help) {
+    out << kRollbackHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
+    return kExitOk;
+  }
+  if (o.requester.empty()) {
+    const char* user = std::getenv("USER");
+    o.requester = user && *user ? user : "operator";
+  }
+  tc.participant_name = "sintonia-rollback";
+  const std::string key = loop_key(o.asset_id, o.loop_id);
+  const auto timeout = to_ms(o.timeout_s);
+  RollbackOutcome outcome;
+  outcome.asset_id = o.asset_id;
+  outcome.loop_id = o.loop_id;
+  outcome.target_version = o.to_version;
+  try {
+    auto transport = st::make_transport(tc);
+    StateCollector collector(*transport, [&o](const wire::GainState& g) {
+      return g.asset_id == o.asset_id && g.loop_id == o.loop_id;
+    });
+    st::Requester<wire::GainRequest, wire::GainReply> gains(*transport, st::topics::kServiceGains);
+    st::wait_until([&] { return collector.get(key).has_value(); }, timeout);
+    const std::optional<wire::GainState> before = collector.get(key);
+    if (!gains.wait_for_service(timeout)) {
+      err << "sintonia rollback: no gains service (sintonia-controller) within " << o.timeout_s << " s ("
+          << where(tc) << ")\n";
+      return kExitTimeout;
+    }
+    outcome.previous_version = before ? before->active.version : 0;
+    wire::GainRequest req;
+    char host[256] = "host";
+    gethostname(host, sizeof host - 1);
+    req.req.request_id = "rollback-" + std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns());
+    req.req.requester = o.requester;
+    req.req.sent_ns = wall_ns();
+    req.asset_id = o.asset_id;
+    req.loop_id = o.loop_id;
+    req.action = wire::GainAction::GAIN_ROLLBACK;
+    req.gains.asset_id = o.asset_id;
+    req.gains.loop_id = o.loop_id;
+    req.expected_version = outcome.previous_version;
+    req.target_version = o.to_version;
+    const auto reply = gains.call(req, timeout);
+    if (reply) {
+      outcome.replied = true;
+      outcome.reply = *reply;
+      if (reply->rep.status == wire::ReplyStatus::STATUS_OK) {
+        // The controller publishes the new state before it replies; allow for delivery.
+        outcome.verified = st::wait_until(
+            [&] {
+              const auto now = collector.get(key);
+              return now && now->active.version == reply->active_version;
+            },
+            timeout);
+      } else {
+        // A refusal changes nothing: give a racing state a moment to arrive, then compare.
+        std::this_thread::sleep_for(200ms);
+        const auto now = collector.get(key);
+        outcome.verified = !before || (now && now->active.version == before->active.version);
+      }
+      outcome.live_after = collector.get(key);
+    }
+  } catch (const st::TransportError& e) {
+    err << "sintonia rollback: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const int code = rollback_exit_code(outcome);
+  if (o.json) out << rollback_json(outcome) << "\n";
+  if (code == kExitOk) {
+    if (!o.json) print_rollback(out, outcome);
+  } else {
+    err << "sintonia rollback: ";
+    print_rollback(err, outcome);
+    if (!outcome.replied) err << "  (no reply within " << o.timeout_s << " s; " << where(tc) << ")\n";
+  }
+  return code;
+}
+
+}  // namespace sintonia::ops
