@@ -132,6 +132,34 @@ TEST(UpsInverter, ResistiveLoadSettlesAtTheDcOperatingPoint) {
   EXPECT_NEAR(read(ups).i, 100.0 / 5.1, 1e-9);
 }
 
+TEST(UpsInverter, SixtyHertzGainWithTheFiveOhmLoadMatchesTheLcrFilter) {
+  // v/u = 1/(1 − ω²LC + jωL/R). The ZOH staircase scales the 60 Hz fundamental by
+  // sinc(ωTs/2) = 0.999987: the sampled gain must be |h|·sinc.
+  UpsInverter::Params p;
+  p.load = LoadStepSchedule(0.2);
+  UpsInverter ups(p);
+  const double w = 2 * std::numbers::pi * 60.0, ts = ups.ts_s();
+  const std::complex<double> h =
+      1.0 / std::complex<double>(1 - w * w * p.l_f_h * p.c_f_f, w * p.l_f_h * 0.2);
+  const double sinc = std::sin(w * ts / 2) / (w * ts / 2);
+  const int n = 21600 / 5;  // 0.2 s; the LC transient (ζ = 0.18) is gone after ~20 ms
+  double ss = 0, sc = 0;
+  int m = 0;
+  for (int k = 0; k < n; ++k) {
+    step(ups, 179.6 * std::sin(w * k * ts));
+    if (k + 1 > n / 2) {  // the last 0.1 s: exactly six cycles of 360 samples
+      const double t = (k + 1) * ts;
+      ss += read(ups).v * std::sin(w * t);
+      sc += read(ups).v * std::cos(w * t);
+      ++m;
+    }
+  }
+  const double amplitude = 2.0 * std::hypot(ss, sc) / m;
+  // measured difference 9.5e-9 (what is left is the filtered images of the staircase)
+  EXPECT_NEAR(amplitude / 179.6, std::abs(h) * sinc, 1e-6);
+  EXPECT_NEAR(std::abs(h), 1.04131, 1e-5);
+}
+
 TEST(UpsInverter, SensorNoiseIsSeeded) {
   UpsInverter::Params p;
   p.noise_v_out_v = 0.5;
