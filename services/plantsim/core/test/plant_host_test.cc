@@ -131,3 +131,58 @@ TEST(PlantHost, ParameterNamesListTheAcceptedKeys) {
 
 }  // namespace
 }  // namespace sintonia::plantsim
+
+#include "sintonia/plantsim/lockstep_stepper.h"
+
+namespace sintonia::plantsim {
+namespace {
+
+TEST(PlantHost, HostedPlantsInLockstepAreIndependentOfEachOther) {
+  // Three noisy instances of one kind plus one of another, stepped in an interleaved order with
+  // different commands: each must follow exactly the trajectory it has when run alone.
+  const ParamMap noisy{{"noise_rate_rad_s", 0.01}, {"filter_cutoff_hz", 10}, {"noise_seed", 5}};
+  PlantHost host;
+  host.add_all({{"q1", "plant", "quadcopter", noisy},
+                {"q2", "plant", "quadcopter", noisy},
+                {"q3", "plant", "quadcopter", {{"noise_seed", 6}, {"noise_rate_rad_s", 0.01}}},
+                {"c1", "plant", "cstr", {}}});
+  std::map<std::string, std::vector<double>> seen;
+  std::vector<std::unique_ptr<LockstepStepper>> steppers;
+  for (const auto& key : host.keys()) {
+    steppers.push_back(std::make_unique<LockstepStepper>(
+        *host.find(key.asset_id, key.plant_id),
+        [&seen, id = key.asset_id](std::int64_t, std::int64_t, std::span<const double> y) {
+          seen[id].push_back(y[0]);
+        }));
+    steppers.back()->start();
+  }
+  // keys() is sorted: c1, q1, q2, q3
+  for (std::int64_t k = 0; k < 200; ++k) {
+    for (std::size_t i = steppers.size(); i-- > 0;) {
+      const double constant[4] = {0.0, 0.3, 0.6, 0.9};
+      const double u[1] = {i == 0 ? 1.0 + 0.5 * std::sin(0.1 * k) : constant[i]};
+      ASSERT_EQ(steppers[i]->on_actuation(k, u), ActuationStatus::kAdvanced);
+    }
+  }
+  auto alone = [](const ParamMap& params, const char* kind, auto command) {
+    auto plant = make_plant(kind, params);
+    std::vector<double> ys;
+    double y[3];
+    for (std::int64_t k = 0; k <= 200; ++k) {
+      plant->outputs(std::span<double>(y, plant->num_outputs()));
+      ys.push_back(y[0]);
+      const double u[1] = {command(k)};
+      plant->advance(u);
+    }
+    return ys;
+  };
+  EXPECT_EQ(seen["q1"], alone(noisy, "quadcopter", [](std::int64_t) { return 0.3; }));
+  EXPECT_EQ(seen["q2"], alone(noisy, "quadcopter", [](std::int64_t) { return 0.6; }));
+  EXPECT_EQ(seen["q3"], alone({{"noise_seed", 6}, {"noise_rate_rad_s", 0.01}}, "quadcopter",
+                              [](std::int64_t) { return 0.9; }));
+  EXPECT_EQ(seen["c1"], alone({}, "cstr", [](std::int64_t k) { return 1.0 + 0.5 * std::sin(0.1 * k); }));
+  EXPECT_NE(seen["q1"], seen["q2"]);  // same seed, different commands
+}
+
+}  // namespace
+}  // namespace sintonia::plantsim
