@@ -29,7 +29,9 @@ if(SINTONIA_WITH_DDS)
 
   # Over DDS against a real sintonia-controller (and sintonia-plantsim), through the front end.
   sintonia_gtest(ops_e2e_test e2e test/ops_e2e_test.cc)
-  target_link_libraries(ops_e2e_test PRIVATE sintonia_test_support sintonia_transport)
+  target_link_libraries(ops_e2e_test PRIVATE sintonia_test_support sintonia_transport sintonia_ops)
+  # The loop tests' process harness (Fleet, GainStateWatch, gain request helpers).
+  target_include_directories(ops_e2e_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/e2e/loops)
   target_compile_definitions(ops_e2e_test PRIVATE
     SINTONIA_CLI_BIN="$<TARGET_FILE:sintonia>"
     PLANTSIM_BIN="$<TARGET_FILE:sintonia-plantsim>"

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Checks every unit here with `systemd-analyze verify` (no running systemd needed).
+#   deploy/systemd/verify.sh [BIN_DIR]
+# The units name /usr/local/bin/<daemon>; verify needs those files to exist, so the check runs on
+# copies whose ExecStart points into BIN_DIR (e.g. an install tree: DESTDIR/usr/local/bin). Without
+# BIN_DIR, empty stand-in executables are used (the unit syntax, directives and paths are still
+# checked). Exit status: 0 when every unit verifies, 1 otherwise.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+command -v systemd-analyze >/dev/null || { echo "verify.sh: systemd-analyze not found (apt-get install systemd)" >&2; exit 1; }
+work=$(mktemp -d /tmp/sintonia-units-XXXXXX)
+trap 'rm -rf "$work"' EXIT
+bin=${1:-}
+if [ -z "$bin" ]; then
+  bin=$work/bin
+  mkdir -p "$bin"
+  for d in sintonia-plantsim sintonia-controller sintonia-recorder sintonia-tuner; do
+    printf '#!/bin/sh\n' > "$bin/$d"
+    chmod +x "$bin/$d"
+  done
+fi
+bin=$(cd "$bin" && pwd)
+mkdir -p "$work/units"
+status=0
+for unit in "$here"/*.service; do
+  name=$(basename "$unit")
+  sed "s#/usr/local/bin/#$bin/#" "$unit" > "$work/units/$name"
+  if out=$(systemd-analyze verify "$work/units/$name" 2>&1) && [ -z "$out" ]; then
+    echo "ok   $name"
+  else
+    echo "FAIL $name"
+    echo "$out" | sed "s#$work/units/##g; s#$bin/#/usr/local/bin/#g"
+    status=1
+  fi
+done
+exit $status
