@@ -27,6 +27,16 @@ if(SINTONIA_WITH_DDS)
   sintonia_gtest(request_reply_dds_test dds transport/request_reply_dds_test.cc)
   target_link_libraries(request_reply_dds_test PRIVATE sintonia_transport sintonia_test_support)
 
+  # The recorder daemon as a process, fed over DDS; its files also read by npm's @mcap/core.
+  sintonia_gtest(recorder_daemon_test e2e e2e/recorder/recorder_daemon_test.cc
+                 ${PROJECT_SOURCE_DIR}/services/recorder/test/expected_json.cc)
+  target_include_directories(recorder_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/services/recorder/test
+                             ${PROJECT_SOURCE_DIR}/services/recorder)
+  target_link_libraries(recorder_daemon_test PRIVATE sintonia_recorder_io sintonia_transport sintonia_test_support)
+  target_compile_definitions(recorder_daemon_test PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
+                             SINTONIA_NODE="${SINTONIA_NODE}" SINTONIA_MCAP_CHECK="${PROJECT_SOURCE_DIR}/tests/mcap/check_mcap.js")
+  add_dependencies(recorder_daemon_test sintonia-recorder)
+
   sintonia_gtest(transport_errors_test dds transport/transport_errors_test.cc)
   target_link_libraries(transport_errors_test PRIVATE sintonia_transport sintonia_test_support)
   add_subdirectory(e2e/loops)

@@ -35,3 +35,6 @@ sintonia_strict(sintonia-record)
 
 add_subdirectory(test)
 add_subdirectory(bench)
+if(SINTONIA_WITH_DDS)
+  add_subdirectory(daemon)
+endif()

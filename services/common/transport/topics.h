@@ -22,9 +22,6 @@ inline TopicSpec job_status() { return topic<wire::JobStatus>("sintonia/tuning/s
 inline TopicSpec job_results() { return topic<wire::JobResult>("sintonia/tuning/results", QosClass::kState); }
 inline TopicSpec heartbeats() { return topic<wire::Heartbeat>("sintonia/health/heartbeat", QosClass::kState); }
 
-// Dataset chunks streamed by the recorder in answer to a DatasetRequest (matched by request id).
-inline TopicSpec dataset_chunks() { return topic<wire::DatasetChunk>("sintonia/recorder/dataset_chunks", QosClass::kStreamReliable, 1024); }
-
 // Request/reply services.
 inline constexpr const char* kServiceGains = "sintonia/gains";            // GainRequest -> GainReply
 inline constexpr const char* kServiceExperiments = "sintonia/experiment";  // ExperimentCommand -> ExperimentAck
