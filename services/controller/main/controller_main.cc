@@ -102,7 +102,8 @@ int main(int argc, char** argv) {
                        {"repeats", static_cast<double>(c.repeats)},
                        {"ignored", static_cast<double>(c.ignored)},
                        {"gain_requests", static_cast<double>(c.gain_requests)},
-                       {"experiment_commands", static_cast<double>(c.experiment_commands)}};
+                       {"experiment_commands", static_cast<double>(c.experiment_commands)},
+                       {"failed_writes", static_cast<double>(c.failed_writes)}};
         heartbeat.write(hb);
         ++hb.seq;
         next_beat += std::chrono::seconds(1);
@@ -115,7 +116,8 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     const sc::ControllerCounters c = node->counters();
     std::cout << "STOPPED controller steps=" << c.steps << " repeats=" << c.repeats << " ignored=" << c.ignored
-              << " gain_requests=" << c.gain_requests << std::endl;
+              << " gain_requests=" << c.gain_requests << " failed_writes=" << c.failed_writes
+              << " retried_writes=" << c.retried_writes << std::endl;
   } catch (const st::TransportError& e) {
     std::cerr << "sintonia-controller: " << e.what() << "\n";
     return 1;

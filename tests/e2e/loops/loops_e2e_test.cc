@@ -110,7 +110,9 @@ TEST(GainAtomicity, TenThousandCommitsDuringARunningLoopNeverMixVersions) {
   EXPECT_EQ(loop.controller->stop(), 0) << loop.controller->err();
   st::wait_until([&] { return loop.recorder->traces()["quad-a/rate"].complete(); }, 5s);
   const LevelTrace t = loop.recorder->traces()["quad-a/rate"];
-  ASSERT_TRUE(t.complete()) << "sample batches were lost";
+  std::size_t missing = 0;
+  for (bool p : t.present) missing += p ? 0 : 1;
+  ASSERT_EQ(missing, 0u) << "samples lost of " << t.size() << "; controller: " << loop.controller->out();
   ASSERT_GT(t.size(), static_cast<std::size_t>(last_effective));
 
   std::map<std::uint64_t, std::int64_t> first_seen;

@@ -32,6 +32,7 @@ wire::ReplyStatus status_of(ReplyCode c) {
 }
 
 constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
+constexpr std::size_t kMaxQueuedBatches = 100000;
 constexpr std::int64_t kApplyTimeoutNs = 5'000'000'000;
 
 }  // namespace
@@ -137,6 +138,7 @@ void ControllerNode::start() {
   experiment_commands_ = std::make_unique<transport::Reader<wire::ExperimentCommand>>(
       transport_, transport::topic<wire::ExperimentCommand>(
                       std::string(transport::topics::kServiceExperiments) + "/request", transport::QosClass::kCommand));
+  publisher_ = std::thread([this] { publish_batches(); });
   workers_.emplace_back([this] { gains_worker(); });
   workers_.emplace_back([this] { experiments_worker(); });
   outputs_ = std::make_unique<transport::Subscription<wire::PlantOutput>>(
@@ -156,6 +158,34 @@ void ControllerNode::stop() {
     std::lock_guard lock(a->mutex);
     for (auto& l : a->levels) flush(*a, *l);
   }
+  {
+    std::lock_guard lock(outbox_mutex_);
+    outbox_closed_ = true;
+  }
+  outbox_ready_.notify_one();
+  if (publisher_.joinable()) publisher_.join();
+}
+
+void ControllerNode::publish_batches() {
+  std::unique_lock lock(outbox_mutex_);
+  for (;;) {
+    outbox_ready_.wait(lock, [&] { return outbox_closed_ || !outbox_.empty(); });
+    if (outbox_.empty()) return;  // closed and drained
+    wire::SampleBatch b = std::move(outbox_.front());
+    outbox_.pop_front();
+    lock.unlock();
+    // A refused write is retried (the reader's acknowledgements free the history); at shutdown
+    // a batch gets a few more tries, then counts as lost.
+    int tries = 0;
+    while (!samples_.write(b)) {
+      if (outbox_closed_ && ++tries >= 5) {
+        failed_writes_.fetch_add(1, std::memory_order_relaxed);
+        break;
+      }
+      retried_writes_.fetch_add(1, std::memory_order_relaxed);
+    }
+    lock.lock();
+  }
 }
 
 ControllerCounters ControllerNode::counters() const {
@@ -165,6 +195,8 @@ ControllerCounters ControllerNode::counters() const {
     c.repeats += a->repeats.load();
   }
   c.ignored = ignored_.load();
+  c.failed_writes = failed_writes_.load();
+  c.retried_writes = retried_writes_.load();
   c.gain_requests = gain_requests_count_.load();
   c.experiment_commands = experiment_commands_count_.load();
   return c;
@@ -212,7 +244,7 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
   std::fill(a.actuation.u.begin(), a.actuation.u.end(), 0.0);
   a.actuation.u[static_cast<std::size_t>(a.config.control_input)] = r;
   a.actuation.step = y.step;
-  actuation_.write(a.actuation);
+  if (!actuation_.write(a.actuation)) failed_writes_.fetch_add(1, std::memory_order_relaxed);
   ++a.actuation.seq;
   a.last_step = y.step;
   a.last_step_ns.store(mono_ns(), std::memory_order_release);
@@ -260,7 +292,17 @@ void ControllerNode::record(Asset& a, Level& l, const LoopStep& s, double schedu
 
 void ControllerNode::flush(Asset&, Level& l) {
   if (l.batch.reference.empty()) return;
-  samples_.write(l.batch);
+  {
+    // Handed to the publisher thread: back-pressure from a slow sample reader (a full reliable
+    // history blocks the writer) must neither stall the loop nor lose the batch.
+    std::lock_guard lock(outbox_mutex_);
+    if (outbox_.size() >= kMaxQueuedBatches) {
+      failed_writes_.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      outbox_.push_back(l.batch);
+    }
+  }
+  outbox_ready_.notify_one();
   l.batch.reference.clear();
   l.batch.measurement.clear();
   l.batch.control.clear();

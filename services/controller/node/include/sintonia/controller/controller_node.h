@@ -8,7 +8,8 @@
 //       republished it) is answered with the same actuation, without stepping the loops again.
 //   Each level appends (r, y, u, p) to its SampleBatch, flushed every `batch` samples, whenever the
 //   gain version or the experiment changes (so a batch has one version), and at shutdown; first_seq
-//   numbers samples per level for loss detection. ExperimentEvent markers at experiment starts
+//   numbers samples per level for loss detection. Batches go to the wire from a publisher thread
+//   (a slow sample reader back-pressures that thread, never the loop; refused writes are retried). ExperimentEvent markers at experiment starts
 //   and ends; GainState (reliable, transient-local) at start and after every gain command.
 //   GainRequest/ExperimentCommand are served by one worker thread each (never on a listener
 //   thread, which also carries the loop's samples): a commit is persisted (GainStore), handed to
@@ -18,6 +19,8 @@
 // Wire ↔ core ids: the core loop id is "<asset>.<loop>" (core_loop_id), so hashes are unique across
 // assets; a GainRequest's gains.asset_id/gains.loop_id must name the request's own loop.
 #include <atomic>
+#include <condition_variable>
+#include <deque>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -75,6 +78,8 @@ struct ControllerCounters {
   std::int64_t ignored = 0;        // older steps, unknown assets, wrong-size outputs
   std::int64_t gain_requests = 0;
   std::int64_t experiment_commands = 0;
+  std::int64_t failed_writes = 0;   // batches or actuations lost (refused at shutdown, outbox full)
+  std::int64_t retried_writes = 0;  // batch writes refused by a full reliable history, then retried
 };
 
 class ControllerNode {
@@ -102,6 +107,7 @@ class ControllerNode {
   void flush(Asset& a, Level& l);
   void event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
              const std::string& reason);
+  void publish_batches();
   void gains_worker();
   void experiments_worker();
   wire::GainReply handle_gain(const wire::GainRequest& req);
@@ -129,6 +135,13 @@ class ControllerNode {
   std::unique_ptr<transport::Subscription<wire::PlantOutput>> outputs_;
 
   std::atomic<bool> stop_{false};
+  std::atomic<std::int64_t> failed_writes_{0}, retried_writes_{0};
+  // Sample batches on their way to the publisher thread.
+  std::mutex outbox_mutex_;
+  std::condition_variable outbox_ready_;
+  std::deque<wire::SampleBatch> outbox_;
+  std::atomic<bool> outbox_closed_{false};
+  std::thread publisher_;
   std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0};
   std::vector<std::thread> workers_;
 };
