@@ -2,4 +2,5 @@
 add_subdirectory(core)
 add_subdirectory(cli)
 add_subdirectory(verify)
+add_subdirectory(job)
 add_subdirectory(ops)

@@ -1,0 +1,964 @@
+#include "sintonia/tuner/job_engine.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "sintonia/control/controller.h"
+#include "sintonia/control/lpv_controller.h"
+#include "sintonia/controller/controller_factory.h"
+#include "sintonia/signal/filter.h"
+#include "sintonia/tuner/candidate.h"
+#include "sintonia/tuner/verification.h"
+#include "sintonia/vrft/vrft.h"
+
+namespace sintonia::tuner {
+
+std::string phase_name(wire::JobPhase p) {
+  const auto i = static_cast<std::size_t>(p);
+  const auto& n = wire::EnumInfo<wire::JobPhase>::kNames;
+  return i < n.size() ? std::string(n[i]) : "PHASE_#" + std::to_string(i);
+}
+
+namespace {
+
+using signal::TransferFunction;
+using wire::JobPhase;
+
+std::string key(const std::string& asset, const std::string& loop) { return asset + "/" + loop; }
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool finite(double v) { return std::isfinite(v); }
+
+// First non-finite number of the request, named by its field, or "".
+std::string first_non_finite(const wire::TuningRequest& r) {
+  const auto& e = r.experiment;
+  const std::pair<const char*, double> scalars[] = {
+      {"experiment.amplitude", e.amplitude},         {"experiment.offset", e.offset},
+      {"experiment.duration_s", e.duration_s},       {"experiment.period_s", e.period_s},
+      {"experiment.output_limit", e.output_limit},   {"experiment.max_saturation_s", e.max_saturation_s},
+      {"experiment_timeout_s", r.experiment_timeout_s}, {"job_timeout_s", r.job_timeout_s}};
+  for (const auto& [name, v] : scalars)
+    if (!finite(v)) return std::string(name) + " must be finite (got " + num(v) + ")";
+  for (std::size_t i = 0; i < e.tones_hz.size(); ++i)
+    if (!finite(e.tones_hz[i])) return "experiment.tones_hz[" + std::to_string(i) + "] must be finite";
+  for (const auto& p : r.reference_model.params)
+    if (!finite(p.value)) return "reference_model.params." + p.name + " must be finite (got " + num(p.value) + ")";
+  auto tf = [](const wire::TransferFunction& t, const std::string& f) -> std::string {
+    for (std::size_t i = 0; i < t.num.size(); ++i)
+      if (!finite(t.num[i])) return f + ".num[" + std::to_string(i) + "] must be finite";
+    for (std::size_t i = 0; i < t.den.size(); ++i)
+      if (!finite(t.den[i])) return f + ".den[" + std::to_string(i) + "] must be finite";
+    return "";
+  };
+  if (auto m = tf(r.reference_model.model, "reference_model.model"); !m.empty()) return m;
+  return tf(r.user_filter, "user_filter");
+}
+
+// mean[(y - Td r)^2] with Td from rest.
+double measured_jmr(const TransferFunction& td, const std::vector<double>& r, const std::vector<double>& y) {
+  if (r.size() != y.size() || r.empty()) return std::numeric_limits<double>::quiet_NaN();
+  signal::Filter f(td);
+  double s = 0.0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const double d = y[k] - f.step(r[k]);
+    s += d * d;
+  }
+  return s / static_cast<double>(r.size());
+}
+
+std::vector<double> filtered(const TransferFunction& td, const std::vector<double>& r) {
+  signal::Filter f(td);
+  std::vector<double> out(r.size());
+  for (std::size_t k = 0; k < r.size(); ++k) out[k] = f.step(r[k]);
+  return out;
+}
+
+bool closed_loop_excitation(wire::ExcitationKind k) {
+  return k == wire::ExcitationKind::EXC_PULSE_TRAIN || k == wire::ExcitationKind::EXC_PULSE_TRAIN_X5 ||
+         k == wire::ExcitationKind::EXC_SINE || k == wire::ExcitationKind::EXC_REF_STEPS;
+}
+
+enum class Wait {
+  kNone, kExpAck, kExpEnd, kDataset, kApproval, kStage, kCommit, kGuardAck, kGuardEnd, kGuardDataset, kRollback
+};
+
+}  // namespace
+
+struct JobEngine::Impl {
+  struct Job {
+    wire::TuningRequest req;
+    Recipe recipe;
+    std::vector<std::string> loop_ids;
+    std::map<std::string, wire::GainSet> pre_job;     // loop_id -> active set at start
+    std::map<std::string, std::uint64_t> committed;   // loop_id -> version this job committed
+    std::size_t step = 0;
+    JobPhase phase = JobPhase::PHASE_QUEUED;
+    Wait wait = Wait::kNone;
+    std::string experiment_id, experiment_loop;
+    double experiment_started_s = 0.0, started_s = 0.0;
+    int experiment_seq = 0;
+    // The current step's candidate.
+    std::vector<double> values;
+    std::vector<double> e_pre;                        // r - y of the step's trial (guard baseline)
+    std::map<std::size_t, TransferFunction> step_td;  // Td (k applied) per tuned step
+    std::optional<GuardedTrialMonitor> monitor;
+    bool streamed = false;
+    std::string gain_loop;                            // loop of the stage/commit in flight
+    std::vector<StepReport> reports;
+    std::vector<TrialTrace> trials;
+    // Ending: waiting for the rollbacks.
+    bool ending = false;
+    JobPhase final_phase = JobPhase::PHASE_FAILED;
+    std::string final_reason;
+    std::set<std::string> pending_rollbacks;
+    bool await_commit_reply = false;  // ended while a commit was in flight
+  };
+
+  EngineOptions opt;
+  std::map<std::string, LoopConfig> loops;     // key(asset, loop)
+  std::map<std::string, std::string> holder;   // key(asset, loop) -> job_id
+  std::map<std::string, Job> jobs;             // job_id
+  std::map<std::string, std::string> experiment_job;  // experiment id -> job id
+  std::map<std::string, wire::JobResult> results;
+  std::uint64_t journal_seq = 0;
+
+  LoopConfig& loop_of(const Job& j, const std::string& loop_id) { return loops.at(key(j.req.asset_id, loop_id)); }
+  const RecipeStep& step_of(const Job& j) const { return j.recipe.steps[j.step]; }
+  const std::string& tuned_loop(const Job& j) const { return j.loop_ids[step_of(j).loop_index]; }
+
+  // ------------------------------------------------------------------------------ outputs
+  double progress(const Job& j) const {
+    static const std::map<JobPhase, double> frac{
+        {JobPhase::PHASE_QUEUED, 0.0},     {JobPhase::PHASE_EXPERIMENT, 0.1},
+        {JobPhase::PHASE_DATA, 0.4},       {JobPhase::PHASE_SOLVING, 0.5},
+        {JobPhase::PHASE_VERIFYING, 0.6},  {JobPhase::PHASE_AWAITING_APPROVAL, 0.7},
+        {JobPhase::PHASE_COMMITTING, 0.75}, {JobPhase::PHASE_GUARDED_TRIAL, 0.8}};
+    const double n = static_cast<double>(std::max<std::size_t>(1, j.recipe.steps.size()));
+    const auto it = frac.find(j.phase);
+    const double f = it == frac.end() ? 1.0 : it->second;
+    return std::min(100.0, 100.0 * (static_cast<double>(j.step) + f) / n);
+  }
+
+  void status(const Job& j, const std::string& message, std::vector<Action>& out,
+              std::vector<wire::NamedValue> figures = {}) {
+    wire::JobStatus s;
+    s.job_id = j.req.job_id;
+    s.asset_id = j.req.asset_id;
+    s.loop_id = j.step < j.recipe.steps.size() ? tuned_loop(j) : j.loop_ids.front();
+    s.phase = j.phase;
+    s.progress_pct = progress(j);
+    s.message = message;
+    s.figures = std::move(figures);
+    out.push_back(PublishStatus{std::move(s)});
+  }
+
+  void journal(const Job& j, const std::string& reason, bool final, std::vector<Action>& out) {
+    JournalRecord r;
+    r.seq = ++journal_seq;
+    r.job_id = j.req.job_id;
+    r.requester = j.req.req.requester;
+    r.asset_id = j.req.asset_id;
+    r.recipe = j.req.recipe;
+    r.loop_ids = j.loop_ids;
+    r.policy = j.req.policy;
+    r.phase = j.phase;
+    r.step = static_cast<std::uint32_t>(j.step);
+    for (const auto& id : j.loop_ids) {
+      JournalLoop l;
+      l.loop_id = id;
+      l.pre_job_version = j.pre_job.at(id).version;
+      const auto c = j.committed.find(id);
+      l.committed_version = c == j.committed.end() ? 0 : c->second;
+      l.gain_command_in_flight = (j.wait == Wait::kStage || j.wait == Wait::kCommit) && j.gain_loop == id;
+      r.loops.push_back(l);
+    }
+    const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
+                     j.wait == Wait::kGuardEnd;
+    if (exp) {
+      r.experiment_in_flight = j.experiment_id;
+      r.experiment_loop_id = j.experiment_loop;
+    }
+    r.final = final;
+    r.reason = reason;
+    out.push_back(WriteJournal{std::move(r)});
+  }
+
+  void set_phase(Job& j, JobPhase p, Wait w, const std::string& message, std::vector<Action>& out,
+                 std::vector<wire::NamedValue> figures = {}) {
+    j.phase = p;
+    j.wait = w;
+    journal(j, message, false, out);
+    status(j, message, out, std::move(figures));
+  }
+
+  // ------------------------------------------------------------------------------ steps
+  void start_experiment(Job& j, bool guard, double now_s, std::vector<Action>& out) {
+    const RecipeStep& st = step_of(j);
+    j.experiment_id = j.req.job_id + "-s" + std::to_string(j.step) + (guard ? "-guard-" : "-") +
+                      std::to_string(++j.experiment_seq);
+    j.experiment_loop = j.loop_ids[st.excite_loop_index];
+    j.experiment_started_s = now_s;
+    experiment_job[j.experiment_id] = j.req.job_id;
+    out.push_back(StartExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id, st.experiment});
+    if (guard)
+      set_phase(j, JobPhase::PHASE_GUARDED_TRIAL, Wait::kGuardAck,
+                "step " + std::to_string(j.step + 1) + ": guarded trial " + j.experiment_id + " on " + j.experiment_loop,
+                out);
+    else
+      set_phase(j, JobPhase::PHASE_EXPERIMENT, Wait::kExpAck,
+                "step " + std::to_string(j.step + 1) + " (" + st.name + "): experiment " + j.experiment_id + " on " +
+                    j.experiment_loop,
+                out);
+  }
+
+  void next_step(Job& j, double now_s, std::vector<Action>& out) {
+    ++j.step;
+    j.monitor.reset();
+    j.streamed = false;
+    if (j.step >= j.recipe.steps.size()) {
+      j.step = j.recipe.steps.size() - 1;
+      finish(j, JobPhase::PHASE_DONE, "", out);
+      return;
+    }
+    start_experiment(j, false, now_s, out);
+  }
+
+  void tune(Job& j, const Dataset& d, double now_s, std::vector<Action>& out) {
+    const RecipeStep& st = step_of(j);
+    const std::string loop_id = tuned_loop(j);
+    LoopConfig& lc = loop_of(j, loop_id);
+    StepReport rep;
+    rep.name = st.name;
+    rep.loop_id = loop_id;
+    rep.method = std::string(wire::EnumInfo<wire::TuningMethod>::kNames[static_cast<std::size_t>(st.method)]);
+    rep.old_gains = lc.active;
+    const auto& u = d.control;
+    const auto& y = d.measurement;
+    rep.quality = check_data_quality(u, y, d.gap_count, d.expected_samples, d.received_samples, st.quality);
+    if (!rep.quality.ok) {
+      rep.outcome = "refused: data quality";
+      j.reports.push_back(rep);
+      end_job(j, JobPhase::PHASE_FAILED, "data quality: " + rep.quality.reason, now_s, out);
+      return;
+    }
+    set_phase(j, JobPhase::PHASE_SOLVING, Wait::kNone, "solving " + rep.method + " on " + loop_id, out,
+              {{"pe_order", static_cast<double>(rep.quality.pe_order)},
+               {"regressor_condition_number", rep.quality.regressor_condition_number}});
+
+    // Solve with the controller class's own basis.
+    vrft::Experiment ex;
+    ex.u = u;
+    ex.y = y;
+    ex.p = d.schedule;
+    ex.r = d.reference;
+    ex.name = d.experiment_id;
+    vrft::VrftResult res;
+    std::vector<TransferFunction> beta;
+    TransferFunction td = st.td;
+    TransferFunction c_cand, c_cur;
+    bool feedback = false;
+    vrft::LpvStructure lpv;
+    try {
+      const std::vector<double> zeros(controller::structure_gain_count(lc.spec), 0.0);
+      const auto ctrl = controller::make_controller(lc.spec, zeros);
+      if (const auto* lin = dynamic_cast<const control::LinearController*>(ctrl.get())) beta = lin->basis();
+      switch (st.method) {
+        case wire::TuningMethod::METHOD_FLEXIBLE_VRFT:
+          res = vrft::design_flexible({ex}, st.td, beta, st.prefilter);
+          if (res.ok()) td = res.k * st.td;
+          break;
+        case wire::TuningMethod::METHOD_FEEDBACK_VRFT:
+          feedback = true;
+          beta = {TransferFunction()};
+          res = vrft::design_feedback_path({ex}, st.td, beta);
+          break;
+        case wire::TuningMethod::METHOD_LPV_VRFT:
+          lpv.basis = control::ScheduleBasis::monomials(lc.spec.lpv_degree);
+          res = vrft::design_lpv({ex}, st.td, lpv, st.prefilter);
+          break;
+        default:
+          res = vrft::design_standard({ex}, st.td, beta, st.prefilter);
+          break;
+      }
+    } catch (const std::exception& e) {
+      rep.outcome = "refused: solver input";
+      j.reports.push_back(rep);
+      end_job(j, JobPhase::PHASE_FAILED, std::string("solver: ") + e.what(), now_s, out);
+      return;
+    }
+    rep.jvr = res.diagnostics.j_vr;
+    rep.condition_number = res.diagnostics.condition_number;
+    rep.k_flexible = res.k;
+    if (!res.ok()) {
+      rep.outcome = "refused: solver";
+      j.reports.push_back(rep);
+      end_job(j, JobPhase::PHASE_FAILED, "solver: " + vrft::to_string(res.status) + ": " + res.reason, now_s, out);
+      return;
+    }
+    j.values.assign(res.rho.data(), res.rho.data() + res.rho.size());
+    rep.new_gains = lc.active;
+    rep.new_gains.values = j.values;
+    rep.new_gains.version = 0;
+    rep.new_gains.hash = 0;
+    j.step_td[j.step] = td;
+    set_phase(j, JobPhase::PHASE_VERIFYING, Wait::kNone, "verifying the candidate for " + loop_id, out,
+              {{"jvr", rep.jvr}, {"condition_number", rep.condition_number}});
+
+    const CandidateCheck cc = validate_candidate(lc.spec, j.values);
+    if (!cc.ok) {
+      rep.outcome = "refused: candidate " + cc.code;
+      j.reports.push_back(rep);
+      end_job(j, JobPhase::PHASE_FAILED, "candidate: " + cc.code + ": " + cc.message, now_s, out);
+      return;
+    }
+    // Independent verification: ARX model from the same data, closed with candidate and current.
+    Verification v;
+    try {
+      if (st.method == wire::TuningMethod::METHOD_LPV_VRFT) {
+        // Frozen at the data's mean schedule: b_i = sum_j Theta_ij f_j(p_mean), C = sum b_i z^-i / Q.
+        double pm = 0.0;
+        for (double p : d.schedule) pm += p;
+        pm /= static_cast<double>(std::max<std::size_t>(1, d.schedule.size()));
+        auto frozen = [&](const std::vector<double>& theta) {
+          const std::size_t m = lpv.basis.size();
+          std::vector<double> b(lpv.n, 0.0);
+          for (std::size_t i = 0; i < lpv.n; ++i)
+            for (std::size_t jj = 0; jj < m; ++jj) b[i] += theta[i * m + jj] * lpv.basis.functions[jj](pm);
+          return TransferFunction::from_z_inverse(b, lpv.q);
+        };
+        c_cand = frozen(j.values);
+        c_cur = frozen(lc.active.values.size() == j.values.size() ? lc.active.values
+                                                                   : std::vector<double>(j.values.size(), 0.0));
+      } else if (feedback) {
+        c_cand = TransferFunction::gain(j.values[0]);
+        c_cur = TransferFunction::gain(lc.active.values.empty() ? 0.0 : lc.active.values[0]);
+      } else {
+        c_cand = vrft::controller_transfer_function(beta, res.rho);
+        Eigen::VectorXd cur = Eigen::VectorXd::Zero(res.rho.size());
+        for (std::size_t i = 0; i < lc.active.values.size() && i < static_cast<std::size_t>(cur.size()); ++i)
+          cur(static_cast<Eigen::Index>(i)) = lc.active.values[i];
+        c_cur = vrft::controller_transfer_function(beta, cur);
+      }
+      const ArxModel model = identify_arx_auto(u, y, st.verify_max_order);
+      rep.arx_order = model.na;
+      // Open-loop trials carry no meaningful reference: the prediction then uses a unit step.
+      std::vector<double> r = d.reference;
+      if (!closed_loop_excitation(st.experiment.excitation) || r.size() != y.size()) r.assign(y.size(), 1.0);
+      VerificationOptions vo;
+      vo.feedback_path = feedback;
+      v = verify_candidate(model, c_cand, c_cur, td, r, vo);
+    } catch (const std::exception& e) {
+      v.ok = false;
+      v.reason = std::string("verification could not run: ") + e.what();
+    }
+    rep.verified = v.ok;
+    rep.verification = v.ok ? "ok: closed-loop poles max |z| = " + num(v.max_pole_modulus) : v.reason;
+    rep.max_pole_modulus = v.max_pole_modulus;
+    rep.jmr_predicted = v.jmr_predicted_candidate;
+    rep.jmr_predicted_current = v.jmr_predicted_current;
+    if (closed_loop_excitation(st.experiment.excitation)) rep.jmr_before = measured_jmr(td, d.reference, y);
+    j.e_pre.resize(y.size());
+    for (std::size_t k = 0; k < y.size(); ++k) j.e_pre[k] = (k < d.reference.size() ? d.reference[k] : 0.0) - y[k];
+    j.trials.push_back({st.name + " (trial " + d.experiment_id + ")", loop_id, lc.descriptor.ts_s, d.reference, y,
+                        filtered(td, d.reference), u});
+    if (!v.ok) {
+      rep.outcome = "refused: verification";
+      j.reports.push_back(rep);
+      end_job(j, JobPhase::PHASE_FAILED, "verification: " + v.reason, now_s, out);
+      return;
+    }
+    j.reports.push_back(rep);
+    const std::vector<wire::NamedValue> figs{{"jmr_predicted", rep.jmr_predicted},
+                                             {"jmr_predicted_current", rep.jmr_predicted_current},
+                                             {"jmr_before", rep.jmr_before},
+                                             {"max_pole_modulus", rep.max_pole_modulus}};
+    switch (j.req.policy) {
+      case wire::ApplyPolicy::APPLY_LOG_ONLY:
+        j.reports.back().outcome = "logged (APPLY_LOG_ONLY)";
+        status(j, "candidate for " + loop_id + " logged, gains untouched", out, figs);
+        next_step(j, now_s, out);
+        return;
+      case wire::ApplyPolicy::APPLY_ON_APPROVAL:
+        set_phase(j, JobPhase::PHASE_AWAITING_APPROVAL, Wait::kApproval,
+                  "candidate for " + loop_id + " verified; awaiting approval", out, figs);
+        return;
+      case wire::ApplyPolicy::APPLY_GUARDED_TRIAL:
+        status(j, "candidate for " + loop_id + " verified", out, figs);
+        stage(j, out);
+        return;
+    }
+  }
+
+  void stage(Job& j, std::vector<Action>& out) {
+    const std::string loop_id = tuned_loop(j);
+    LoopConfig& lc = loop_of(j, loop_id);
+    GainCommand g;
+    g.job_id = j.req.job_id;
+    g.action = wire::GainAction::GAIN_STAGE;
+    g.gains = lc.active;
+    g.gains.values = j.values;
+    g.gains.version = 0;  // assigned by the gain service on commit
+    g.gains.hash = 0;
+    g.expected_version = lc.active.version;
+    out.push_back(std::move(g));
+    j.gain_loop = loop_id;
+    set_phase(j, JobPhase::PHASE_COMMITTING, Wait::kStage, "staging the candidate on " + loop_id, out);
+  }
+
+  void validate_step(Job& j, const Dataset& d, double now_s, std::vector<Action>& out) {
+    const RecipeStep& st = step_of(j);
+    const std::string loop_id = tuned_loop(j);
+    const LoopConfig& lc = loop_of(j, loop_id);
+    StepReport rep;
+    rep.name = st.name;
+    rep.loop_id = loop_id;
+    rep.method = "validation";
+    rep.old_gains = lc.active;
+    rep.new_gains = lc.active;
+    TransferFunction td = st.td;
+    if (const auto it = j.step_td.find(st.validates_step); it != j.step_td.end()) td = it->second;
+    rep.jmr_after = measured_jmr(td, d.reference, d.measurement);
+    rep.quality = check_data_quality(d.control, d.measurement, d.gap_count, d.expected_samples, d.received_samples,
+                                     st.quality);
+    j.trials.push_back({st.name + " (trial " + d.experiment_id + ")", loop_id, lc.descriptor.ts_s, d.reference,
+                        d.measurement, filtered(td, d.reference), d.control});
+    if (st.validates_step < j.reports.size() && std::isnan(j.reports[st.validates_step].jmr_after))
+      j.reports[st.validates_step].jmr_after = rep.jmr_after;
+    if (d.gap_count > 0 && !st.quality.allow_gaps) {
+      rep.outcome = "refused: data quality";
+      j.reports.push_back(rep);
+      end_job(j, JobPhase::PHASE_FAILED, "validation data quality: " + rep.quality.reason, now_s, out);
+      return;
+    }
+    if (st.envelope) {
+      EnvelopeResult env;
+      try {
+        env = check_voltage_envelope(sliding_rms(d.measurement, st.rms_window), lc.descriptor.ts_s, st.nominal_rms,
+                                     st.load_step_s);
+      } catch (const std::exception& e) {
+        env.ok = false;
+        env.reason = e.what();
+      }
+      rep.figures.push_back({"envelope_worst_deviation_pct", env.worst_deviation_pct});
+      rep.figures.push_back({"rms_pct_at_end", env.value_pct_after_2s});
+      if (!env.ok) {
+        rep.outcome = "refused: envelope";
+        j.reports.push_back(rep);
+        end_job(j, JobPhase::PHASE_ROLLED_BACK, "validation: " + env.reason, now_s, out);
+        return;
+      }
+    }
+    rep.outcome = "validated";
+    j.reports.push_back(rep);
+    status(j, "validation on " + loop_id + ": J_MR " + num(rep.jmr_after), out, {{"jmr_measured", rep.jmr_after}});
+    next_step(j, now_s, out);
+  }
+
+  void guard_samples(Job& j, const std::vector<double>& r, const std::vector<double>& y, const std::vector<double>& u,
+                     double now_s, std::vector<Action>& out) {
+    if (!j.monitor) return;
+    const std::size_t n = std::min({r.size(), y.size(), u.size()});
+    for (std::size_t k = 0; k < n; ++k) {
+      const GuardVerdict v = j.monitor->step(r[k], y[k], u[k]);
+      if (v.decision == GuardDecision::kRollback) {
+        if (j.wait == Wait::kGuardAck || j.wait == Wait::kGuardEnd)
+          out.push_back(StopExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id,
+                                       "guarded trial: " + v.reason});
+        j.wait = Wait::kNone;  // the stop has been sent; end_job must not send another
+        if (!j.reports.empty()) j.reports.back().outcome = "rolled back: " + v.reason;
+        end_job(j, JobPhase::PHASE_ROLLED_BACK,
+                "guarded trial: " + v.reason + " (sample " + std::to_string(v.sample) + ")", now_s, out);
+        return;
+      }
+    }
+  }
+
+  // ------------------------------------------------------------------------------ ending
+  void end_job(Job& j, JobPhase final_phase, const std::string& reason, double now_s, std::vector<Action>& out) {
+    (void)now_s;
+    if (j.ending) return;
+    j.ending = true;
+    j.final_phase = final_phase;
+    j.final_reason = reason;
+    if (j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck || j.wait == Wait::kGuardEnd)
+      out.push_back(StopExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id, reason});
+    std::set<std::string> to_roll;
+    for (const auto& [loop_id, v] : j.committed) to_roll.insert(loop_id);
+    // A stage in flight: the gain service handles requests in order, so a discard after it drops
+    // whatever it staged. A commit in flight: its outcome decides whether a rollback is needed,
+    // and with which expected version, so wait for its reply.
+    if (j.wait == Wait::kStage) out.push_back(discard(j, j.gain_loop));
+    if (j.wait == Wait::kCommit) j.await_commit_reply = true;
+    for (const auto& loop_id : to_roll) rollback(j, loop_id, out);
+    if (j.pending_rollbacks.empty() && !j.await_commit_reply) {
+      finish(j, final_phase, reason, out);
+      return;
+    }
+    j.wait = Wait::kRollback;
+    journal(j, "restoring the pre-job gains: " + reason, false, out);
+    status(j, "restoring the pre-job gains (" + reason + ")", out);
+  }
+
+  GainCommand discard(const Job& j, const std::string& loop_id) {
+    GainCommand g;
+    g.job_id = j.req.job_id;
+    g.action = wire::GainAction::GAIN_DISCARD;
+    g.gains.asset_id = j.req.asset_id;
+    g.gains.loop_id = loop_id;
+    g.expected_version = loops.at(key(j.req.asset_id, loop_id)).active.version;
+    return g;
+  }
+
+  void rollback(Job& j, const std::string& loop_id, std::vector<Action>& out) {
+    GainCommand g;
+    g.job_id = j.req.job_id;
+    g.action = wire::GainAction::GAIN_ROLLBACK;
+    g.gains = j.pre_job.at(loop_id);
+    g.expected_version = loop_of(j, loop_id).active.version;
+    g.target_version = j.pre_job.at(loop_id).version;
+    out.push_back(std::move(g));
+    j.pending_rollbacks.insert(loop_id);
+  }
+
+  void finish(Job& j, JobPhase final_phase, const std::string& reason, std::vector<Action>& out) {
+    j.phase = final_phase;
+    j.wait = Wait::kNone;
+    j.ending = true;
+    wire::JobResult res;
+    res.job_id = j.req.job_id;
+    res.asset_id = j.req.asset_id;
+    res.loop_id = j.loop_ids.front();
+    res.final_phase = final_phase;
+    res.reason = reason;
+    res.report_path = opt.report_root + "/" + j.req.job_id;
+    res.jmr_before = res.jmr_after = res.jmr_predicted = res.jvr = res.condition_number =
+        std::numeric_limits<double>::quiet_NaN();
+    // The summary is the last tuned step's; every step is in the report.
+    for (auto it = j.reports.rbegin(); it != j.reports.rend(); ++it) {
+      if (it->method == "validation") continue;
+      res.loop_id = it->loop_id;
+      res.old_gains = it->old_gains;
+      res.new_gains = it->new_gains;
+      res.jmr_before = it->jmr_before;
+      res.jmr_after = it->jmr_after;
+      res.jmr_predicted = it->jmr_predicted;
+      res.jvr = it->jvr;
+      res.condition_number = it->condition_number;
+      break;
+    }
+    for (const auto& s : j.reports) {
+      res.figures.push_back({s.loop_id + ".jmr_before", s.jmr_before});
+      res.figures.push_back({s.loop_id + ".jmr_after", s.jmr_after});
+      res.figures.push_back({s.loop_id + ".jmr_predicted", s.jmr_predicted});
+    }
+    for (const auto& id : j.loop_ids) {
+      const auto c = j.committed.find(id);
+      const bool kept = final_phase == JobPhase::PHASE_DONE && c != j.committed.end();
+      res.figures.push_back({id + ".active_version", static_cast<double>(loop_of(j, id).active.version)});
+      res.figures.push_back({id + ".committed", kept ? 1.0 : 0.0});
+    }
+    JobReport rep;
+    rep.job_id = j.req.job_id;
+    rep.asset_id = j.req.asset_id;
+    rep.recipe = j.req.recipe;
+    rep.requester = j.req.req.requester;
+    rep.policy = j.req.policy;
+    rep.final_phase = final_phase;
+    rep.reason = reason;
+    rep.steps = j.reports;
+    rep.trials = j.trials;
+    out.push_back(WriteReport{std::move(rep)});
+    journal(j, reason, true, out);
+    status(j, reason.empty() ? "done" : reason, out);
+    out.push_back(PublishResult{res});
+    results[j.req.job_id] = res;
+    for (const auto& id : j.loop_ids) holder.erase(key(j.req.asset_id, id));
+    for (auto it = experiment_job.begin(); it != experiment_job.end();)
+      it = it->second == j.req.job_id ? experiment_job.erase(it) : std::next(it);
+    const std::string id = j.req.job_id;
+    jobs.erase(id);  // j is dangling from here on
+  }
+
+  Job* job_of_experiment(const std::string& experiment_id) {
+    const auto it = experiment_job.find(experiment_id);
+    if (it == experiment_job.end()) return nullptr;
+    const auto jt = jobs.find(it->second);
+    return jt == jobs.end() ? nullptr : &jt->second;
+  }
+};
+
+// ------------------------------------------------------------------------------------ public
+JobEngine::JobEngine(std::vector<LoopConfig> loops, EngineOptions opt) : impl_(std::make_unique<Impl>()) {
+  impl_->opt = std::move(opt);
+  for (auto& l : loops) {
+    const std::string k = key(l.descriptor.asset_id, l.descriptor.loop_id);
+    if (impl_->loops.count(k)) throw std::invalid_argument("loops: duplicate loop '" + k + "'");
+    impl_->loops.emplace(k, std::move(l));
+  }
+}
+JobEngine::~JobEngine() = default;
+JobEngine::JobEngine(JobEngine&&) noexcept = default;
+JobEngine& JobEngine::operator=(JobEngine&&) noexcept = default;
+
+RequestOutcome JobEngine::on_request(const wire::TuningRequest& req, double now_s) {
+  Impl& m = *impl_;
+  RequestOutcome o;
+  o.reply.job_id = req.job_id;
+  o.reply.rep.request_id = req.req.request_id;
+  o.reply.rep.responder = m.opt.responder;
+  auto reject = [&](wire::ReplyStatus s, const std::string& why) {
+    o.reply.rep.status = s;
+    o.reply.rep.reason = why;
+    o.actions.clear();
+    return o;
+  };
+  using wire::ReplyStatus;
+  if (req.job_id.empty()) return reject(ReplyStatus::STATUS_INVALID, "job_id must be non-empty");
+  if (m.jobs.count(req.job_id) || m.results.count(req.job_id))
+    return reject(ReplyStatus::STATUS_INVALID, "job_id '" + req.job_id + "' was already used");
+  if (req.loop_ids.empty()) return reject(ReplyStatus::STATUS_INVALID, "loop_ids must name at least one loop");
+  if (const auto nf = first_non_finite(req); !nf.empty()) return reject(ReplyStatus::STATUS_INVALID, nf);
+  if (!(req.experiment_timeout_s > 0.0))
+    return reject(ReplyStatus::STATUS_INVALID, "experiment_timeout_s must be > 0 (got " + num(req.experiment_timeout_s) + ")");
+  if (!(req.job_timeout_s > 0.0))
+    return reject(ReplyStatus::STATUS_INVALID, "job_timeout_s must be > 0 (got " + num(req.job_timeout_s) + ")");
+  std::vector<const LoopConfig*> loops;
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < req.loop_ids.size(); ++i) {
+    const std::string k = key(req.asset_id, req.loop_ids[i]);
+    if (!seen.insert(k).second)
+      return reject(ReplyStatus::STATUS_INVALID, "loop_ids[" + std::to_string(i) + "]: loop '" + req.loop_ids[i] + "' listed twice");
+    const auto it = m.loops.find(k);
+    if (it == m.loops.end())
+      return reject(ReplyStatus::STATUS_NOT_FOUND, "loop_ids[" + std::to_string(i) + "]: unknown loop '" +
+                                                       req.loop_ids[i] + "' of asset '" + req.asset_id + "'");
+    if (const auto h = m.holder.find(k); h != m.holder.end())
+      return reject(ReplyStatus::STATUS_BUSY, "loop_ids[" + std::to_string(i) + "]: loop '" + req.loop_ids[i] +
+                                                  "' is busy with job '" + h->second + "'");
+    const auto& allowed = it->second.descriptor.allowed_requesters;
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), req.req.requester) == allowed.end())
+      return reject(ReplyStatus::STATUS_UNAUTHORIZED, "requester '" + req.req.requester +
+                                                          "' is not allowed to change loop '" + req.loop_ids[i] + "'");
+    loops.push_back(&it->second);
+  }
+  Recipe recipe;
+  try {
+    recipe = make_recipe(req, loops);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    const bool mismatch = what.rfind("controller_class", 0) == 0 || what.rfind("method", 0) == 0 ||
+                          what.find("hosts ") != std::string::npos;
+    return reject(mismatch ? ReplyStatus::STATUS_REJECTED : ReplyStatus::STATUS_INVALID, what);
+  }
+  Impl::Job j;
+  j.req = req;
+  j.recipe = std::move(recipe);
+  j.loop_ids = req.loop_ids;
+  j.started_s = now_s;
+  for (const auto* l : loops) j.pre_job[l->descriptor.loop_id] = l->active;
+  for (const auto& id : req.loop_ids) m.holder[key(req.asset_id, id)] = req.job_id;
+  Impl::Job& job = m.jobs.emplace(req.job_id, std::move(j)).first->second;
+  o.reply.rep.status = ReplyStatus::STATUS_OK;
+  m.journal(job, "accepted", false, o.actions);
+  m.start_experiment(job, false, now_s, o.actions);
+  return o;
+}
+
+ControlOutcome JobEngine::on_control(const wire::JobControl& c, double now_s) {
+  Impl& m = *impl_;
+  ControlOutcome o;
+  o.reply.job_id = c.job_id;
+  o.reply.rep.request_id = c.req.request_id;
+  o.reply.rep.responder = m.opt.responder;
+  const auto it = m.jobs.find(c.job_id);
+  if (it == m.jobs.end()) {
+    const auto r = m.results.find(c.job_id);
+    o.reply.rep.status = wire::ReplyStatus::STATUS_NOT_FOUND;
+    o.reply.rep.reason = r == m.results.end() ? "unknown job '" + c.job_id + "'"
+                                              : "job '" + c.job_id + "' already ended in " + phase_name(r->second.final_phase);
+    if (r != m.results.end()) o.reply.phase = r->second.final_phase;
+    return o;
+  }
+  Impl::Job& j = it->second;
+  for (const auto& id : j.loop_ids) {
+    const auto& allowed = m.loop_of(j, id).descriptor.allowed_requesters;
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), c.req.requester) == allowed.end()) {
+      o.reply.rep.status = wire::ReplyStatus::STATUS_UNAUTHORIZED;
+      o.reply.rep.reason = "requester '" + c.req.requester + "' is not allowed to control loop '" + id + "'";
+      o.reply.phase = j.phase;
+      return o;
+    }
+  }
+  const std::string job_id = c.job_id;
+  if (c.action == wire::JobAction::JOB_ABORT) {
+    if (j.ending) {
+      o.reply.rep.status = wire::ReplyStatus::STATUS_REJECTED;
+      o.reply.rep.reason = "job is already ending: " + j.final_reason;
+      o.reply.phase = j.phase;
+      return o;
+    }
+    m.end_job(j, wire::JobPhase::PHASE_ABORTED, "aborted by '" + c.req.requester + "' in " + phase_name(j.phase), now_s,
+              o.actions);
+  } else {
+    if (j.wait != Wait::kApproval) {
+      o.reply.rep.status = wire::ReplyStatus::STATUS_REJECTED;
+      o.reply.rep.reason = "job is in " + phase_name(j.phase) + ", not PHASE_AWAITING_APPROVAL";
+      o.reply.phase = j.phase;
+      return o;
+    }
+    if (c.action == wire::JobAction::JOB_APPROVE) {
+      m.stage(j, o.actions);
+    } else {
+      if (!j.reports.empty()) j.reports.back().outcome = "rejected by '" + c.req.requester + "'";
+      m.end_job(j, wire::JobPhase::PHASE_ABORTED, "candidate rejected by '" + c.req.requester + "'", now_s, o.actions);
+    }
+  }
+  o.reply.rep.status = wire::ReplyStatus::STATUS_OK;
+  const auto p = phase(job_id);
+  o.reply.phase = p ? *p : m.results.at(job_id).final_phase;
+  return o;
+}
+
+std::vector<Action> JobEngine::on_experiment_ack(const std::string& experiment_id, bool accepted,
+                                                 const std::string& reason, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  Impl::Job* j = m.job_of_experiment(experiment_id);
+  if (j == nullptr || j->ending || experiment_id != j->experiment_id) return out;
+  if (j->wait != Wait::kExpAck && j->wait != Wait::kGuardAck) return out;
+  const bool guard = j->wait == Wait::kGuardAck;
+  if (!accepted) {
+    j->wait = Wait::kNone;  // nothing to stop
+    m.end_job(*j, guard ? wire::JobPhase::PHASE_ROLLED_BACK : wire::JobPhase::PHASE_FAILED,
+              "experiment " + experiment_id + " refused by the controller: " + reason, now_s, out);
+    return out;
+  }
+  j->wait = guard ? Wait::kGuardEnd : Wait::kExpEnd;
+  m.status(*j, "experiment " + experiment_id + " running", out);
+  return out;
+}
+
+std::vector<Action> JobEngine::on_experiment_event(const std::string& experiment_id, wire::ExperimentPhase phase_in,
+                                                   const std::string& reason, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  Impl::Job* j = m.job_of_experiment(experiment_id);
+  if (j == nullptr || j->ending || experiment_id != j->experiment_id) return out;
+  const bool running = j->wait == Wait::kExpAck || j->wait == Wait::kExpEnd;
+  const bool guard = j->wait == Wait::kGuardAck || j->wait == Wait::kGuardEnd;
+  if (!running && !guard) return out;
+  if (phase_in == wire::ExperimentPhase::EXPERIMENT_STARTED) {
+    j->wait = guard ? Wait::kGuardEnd : Wait::kExpEnd;
+    return out;
+  }
+  if (phase_in == wire::ExperimentPhase::EXPERIMENT_ABORTED) {
+    j->wait = Wait::kNone;  // the controller already stopped it
+    if (guard && !j->reports.empty()) j->reports.back().outcome = "rolled back: trial aborted";
+    m.end_job(*j, guard ? wire::JobPhase::PHASE_ROLLED_BACK : wire::JobPhase::PHASE_FAILED,
+              "experiment " + experiment_id + " aborted by the controller: " + reason, now_s, out);
+    return out;
+  }
+  const std::string loop_id = m.tuned_loop(*j);
+  out.push_back(RequestDataset{j->req.job_id, j->req.asset_id, loop_id, experiment_id});
+  if (guard) {
+    j->wait = Wait::kGuardDataset;
+    m.journal(*j, "guarded trial finished; requesting its dataset", false, out);
+    m.status(*j, "guarded trial finished; requesting its dataset", out);
+  } else {
+    m.set_phase(*j, wire::JobPhase::PHASE_DATA, Wait::kDataset,
+                "experiment finished; requesting the dataset of " + loop_id, out);
+  }
+  return out;
+}
+
+std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  Impl::Job* j = m.job_of_experiment(d.experiment_id);
+  if (j == nullptr || j->ending || d.experiment_id != j->experiment_id) return out;
+  if (!d.loop_id.empty() && d.loop_id != m.tuned_loop(*j)) return out;
+  if (j->wait == Wait::kDataset) {
+    if (m.step_of(*j).kind == StepKind::kTune) m.tune(*j, d, now_s, out);
+    else m.validate_step(*j, d, now_s, out);
+    return out;
+  }
+  if (j->wait == Wait::kGuardDataset) {
+    if (!j->streamed) {
+      const std::string job_id = j->req.job_id;
+      m.guard_samples(*j, d.reference, d.measurement, d.control, now_s, out);
+      if (!m.jobs.count(job_id) || j->ending) return out;
+    }
+    const auto& st = m.step_of(*j);
+    const std::string loop_id = m.tuned_loop(*j);
+    auto& rep = j->reports.back();
+    rep.jmr_after = measured_jmr(j->step_td.at(j->step), d.reference, d.measurement);
+    rep.outcome = "committed (guarded trial passed)";
+    j->trials.push_back({st.name + " (guarded trial " + d.experiment_id + ")", loop_id,
+                         m.loop_of(*j, loop_id).descriptor.ts_s, d.reference, d.measurement,
+                         filtered(j->step_td.at(j->step), d.reference), d.control});
+    m.status(*j, "guarded trial on " + loop_id + " passed: J_MR " + num(rep.jmr_after), out,
+             {{"jmr_after", rep.jmr_after}, {"jmr_before", rep.jmr_before}});
+    m.next_step(*j, now_s, out);
+  }
+  return out;
+}
+
+std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const std::string& loop_id,
+                                             wire::GainAction action, bool ok, const std::string& reason,
+                                             std::uint64_t active_version, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  const auto h = m.holder.find(key(asset_id, loop_id));
+  if (h == m.holder.end()) return out;
+  Impl::Job& j = m.jobs.at(h->second);
+  LoopConfig& lc = m.loop_of(j, loop_id);
+  if (j.ending) {
+    if (action == wire::GainAction::GAIN_COMMIT && j.await_commit_reply && loop_id == j.gain_loop) {
+      j.await_commit_reply = false;
+      if (ok) {
+        j.committed[loop_id] = active_version;
+        lc.active.values = j.values;
+        lc.active.version = active_version;
+        m.rollback(j, loop_id, out);
+      } else {
+        out.push_back(m.discard(j, loop_id));
+      }
+      if (j.pending_rollbacks.empty()) m.finish(j, j.final_phase, j.final_reason, out);
+      return out;
+    }
+    if (action != wire::GainAction::GAIN_ROLLBACK || !j.pending_rollbacks.count(loop_id)) return out;
+    j.pending_rollbacks.erase(loop_id);
+    if (ok) {
+      lc.active = j.pre_job.at(loop_id);
+      lc.active.version = active_version;
+      j.committed.erase(loop_id);
+    } else {
+      j.final_phase = wire::JobPhase::PHASE_FAILED;
+      j.final_reason += "; rollback of loop '" + loop_id + "' to version " +
+                        std::to_string(j.pre_job.at(loop_id).version) + " failed: " + reason;
+    }
+    if (j.pending_rollbacks.empty() && !j.await_commit_reply) m.finish(j, j.final_phase, j.final_reason, out);
+    return out;
+  }
+  if (loop_id != j.gain_loop) return out;
+  if (j.wait == Wait::kStage && action == wire::GainAction::GAIN_STAGE) {
+    if (!ok) {
+      j.wait = Wait::kNone;
+      m.end_job(j, wire::JobPhase::PHASE_FAILED, "gain service refused the stage on '" + loop_id + "': " + reason, now_s, out);
+      return out;
+    }
+    GainCommand g;
+    g.job_id = j.req.job_id;
+    g.action = wire::GainAction::GAIN_COMMIT;
+    g.gains.asset_id = asset_id;
+    g.gains.loop_id = loop_id;
+    g.expected_version = lc.active.version;
+    out.push_back(std::move(g));
+    m.set_phase(j, wire::JobPhase::PHASE_COMMITTING, Wait::kCommit, "committing the candidate on " + loop_id, out);
+    return out;
+  }
+  if (j.wait == Wait::kCommit && action == wire::GainAction::GAIN_COMMIT) {
+    if (!ok) {
+      j.wait = Wait::kStage;  // makes end_job discard the staged set
+      j.values.clear();
+      m.end_job(j, wire::JobPhase::PHASE_FAILED, "gain service refused the commit on '" + loop_id + "': " + reason, now_s, out);
+      return out;
+    }
+    j.committed[loop_id] = active_version;
+    lc.active.values = j.values;
+    lc.active.version = active_version;
+    j.reports.back().new_gains = lc.active;
+    j.reports.back().outcome = "committed";
+    j.wait = Wait::kNone;
+    m.journal(j, "committed version " + std::to_string(active_version) + " on " + loop_id, false, out);
+    if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL) {
+      GuardOptions go = m.opt.guard;
+      go.ts_s = lc.descriptor.ts_s;
+      go.u_min = lc.spec.u_min;
+      go.u_max = lc.spec.u_max;
+      if (go.max_saturation_s == 0.0) go.max_saturation_s = m.step_of(j).experiment.max_saturation_s;
+      if (go.output_limit == 0.0) go.output_limit = m.step_of(j).experiment.output_limit;
+      j.monitor.emplace(go, j.e_pre);
+      m.start_experiment(j, true, now_s, out);
+    } else {
+      m.status(j, "committed version " + std::to_string(active_version) + " on " + loop_id, out);
+      m.next_step(j, now_s, out);
+    }
+  }
+  return out;
+}
+
+std::vector<Action> JobEngine::on_trial_samples(const std::string& experiment_id, const std::vector<double>& reference,
+                                                const std::vector<double>& measurement,
+                                                const std::vector<double>& control, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  Impl::Job* j = m.job_of_experiment(experiment_id);
+  if (j == nullptr || j->ending || experiment_id != j->experiment_id) return out;
+  if (j->wait != Wait::kGuardAck && j->wait != Wait::kGuardEnd) return out;
+  j->streamed = true;
+  m.guard_samples(*j, reference, measurement, control, now_s, out);
+  return out;
+}
+
+std::vector<Action> JobEngine::on_time(double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  std::vector<std::string> ids;
+  for (const auto& [id, j] : m.jobs) ids.push_back(id);
+  for (const auto& id : ids) {
+    const auto it = m.jobs.find(id);
+    if (it == m.jobs.end() || it->second.ending) continue;
+    Impl::Job& j = it->second;
+    if (now_s - j.started_s > j.req.job_timeout_s) {
+      m.end_job(j, wire::JobPhase::PHASE_FAILED,
+                "job_timeout_s (" + num(j.req.job_timeout_s) + " s) exceeded in " + phase_name(j.phase), now_s, out);
+      continue;
+    }
+    const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
+                     j.wait == Wait::kGuardEnd;
+    if (exp && now_s - j.experiment_started_s > j.req.experiment_timeout_s)
+      m.end_job(j, j.phase == wire::JobPhase::PHASE_GUARDED_TRIAL ? wire::JobPhase::PHASE_ROLLED_BACK
+                                                                  : wire::JobPhase::PHASE_FAILED,
+                "experiment_timeout_s (" + num(j.req.experiment_timeout_s) + " s) exceeded in " + phase_name(j.phase) +
+                    " (experiment " + j.experiment_id + ")",
+                now_s, out);
+  }
+  return out;
+}
+
+void JobEngine::set_active_gains(const wire::GainSet& active) {
+  const auto it = impl_->loops.find(key(active.asset_id, active.loop_id));
+  if (it != impl_->loops.end()) it->second.active = active;
+}
+
+std::optional<wire::JobPhase> JobEngine::phase(const std::string& job_id) const {
+  const auto it = impl_->jobs.find(job_id);
+  if (it != impl_->jobs.end()) return it->second.phase;
+  const auto r = impl_->results.find(job_id);
+  if (r != impl_->results.end()) return r->second.final_phase;
+  return std::nullopt;
+}
+
+std::string JobEngine::job_of_loop(const std::string& asset_id, const std::string& loop_id) const {
+  const auto it = impl_->holder.find(key(asset_id, loop_id));
+  return it == impl_->holder.end() ? "" : it->second;
+}
+
+const LoopConfig* JobEngine::loop(const std::string& asset_id, const std::string& loop_id) const {
+  const auto it = impl_->loops.find(key(asset_id, loop_id));
+  return it == impl_->loops.end() ? nullptr : &it->second;
+}
+
+std::size_t JobEngine::active_jobs() const { return impl_->jobs.size(); }
+const std::map<std::string, wire::JobResult>& JobEngine::results() const { return impl_->results; }
+
+}  // namespace sintonia::tuner

@@ -1,0 +1,69 @@
+#include "sintonia/tuner/journal_replay.h"
+
+#include <map>
+
+namespace sintonia::tuner {
+
+std::vector<Recovery> replay_journal(const std::vector<JournalRecord>& records, std::uint64_t next_seq) {
+  std::map<std::string, const JournalRecord*> last;
+  std::vector<std::string> order;  // first appearance, so the output order is deterministic
+  for (const auto& r : records) {
+    if (!last.count(r.job_id)) order.push_back(r.job_id);
+    last[r.job_id] = &r;
+  }
+  std::vector<Recovery> out;
+  for (const auto& id : order) {
+    const JournalRecord& r = *last.at(id);
+    if (r.final) continue;
+    Recovery rec;
+    rec.job_id = id;
+    rec.interrupted_phase = r.phase;
+    rec.reason = "tuner restarted during " + phase_name(r.phase);
+    if (!r.experiment_in_flight.empty())
+      rec.actions.push_back(StopExperiment{id, r.asset_id, r.experiment_loop_id, r.experiment_in_flight, rec.reason});
+    for (const auto& l : r.loops) {
+      if (l.gain_command_in_flight) {
+        GainCommand g;
+        g.job_id = id;
+        g.action = wire::GainAction::GAIN_DISCARD;
+        g.gains.asset_id = r.asset_id;
+        g.gains.loop_id = l.loop_id;
+        g.expected_version = l.committed_version != 0 ? l.committed_version : l.pre_job_version;
+        rec.actions.push_back(std::move(g));
+      }
+      if (l.committed_version != 0 || l.gain_command_in_flight) {
+        GainCommand g;
+        g.job_id = id;
+        g.action = wire::GainAction::GAIN_ROLLBACK;
+        g.gains.asset_id = r.asset_id;
+        g.gains.loop_id = l.loop_id;
+        g.expected_version = l.committed_version != 0 ? l.committed_version : l.pre_job_version;
+        g.target_version = l.pre_job_version;
+        rec.actions.push_back(std::move(g));
+      }
+    }
+    JournalRecord fin = r;
+    fin.seq = next_seq++;
+    fin.phase = rec.final_phase;
+    fin.final = true;
+    fin.reason = rec.reason;
+    fin.experiment_in_flight.clear();
+    fin.experiment_loop_id.clear();
+    for (auto& l : fin.loops) {
+      l.gain_command_in_flight = false;
+      l.committed_version = 0;
+    }
+    rec.actions.push_back(WriteJournal{fin});
+    wire::JobResult res;
+    res.job_id = id;
+    res.asset_id = r.asset_id;
+    res.loop_id = r.loop_ids.empty() ? "" : r.loop_ids.front();
+    res.final_phase = rec.final_phase;
+    res.reason = rec.reason;
+    rec.actions.push_back(PublishResult{res});
+    out.push_back(std::move(rec));
+  }
+  return out;
+}
+
+}  // namespace sintonia::tuner

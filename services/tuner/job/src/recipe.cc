@@ -1,0 +1,285 @@
+#include "sintonia/tuner/recipe.h"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "sintonia/vrft/reference_models.h"
+
+namespace sintonia::tuner {
+namespace {
+
+using signal::TransferFunction;
+using wire::ControllerClass;
+using wire::TuningMethod;
+
+template <class E>
+std::string enum_name(E e) {
+  const auto i = static_cast<std::size_t>(e);
+  const auto& names = wire::EnumInfo<E>::kNames;
+  return i < names.size() ? std::string(names[i]) : "#" + std::to_string(i);
+}
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+const wire::NamedValue* find_param(const wire::ReferenceModelSpec& spec, const std::string& name) {
+  for (const auto& p : spec.params)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+double param(const wire::ReferenceModelSpec& spec, const std::string& name, std::optional<double> def = {}) {
+  const auto* p = find_param(spec, name);
+  if (p == nullptr) {
+    if (def) return *def;
+    throw std::invalid_argument("reference_model.params." + name + " is required");
+  }
+  if (!std::isfinite(p->value))
+    throw std::invalid_argument("reference_model.params." + name + " must be finite (got " + num(p->value) + ")");
+  return p->value;
+}
+
+TransferFunction checked_tf(const wire::TransferFunction& w, const std::string& field) {
+  if (w.num.empty() || w.den.empty()) throw std::invalid_argument(field + ": num and den must be non-empty");
+  for (std::size_t i = 0; i < w.num.size(); ++i)
+    if (!std::isfinite(w.num[i])) throw std::invalid_argument(field + ".num[" + std::to_string(i) + "] must be finite");
+  for (std::size_t i = 0; i < w.den.size(); ++i)
+    if (!std::isfinite(w.den[i])) throw std::invalid_argument(field + ".den[" + std::to_string(i) + "] must be finite");
+  return TransferFunction(w.num, w.den);
+}
+
+void check_model(const TransferFunction& td, const std::string& field) {
+  vrft::validate_reference_model(td, field);
+  if (td.relative_degree() < 1)
+    throw std::invalid_argument(field + ": relative degree must be >= 1 (got " + std::to_string(td.relative_degree()) +
+                                "): a sampled loop cannot respond in the same sample");
+}
+
+void expect_class(const LoopConfig& loop, ControllerClass want, const std::string& field) {
+  if (loop.descriptor.controller_class != want)
+    throw std::invalid_argument(field + ": loop '" + loop.descriptor.loop_id + "' hosts " +
+                                enum_name(loop.descriptor.controller_class) + ", the recipe needs " + enum_name(want));
+}
+
+RecipeStep base_step(const std::string& name, std::size_t loop, std::size_t excite, const wire::ExperimentDesign& d) {
+  RecipeStep s;
+  s.name = name;
+  s.loop_index = loop;
+  s.excite_loop_index = excite;
+  s.experiment = d;
+  return s;
+}
+
+Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfig*>& loops, bool lpv) {
+  if (loops.size() != 1)
+    throw std::invalid_argument("loop_ids: the " + req.recipe + " recipe tunes exactly 1 loop (got " +
+                                std::to_string(loops.size()) + ")");
+  const LoopConfig& loop = *loops[0];
+  if (req.controller_class != loop.descriptor.controller_class)
+    throw std::invalid_argument("controller_class: loop '" + loop.descriptor.loop_id + "' hosts " +
+                                enum_name(loop.descriptor.controller_class) + ", the request asks for " +
+                                enum_name(req.controller_class));
+  if (lpv) {
+    expect_class(loop, ControllerClass::CTRL_LPV_PID, "controller_class");
+    if (req.method != TuningMethod::METHOD_LPV_VRFT)
+      throw std::invalid_argument("method: the lpv recipe uses METHOD_LPV_VRFT (got " + enum_name(req.method) + ")");
+    if (loop.descriptor.schedule_signal.empty())
+      throw std::invalid_argument("loop_ids[0]: loop '" + loop.descriptor.loop_id + "' has no schedule_signal");
+  }
+  switch (req.method) {
+    case TuningMethod::METHOD_VRFT_IV:
+      throw std::invalid_argument("method: METHOD_VRFT_IV needs two trials with the same excitation; no recipe runs it yet");
+    case TuningMethod::METHOD_LPV_VRFT:
+      if (loop.descriptor.controller_class != ControllerClass::CTRL_LPV_PID)
+        throw std::invalid_argument("method: METHOD_LPV_VRFT needs a CTRL_LPV_PID loop");
+      break;
+    case TuningMethod::METHOD_FEEDBACK_VRFT:
+      if (loop.descriptor.controller_class != ControllerClass::CTRL_FEEDBACK_GAIN)
+        throw std::invalid_argument("method: METHOD_FEEDBACK_VRFT needs a CTRL_FEEDBACK_GAIN loop");
+      break;
+    case TuningMethod::METHOD_FLEXIBLE_VRFT:
+      if (req.filter == wire::FilterKind::FILTER_TD_1_MINUS_TD || req.filter == wire::FilterKind::FILTER_SPECTRAL)
+        throw std::invalid_argument("filter: flexible VRFT needs a filter independent of k (FILTER_TD2_NORMALISED, "
+                                    "FILTER_NONE or FILTER_USER)");
+      break;
+    default:
+      break;
+  }
+  Recipe r;
+  r.name = req.recipe;
+  RecipeStep s = base_step(loop.descriptor.loop_id + ": " + enum_name(req.method), 0, 0, req.experiment);
+  s.method = req.method;
+  s.td = reference_model_from_spec(req.reference_model, loop.descriptor.ts_s);
+  s.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  r.steps.push_back(std::move(s));
+  return r;
+}
+
+Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopConfig*>& loops) {
+  if (loops.size() != 3)
+    throw std::invalid_argument("loop_ids: quadcopter_cascade needs {rate, angle, velocity}, inner first (got " +
+                                std::to_string(loops.size()) + ")");
+  expect_class(*loops[0], ControllerClass::CTRL_P, "loop_ids[0]");
+  expect_class(*loops[1], ControllerClass::CTRL_P, "loop_ids[1]");
+  expect_class(*loops[2], ControllerClass::CTRL_PI, "loop_ids[2]");
+  const double ts = loops[0]->descriptor.ts_s;
+  const double t_m = param(req.reference_model, "t_m_s");
+  const double os = param(req.reference_model, "overshoot", 5.0);
+  const auto m = vrft::quadcopter_reference_models(t_m, ts, os);
+  Recipe r;
+  r.name = req.recipe;
+  wire::ExperimentDesign trial = req.experiment;
+  trial.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
+  wire::ExperimentDesign x5 = req.experiment;
+  x5.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN_X5;
+
+  RecipeStep s1 = base_step("1 rate loop: flexible VRFT", 0, 1, trial);
+  s1.method = TuningMethod::METHOD_FLEXIBLE_VRFT;
+  s1.td = m.t1d_shape;
+  s1.prefilter = vrft::Prefilter::td_squared_normalized();
+  RecipeStep s2 = base_step("2 angle loop: flexible VRFT", 1, 1, trial);
+  s2.method = TuningMethod::METHOD_FLEXIBLE_VRFT;
+  s2.td = m.t2d_shape;
+  s2.prefilter = vrft::Prefilter::td_squared_normalized();
+  RecipeStep s3 = base_step("3 validation trial", 1, 1, trial);
+  s3.kind = StepKind::kValidate;
+  s3.validates_step = 1;
+  s3.td = m.t2d_shape;
+  RecipeStep s4 = base_step("4 velocity loop: VRFT (PI) from the x5 pulse-train trial", 2, 2, x5);
+  s4.method = TuningMethod::METHOD_VRFT;
+  s4.td = m.t3d;
+  s4.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  r.steps = {s1, s2, s3, s4};
+  return r;
+}
+
+Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>& loops) {
+  if (loops.size() != 2)
+    throw std::invalid_argument("loop_ids: ups needs {current, voltage}, inner first (got " +
+                                std::to_string(loops.size()) + ")");
+  expect_class(*loops[0], ControllerClass::CTRL_FEEDBACK_GAIN, "loop_ids[0]");
+  expect_class(*loops[1], ControllerClass::CTRL_RESONANT, "loop_ids[1]");
+  const double ts = loops[1]->descriptor.ts_s;
+  const double fs = 1.0 / ts;
+  const double p0 = param(req.reference_model, "p0");
+  const double f0 = param(req.reference_model, "f0_hz", 60.0);
+  const double c_f = param(req.reference_model, "c_f_f", 300e-6);
+  const double y0 = param(req.reference_model, "y0_s", 0.0);
+  const auto model = vrft::ups_reference_model(p0, f0, fs);
+  wire::ExperimentDesign ms;
+  ms.excitation = wire::ExcitationKind::EXC_MULTISINE;
+  ms.amplitude = 10.0;
+  ms.duration_s = 1.0;
+  ms.tones_hz = {10, 60, 100, 150, 200, 300};
+  ms.output_limit = req.experiment.output_limit;
+  ms.max_saturation_s = req.experiment.max_saturation_s;
+  Recipe r;
+  r.name = req.recipe;
+  RecipeStep s1 = base_step("1-2 open-loop multisine trial, K_iL by feedback-path VRFT", 0, 0, ms);
+  s1.method = TuningMethod::METHOD_FEEDBACK_VRFT;
+  s1.td = vrft::ups_current_model(model.td, c_f, fs, y0);
+  // The multisine is PE of order 12; the gate asks for the 4 lags of its regressor.
+  s1.quality.required_pe_order = 4;
+  RecipeStep s2 = base_step("3-4 second trial with the current loop closed, resonant VRFT", 1, 1, ms);
+  s2.method = TuningMethod::METHOD_VRFT;
+  s2.td = model.td;
+  s2.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  s2.quality.required_pe_order = 4;
+  wire::ExperimentDesign sine;
+  sine.excitation = wire::ExcitationKind::EXC_SINE;
+  sine.amplitude = 127.0 * std::numbers::sqrt2;
+  sine.period_s = 1.0 / f0;
+  sine.duration_s = 2.5;
+  sine.output_limit = req.experiment.output_limit;
+  RecipeStep s3 = base_step("5 load-step validation (IEC 62040-3, IEEE 944)", 1, 1, sine);
+  s3.kind = StepKind::kValidate;
+  s3.validates_step = 1;
+  s3.td = model.td;
+  s3.envelope = true;
+  s3.nominal_rms = 127.0;
+  s3.rms_window = static_cast<std::size_t>(std::lround(fs / f0));
+  r.steps = {s1, s2, s3};
+  return r;
+}
+
+}  // namespace
+
+controller::Structure structure_of(wire::ControllerClass c) {
+  switch (c) {
+    case ControllerClass::CTRL_P: return controller::Structure::kP;
+    case ControllerClass::CTRL_PI: return controller::Structure::kPi;
+    case ControllerClass::CTRL_PID: return controller::Structure::kPid;
+    case ControllerClass::CTRL_LINEAR_TF: return controller::Structure::kLinearTf;
+    case ControllerClass::CTRL_RESONANT: return controller::Structure::kResonant;
+    case ControllerClass::CTRL_LPV_PID: return controller::Structure::kLpvPid;
+    case ControllerClass::CTRL_FEEDBACK_GAIN: return controller::Structure::kFeedbackGain;
+  }
+  throw std::invalid_argument("controller_class: unknown value " + std::to_string(static_cast<int>(c)));
+}
+
+signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpec& spec, double ts_s) {
+  using wire::ReferenceModelKind;
+  TransferFunction td;
+  switch (spec.kind) {
+    case ReferenceModelKind::REF_EXPLICIT:
+      td = checked_tf(spec.model, "reference_model.model");
+      break;
+    case ReferenceModelKind::REF_QUAD_RATE:
+    case ReferenceModelKind::REF_QUAD_ANGLE:
+    case ReferenceModelKind::REF_QUAD_VELOCITY: {
+      const auto m = vrft::quadcopter_reference_models(param(spec, "t_m_s"), ts_s, param(spec, "overshoot", 5.0));
+      td = spec.kind == ReferenceModelKind::REF_QUAD_RATE    ? m.t1d_shape
+           : spec.kind == ReferenceModelKind::REF_QUAD_ANGLE ? m.t2d_shape
+                                                             : m.t3d;
+      break;
+    }
+    case ReferenceModelKind::REF_UPS_RESONANT:
+      td = vrft::ups_reference_model(param(spec, "p0"), param(spec, "f0_hz", 60.0), 1.0 / ts_s).td;
+      break;
+    case ReferenceModelKind::REF_SECOND_ORDER: {
+      const double t_s = param(spec, "settling_time_s");
+      if (!(t_s >= 4.0 * ts_s))
+        throw std::invalid_argument("reference_model.params.settling_time_s must be >= 4 ts_s = " + num(4.0 * ts_s) +
+                                    " s (got " + num(t_s) + ")");
+      const double os = param(spec, "overshoot", 0.0);
+      if (!(os >= 0.0 && os < 1.0))
+        throw std::invalid_argument("reference_model.params.overshoot must be in [0, 1) (got " + num(os) + ")");
+      td = vrft::second_order_model(t_s, os, ts_s, std::nullopt, static_cast<int>(param(spec, "delay_samples", 0.0)));
+      break;
+    }
+    default:
+      throw std::invalid_argument("reference_model.kind: unknown value " + std::to_string(static_cast<int>(spec.kind)));
+  }
+  check_model(td, "reference_model");
+  return td;
+}
+
+vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::TransferFunction& user) {
+  switch (kind) {
+    case wire::FilterKind::FILTER_TD_1_MINUS_TD: return vrft::Prefilter::td_one_minus_td();
+    case wire::FilterKind::FILTER_NONE: return vrft::Prefilter::unity();
+    case wire::FilterKind::FILTER_TD2_NORMALISED: return vrft::Prefilter::td_squared_normalized();
+    case wire::FilterKind::FILTER_SPECTRAL: return vrft::Prefilter::spectral();
+    case wire::FilterKind::FILTER_USER: {
+      const TransferFunction l = checked_tf(user, "user_filter");
+      if (!l.is_proper() || !l.is_stable()) throw std::invalid_argument("user_filter must be proper and stable");
+      return vrft::Prefilter::custom(l);
+    }
+  }
+  throw std::invalid_argument("filter: unknown value " + std::to_string(static_cast<int>(kind)));
+}
+
+Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops) {
+  if (request.recipe == "generic") return generic(request, loops, false);
+  if (request.recipe == "lpv") return generic(request, loops, true);
+  if (request.recipe == "quadcopter_cascade") return quadcopter(request, loops);
+  if (request.recipe == "ups") return ups(request, loops);
+  throw std::invalid_argument("recipe must be one of generic, quadcopter_cascade, ups, lpv (got '" + request.recipe + "')");
+}
+
+}  // namespace sintonia::tuner

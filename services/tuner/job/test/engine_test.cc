@@ -1,0 +1,445 @@
+// The job engine on a simulated single loop (y(t+1) = a y(t) + b u(t - delay), P controller):
+// rejections without state change, the three apply policies, abort and restore in every phase,
+// timeouts, the data gate, verification refusals, rollback on a diverging guarded trial, and
+// jobs on several loops in parallel.
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "harness.h"
+#include "sintonia/controller/controller_factory.h"
+#include "sintonia/vrft/closed_loop.h"
+
+namespace sintonia::tuner {
+namespace {
+
+using testing::Harness;
+using wire::JobPhase;
+using wire::ReplyStatus;
+
+constexpr double kTs = 0.1;
+
+struct Plant {
+  double a = 0.9, b = 0.5;
+  int delay = 0;  // extra samples of input delay
+};
+
+LoopConfig p_loop(const std::string& id, double kp = 0.2) {
+  LoopConfig l;
+  l.descriptor.asset_id = "a";
+  l.descriptor.loop_id = id;
+  l.descriptor.controller_class = wire::ControllerClass::CTRL_P;
+  l.descriptor.ts_s = kTs;
+  l.descriptor.allowed_requesters = {"op"};
+  l.spec.loop_id = id;
+  l.spec.structure = controller::Structure::kP;
+  l.spec.ts_s = kTs;
+  l.spec.gain_names = {"kp"};
+  l.spec.bounds = {{0.0, 10.0}};
+  l.spec.u_min = -100.0;
+  l.spec.u_max = 100.0;
+  const controller::GainBook book(l.spec, {kp});
+  l.active = testing::wire_set("a", *book.active(), wire::ControllerClass::CTRL_P);
+  return l;
+}
+
+// Closed-loop pulse-train trial of the loop with its active gains.
+struct World {
+  std::map<std::string, Plant> plants;
+  Harness* h = nullptr;
+  std::uint64_t gaps = 0;
+
+  Dataset trial(const std::string& loop, const std::string& id, const wire::ExperimentDesign& d) {
+    const Plant& p = plants.at(loop);
+    const auto gains = h->book(loop).active()->values;
+    const auto r = vrft::pulse_train({1.0, 2.0, 4.0}, d.amplitude, kTs);
+    Dataset ds;
+    ds.experiment_id = id;
+    ds.loop_id = loop;
+    ds.reference = r;
+    std::vector<double> uh(r.size() + 8, 0.0);
+    double y = 0.0;
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      const double u = gains[0] * (r[k] - y);
+      ds.measurement.push_back(y);
+      ds.control.push_back(u);
+      uh[k] = u;
+      const double ud = k >= static_cast<std::size_t>(p.delay) ? uh[k - static_cast<std::size_t>(p.delay)] : 0.0;
+      y = p.a * y + p.b * ud;
+    }
+    ds.expected_samples = ds.received_samples = r.size() + gaps;
+    ds.received_samples = r.size();
+    ds.gap_count = gaps;
+    return ds;
+  }
+};
+
+wire::TuningRequest request(const std::string& job, const std::string& loop,
+                            wire::ApplyPolicy policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL) {
+  wire::TuningRequest r;
+  r.req.request_id = "req-" + job;
+  r.req.requester = "op";
+  r.job_id = job;
+  r.asset_id = "a";
+  r.loop_ids = {loop};
+  r.recipe = "generic";
+  r.method = wire::TuningMethod::METHOD_VRFT;
+  r.controller_class = wire::ControllerClass::CTRL_P;
+  r.reference_model.kind = wire::ReferenceModelKind::REF_EXPLICIT;
+  r.reference_model.model = {{0.4}, {1.0, -0.5}};  // Td = 0.4/(z - 0.5): met exactly by kp = 0.8
+  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.experiment.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
+  r.experiment.amplitude = 1.0;
+  r.policy = policy;
+  r.experiment_timeout_s = 5.0;
+  r.job_timeout_s = 60.0;
+  return r;
+}
+
+struct Fixture {
+  World world;
+  std::unique_ptr<Harness> h;
+  explicit Fixture(std::vector<std::string> loops = {"L1"}) {
+    std::vector<LoopConfig> cfg;
+    for (const auto& l : loops) {
+      cfg.push_back(p_loop(l));
+      world.plants[l] = Plant{};
+    }
+    h = std::make_unique<Harness>(std::move(cfg), [this](const std::string& loop, const std::string& id,
+                                                         const std::string&, const wire::ExperimentDesign& d) {
+      return world.trial(loop, id, d);
+    });
+    world.h = h.get();
+  }
+};
+
+const wire::JobResult& result(Harness& h, const std::string& job) { return h.engine().results().at(job); }
+
+// ------------------------------------------------------------------------------ rejections
+struct RejectCase {
+  const char* name;
+  std::function<void(wire::TuningRequest&)> edit;
+  ReplyStatus status;
+  std::string reason;
+};
+
+TEST(JobEngineRequest, RejectsWithASpecificReasonAndNoStateChange) {
+  const std::vector<RejectCase> cases{
+      {"unknown loop", [](auto& r) { r.loop_ids = {"nope"}; }, ReplyStatus::STATUS_NOT_FOUND,
+       "loop_ids[0]: unknown loop 'nope' of asset 'a'"},
+      {"not allowed", [](auto& r) { r.req.requester = "mallory"; }, ReplyStatus::STATUS_UNAUTHORIZED,
+       "requester 'mallory' is not allowed to change loop 'L1'"},
+      {"NaN amplitude", [](auto& r) { r.experiment.amplitude = std::numeric_limits<double>::quiet_NaN(); },
+       ReplyStatus::STATUS_INVALID, "experiment.amplitude must be finite (got nan)"},
+      {"NaN model", [](auto& r) { r.reference_model.model.den[1] = std::numeric_limits<double>::infinity(); },
+       ReplyStatus::STATUS_INVALID, "reference_model.model.den[1] must be finite"},
+      {"NaN param",
+       [](auto& r) { r.reference_model.params.push_back({"p0", std::numeric_limits<double>::quiet_NaN()}); },
+       ReplyStatus::STATUS_INVALID, "reference_model.params.p0 must be finite (got nan)"},
+      {"timeout", [](auto& r) { r.job_timeout_s = 0.0; }, ReplyStatus::STATUS_INVALID,
+       "job_timeout_s must be > 0 (got 0)"},
+      {"same-sample model", [](auto& r) { r.reference_model.model = {{0.5, 0.0}, {1.0, -0.5}}; },
+       ReplyStatus::STATUS_INVALID,
+       "reference_model: relative degree must be >= 1 (got 0): a sampled loop cannot respond in the same sample"},
+      {"wrong class", [](auto& r) { r.controller_class = wire::ControllerClass::CTRL_PI; },
+       ReplyStatus::STATUS_REJECTED, "controller_class: loop 'L1' hosts CTRL_P, the request asks for CTRL_PI"},
+      {"unknown recipe", [](auto& r) { r.recipe = "magic"; }, ReplyStatus::STATUS_INVALID,
+       "recipe must be one of generic, quadcopter_cascade, ups, lpv (got 'magic')"},
+      {"second order too fast",
+       [](auto& r) {
+         r.reference_model.kind = wire::ReferenceModelKind::REF_SECOND_ORDER;
+         r.reference_model.params = {{"settling_time_s", 0.2}};
+       },
+       ReplyStatus::STATUS_INVALID, "reference_model.params.settling_time_s must be >= 4 ts_s = 0.4 s (got 0.2)"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    Fixture f;
+    auto req = request("j1", "L1");
+    c.edit(req);
+    const auto o = f.h->request(req);
+    EXPECT_EQ(o.reply.rep.status, c.status);
+    EXPECT_EQ(o.reply.rep.reason.substr(0, c.reason.size()), c.reason) << o.reply.rep.reason;
+    EXPECT_TRUE(o.actions.empty());
+    EXPECT_EQ(f.h->engine().active_jobs(), 0u);
+    EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
+    EXPECT_FALSE(f.h->engine().phase("j1").has_value());
+  }
+  // An unstable explicit model is refused by the VRFT core's validation, naming the field.
+  Fixture f;
+  auto req = request("j1", "L1");
+  req.reference_model.model = {{0.4}, {1.0, -1.5}};
+  const auto o = f.h->request(req);
+  EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_INVALID);
+  EXPECT_NE(o.reply.rep.reason.find("reference_model"), std::string::npos) << o.reply.rep.reason;
+  EXPECT_EQ(f.h->engine().active_jobs(), 0u);
+}
+
+TEST(JobEngineRequest, RejectsABusyLoopNamingTheJob) {
+  Fixture f;
+  f.h->auto_finish = false;
+  ASSERT_EQ(f.h->request(request("j1", "L1")).reply.rep.status, ReplyStatus::STATUS_OK);
+  const auto o = f.h->request(request("j2", "L1"));
+  EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_BUSY);
+  EXPECT_EQ(o.reply.rep.reason, "loop_ids[0]: loop 'L1' is busy with job 'j1'");
+  EXPECT_TRUE(o.actions.empty());
+  EXPECT_EQ(f.h->engine().active_jobs(), 1u);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
+}
+
+// ------------------------------------------------------------------------------ policies
+TEST(JobEngineGuardedTrial, CommitsTheExactModelMatchingGainAndMeasuresJmr) {
+  Fixture f;
+  ASSERT_EQ(f.h->request(request("j1", "L1")).reply.rep.status, ReplyStatus::STATUS_OK);
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE) << result(*f.h, "j1").reason;
+  const auto& r = result(*f.h, "j1");
+  EXPECT_EQ(r.reason, "");
+  ASSERT_EQ(r.new_gains.values.size(), 1u);
+  EXPECT_NEAR(r.new_gains.values[0], 0.8, 1e-9);
+  EXPECT_EQ(r.new_gains.version, 2u);
+  EXPECT_NEAR(r.old_gains.values[0], 0.2, 0.0);
+  EXPECT_EQ(f.h->book("L1").active()->version, 2u);
+  EXPECT_NEAR(f.h->book("L1").active()->values[0], 0.8, 1e-9);
+  // Before: kp = 0.2 gives T = 0.1/(z - 0.8), measurably off Td; after: T = Td to rounding.
+  EXPECT_GT(r.jmr_before, 1e-3);
+  EXPECT_LT(r.jmr_after, 1e-18);
+  EXPECT_LT(r.jmr_predicted, 1e-18);
+  EXPECT_EQ(r.report_path, "reports/j1");
+  EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 0u);
+  EXPECT_EQ(f.h->all<WriteReport>().size(), 1u);
+  EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
+  // Status stream: progress never decreases and ends at 100 %.
+  double last = -1.0;
+  for (const auto& s : f.h->all<PublishStatus>()) {
+    EXPECT_GE(s.status.progress_pct, last);
+    last = s.status.progress_pct;
+  }
+  EXPECT_DOUBLE_EQ(last, 100.0);
+  // The journal ends with a final record.
+  const auto j = f.h->all<WriteJournal>();
+  ASSERT_FALSE(j.empty());
+  EXPECT_TRUE(j.back().record.final);
+  EXPECT_EQ(j.back().record.phase, JobPhase::PHASE_DONE);
+}
+
+TEST(JobEngineLogOnly, NeverTouchesTheGains) {
+  Fixture f;
+  f.h->request(request("j1", "L1", wire::ApplyPolicy::APPLY_LOG_ONLY));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_EQ(f.h->book("L1").active()->version, 1u);
+  const auto rep = f.h->all<WriteReport>().at(0).report;
+  ASSERT_EQ(rep.steps.size(), 1u);
+  EXPECT_NEAR(rep.steps[0].new_gains.values[0], 0.8, 1e-9);
+  EXPECT_EQ(rep.steps[0].outcome, "logged (APPLY_LOG_ONLY)");
+}
+
+TEST(JobEngineOnApproval, WaitsThenCommitsOnApprove) {
+  Fixture f;
+  f.h->request(request("j1", "L1", wire::ApplyPolicy::APPLY_ON_APPROVAL));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_AWAITING_APPROVAL);
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  f.h->now = 100.0;  // the job timeout (60 s) still applies while waiting
+  EXPECT_TRUE(f.h->engine().on_time(30.0).empty());
+  const auto o = f.h->control("j1", wire::JobAction::JOB_APPROVE);
+  EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  EXPECT_EQ(f.h->book("L1").active()->version, 2u);
+  EXPECT_NEAR(f.h->book("L1").active()->values[0], 0.8, 1e-9);
+}
+
+TEST(JobEngineOnApproval, RejectEndsWithoutCommitAndApproveOutsideTheWaitIsRefused) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1", wire::ApplyPolicy::APPLY_ON_APPROVAL));
+  const auto early = f.h->control("j1", wire::JobAction::JOB_APPROVE);
+  EXPECT_EQ(early.reply.rep.status, ReplyStatus::STATUS_REJECTED);
+  EXPECT_EQ(early.reply.rep.reason, "job is in PHASE_EXPERIMENT, not PHASE_AWAITING_APPROVAL");
+  f.h->finish_experiment(f.h->running.begin()->first);
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_AWAITING_APPROVAL);
+  const auto o = f.h->control("j1", wire::JobAction::JOB_REJECT);
+  EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
+  EXPECT_EQ(o.reply.phase, JobPhase::PHASE_ABORTED);
+  EXPECT_EQ(result(*f.h, "j1").reason, "candidate rejected by 'op'");
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_EQ(f.h->book("L1").active()->version, 1u);
+  EXPECT_EQ(f.h->control("j1", wire::JobAction::JOB_ABORT).reply.rep.status, ReplyStatus::STATUS_NOT_FOUND);
+}
+
+// ------------------------------------------------------------------------------ abort / restore
+TEST(JobEngineAbort, DuringTheExperimentStopsItAndTouchesNoGains) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  const auto o = f.h->control("j1", wire::JobAction::JOB_ABORT);
+  EXPECT_EQ(o.reply.phase, JobPhase::PHASE_ABORTED);
+  EXPECT_EQ(f.h->all<StopExperiment>().size(), 1u);
+  EXPECT_EQ(f.h->all<StopExperiment>()[0].experiment_id, "j1-s0-1");
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_EQ(result(*f.h, "j1").reason, "aborted by 'op' in PHASE_EXPERIMENT");
+  EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
+}
+
+TEST(JobEngineAbort, DuringTheGuardedTrialRollsBackToThePreJobVersion) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");  // -> data, solve, verify, stage, commit, guarded trial starts
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  EXPECT_EQ(f.h->book("L1").active()->version, 2u);
+  f.h->auto_gain = false;  // hold the rollback reply to see the job wait for it
+  const auto o = f.h->control("j1", wire::JobAction::JOB_ABORT);
+  EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);  // restoring
+  EXPECT_EQ(f.h->stops, 1u);
+  const auto cmds = f.h->all<GainCommand>();
+  ASSERT_EQ(cmds.back().action, wire::GainAction::GAIN_ROLLBACK);
+  EXPECT_EQ(cmds.back().target_version, 1u);
+  EXPECT_EQ(cmds.back().expected_version, 2u);
+  // The gain service applies it: version 3 holds version 1's values.
+  ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
+  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_ROLLBACK, true, "", 3, f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
+  EXPECT_EQ(f.h->book("L1").active()->values[0], 0.2);
+  EXPECT_EQ(f.h->engine().loop("a", "L1")->active.version, 3u);
+  EXPECT_EQ(f.h->engine().loop("a", "L1")->active.values[0], 0.2);
+}
+
+TEST(JobEngineAbort, WithACommitInFlightWaitsForItThenRollsBack) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->auto_gain = false;
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(f.h->all<GainCommand>().back().action, wire::GainAction::GAIN_STAGE);
+  ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, {0.8}}).ok());
+  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_STAGE, true, "", 1, f.h->now));
+  ASSERT_EQ(f.h->all<GainCommand>().back().action, wire::GainAction::GAIN_COMMIT);
+  f.h->control("j1", wire::JobAction::JOB_ABORT);
+  EXPECT_EQ(f.h->all<GainCommand>().back().action, wire::GainAction::GAIN_COMMIT);  // nothing sent yet
+  ASSERT_TRUE(f.h->book("L1").commit().ok());
+  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_COMMIT, true, "", 2, f.h->now));
+  const auto rb = f.h->all<GainCommand>().back();
+  EXPECT_EQ(rb.action, wire::GainAction::GAIN_ROLLBACK);
+  EXPECT_EQ(rb.expected_version, 2u);
+  EXPECT_EQ(rb.target_version, 1u);
+  ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
+  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_ROLLBACK, true, "", 3, f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
+}
+
+TEST(JobEngineGuardedTrial, RollsBackWhenThePlantChangedAndTheTrialDiverges) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  f.world.plants["L1"].b = 4.0;  // kp = 0.8 now puts the pole at 0.9 - 3.2 = -2.3
+  f.h->finish_experiment("j1-s0-guard-2");
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ROLLED_BACK);
+  const auto& r = result(*f.h, "j1");
+  EXPECT_EQ(r.reason.rfind("guarded trial: divergence:", 0), 0u) << r.reason;
+  EXPECT_EQ(f.h->book("L1").active()->version, 3u);
+  EXPECT_EQ(f.h->book("L1").active()->values[0], 0.2);
+  EXPECT_EQ(f.h->book("L1").active()->rollback_of, 1u);
+}
+
+TEST(JobEngineGuardedTrial, LiveSamplesTripTheMonitorAndStopTheTrial) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  const std::vector<double> r(50, 1.0), y(50, -5.0), u(50, 0.0);
+  f.h->feed(f.h->engine().on_trial_samples("j1-s0-guard-2", r, y, u, f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ROLLED_BACK);
+  EXPECT_EQ(f.h->all<StopExperiment>().back().experiment_id, "j1-s0-guard-2");
+  EXPECT_EQ(result(*f.h, "j1").reason.find("(sample 0)") != std::string::npos, true) << result(*f.h, "j1").reason;
+  EXPECT_EQ(f.h->book("L1").active()->values[0], 0.2);
+}
+
+// ------------------------------------------------------------------------------ failures
+TEST(JobEngineTimeouts, ExperimentAndJobTimeoutsFailWithTheReason) {
+  {
+    Fixture f;
+    f.h->auto_ack = false;
+    f.h->auto_finish = false;
+    f.h->request(request("j1", "L1"));
+    f.h->feed(f.h->engine().on_time(5.0));
+    EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
+    f.h->feed(f.h->engine().on_time(5.5));
+    EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+    EXPECT_EQ(result(*f.h, "j1").reason, "experiment_timeout_s (5 s) exceeded in PHASE_EXPERIMENT (experiment j1-s0-1)");
+    EXPECT_EQ(f.h->stops, 1u);
+  }
+  {
+    Fixture f;
+    f.h->request(request("j1", "L1", wire::ApplyPolicy::APPLY_ON_APPROVAL));
+    f.h->feed(f.h->engine().on_time(61.0));
+    EXPECT_EQ(result(*f.h, "j1").reason, "job_timeout_s (60 s) exceeded in PHASE_AWAITING_APPROVAL");
+  }
+}
+
+TEST(JobEngineDataGate, RejectsADatasetWithGaps) {
+  Fixture f;
+  f.world.gaps = 3;
+  f.h->request(request("j1", "L1"));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  EXPECT_EQ(result(*f.h, "j1").reason.rfind("data quality: gap_count: the recorder reported 3 gap(s)", 0), 0u)
+      << result(*f.h, "j1").reason;
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+}
+
+TEST(JobEngineExperiment, AControllerAbortFailsTheJob) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->feed(f.h->engine().on_experiment_event("j1-s0-1", wire::ExperimentPhase::EXPERIMENT_ABORTED,
+                                              "output_limit exceeded", 1.0));
+  EXPECT_EQ(result(*f.h, "j1").reason, "experiment j1-s0-1 aborted by the controller: output_limit exceeded");
+  EXPECT_EQ(f.h->stops, 0u);  // the controller already stopped it
+}
+
+TEST(JobEngineVerification, RefusesACandidatePredictedWorseThanTheCurrentGains) {
+  // The plant has two extra samples of delay; Td = 0.9/(z - 0.1) asks for a one-sample response
+  // no P gain can give. VRFT returns kp = 0.138, which the ARX model of the same data predicts to
+  // track Td worse than the gain in service (0.2): refused, gains untouched.
+  Fixture f;
+  f.world.plants["L1"] = Plant{0.9, 0.5, 2};
+  auto req = request("j1", "L1");
+  req.reference_model.model = {{0.9}, {1.0, -0.1}};
+  f.h->request(req);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  const auto rep = f.h->all<WriteReport>().at(0).report;
+  ASSERT_EQ(rep.steps.size(), 1u);
+  const auto& st = rep.steps[0];
+  EXPECT_NEAR(st.new_gains.values[0], 0.138143, 1e-6);
+  EXPECT_EQ(st.arx_order, 3u);  // one pole plus the two samples of delay
+  EXPECT_GT(st.jmr_predicted, st.jmr_predicted_current);
+  EXPECT_EQ(result(*f.h, "j1").reason.rfind("verification: predicted J_MR 0.2595", 0), 0u) << result(*f.h, "j1").reason;
+  EXPECT_NE(result(*f.h, "j1").reason.find("is worse than the current gains' 0.2088"), std::string::npos);
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_FALSE(st.verified);
+  EXPECT_EQ(st.outcome, "refused: verification");
+}
+
+TEST(JobEngineParallel, JobsOnDifferentLoopsRunSideBySide) {
+  Fixture f({"L1", "L2"});
+  f.h->auto_finish = false;
+  EXPECT_EQ(f.h->request(request("j1", "L1")).reply.rep.status, ReplyStatus::STATUS_OK);
+  EXPECT_EQ(f.h->request(request("j2", "L2", wire::ApplyPolicy::APPLY_LOG_ONLY)).reply.rep.status,
+            ReplyStatus::STATUS_OK);
+  EXPECT_EQ(f.h->engine().active_jobs(), 2u);
+  f.h->finish_experiment("j2-s0-1");
+  EXPECT_EQ(*f.h->engine().phase("j2"), JobPhase::PHASE_DONE);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
+  f.h->finish_experiment("j1-s0-1");
+  f.h->finish_experiment("j1-s0-guard-2");
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  EXPECT_EQ(f.h->book("L1").active()->version, 2u);
+  EXPECT_EQ(f.h->book("L2").active()->version, 1u);
+}
+
+}  // namespace
+}  // namespace sintonia::tuner
