@@ -4,12 +4,14 @@
 // seeded values), through Recorder::ingest on one thread, into files under DIR with fdatasync per
 // chunk, then closes. It reports:
 //   samples/s   samples ingested / wall time (ingest + close)
+//   ingest/s    samples ingested / wall time of the ingest phase alone; close_s = time to close
 //   cpu         process CPU time (user + system) / wall time, and CPU ns per sample
 //   loss        expected - recorded (from the recorder's accounting, and by re-reading the files)
 //   bytes       bytes on disk vs raw payload; raw payload = 56 bytes per sample (seq, step,
 //               stamp_ns as 8-byte integers and reference, measurement, control, schedule as doubles)
 // Usage: bench_recorder [--streams 100] [--batch 10] [--batches 1000] [--dir /tmp/...]
-//                       [--compression none,zstd,lz4] [--sync inline|background|off] [--rate S]
+//                       [--compression none,zstd,lz4] [--sync inline|background|off] [--rate S] [--zstd-level L]
+// --zstd-level L (1..19, default 1, the writer default).
 // --rate S offers S samples/s (paced per round of one batch per stream) instead of as fast as
 // possible: cpu% is then the CPU the recorder needs at that rate.
 // --sync: fdatasync per chunk in the ingest thread, on a background thread (default, what the
@@ -52,6 +54,7 @@ int main(int argc, char** argv) {
   int batch = 10;
   int batches = 1000;
   double rate = 0;  // samples/s offered; 0 = as fast as possible
+  int zstd_level = 1;
   SyncMode sync = SyncMode::kBackground;
   std::string dir = "/tmp/sintonia_bench_recorder";
   std::vector<std::string> comps = {"none", "zstd", "lz4"};
@@ -69,6 +72,7 @@ int main(int argc, char** argv) {
     else if (a == "--batches") batches = std::atoi(next().c_str());
     else if (a == "--dir") dir = next();
     else if (a == "--rate") rate = std::atof(next().c_str());
+    else if (a == "--zstd-level") zstd_level = std::atoi(next().c_str());
     else if (a == "--sync") {
       const std::string m = next();
       if (m == "inline") sync = SyncMode::kInline;
@@ -124,19 +128,21 @@ int main(int argc, char** argv) {
               rate > 0 ? (std::to_string(static_cast<long long>(rate)) + " samples/s").c_str() : "as fast as possible",
               sync == SyncMode::kInline ? "inline fdatasync per chunk"
               : sync == SyncMode::kBackground ? "background fdatasync per chunk" : "off");
-  std::printf("%-5s %12s %8s %10s %8s %12s %12s %7s %6s\n", "comp", "samples/s", "cpu%", "cpu_ns/smp",
-              "loss", "disk_bytes", "raw_bytes", "ratio", "B/smp");
+  std::printf("%-5s %12s %12s %8s %8s %10s %8s %12s %12s %7s %6s\n", "comp", "samples/s", "ingest/s", "close_s",
+              "cpu%", "cpu_ns/smp", "loss", "disk_bytes", "raw_bytes", "ratio", "B/smp");
   for (const auto& c : comps) {
     std::filesystem::remove_all(dir);
     RecorderConfig cfg;
     cfg.output_dir = dir;
     cfg.writer.compression = mcap::parse_compression(c);
+    cfg.writer.zstd_level = zstd_level;
     cfg.rotate_bytes = 0;
     PosixFileSystem pfs(sync);
     const std::uint64_t total = static_cast<std::uint64_t>(streams) * batches * batch;
     const double w0 = now_s(CLOCK_MONOTONIC);
     const double c0 = now_s(CLOCK_PROCESS_CPUTIME_ID);
     std::uint64_t recorded = 0, missing = 0, lost = 0;
+    double w_ingest = 0;
     {
       Recorder rec(cfg, pfs);
       for (int k = 0; k < batches; ++k) {
@@ -161,6 +167,7 @@ int main(int argc, char** argv) {
           }
         }
       }
+      w_ingest = now_s(CLOCK_MONOTONIC) - w0;
       rec.close();
       for (const auto& s : rec.status()) {
         recorded += s.samples_recorded;
@@ -190,8 +197,9 @@ int main(int argc, char** argv) {
     }
     const std::uint64_t loss = (total - recorded) + missing + lost + (total - in_files);
     const double raw = 56.0 * static_cast<double>(total);
-    std::printf("%-5s %12.0f %7.0f%% %10.0f %8llu %12llu %12.0f %7.3f %6.1f\n", c.empty() ? "none" : c.c_str(),
-                static_cast<double>(total) / wall, 100.0 * cpu / wall, 1e9 * cpu / static_cast<double>(total),
+    std::printf("%-5s %12.0f %12.0f %8.2f %7.0f%% %10.0f %8llu %12llu %12.0f %7.3f %6.1f\n",
+                c.empty() ? "none" : c.c_str(), static_cast<double>(total) / wall,
+                static_cast<double>(total) / w_ingest, wall - w_ingest, 100.0 * cpu / wall, 1e9 * cpu / static_cast<double>(total),
                 static_cast<unsigned long long>(loss), static_cast<unsigned long long>(disk), raw,
                 static_cast<double>(disk) / raw, static_cast<double>(disk) / static_cast<double>(total));
   }

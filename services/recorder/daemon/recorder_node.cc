@@ -97,20 +97,16 @@ void RecorderNode::stop() {
     stopping_ = true;
   }
   ready_.notify_all();
+  room_.notify_all();
   if (worker_.joinable()) worker_.join();
   recorder_.close();
 }
 
-std::vector<LoopStatus> RecorderNode::status() {
-  std::promise<std::vector<LoopStatus>> result;
-  auto future = result.get_future();
-  enqueue(StatusJob{[&result](std::vector<LoopStatus> s) { result.set_value(std::move(s)); }});
-  return future.get();
-}
-
 void RecorderNode::enqueue(Work work) {
   {
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
+    room_.wait(lock, [&] { return stopping_ || queue_.size() < kQueueCapacity; });
+    if (stopping_) return;
     queue_.push_back(std::move(work));
   }
   ready_.notify_one();
@@ -138,6 +134,7 @@ void RecorderNode::run() {
       batch.swap(queue_);
       if (stopping_ && batch.empty()) return;
     }
+    room_.notify_all();
     const std::int64_t now = wall_ns();
     for (auto& work : batch) handle(work, now);
     recorder_.tick(now);
@@ -160,8 +157,6 @@ void RecorderNode::handle(Work& work, std::int64_t now_ns) {
     recorder_.ingest(*g, now_ns);
   } else if (auto* d = std::get_if<DatasetJob>(&work)) {
     d->done(answer(d->request));
-  } else if (auto* s = std::get_if<StatusJob>(&work)) {
-    s->done(recorder_.status());
   }
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 // The recorder daemon's node: DDS streams in, the pure Recorder in the middle, dataset requests
 // answered with a file on the shared path. DDS callbacks only enqueue; one worker thread owns the
-// Recorder (which is single-threaded) and does all file I/O, so a slow disk never blocks DDS.
+// Recorder (which is single-threaded) and does all file I/O. The queue is bounded: when the disk
+// falls behind, the callbacks wait, DDS stops acknowledging, and the reliable keep-all streams push
+// back on the publishers. Nothing is dropped and memory stays bounded.
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -35,18 +37,13 @@ class RecorderNode {
   ~RecorderNode();  // stop()
   // Closes every file cleanly (the SIGTERM path). Idempotent.
   void stop();
-  // For the heartbeat and tests: the recorder's per-loop status, taken on the worker thread.
-  std::vector<LoopStatus> status();
 
  private:
   struct DatasetJob {
     wire::DatasetRequest request;
     std::function<void(wire::DatasetReply)> done;
   };
-  struct StatusJob {
-    std::function<void(std::vector<LoopStatus>)> done;
-  };
-  using Work = std::variant<SampleBatch, ExperimentEvent, GainCommitEvent, DatasetJob, StatusJob>;
+  using Work = std::variant<SampleBatch, ExperimentEvent, GainCommitEvent, DatasetJob>;
 
   void enqueue(Work work);
   void run();
@@ -60,8 +57,10 @@ class RecorderNode {
   Recorder recorder_;
   std::int64_t started_ns_;
 
+  static constexpr std::size_t kQueueCapacity = 4096;  // work items (a SampleBatch each, mostly)
   std::mutex mutex_;
   std::condition_variable ready_;
+  std::condition_variable room_;
   std::deque<Work> queue_;
   bool stopping_ = false;
   std::map<std::string, std::uint64_t> last_gain_version_;  // per loop, to turn state into commit events
