@@ -104,8 +104,10 @@ Verification verify_candidate(const ArxModel& model, const signal::TransferFunct
                               const signal::TransferFunction& c_current, const signal::TransferFunction& td,
                               const std::vector<double>& reference, const VerificationOptions& opt) {
   Verification v;
-  const auto t_cand = predicted_closed_loop(model.g, c_candidate, opt.feedback_path).minreal(1e-10);
-  const auto t_cur = predicted_closed_loop(model.g, c_current, opt.feedback_path).minreal(1e-10);
+  // A PI with a zero integral gain is z-1 over z-1: cancel such pairs in the controller first, or
+  // the closed loop keeps a spurious pole on the unit circle.
+  const auto t_cand = predicted_closed_loop(model.g, c_candidate.minreal(1e-9), opt.feedback_path).minreal(1e-10);
+  const auto t_cur = predicted_closed_loop(model.g, c_current.minreal(1e-9), opt.feedback_path).minreal(1e-10);
   v.closed_loop_poles = t_cand.poles();
   v.max_pole_modulus = max_modulus(v.closed_loop_poles);
   const double cur_mod = max_modulus(t_cur.poles());
