@@ -35,5 +35,6 @@ add_dependencies(recorder_crash_test recorder_crash_writer)
 
 sintonia_gtest(recorder_io_test e2e io_test.cc test_streams.cc)
 target_link_libraries(recorder_io_test PRIVATE sintonia_recorder_io)
-target_compile_definitions(recorder_io_test PRIVATE SINTONIA_RECORD_CLI="$<TARGET_FILE:sintonia-record>")
+target_compile_definitions(recorder_io_test PRIVATE SINTONIA_RECORD_CLI="$<TARGET_FILE:sintonia-record>"
+  SINTONIA_NODE="${SINTONIA_NODE}")
 add_dependencies(recorder_io_test sintonia-record)

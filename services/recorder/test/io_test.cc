@@ -223,6 +223,13 @@ TEST_F(CliTest, InfoShowsStreamsCountsSpanAndGaps) {
   EXPECT_NE(r.out.find("\"net_missing\":10"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"closed\":true"), std::string::npos);
   EXPECT_EQ(run("info --fail-on-gaps " + file_, dir_).code, 1);
+  // Every line of --json is one valid JSON object (checked by node's JSON.parse).
+  std::ofstream(dir_ + "/info.json") << r.out;
+  const std::string check = std::string("'") + SINTONIA_NODE +
+                            "' -e 'const l=require(\"fs\").readFileSync(process.argv[1],\"utf8\").trim().split(\"\\n\");"
+                            "for(const x of l){const o=JSON.parse(x);if(o.channels.length!==4)process.exit(3);}' '" +
+                            dir_ + "/info.json'";
+  EXPECT_EQ(std::system(check.c_str()), 0) << check;
 }
 
 TEST_F(CliTest, InfoOnAFileThatIsNotMcapExitsOneWithAClearError) {
