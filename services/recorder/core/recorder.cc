@@ -211,7 +211,9 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
   const std::size_t n = b.measurement.size();
   std::string e;
   if (!(std::isfinite(b.ts_s) && b.ts_s > 0)) {
-    e = "ts_s must be finite and > 0 (got " + std::to_string(b.ts_s) + ")";
+    char got[32];
+    std::snprintf(got, sizeof got, "%g", b.ts_s);
+    e = std::string("ts_s must be finite and > 0 (got ") + got + ")";
   } else if (b.first_stamp_ns < 0) {
     e = "first_stamp_ns must be >= 0 (got " + std::to_string(b.first_stamp_ns) + ")";
   } else if (n == 0 || b.reference.size() != n || b.control.size() != n ||

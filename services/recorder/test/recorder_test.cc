@@ -231,7 +231,7 @@ TEST(Recorder, RejectsMalformedInputWithAClearErrorAndKeepsRecordingOthers) {
   EXPECT_NE(st.error.find("equal length"), std::string::npos) << st.error;
   bad = a.batch(0);
   bad.ts_s = 0;
-  EXPECT_NE(rec.ingest(bad, kT0).error.find("ts_s must be finite and > 0 (got 0"), std::string::npos);
+  EXPECT_EQ(rec.ingest(bad, kT0).error, "quad/roll: ts_s must be finite and > 0 (got 0)");
   for (std::uint64_t i = 0; i < 50; ++i) EXPECT_EQ(rec.ingest(a.batch(i), kT0).result, IngestResult::kRecorded);
   rec.close();
   EXPECT_EQ(load_loops(files_of(fs)).at("quad/roll").samples, expected_rows(a, 50));
