@@ -43,7 +43,7 @@ allowed_requesters = ops-alice loops-test
 
 const std::vector<double> kV1{0.03, 0.005}, kV2{0.04, 0.001}, kV3{0.05, 0.002};
 
-struct Run {
+struct CommandRun {
   int code = -1;
   std::string out, err;
 };
@@ -73,6 +73,7 @@ class OpsCommands {
     fleet_.config_path = dir_.write("fleet.conf", kConf);
     me_ = fleet_.participant(daemon_vendor);
     states_ = std::make_unique<GainStateWatch>(*me_);
+    samples_ = std::make_unique<SampleRecorder>(*me_);
     gains_ = std::make_unique<GainClient>(*me_, st::topics::kServiceGains);
   }
   ~OpsCommands() {
@@ -85,6 +86,9 @@ class OpsCommands {
     ASSERT_TRUE(gains_->wait_for_service(30s));
     plantsim_ = fleet_.plantsim(daemon_vendor_, {"--clock", "realtime", "--duration-s", "600"});
     ASSERT_TRUE(wait_for_output(*plantsim_, "READY", 30s)) << plantsim_->err();
+    // The loop steps (a commit names the step it applies from only on a running loop).
+    ASSERT_TRUE(st::wait_until([&] { return samples_->samples("quad-a/rate") >= 100; }, 30s))
+        << plantsim_->err() << controller_->err();
   }
   // Stages and commits `values` over the gains service, as a tuner would.
   void commit(const std::vector<double>& values, std::uint64_t expected) {
@@ -98,12 +102,12 @@ class OpsCommands {
     ASSERT_GE(committed->effective_step, 0) << "the loop is not stepping";
   }
   // Runs `sintonia <args> <transport flags>` and waits for it.
-  Run sintonia(std::vector<std::string> args) {
+  CommandRun sintonia(std::vector<std::string> args) {
     std::vector<std::string> argv{SINTONIA_CLI_BIN};
     for (auto& a : args) argv.push_back(a);
     for (auto& a : fleet_.transport_args(cli_vendor_)) argv.push_back(a);
     ChildProcess p(argv);
-    Run r;
+    CommandRun r;
     r.code = p.wait(60s).value_or(-1);
     r.out = p.out();
     r.err = p.err();
@@ -125,6 +129,7 @@ class OpsCommands {
   Fleet fleet_;
   std::unique_ptr<st::Transport> me_;
   std::unique_ptr<GainStateWatch> states_;
+  std::unique_ptr<SampleRecorder> samples_;
   std::unique_ptr<GainClient> gains_;
   std::unique_ptr<ChildProcess> controller_, plantsim_;
 };
@@ -164,7 +169,7 @@ void gains_and_rollback(const std::string& cli_vendor, const std::string& daemon
   const wire::GainState v3 = ops.live();
 
   // `sintonia gains --json`: every loop, as the live GainState says.
-  const Run g = ops.sintonia({"gains", "--json", "--history", "--timeout", "20"});
+  const CommandRun g = ops.sintonia({"gains", "--json", "--history", "--timeout", "20"});
   ASSERT_EQ(g.code, 0) << g.err;
   auto f = python_fields(ops.dir(), g.out, kGainsFields);
   EXPECT_EQ(f["count"], "1");
@@ -178,7 +183,7 @@ void gains_and_rollback(const std::string& cli_vendor, const std::string& daemon
   EXPECT_GT(v3.active_since_step, 0);
 
   // `sintonia rollback --to 1`: version 1's values come back as version 4 (versions only grow).
-  const Run r = ops.sintonia({"rollback", "--asset", "quad-a", "--loop", "rate", "--to", "1", "--requester",
+  const CommandRun r = ops.sintonia({"rollback", "--asset", "quad-a", "--loop", "rate", "--to", "1", "--requester",
                               "ops-alice", "--json", "--timeout", "20"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   auto rf = python_fields(ops.dir(), r.out, kRollbackFields);
@@ -197,7 +202,7 @@ void gains_and_rollback(const std::string& cli_vendor, const std::string& daemon
   EXPECT_GT(v4.active_since_step, v3.active_since_step);
 
   // Text form of one loop.
-  const Run t = ops.sintonia({"gains", "--asset", "quad-a", "--loop", "rate", "--history", "--timeout", "20"});
+  const CommandRun t = ops.sintonia({"gains", "--asset", "quad-a", "--loop", "rate", "--history", "--timeout", "20"});
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_EQ(t.out, "quad-a/rate version=4 hash=" + ops::format_hash(v4.active.hash) +
                        " class=CTRL_LINEAR_TF rho1=0.03 rho2=0.005 since_step=" + std::to_string(v4.active_since_step) +
@@ -227,7 +232,7 @@ void refusals_change_nothing(const std::string& cli_vendor, const std::string& d
        "requester 'mallory' may not change the gains of loop 'quad-a.rate'"},
   };
   for (const Case& c : cases) {
-    const Run r = rollback(c.extra);
+    const CommandRun r = rollback(c.extra);
     EXPECT_EQ(r.code, 1) << c.extra[1] << ": " << r.out << r.err;
     EXPECT_NE(r.err.find("refused (" + c.status + "): " + c.reason), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
@@ -240,14 +245,14 @@ void refusals_change_nothing(const std::string& cli_vendor, const std::string& d
   EXPECT_EQ(s.history, (std::vector<std::uint64_t>{1, 2}));
 
   // An asset nobody publishes: exit 1, said so.
-  const Run g = ops.sintonia({"gains", "--asset", "nope", "--timeout", "2"});
+  const CommandRun g = ops.sintonia({"gains", "--asset", "nope", "--timeout", "2"});
   EXPECT_EQ(g.code, 1) << g.out << g.err;
   EXPECT_NE(g.err.find("unknown asset 'nope': no gain state received for it within 2 s"), std::string::npos) << g.err;
   // Usage: exit 2 with the flag named.
-  const Run u = ops.sintonia({"rollback", "--asset", "quad-a", "--loop", "rate"});
+  const CommandRun u = ops.sintonia({"rollback", "--asset", "quad-a", "--loop", "rate"});
   EXPECT_EQ(u.code, 2);
   EXPECT_EQ(u.err, "sintonia rollback: --to VERSION is required\n");
-  const Run v = ops.sintonia({"gains", "--domain", "999"});
+  const CommandRun v = ops.sintonia({"gains", "--domain", "999"});
   EXPECT_EQ(v.code, 2);
   EXPECT_EQ(v.err, "sintonia gains: --domain must be an integer in 0..232 (got '999')\n");
 }
@@ -264,14 +269,14 @@ TEST(OpsInterop, RefusalsFastCommandsCycloneDaemons) { refusals_change_nothing("
 // Without a controller: gains times out (3), rollback finds no service (3); --help exits 0.
 TEST(OpsCyclone, NoControllerTimesOutAndHelpExitsZero) {
   OpsCommands ops("cyclone", "cyclone");
-  const Run g = ops.sintonia({"gains", "--timeout", "1"});
+  const CommandRun g = ops.sintonia({"gains", "--timeout", "1"});
   EXPECT_EQ(g.code, 3) << g.err;
   EXPECT_NE(g.err.find("no gain state received within 1 s"), std::string::npos) << g.err;
-  const Run r = ops.sintonia({"rollback", "--asset", "a", "--loop", "l", "--to", "1", "--timeout", "1"});
+  const CommandRun r = ops.sintonia({"rollback", "--asset", "a", "--loop", "l", "--to", "1", "--timeout", "1"});
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("no gains service"), std::string::npos) << r.err;
   for (const char* cmd : {"gains", "rollback"}) {
-    const Run h = ops.sintonia({cmd, "--help"});
+    const CommandRun h = ops.sintonia({cmd, "--help"});
     EXPECT_EQ(h.code, 0) << h.err;
     EXPECT_NE(h.out.find(std::string("usage: sintonia ") + cmd), std::string::npos) << h.out;
     EXPECT_NE(h.out.find("exit codes:"), std::string::npos);
