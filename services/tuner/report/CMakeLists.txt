@@ -8,5 +8,5 @@ target_include_directories(sintonia_tuner_report PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(sintonia_tuner_report PUBLIC sintonia_tuner_job PRIVATE PkgConfig::PLPLOT)
 sintonia_strict(sintonia_tuner_report)
 
-sintonia_gtest(tuner_report_test unit test/report_test.cc)
-target_link_libraries(tuner_report_test PRIVATE sintonia_tuner_report protobuf::libprotobuf)
+sintonia_gtest(tuner_report_test unit test/report_test.cc test/quad_report_test.cc)
+target_link_libraries(tuner_report_test PRIVATE sintonia_tuner_report sintonia_vrft_sim protobuf::libprotobuf)
