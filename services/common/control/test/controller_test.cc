@@ -1,5 +1,6 @@
 #include "sintonia/control/controller.h"
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -122,6 +123,111 @@ TEST(LpvController, ScheduleOutOfRangeNamedAtUseTime) {
   }
   c.step(1.0, 2.0);
   EXPECT_EQ(c.out_of_range_count(), 1u);
+}
+
+// Anti-windup. PI rho = 0.5, varrho = 0.25: u(k) = u(k-1) + 0.75 e(k) - 0.5 e(k-1); all numbers
+// below are multiples of 0.25 and therefore exact in binary.
+TEST(AntiWindup, PiClampedSequenceIsExact) {
+  const std::vector<double> e{2.0, 2.0, 2.0, 0.0, 0.0, -1.0, -1.0};
+  // Clamping only the output (no feedback): the stored u winds up to 2.5 and the applied output
+  // stays at the limit for two samples after the error has vanished.
+  PiController wound(0.5, 0.25);
+  const std::vector<double> raw_expected{1.5, 2.0, 2.5, 1.5, 1.5, 0.75, 0.5};
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const double u = wound.step(e[k]);
+    EXPECT_EQ(u, raw_expected[k]) << "k = " << k;
+    EXPECT_EQ(wound.last_output(), raw_expected[k]) << "k = " << k;
+  }
+  // With the clamped value fed back the integrator state never exceeds the limit, and the output
+  // leaves the limit as soon as the error drops to 0.
+  PiController aw(0.5, 0.25);
+  const std::vector<double> applied_expected{1.0, 1.0, 1.0, 0.0, 0.0, -0.75, -1.0};
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const double u = aw.step_clamped(e[k], -1.0, 1.0);
+    EXPECT_EQ(u, applied_expected[k]) << "k = " << k;
+    EXPECT_EQ(aw.last_output(), applied_expected[k]) << "integrator state, k = " << k;
+  }
+}
+
+TEST(AntiWindup, SaturatedReplacesOnlyTheLastOutput) {
+  PiController c(0.5, 0.25);
+  EXPECT_EQ(c.step(2.0), 1.5);
+  c.saturated(1.0);
+  EXPECT_EQ(c.last_output(), 1.0);
+  EXPECT_EQ(c.step(2.0), 1.0 + 1.5 - 1.0);  // u(k-1) = 1 (applied), e terms unchanged
+}
+
+TEST(AntiWindup, NoChangeWhenLimitsAreNotHit) {
+  const auto e = test_signal(60);
+  PidController a(0.7, 0.2, 0.05), b(0.7, 0.2, 0.05);
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const double ua = a.step(e[k]);
+    const double ub = b.step_clamped(e[k], -1e6, 1e6);
+    ASSERT_EQ(ua, ub) << "k = " << k;  // bitwise identical
+    b.saturated(ub);                   // feeding back the unclamped value changes nothing
+    ASSERT_EQ(a.last_output(), b.last_output()) << "k = " << k;
+  }
+  PController p(2.0);
+  EXPECT_EQ(p.step_clamped(3.0, -1.0, 1.0), 1.0);
+  EXPECT_EQ(p.step(0.25), 0.5);  // a static controller has no history to wind up
+  FeedbackGain g(2.0);
+  EXPECT_EQ(g.step_clamped(3.0, -5.0, 5.0), 5.0);  // K y = 6 clamped
+}
+
+// Closed loop: y(k+1) = 0.9 y(k) + 0.1 u(k), r = 1, |u| <= 1.2 (the steady state needs u = 1).
+// The PI (rho = 2, varrho = 0.5) saturates on the step. Unconstrained it overshoots to 1.110; clamped
+// without feedback the wound-up integrator adds to that (peak 1.187); with anti-windup the peak is
+// 1.0139 (values from this simulation; the test asserts the ordering and a 2 % bound). All settle at 1.
+TEST(AntiWindup, ClosedLoopPiRecoversWithLessOvershoot) {
+  auto run = [](bool anti_windup, double& peak, double limit = 1.2) {
+    PiController c(2.0, 0.5);
+    double y = 0.0;
+    peak = 0.0;
+    for (int k = 0; k < 400; ++k) {
+      const double e = 1.0 - y;
+      double u;
+      if (limit <= 0.0) {
+        u = c.step(e);
+      } else if (anti_windup) {
+        u = c.step_clamped(e, -limit, limit);
+        EXPECT_LE(c.last_output(), limit) << "k = " << k;
+        EXPECT_EQ(c.last_output(), u) << "k = " << k;
+      } else {
+        u = std::clamp(c.step(e), -limit, limit);
+      }
+      y = 0.9 * y + 0.1 * u;
+      peak = std::max(peak, y);
+    }
+    return y;
+  };
+  double peak_wound = 0.0, peak_aw = 0.0, peak_linear = 0.0;
+  EXPECT_NEAR(run(false, peak_wound), 1.0, 1e-9);
+  EXPECT_NEAR(run(true, peak_aw), 1.0, 1e-9);
+  EXPECT_NEAR(run(false, peak_linear, 0.0), 1.0, 1e-9);
+  EXPECT_GT(peak_wound, peak_linear);  // windup makes the overshoot worse than the linear loop's
+  EXPECT_LT(peak_aw, peak_linear);
+  EXPECT_LT(peak_aw, 1.02);
+}
+
+TEST(AntiWindup, LpvVelocityFormContinuesFromTheAppliedValue) {
+  Eigen::MatrixXd theta(3, 2);
+  theta << 0.8, 0.1, -0.5, 0.05, 0.1, 0.0;
+  auto free_run = LpvController::pid(ScheduleBasis::monomials(1), theta, {0.6, 1.4});
+  auto aw = LpvController::pid(ScheduleBasis::monomials(1), theta, {0.6, 1.4});
+  const auto e = test_signal(30);
+  double prev_free = 0.0, prev_aw = 0.0;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const double p = 1.0 + 0.2 * std::sin(0.1 * static_cast<double>(k));
+    const double uf = free_run.step(e[k], p);
+    const double ua = aw.step(e[k], p);
+    // Q = 1 - z^-1: both add the same increment to their own stored u(t-1).
+    EXPECT_NEAR(ua - prev_aw, uf - prev_free, 1e-12) << "k = " << k;
+    prev_free = uf;
+    const double applied = std::clamp(ua, -0.3, 0.3);
+    aw.saturated(applied);
+    EXPECT_EQ(aw.last_output(), applied);
+    prev_aw = applied;
+  }
 }
 
 }  // namespace
