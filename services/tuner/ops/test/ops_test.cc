@@ -36,7 +36,7 @@ std::string message_of(const std::vector<std::string>& args, bool rollback) {
   return "";
 }
 
-TEST(GainsArgs, DefaultsAndFlags) {
+TEST(OpsGainsArgs, DefaultsAndFlags) {
   const GainsOptions d = parse_gains_args({});
   EXPECT_TRUE(d.asset_id.empty());
   EXPECT_FALSE(d.history);
@@ -51,7 +51,7 @@ TEST(GainsArgs, DefaultsAndFlags) {
   EXPECT_TRUE(parse_gains_args({"--help"}).help);
 }
 
-TEST(GainsArgs, ErrorsNameTheFlag) {
+TEST(OpsGainsArgs, ErrorsNameTheFlag) {
   EXPECT_EQ(message_of({"--timeout", "0"}, false), "--timeout must be a number of seconds in (0, 3600] (got '0')");
   EXPECT_EQ(message_of({"--timeout", "x"}, false), "--timeout must be a number of seconds in (0, 3600] (got 'x')");
   EXPECT_EQ(message_of({"--asset"}, false), "--asset needs a value");
@@ -59,7 +59,7 @@ TEST(GainsArgs, ErrorsNameTheFlag) {
   EXPECT_EQ(message_of({"--bogus"}, false), "unknown argument '--bogus' (see --help)");
 }
 
-TEST(RollbackArgs, RequiredFlagsAndVersion) {
+TEST(OpsRollbackArgs, RequiredFlagsAndVersion) {
   const RollbackOptions o = parse_rollback_args({"--asset", "a", "--loop", "l", "--to", "3", "--requester", "ops"});
   EXPECT_EQ(o.asset_id, "a");
   EXPECT_EQ(o.loop_id, "l");
@@ -74,7 +74,7 @@ TEST(RollbackArgs, RequiredFlagsAndVersion) {
   EXPECT_TRUE(parse_rollback_args({"-h"}).help);
 }
 
-TEST(Format, DoublesRoundTripAndHashIsHex) {
+TEST(OpsFormat, DoublesRoundTripAndHashIsHex) {
   EXPECT_EQ(format_double(0.1), "0.1");
   EXPECT_EQ(format_double(-2.5e-7), "-2.5e-07");
   EXPECT_EQ(std::stod(format_double(1.0 / 3.0)), 1.0 / 3.0);
@@ -82,7 +82,7 @@ TEST(Format, DoublesRoundTripAndHashIsHex) {
   EXPECT_EQ(format_hash(0x00abcdef01234567ULL), "0x00abcdef01234567");
 }
 
-TEST(Format, TextLinePerLoopSortedByKey) {
+TEST(OpsFormat, TextLinePerLoopSortedByKey) {
   std::map<std::string, wire::GainState> m;
   m["ups-1/v"] = state_of("ups-1", "v", 2, {0.5, 0.25});
   m["quad-a/rate"] = state_of("quad-a", "rate", 3, {0.1, 0.02});
@@ -100,7 +100,7 @@ TEST(Format, TextLinePerLoopSortedByKey) {
   EXPECT_EQ(brief.str().find("history"), std::string::npos);
 }
 
-TEST(Format, JsonDocument) {
+TEST(OpsFormat, JsonDocument) {
   std::map<std::string, wire::GainState> m;
   m["q/r\"x"] = state_of("q", "r\"x", 2, {0.5, std::numeric_limits<double>::infinity()});
   EXPECT_EQ(gain_states_json(m, true),
@@ -110,7 +110,7 @@ TEST(Format, JsonDocument) {
   EXPECT_EQ(gain_states_json({}, false), R"({"loops":[]})");
 }
 
-TEST(Selection, AssetAndLoopFilter) {
+TEST(OpsSelection, AssetAndLoopFilter) {
   GainsOptions o;
   const auto s = state_of("quad-a", "rate", 1, {1, 2});
   EXPECT_TRUE(selected(o, s));
@@ -123,7 +123,7 @@ TEST(Selection, AssetAndLoopFilter) {
   EXPECT_FALSE(selected(o, s));
 }
 
-TEST(Rollback, ExitCodesAndText) {
+TEST(OpsRollbackOutcome, ExitCodesAndText) {
   RollbackOutcome o;
   o.asset_id = "quad-a";
   o.loop_id = "rate";
@@ -157,7 +157,7 @@ TEST(Rollback, ExitCodesAndText) {
   EXPECT_NE(j.find(R"("live":{"asset_id":"quad-a")"), std::string::npos) << j;
 }
 
-TEST(EnumName, KnownAndOutOfRange) {
+TEST(OpsEnumName, KnownAndOutOfRange) {
   EXPECT_EQ(enum_name(wire::ReplyStatus::STATUS_UNAUTHORIZED), "STATUS_UNAUTHORIZED");
   EXPECT_EQ(enum_name(static_cast<wire::ReplyStatus>(42)), "UNKNOWN(42)");
 }
