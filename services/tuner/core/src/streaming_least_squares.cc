@@ -1,5 +1,6 @@
 #include "sintonia/vrft/streaming_least_squares.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -11,7 +12,7 @@ StreamingLeastSquares::StreamingLeastSquares(std::size_t num_params, std::size_t
       stack_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1 + block_rows),
                                    static_cast<Eigen::Index>(num_params + 1))),
       r_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1), static_cast<Eigen::Index>(num_params + 1))),
-      qr_(stack_) {}
+      dots_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(num_params + 1))) {}
 
 std::size_t StreamingLeastSquares::check_params(std::size_t num_params, std::size_t block_rows) {
   if (num_params == 0) throw std::invalid_argument("num_params must be >= 1 (got 0)");
@@ -22,14 +23,43 @@ std::size_t StreamingLeastSquares::check_params(std::size_t num_params, std::siz
 void StreamingLeastSquares::flush() {
   if (filled_ == 0) return;
   const auto c = static_cast<Eigen::Index>(p_ + 1);
-  const auto f = static_cast<Eigen::Index>(filled_);
-  // Zero rows leave R unchanged, so a partial block is padded with zeros and the sizes stay fixed
-  // (HouseholderQR then reuses its storage: no allocation per block).
-  stack_.topRows(c) = r_;
-  if (f < static_cast<Eigen::Index>(block_rows_))
-    stack_.bottomRows(static_cast<Eigen::Index>(block_rows_) - f).setZero();
-  qr_.compute(stack_);  // in place: stack_ now holds R above the Householder vectors
-  r_ = stack_.topRows(c).triangularView<Eigen::Upper>();
+  const auto m = static_cast<Eigen::Index>(filled_);
+  // Only the m filled rows take part (zero rows would not change R), so no padding is needed.
+  const Eigen::Index ld = stack_.outerStride();
+  double* const base = stack_.data() + c;  // row c: first buffered row, column 0
+  auto col = [base, ld, m](Eigen::Index j) { return Eigen::Map<Eigen::VectorXd>(base + j * ld, m); };
+  // dots_(j) = x_k . b_j for j >= k, where x_k is the current column k of the block (dots_(k) =
+  // ||x_k||^2). The next step's dots are taken right after each column update, while it is hot.
+  {
+    const auto x0 = col(0);
+    for (Eigen::Index j = 0; j < c; ++j) dots_(j) = x0.dot(col(j));
+  }
+  for (Eigen::Index k = 0; k < c; ++k) {
+    const double sigma = dots_(k);
+    const auto xk = col(k);
+    if (!(sigma > 0.0)) {
+      // Column k of the block is already zero: the reflector is the identity.
+      if (k + 1 < c) {
+        const auto xn = col(k + 1);
+        for (Eigen::Index j = k + 1; j < c; ++j) dots_(j) = xn.dot(col(j));
+      }
+      continue;
+    }
+    // Householder reflector H = I - tau v v^T on [R(k, :); B] with v = [1; x_k / (a - beta)] mapping
+    // (a, x_k) to (beta, 0); beta has the sign opposite to a, so a - beta never cancels.
+    const double a = r_(k, k);
+    const double beta = -std::copysign(std::sqrt(a * a + sigma), a);
+    const double inv = 1.0 / (a - beta);
+    const double tau = (beta - a) / beta;
+    r_(k, k) = beta;
+    for (Eigen::Index j = k + 1; j < c; ++j) {
+      const double w = r_(k, j) + inv * dots_(j);  // v^T [R(k, j); b_j]
+      r_(k, j) -= tau * w;
+      auto bj = col(j);
+      bj.noalias() -= (tau * w * inv) * xk;
+      dots_(j) = (j == k + 1) ? bj.squaredNorm() : col(k + 1).dot(bj);
+    }
+  }
   filled_ = 0;
 }
 

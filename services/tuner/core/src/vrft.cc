@@ -225,13 +225,21 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
         if (c[t].sig == Sig::kW0 || c[t].sig == Sig::kW1) {
           const double* x = wext[c[t].sig == Sig::kW0 ? 0 : 1].data() + hist;
           const auto& b = c[t].fir;
-          std::fill(w, w + len, 0.0);
+          // The first nonzero tap writes w (no zero fill and re-read); a basis monomial is one tap.
+          bool written = false;
           for (std::size_t j = 0; j < b.size(); ++j) {
             if (b[j] == 0.0) continue;
             const double bj = b[j];
             const double* xs = x - j;
-            for (std::size_t k = 0; k < len; ++k) w[k] += bj * xs[k];
+            if (!written) {
+              if (bj == 1.0) std::copy(xs, xs + len, w);
+              else for (std::size_t k = 0; k < len; ++k) w[k] = bj * xs[k];
+              written = true;
+            } else {
+              for (std::size_t k = 0; k < len; ++k) w[k] += bj * xs[k];
+            }
           }
+          if (!written) std::fill(w, w + len, 0.0);
         } else {
           const double* src = source(c[t].sig).data() + start;
           std::copy(src, src + len, w);

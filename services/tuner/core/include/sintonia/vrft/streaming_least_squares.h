@@ -2,6 +2,9 @@
 // Least squares min ||b - A x|| by a streaming, blocked Householder QR (the R factor of [A | b] is
 // updated block by block: R <- qr([R; A_block | b_block]).R). Memory O(block_rows * (p+1)), never the
 // full N x p matrix; numerically this is the QR of [A | b], not the normal equations.
+// The block update is a structured Householder QR of [R; B] with R upper triangular (LAPACK's
+// dtpqrt idea): reflector k touches only row k of R and the rows of B, costing 2 m (p+1)^2 flops per
+// m-row block instead of also sweeping R's zero rows, and it runs on the buffer in place (no copy).
 #include <cstddef>
 #include <memory>
 #include <span>
@@ -14,7 +17,7 @@ class StreamingLeastSquares {
  public:
   /// Throws std::invalid_argument naming "num_params" (0) or "block_rows" (< 1).
   explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512);
-  // The in-place QR refers to stack_'s heap storage: moving keeps it valid, copying would not.
+  // buffer() views stack_'s heap storage: moving keeps such a view valid, copying would not.
   StreamingLeastSquares(StreamingLeastSquares&&) = default;
   StreamingLeastSquares(const StreamingLeastSquares&) = delete;
   StreamingLeastSquares& operator=(const StreamingLeastSquares&) = delete;
@@ -59,11 +62,11 @@ class StreamingLeastSquares {
   std::size_t block_rows_;
   std::size_t filled_ = 0;
   std::size_t rows_ = 0;
-  // [R; block]: (p+1 + block_rows) x (p+1). Rows are written straight into the bottom part and
-  // the QR runs in place, so a block is never copied.
+  // (p+1 + block_rows) x (p+1); rows are written straight into the bottom block_rows rows and the
+  // QR update runs there in place, so a block is never copied (the top p+1 rows are unused).
   Eigen::MatrixXd stack_;
-  Eigen::MatrixXd r_;  // (p+1) x (p+1)
-  Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr_;
+  Eigen::MatrixXd r_;          // (p+1) x (p+1), upper triangular
+  Eigen::VectorXd dots_;       // (p+1): work space of flush()
 };
 
 }  // namespace sintonia::vrft
