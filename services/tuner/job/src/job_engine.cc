@@ -81,10 +81,7 @@ std::vector<double> filtered(const TransferFunction& td, const std::vector<doubl
   return out;
 }
 
-bool closed_loop_excitation(wire::ExcitationKind k) {
-  return k == wire::ExcitationKind::EXC_PULSE_TRAIN || k == wire::ExcitationKind::EXC_PULSE_TRAIN_X5 ||
-         k == wire::ExcitationKind::EXC_SINE || k == wire::ExcitationKind::EXC_REF_STEPS;
-}
+bool closed_loop_excitation(wire::ExcitationKind k) { return is_closed_loop(k); }
 
 enum class Wait {
   kNone, kExpAck, kExpEnd, kDataset, kApproval, kStage, kCommit, kGuardAck, kGuardEnd, kGuardDataset, kRollback
@@ -108,6 +105,7 @@ struct JobEngine::Impl {
     // The current step's candidate.
     std::vector<double> values;
     std::vector<double> e_pre;                        // r - y of the step's trial (guard baseline)
+    TransferFunction t_pred;                          // predicted closed loop of the candidate
     std::map<std::size_t, TransferFunction> step_td;  // Td (k applied) per tuned step
     std::optional<GuardedTrialMonitor> monitor;
     bool streamed = false;
@@ -207,7 +205,8 @@ struct JobEngine::Impl {
     j.experiment_loop = j.loop_ids[st.excite_loop_index];
     j.experiment_started_s = now_s;
     experiment_job[j.experiment_id] = j.req.job_id;
-    out.push_back(StartExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id, st.experiment});
+    out.push_back(StartExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id,
+                                  guard ? st.guard_experiment : st.experiment});
     if (guard)
       set_phase(j, JobPhase::PHASE_GUARDED_TRIAL, Wait::kGuardAck,
                 "step " + std::to_string(j.step + 1) + ": guarded trial " + j.experiment_id + " on " + j.experiment_loop,
@@ -355,6 +354,7 @@ struct JobEngine::Impl {
       VerificationOptions vo;
       vo.feedback_path = feedback;
       v = verify_candidate(model, c_cand, c_cur, td, r, vo);
+      j.t_pred = predicted_closed_loop(model.g, c_cand.minreal(1e-9), feedback).minreal(1e-10);
     } catch (const std::exception& e) {
       v.ok = false;
       v.reason = std::string("verification could not run: ") + e.what();
@@ -886,7 +886,10 @@ std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const 
       go.u_max = lc.spec.u_max;
       if (go.max_saturation_s == 0.0) go.max_saturation_s = m.step_of(j).experiment.max_saturation_s;
       if (go.output_limit == 0.0) go.output_limit = m.step_of(j).experiment.output_limit;
-      j.monitor.emplace(go, j.e_pre);
+      // A closed-loop trial of the step gives the pre-job tracking error; after an open-loop
+      // trial the baseline is the candidate's predicted tracking error.
+      if (closed_loop_excitation(m.step_of(j).experiment.excitation)) j.monitor.emplace(go, j.e_pre);
+      else j.monitor.emplace(go, j.t_pred);
       m.start_experiment(j, true, now_s, out);
     } else {
       m.status(j, "committed version " + std::to_string(active_version) + " on " + loop_id, out);

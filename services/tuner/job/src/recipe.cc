@@ -72,6 +72,7 @@ RecipeStep base_step(const std::string& name, std::size_t loop, std::size_t exci
   s.loop_index = loop;
   s.excite_loop_index = excite;
   s.experiment = d;
+  s.guard_experiment = guard_design(d);
   return s;
 }
 
@@ -196,6 +197,8 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   sine.period_s = 1.0 / f0;
   sine.duration_s = 2.5;
   sine.output_limit = req.experiment.output_limit;
+  s1.guard_experiment = sine;
+  s2.guard_experiment = sine;
   RecipeStep s3 = base_step("5 load-step validation (IEC 62040-3, IEEE 944)", 1, 1, sine);
   s3.kind = StepKind::kValidate;
   s3.validates_step = 1;
@@ -208,6 +211,20 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
 }
 
 }  // namespace
+
+bool is_closed_loop(wire::ExcitationKind k) {
+  return k == wire::ExcitationKind::EXC_PULSE_TRAIN || k == wire::ExcitationKind::EXC_PULSE_TRAIN_X5 ||
+         k == wire::ExcitationKind::EXC_SINE || k == wire::ExcitationKind::EXC_REF_STEPS;
+}
+
+wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d) {
+  if (is_closed_loop(d.excitation)) return d;
+  wire::ExperimentDesign g = d;
+  g.excitation = wire::ExcitationKind::EXC_REF_STEPS;
+  g.tones_hz.clear();
+  if (!(g.period_s > 0.0)) g.period_s = g.duration_s / 4.0;
+  return g;
+}
 
 controller::Structure structure_of(wire::ControllerClass c) {
   switch (c) {

@@ -67,6 +67,17 @@ std::string gains_text(const wire::GainSet& g) {
   return g.values.empty() ? "-" : o.str();
 }
 
+// Free text in a table cell: a '|' would end the cell.
+std::string md_cell(const std::string& t) {
+  std::string o;
+  for (const char c : t) {
+    if (c == '|') o += "\\|";
+    else if (c == '\n') o += ' ';
+    else o += c;
+  }
+  return o;
+}
+
 std::string md_num(double v) {
   if (!std::isfinite(v)) return "-";
   char buf[40];
@@ -134,12 +145,12 @@ std::string report_markdown(const JobReport& r, const std::vector<std::string>& 
       << "| J_VR | " << md_num(s.jvr) << " |\n"
       << "| VRFT regressor condition number | " << md_num(s.condition_number) << " |\n";
     if (std::isfinite(s.k_flexible)) o << "| flexible VRFT k | " << md_num(s.k_flexible) << " |\n";
-    o << "| data quality | " << (s.quality.ok ? "ok" : "REJECTED: " + s.quality.reason) << " |\n"
+    o << "| data quality | " << (s.quality.ok ? "ok" : "REJECTED: " + md_cell(s.quality.reason)) << " |\n"
       << "| samples (received/expected, gaps) | " << s.quality.samples << " (" << s.quality.received_samples << "/"
       << s.quality.expected_samples << ", " << s.quality.gap_count << ") |\n"
       << "| PE order of u | " << s.quality.pe_order << " |\n"
       << "| gate regressor condition number | " << md_num(s.quality.regressor_condition_number) << " |\n"
-      << "| verification | " << (s.verified ? "passed" : "not passed") << ": " << s.verification << " |\n"
+      << "| verification | " << (s.verified ? "passed" : "not passed") << ": " << md_cell(s.verification) << " |\n"
       << "| ARX order used | " << s.arx_order << " |\n";
     for (const auto& f : s.figures) o << "| " << f.name << " | " << md_num(f.value) << " |\n";
     o << "\n";

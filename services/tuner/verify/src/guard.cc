@@ -20,6 +20,13 @@ GuardedTrialMonitor::GuardedTrialMonitor(const GuardOptions& opt, std::vector<do
     if (!std::isfinite(e)) throw std::invalid_argument("baseline_error must be finite");
 }
 
+GuardedTrialMonitor::GuardedTrialMonitor(const GuardOptions& opt, const signal::TransferFunction& predicted_closed_loop)
+    : GuardedTrialMonitor(opt, std::vector<double>{}) {
+  if (!predicted_closed_loop.is_proper())
+    throw std::invalid_argument("predicted_closed_loop must be proper");
+  predicted_.emplace(predicted_closed_loop);
+}
+
 GuardVerdict GuardedTrialMonitor::step(double r, double y, double u) noexcept {
   if (verdict_.decision == GuardDecision::kRollback) return verdict_;
   const std::size_t k = k_++;
@@ -33,7 +40,12 @@ GuardVerdict GuardedTrialMonitor::step(double r, double y, double u) noexcept {
   if (opt_.output_limit > 0.0 && std::abs(y) > opt_.output_limit) return trip("output limit: |y| > output_limit");
   const double e = r - y;
   cum_e2_ += e * e;
-  if (k < baseline_.size()) cum_base_ += baseline_[k] * baseline_[k];
+  if (predicted_) {
+    const double e_pred = r - predicted_->step(r);
+    cum_base_ += e_pred * e_pred;
+  } else if (k < baseline_.size()) {
+    cum_base_ += baseline_[k] * baseline_[k];
+  }
   if (cum_e2_ > opt_.divergence_ratio * cum_base_ + opt_.error_floor)
     return trip("divergence: cumulative squared tracking error exceeds divergence_ratio x the pre-job trial's");
   if (u <= opt_.u_min || u >= opt_.u_max) ++saturated_run_;

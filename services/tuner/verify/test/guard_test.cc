@@ -67,11 +67,28 @@ TEST(GuardedTrialMonitor, RejectsBadOptionsNamingTheField) {
   auto o = opts();
   o.ts_s = -1.0;
   try {
-    GuardedTrialMonitor m(o, {});
+    GuardedTrialMonitor m(o, std::vector<double>{});
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_EQ(std::string(e.what()).rfind("ts_s must be > 0", 0), 0u);
   }
+}
+
+TEST(GuardedTrialMonitor, PredictedBaselineFollowsTheModel) {
+  // T = 0.5/(z - 0.5) on a unit step: e_pred = 1, 0.5, 0.25, ... (sum of squares 4/3); a trial
+  // that tracks like T never trips, one whose output stays at 0 trips when k + 1 > 4 * 4/3 (k = 5).
+  const signal::TransferFunction t({0.5}, {1.0, -0.5});
+  GuardedTrialMonitor good(opts(), t);
+  double y = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    EXPECT_EQ(good.step(1.0, y, 0.0).decision, GuardDecision::kContinue) << k;
+    y = 0.5 * y + 0.5;
+  }
+  EXPECT_NEAR(good.cumulative_baseline_sq(), 4.0 / 3.0, 1e-12);
+  GuardedTrialMonitor bad(opts(), t);
+  GuardVerdict v;
+  for (int k = 0; k < 100 && v.decision == GuardDecision::kContinue; ++k) v = bad.step(1.0, 0.0, 0.0);
+  EXPECT_EQ(v.sample, 5u);
 }
 
 TEST(SlidingRms, SineOverOneCycleIsAmplitudeOverSqrt2) {

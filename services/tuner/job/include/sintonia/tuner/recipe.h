@@ -26,6 +26,9 @@ struct RecipeStep {
   std::size_t loop_index = 0;          // request.loop_ids[loop_index]: the loop tuned / measured
   std::size_t excite_loop_index = 0;   // the loop whose reference or input the experiment drives
   wire::ExperimentDesign experiment;
+  /// The guarded trial after a commit (APPLY_GUARDED_TRIAL): always a closed-loop design (the
+  /// step's own one when it is closed loop, else reference steps of the same amplitude).
+  wire::ExperimentDesign guard_experiment;
   wire::TuningMethod method = wire::TuningMethod::METHOD_VRFT;
   /// Td (METHOD_FLEXIBLE_VRFT: the shape, Td = k * td).
   signal::TransferFunction td;
@@ -74,6 +77,12 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 /// Throws std::invalid_argument naming the field: "recipe" (unknown), "loop_ids" (count),
 /// "controller_class" (the loop hosts another class), "method", "reference_model...".
 Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops);
+
+/// True for the excitations that drive a loop's reference (pulse trains, sine, reference steps).
+bool is_closed_loop(wire::ExcitationKind k);
+/// d itself when closed loop; else EXC_REF_STEPS with d's amplitude, offset, duration and period
+/// (period_s 0 -> duration_s / 4).
+wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d);
 
 /// wire::ControllerClass <-> controller::Structure.
 controller::Structure structure_of(wire::ControllerClass c);

@@ -4,7 +4,11 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <optional>
 #include <vector>
+
+#include "sintonia/signal/filter.h"
+#include "sintonia/signal/transfer_function.h"
 
 namespace sintonia::tuner {
 
@@ -38,6 +42,11 @@ class GuardedTrialMonitor {
   /// Throws std::invalid_argument naming "ts_s", "divergence_ratio", "error_floor",
   /// "max_saturation_s", "u_min"/"u_max" (u_min < u_max) or "baseline_error" (non-finite).
   GuardedTrialMonitor(const GuardOptions& opt, std::vector<double> baseline_error);
+  /// Baseline from a prediction instead of a trial (for tuning steps whose own experiment was
+  /// open loop, so no pre-job tracking error exists): e_pre(k) = r(k) - (T r)(k), with T the
+  /// predicted closed loop of the candidate (verify_candidate's model), filtered online from rest.
+  /// Throws std::invalid_argument as above, or naming "predicted_closed_loop" (improper).
+  GuardedTrialMonitor(const GuardOptions& opt, const signal::TransferFunction& predicted_closed_loop);
   /// Once kRollback is returned, every later call returns the same verdict.
   GuardVerdict step(double r, double y, double u) noexcept;
   const GuardVerdict& verdict() const noexcept { return verdict_; }
@@ -48,6 +57,7 @@ class GuardedTrialMonitor {
  private:
   GuardOptions opt_;
   std::vector<double> baseline_;
+  std::optional<signal::Filter> predicted_;
   std::size_t k_ = 0;
   std::size_t saturated_run_ = 0;
   double cum_e2_ = 0.0;
