@@ -44,5 +44,37 @@ TEST(Filter, RejectsImproperTransferFunctionAndBadState) {
   EXPECT_THROW(f.set_state(s), std::invalid_argument);
 }
 
+// process() and process_with() use order-specialised loops: they must be bitwise identical to step().
+TEST(Filter, BlockProcessingIsBitwiseIdenticalToStep) {
+  const std::vector<TransferFunction> hs{
+      TransferFunction::gain(0.7),
+      TransferFunction({0.5}, {1.0, -0.9}),
+      TransferFunction({0.2, 0.1}, {1.0, -1.2, 0.5}),
+      TransferFunction({0.1, 0.2, 0.3, 0.05}, {1.0, -0.5, 0.2, -0.1}),
+      TransferFunction({1.0, 0.0, 0.0, 0.0, 0.1}, {1.0, -0.3, 0.2, 0.0, 0.01}),
+      TransferFunction({0.3, 0.0, 0.1, 0.0, 0.0, 0.2}, {1.0, -0.2, 0.1, 0.0, 0.0, 0.05})};
+  std::vector<double> x(97);
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = std::sin(0.3 * static_cast<double>(k)) + 0.01 * static_cast<double>(k);
+  for (std::size_t i = 0; i < hs.size(); ++i) {
+    Filter ref(hs[i]), blk(hs[i]);
+    std::vector<double> expected(x.size()), got(x);
+    for (std::size_t k = 0; k < x.size(); ++k) expected[k] = ref.step(x[k]);
+    blk.process(std::span<double>(got).first(40));  // two blocks: the state carries over
+    blk.process(std::span<double>(got).subspan(40));
+    for (std::size_t k = 0; k < x.size(); ++k) ASSERT_EQ(got[k], expected[k]) << "order " << hs[i].den().size() - 1 << ", k = " << k;
+    for (std::size_t j = 0; j < hs.size(); ++j) {
+      Filter f1(hs[i]), f2(hs[j]), r2(hs[j]);
+      std::vector<double> a(x), b(x), eb(x.size());
+      for (std::size_t k = 0; k < x.size(); ++k) eb[k] = r2.step(x[k]);
+      f1.process_with(std::span<double>(a).first(50), f2, std::span<double>(b).first(50));
+      f1.process_with(std::span<double>(a).subspan(50), f2, std::span<double>(b).subspan(50));
+      for (std::size_t k = 0; k < x.size(); ++k) {
+        ASSERT_EQ(a[k], expected[k]) << "pair " << i << "," << j << " k = " << k;
+        ASSERT_EQ(b[k], eb[k]) << "pair " << i << "," << j << " k = " << k;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace sintonia::signal

@@ -26,10 +26,14 @@ class Filter {
     if (n_ > 0) s_[n_ - 1] = b_[n_] * x - a_[n_] * y;
     return y;
   }
-  /// Filters a block in place (x[k] <- y[k]).
-  void process(std::span<double> x) noexcept {
-    for (double& v : x) v = step(v);
-  }
+  /// Filters a block in place (x[k] <- y[k]). Same arithmetic, in the same order, as step() per
+  /// sample (bitwise identical results); orders up to 4 keep the state in registers.
+  void process(std::span<double> x) noexcept;
+  /// Filters two independent blocks of equal length in one pass (x1 by this filter, x2 by other),
+  /// bitwise identical to process(x1); other.process(x2). The two recursions are latency bound and
+  /// independent, so running them interleaved roughly halves their time. Precondition
+  /// x1.size() == x2.size() (otherwise the two are processed one after the other).
+  void process_with(std::span<double> x1, Filter& other, std::span<double> x2) noexcept;
 
   std::size_t order() const { return n_; }
   /// State to zero (at rest).
