@@ -29,7 +29,7 @@ exit codes: 0 printed; 1 the given asset/loop sent no gain state within the time
             2 usage or transport error; 3 no gain state at all within the timeout
 )";
 
-const char* const kRollbackHelp = R"(usage: sintonia rollback --asset A --loop L --to VERSION [--requester ID] [--json] [--timeout S] [transport flags]
+const char* const kRollbackHelp = R"(usage: sintonia rollback --asset A --loop L --to VERSION [--requester ID] [--expected V] [--json] [--timeout S] [transport flags]
 
 Returns a loop to the gains of a committed version. The controller commits them as a new version
 (versions only grow), applied at a sample boundary. The request names the live version read from
@@ -42,8 +42,10 @@ options:
   --to VERSION     the committed version to return to, >= 1 (required)
   --requester ID   identity sent with the request (default: the login name, $USER); loops with
                    allowed_requesters refuse other identities
+  --expected V     send V as the expected live version instead of the one just read (for scripts
+                   that checked the state earlier: refused as stale when the loop has moved on)
   --json           print one JSON document instead of text
-  --timeout S      seconds to wait for the gain state, the service and the reply (default 5)
+  --timeout S      seconds to wait for each of: the gain state, the service, the reply (default 5)
   -h, --help       this text
 
 examples:
@@ -68,11 +70,11 @@ double parse_timeout(const std::string& v) {
   return t;
 }
 
-std::uint64_t parse_version(const std::string& v) {
+std::uint64_t parse_version(const std::string& flag, const std::string& v) {
   std::uint64_t n = 0;
   const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
   if (ec != std::errc() || end != v.data() + v.size() || n < 1) {
-    throw UsageError("--to must be an integer >= 1 (got '" + v + "')");
+    throw UsageError(flag + " must be an integer >= 1 (got '" + v + "')");
   }
   return n;
 }
@@ -146,9 +148,9 @@ RollbackOptions parse_rollback_args(const std::vector<std::string>& args) {
     else if (a == "--loop") o.loop_id = value_of(args, i);
     else if (a == "--requester") o.requester = value_of(args, i);
     else if (a == "--to") {
-      o.to_version = parse_version(value_of(args, i));
+      o.to_version = parse_version("--to", value_of(args, i));
       have_to = true;
-    } else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
+    } else if (a == "--expected") o.expected_version = parse_version("--expected", value_of(args, i)); else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
     else throw UsageError("unknown argument '" + a + "' (see --help)");
   }
   if (o.help) return o;

@@ -180,7 +180,7 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
     req.action = wire::GainAction::GAIN_ROLLBACK;
     req.gains.asset_id = o.asset_id;
     req.gains.loop_id = o.loop_id;
-    req.expected_version = outcome.previous_version;
+    req.expected_version = o.expected_version.value_or(outcome.previous_version);
     req.target_version = o.to_version;
     const auto reply = gains.call(req, timeout);
     if (reply) {

@@ -230,6 +230,8 @@ void refusals_change_nothing(const std::string& cli_vendor, const std::string& d
        "target_version must be a committed version of loop 'quad-a.rate' in [1, 2] (got 9)"},
       {{"--loop", "rate", "--to", "1", "--requester", "mallory"}, "STATUS_UNAUTHORIZED",
        "requester 'mallory' may not change the gains of loop 'quad-a.rate'"},
+      {{"--loop", "rate", "--to", "1", "--expected", "1"}, "STATUS_REJECTED",
+       "expected_version must be the active version 2 of loop 'quad-a.rate' (got 1)"},
   };
   for (const Case& c : cases) {
     const CommandRun r = rollback(c.extra);

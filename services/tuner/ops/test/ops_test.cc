@@ -65,6 +65,10 @@ TEST(OpsRollbackArgs, RequiredFlagsAndVersion) {
   EXPECT_EQ(o.loop_id, "l");
   EXPECT_EQ(o.to_version, 3u);
   EXPECT_EQ(o.requester, "ops");
+  EXPECT_FALSE(o.expected_version.has_value());
+  EXPECT_EQ(parse_rollback_args({"--asset", "a", "--loop", "l", "--to", "3", "--expected", "7"}).expected_version, 7u);
+  EXPECT_EQ(message_of({"--asset", "a", "--loop", "l", "--to", "1", "--expected", "0"}, true),
+            "--expected must be an integer >= 1 (got '0')");
   EXPECT_EQ(message_of({"--loop", "l", "--to", "1"}, true), "--asset A is required");
   EXPECT_EQ(message_of({"--asset", "a", "--to", "1"}, true), "--loop L is required");
   EXPECT_EQ(message_of({"--asset", "a", "--loop", "l"}, true), "--to VERSION is required");

@@ -41,6 +41,7 @@ struct RollbackOptions {
   std::string loop_id;     // required
   std::uint64_t to_version = 0;  // required, >= 1
   std::string requester;   // empty: the caller picks a default (the login name)
+  std::optional<std::uint64_t> expected_version;  // --expected: sent instead of the live version
   bool json = false;
   double timeout_s = 5.0;  // > 0
   bool help = false;
