@@ -109,11 +109,16 @@ Latency pingpong(st::Transport& t, int pings) {
   std::this_thread::sleep_for(1500ms);
   send(0);
   int last = -1;
-  while (!done) {
+  const auto give_up = Clock::now() + 60s;
+  while (!done && Clock::now() < give_up) {
     std::this_thread::sleep_for(200ms);
     const int now = next.load();
     if (now == last && !done) send(now);
     last = now;
+  }
+  if (!done) {
+    std::fprintf(stderr, "ping-pong gave up after 60 s at ping %d\n", next.load());
+    return {};  // the pong callback may still run: rtt is abandoned, not read
   }
   std::sort(rtt.begin(), rtt.end());
   if (rtt.empty()) return {};
