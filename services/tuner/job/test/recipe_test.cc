@@ -1,5 +1,7 @@
 // Recipes: reference models from the request (numbers of methods.md), rejections by field.
 #include <cmath>
+#include <complex>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -99,6 +101,74 @@ TEST(QuadcopterCascadeRecipe, TdOneMinusTdOnTheVelocityLoopIsRefusedAndTheInnerL
   EXPECT_EQ(f.h->book("angle").active()->values[0], 2.0);
   EXPECT_EQ(f.h->book("rate").active()->version, 3u);
   EXPECT_EQ(f.h->book("velocity").active()->version, 1u);
+}
+
+}  // namespace
+}  // namespace sintonia::tuner
+
+namespace sintonia::tuner {
+namespace {
+
+LoopConfig simple_loop(const std::string& id, wire::ControllerClass c, double ts) {
+  LoopConfig l;
+  l.descriptor.asset_id = "ups1";
+  l.descriptor.loop_id = id;
+  l.descriptor.controller_class = c;
+  l.descriptor.ts_s = ts;
+  return l;
+}
+
+TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
+  const double ts = 1.0 / 21600.0;
+  const LoopConfig cur = simple_loop("current", wire::ControllerClass::CTRL_FEEDBACK_GAIN, ts);
+  const LoopConfig volt = simple_loop("voltage", wire::ControllerClass::CTRL_RESONANT, ts);
+  wire::TuningRequest r;
+  r.recipe = "ups";
+  r.loop_ids = {"current", "voltage"};
+  r.reference_model.params = {{"p0", 0.6}};
+  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  const Recipe rec = make_recipe(r, {&cur, &volt});
+  ASSERT_EQ(rec.steps.size(), 3u);
+  // 1-2: open-loop multisine 10*sum sin(2 pi f t), f in {10, 60, 100, 150, 200, 300} Hz, 1 s; K_iL by
+  // feedback-path VRFT against T_diL = [C_f f_s (z-1)/z + Y0] Td.
+  const auto& s1 = rec.steps[0];
+  EXPECT_EQ(s1.method, wire::TuningMethod::METHOD_FEEDBACK_VRFT);
+  EXPECT_EQ(s1.experiment.excitation, wire::ExcitationKind::EXC_MULTISINE);
+  EXPECT_EQ(s1.experiment.amplitude, 10.0);
+  EXPECT_EQ(s1.experiment.duration_s, 1.0);
+  EXPECT_EQ(s1.experiment.tones_hz, (std::vector<double>{10, 60, 100, 150, 200, 300}));
+  EXPECT_EQ(s1.loop_index, 0u);
+  // |T_diL(e^jw)| at 60 Hz = |C_f f_s (1 - e^-jw)| since |Td| = 1 there (Y0 = 0).
+  const double w = 2.0 * std::numbers::pi * 60.0 / 21600.0;
+  EXPECT_NEAR(std::abs(s1.td.freq_response(w)), 300e-6 * 21600.0 * std::abs(1.0 - std::polar(1.0, -w)), 1e-9);
+  // 3-4: second trial with the current loop closed, resonant VRFT with Td = k z (z-z0)^2/(z-p0)^4.
+  const auto& s2 = rec.steps[1];
+  EXPECT_EQ(s2.method, wire::TuningMethod::METHOD_VRFT);
+  EXPECT_EQ(s2.loop_index, 1u);
+  EXPECT_NEAR(std::abs(s2.td.freq_response(w)), 1.0, 1e-9);
+  EXPECT_NEAR(std::arg(s2.td.freq_response(w)), 0.0, 1e-9);
+  // 5: load-step validation of the RMS voltage against the envelopes, window one 60 Hz cycle.
+  const auto& s3 = rec.steps[2];
+  EXPECT_EQ(s3.kind, StepKind::kValidate);
+  EXPECT_TRUE(s3.envelope);
+  EXPECT_EQ(s3.rms_window, 360u);
+  EXPECT_EQ(s3.nominal_rms, 127.0);
+  EXPECT_EQ(s3.experiment.excitation, wire::ExcitationKind::EXC_SINE);
+}
+
+TEST(UpsRecipe, RejectsAVoltageLoopOfTheWrongClass) {
+  const LoopConfig cur = simple_loop("current", wire::ControllerClass::CTRL_FEEDBACK_GAIN, 1.0 / 21600.0);
+  const LoopConfig volt = simple_loop("voltage", wire::ControllerClass::CTRL_PI, 1.0 / 21600.0);
+  wire::TuningRequest r;
+  r.recipe = "ups";
+  r.loop_ids = {"current", "voltage"};
+  r.reference_model.params = {{"p0", 0.6}};
+  try {
+    make_recipe(r, {&cur, &volt});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "loop_ids[1]: loop 'voltage' hosts CTRL_PI, the recipe needs CTRL_RESONANT");
+  }
 }
 
 }  // namespace
