@@ -252,17 +252,30 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
     };
     const std::size_t n = e.u.size();
     const std::size_t first = d + opt.skip_initial_rows;  // first row kept (stream index)
+    // The target column is usually one IIR filter of u: it then runs interleaved with the shared
+    // filter of y (two independent latency-bound recursions in one loop).
+    const bool pair_target = !shared.empty() && cf[p].size() == 1 && cf[p][0].fir.empty() &&
+                             cf[p][0].sig != Sig::kW0 && cf[p][0].sig != Sig::kW1;
     for (std::size_t start = 0; start < n; start += bsz) {
       const std::size_t len = std::min(bsz, n - start);
+      double* const target_col = buf.col(static_cast<Eigen::Index>(p)).data();
       for (std::size_t s_i = 0; s_i < shared.size(); ++s_i) {
         auto& w = wext[s_i];
         // Keep the last `hist` samples of the previous block as history.
         if (hist > 0 && start > 0) std::copy(w.begin() + static_cast<std::ptrdiff_t>(bsz), w.begin() + static_cast<std::ptrdiff_t>(bsz + hist), w.begin());
         const double* src = source(shared[s_i].src).data() + start;
         std::copy(src, src + len, w.begin() + static_cast<std::ptrdiff_t>(hist));
-        sf[s_i].process(std::span<double>(w.data() + hist, len));
+        const std::span<double> ws(w.data() + hist, len);
+        if (s_i == 0 && pair_target) {
+          const double* usrc = source(cf[p][0].sig).data() + start;
+          std::copy(usrc, usrc + len, target_col);
+          sf[s_i].process_with(ws, cf[p][0].f, std::span<double>(target_col, len));
+        } else {
+          sf[s_i].process(ws);
+        }
       }
-      for (std::size_t j = 0; j <= p; ++j) fill(cf[j], start, len, buf.col(static_cast<Eigen::Index>(j)).data());
+      for (std::size_t j = 0; j < p; ++j) fill(cf[j], start, len, buf.col(static_cast<Eigen::Index>(j)).data());
+      if (!pair_target) fill(cf[p], start, len, target_col);
       for (std::size_t j = 0; j < zf.size(); ++j) fill(zf[j], start, len, zbuf.col(static_cast<Eigen::Index>(j)).data());
       const std::size_t off = first > start ? std::min(len, first - start) : 0;
       const std::size_t kept = len - off;
