@@ -1,6 +1,7 @@
 #include "sintonia/vrft/streaming_least_squares.h"
 
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -19,6 +20,41 @@ std::size_t StreamingLeastSquares::check_params(std::size_t num_params, std::siz
   if (block_rows < 1) throw std::invalid_argument("block_rows must be >= 1 (got 0)");
   return num_params;
 }
+
+namespace {
+
+// b <- b - c x, then returns z . b (z may be b itself: then ||b||^2). One pass over the rows instead
+// of an axpy and a dot product. Two-lane GNU vectors (SSE2 on x86-64, NEON on aarch64) with two
+// accumulators; memcpy loads/stores because columns need not be 16-byte aligned.
+using V2 = double __attribute__((vector_size(16)));
+double axpy_dot(double* b, const double* x, double c, const double* z, Eigen::Index m) noexcept {
+  const V2 cv = {c, c};
+  V2 acc0 = {0.0, 0.0}, acc1 = {0.0, 0.0};
+  Eigen::Index i = 0;
+  for (; i + 4 <= m; i += 4) {
+    V2 b0, b1, x0, x1, z0, z1;
+    std::memcpy(&b0, b + i, 16);
+    std::memcpy(&b1, b + i + 2, 16);
+    std::memcpy(&x0, x + i, 16);
+    std::memcpy(&x1, x + i + 2, 16);
+    b0 -= cv * x0;
+    b1 -= cv * x1;
+    std::memcpy(b + i, &b0, 16);
+    std::memcpy(b + i + 2, &b1, 16);
+    std::memcpy(&z0, z + i, 16);  // after the store: z may be b
+    std::memcpy(&z1, z + i + 2, 16);
+    acc0 += z0 * b0;
+    acc1 += z1 * b1;
+  }
+  double acc = (acc0[0] + acc1[0]) + (acc0[1] + acc1[1]);
+  for (; i < m; ++i) {
+    b[i] -= c * x[i];
+    acc += z[i] * b[i];
+  }
+  return acc;
+}
+
+}  // namespace
 
 void StreamingLeastSquares::flush() {
   if (filled_ == 0) return;
@@ -55,9 +91,8 @@ void StreamingLeastSquares::flush() {
     for (Eigen::Index j = k + 1; j < c; ++j) {
       const double w = r_(k, j) + inv * dots_(j);  // v^T [R(k, j); b_j]
       r_(k, j) -= tau * w;
-      auto bj = col(j);
-      bj.noalias() -= (tau * w * inv) * xk;
-      dots_(j) = (j == k + 1) ? bj.squaredNorm() : col(k + 1).dot(bj);
+      double* const bj = base + j * ld;
+      dots_(j) = axpy_dot(bj, xk.data(), tau * w * inv, j == k + 1 ? bj : base + (k + 1) * ld, m);
     }
   }
   filled_ = 0;
