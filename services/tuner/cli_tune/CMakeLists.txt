@@ -1,0 +1,25 @@
+# `sintonia tune` and the job commands (watch, jobs, abort, approve, reject): a pure part (flags to
+# a TuningRequest, renderings of JobStatus/JobResult) and, with DDS, one binary per command.
+add_library(sintonia_tune_args STATIC tune_args.cc)
+target_include_directories(sintonia_tune_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire)
+sintonia_strict(sintonia_tune_args)
+
+sintonia_gtest(tune_args_test unit test/tune_args_test.cc)
+target_link_libraries(tune_args_test PRIVATE sintonia_tune_args)
+
+if(SINTONIA_WITH_DDS)
+  # `sintonia X` execs sintonia-X from its own directory: build them beside the front end.
+  get_target_property(_tune_dir sintonia RUNTIME_OUTPUT_DIRECTORY)
+  if(NOT _tune_dir)
+    get_target_property(_tune_dir sintonia BINARY_DIR)
+  endif()
+  foreach(_cmd tune watch jobs abort approve reject)
+    add_executable(sintonia-${_cmd} tune_main.cc)
+    target_link_libraries(sintonia-${_cmd} PRIVATE sintonia_tune_args sintonia_transport)
+    target_compile_definitions(sintonia-${_cmd} PRIVATE SINTONIA_TUNE_CMD="${_cmd}")
+    set_target_properties(sintonia-${_cmd} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_tune_dir})
+    sintonia_strict(sintonia-${_cmd})
+    install(TARGETS sintonia-${_cmd} RUNTIME DESTINATION bin)
+  endforeach()
+endif()

@@ -1,0 +1,151 @@
+// `sintonia tune` flags to a TuningRequest; job command flags; renderings and exit codes.
+#include "tune_args.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+namespace sintonia::tuner::cli {
+namespace {
+
+using V = std::vector<std::string>;
+
+TEST(TuneArgs, BuildsTheRequestFromFlags) {
+  const TuneArgs t = parse_tune_args(
+      V{"--asset", "quad-a", "--loop", "rate", "--loop", "angle,velocity", "--recipe", "quadcopter_cascade",
+        "--method", "flexible_vrft", "--class", "p", "--reference", "quad_rate", "--param", "t_m_s=0.25", "--filter",
+        "none", "--excitation", "pulse_train_x5", "--amplitude", "0.5", "--duration-s", "12", "--output-limit", "3",
+        "--policy", "guarded", "--experiment-timeout-s", "20", "--job-timeout-s", "100", "--json"},
+      "job-1", "alice");
+  const wire::TuningRequest& r = t.request;
+  EXPECT_EQ(r.asset_id, "quad-a");
+  EXPECT_EQ(r.loop_ids, (V{"rate", "angle", "velocity"}));
+  EXPECT_EQ(r.recipe, "quadcopter_cascade");
+  EXPECT_EQ(r.method, wire::TuningMethod::METHOD_FLEXIBLE_VRFT);
+  EXPECT_EQ(r.controller_class, wire::ControllerClass::CTRL_P);
+  EXPECT_EQ(r.reference_model.kind, wire::ReferenceModelKind::REF_QUAD_RATE);
+  ASSERT_EQ(r.reference_model.params.size(), 1u);
+  EXPECT_EQ(r.reference_model.params[0].name, "t_m_s");
+  EXPECT_EQ(r.reference_model.params[0].value, 0.25);
+  EXPECT_EQ(r.filter, wire::FilterKind::FILTER_NONE);
+  EXPECT_EQ(r.experiment.excitation, wire::ExcitationKind::EXC_PULSE_TRAIN_X5);
+  EXPECT_EQ(r.experiment.amplitude, 0.5);
+  EXPECT_EQ(r.experiment.duration_s, 12.0);
+  EXPECT_EQ(r.experiment.output_limit, 3.0);
+  EXPECT_EQ(r.policy, wire::ApplyPolicy::APPLY_GUARDED_TRIAL);
+  EXPECT_EQ(r.experiment_timeout_s, 20.0);
+  EXPECT_EQ(r.job_timeout_s, 100.0);
+  EXPECT_EQ(r.job_id, "job-1");
+  EXPECT_EQ(r.req.requester, "alice");
+  EXPECT_TRUE(t.json);
+  EXPECT_EQ(t.wait_s, 130.0);  // job timeout + 30
+}
+
+TEST(TuneArgs, ExplicitModelAndSpecFileWithCommandLineOverride) {
+  char path[] = "/tmp/tune-args-XXXXXX";
+  const int fd = mkstemp(path);
+  ASSERT_GE(fd, 0);
+  {
+    std::ofstream f(path);
+    f << "# a generic P job\nasset = a\nloop = L1\nclass = p\nreference = explicit\nnum = 0.4\nden = 1, -0.5\n"
+         "policy = log\n";
+  }
+  const TuneArgs t = parse_tune_args(V{"--spec", path, "--policy", "approve", "--job-id", "j7"}, "dflt", "bob");
+  std::remove(path);
+  EXPECT_EQ(t.request.asset_id, "a");
+  EXPECT_EQ(t.request.loop_ids, V{"L1"});
+  EXPECT_EQ(t.request.reference_model.model.num, (std::vector<double>{0.4}));
+  EXPECT_EQ(t.request.reference_model.model.den, (std::vector<double>{1.0, -0.5}));
+  EXPECT_EQ(t.request.policy, wire::ApplyPolicy::APPLY_ON_APPROVAL);
+  EXPECT_EQ(t.request.job_id, "j7");
+  EXPECT_EQ(t.request.recipe, "generic");
+  EXPECT_EQ(t.request.method, wire::TuningMethod::METHOD_VRFT);
+}
+
+struct BadCase {
+  V args;
+  std::string message;
+};
+
+TEST(TuneArgs, BadFlagsNameTheFlagAndTheAllowedValues) {
+  const V base{"--asset", "a", "--loop", "L1", "--class", "p", "--reference", "second_order"};
+  auto with = [&](V extra) {
+    V v = base;
+    v.insert(v.end(), extra.begin(), extra.end());
+    return v;
+  };
+  const std::vector<BadCase> cases{
+      {with({"--policy", "maybe"}), "--policy must be log, approve or guarded (got \"maybe\")"},
+      {with({"--method", "magic"}),
+       "--method must be vrft, vrft_iv, flexible_vrft, lpv_vrft or feedback_vrft (got \"magic\")"},
+      {with({"--amplitude", "nan"}), "--amplitude must be a finite number (got \"nan\")"},
+      {with({"--job-timeout-s", "-1"}), "--job-timeout-s must be > 0 (got -1)"},
+      {with({"--param", "t_m_s"}), "--param must be NAME=VALUE (got \"t_m_s\")"},
+      {with({"--bogus", "1"}), "unknown flag --bogus"},
+      {with({"--amplitude"}), "--amplitude needs a value"},
+      {V{"--loop", "L1", "--class", "p", "--reference", "second_order"}, "--asset ID is required"},
+      {V{"--asset", "a", "--class", "p", "--reference", "second_order"}, "--loop ID is required"},
+      {V{"--asset", "a", "--loop", "L1", "--reference", "second_order"}, "--class is required with --recipe generic"},
+      {V{"--asset", "a", "--loop", "L1", "--class", "p", "--reference", "explicit"},
+       "--reference explicit needs --num LIST and --den LIST"},
+      {with({"--recipe", "soup"}), "--recipe must be generic, quadcopter_cascade, ups or lpv (got \"soup\")"},
+  };
+  for (const auto& c : cases) {
+    try {
+      parse_tune_args(c.args, "j", "u");
+      ADD_FAILURE() << "accepted: " << c.message;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), c.message);
+    }
+  }
+}
+
+TEST(JobArgs, TakesTheJobAndRefusesExtras) {
+  const JobArgs j = parse_job_args(V{"job-9", "--requester", "carol", "--wait-s", "5"}, true, "u");
+  EXPECT_EQ(j.job_id, "job-9");
+  EXPECT_EQ(j.requester, "carol");
+  EXPECT_EQ(j.wait_s, 5.0);
+  EXPECT_THROW(parse_job_args(V{}, true, "u"), std::invalid_argument);
+  EXPECT_THROW(parse_job_args(V{"a", "b"}, true, "u"), std::invalid_argument);
+  EXPECT_THROW(parse_job_args(V{"x"}, false, "u"), std::invalid_argument);
+  EXPECT_TRUE(parse_job_args(V{}, false, "u").job_id.empty());
+}
+
+TEST(Renderings, ProgressBarStatusResultAndExitCodes) {
+  EXPECT_EQ(progress_bar(45.0, 10), "[#####.....]  45%");  // 4.5 cells round half away from zero
+  EXPECT_EQ(progress_bar(42.0, 10), "[####......]  42%");
+  EXPECT_EQ(progress_bar(150.0, 4), "[####] 100%");
+  EXPECT_EQ(progress_bar(std::numeric_limits<double>::quiet_NaN(), 4), "[....]   0%");
+  wire::JobStatus s;
+  s.job_id = "j";
+  s.asset_id = "a";
+  s.loop_id = "L1";
+  s.phase = wire::JobPhase::PHASE_SOLVING;
+  s.progress_pct = 50.0;
+  s.message = "VRFT";
+  EXPECT_EQ(status_line(s), "job j a/L1 PHASE_SOLVING 50% VRFT");
+  wire::JobResult r;
+  r.job_id = "j";
+  r.final_phase = wire::JobPhase::PHASE_DONE;
+  r.new_gains.version = 2;
+  r.new_gains.names = {"kp"};
+  r.new_gains.values = {0.8};
+  r.jmr_before = std::numeric_limits<double>::quiet_NaN();
+  r.report_path = "reports/j";
+  const std::string json = result_json(r);
+  EXPECT_NE(json.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"new_gains\": {\"version\": 2, \"values\": {\"kp\": 0.8}}"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"jmr_before\": null"), std::string::npos) << json;
+  EXPECT_NE(result_text(r).find("report: reports/j"), std::string::npos);
+  EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_DONE), 0);
+  EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_ROLLED_BACK), 1);
+  EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_FAILED), 1);
+  EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_ABORTED), 1);
+  EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_GUARDED_TRIAL), -1);
+}
+
+}  // namespace
+}  // namespace sintonia::tuner::cli

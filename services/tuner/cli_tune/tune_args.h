@@ -1,0 +1,66 @@
+#pragma once
+// `sintonia tune` and the job commands (watch, jobs, abort, approve, reject): the pure part —
+// flags to a TuningRequest, and the text/JSON renderings of JobStatus and JobResult. The DDS part
+// is tune_commands.cc.
+#include <string>
+#include <vector>
+
+#include "sintonia/wire/types.h"
+
+namespace sintonia::tuner::cli {
+
+/// Flags of `sintonia tune` (each names one TuningRequest field; lists are comma- or
+/// space-separated; a flag given twice: the last wins, except --loop and --param, which add):
+///   --asset ID --loop ID[,ID...] --recipe generic|quadcopter_cascade|ups|lpv
+///   --method vrft|vrft_iv|flexible_vrft|lpv_vrft|feedback_vrft
+///   --class p|pi|pid|linear_tf|resonant|lpv_pid|feedback_gain
+///   --reference explicit|quad_rate|quad_angle|quad_velocity|ups_resonant|second_order
+///   --num LIST --den LIST (explicit model)   --param NAME=VALUE (designer parameters)
+///   --filter td_1_minus_td|none|td2_normalised|user|spectral  --user-num LIST --user-den LIST
+///   --excitation multisine|square|prbs|steps|pulse_train|pulse_train_x5|sine|ref_steps
+///   --amplitude A --offset O --duration-s S --period-s S --tones-hz LIST --seed N
+///   --output-limit Y --max-saturation-s S
+///   --policy log|approve|guarded   --experiment-timeout-s S (60)  --job-timeout-s S (600)
+///   --job-id ID  --requester NAME  --wait-s S (job_timeout_s + 30)  --json
+///   --spec FILE: "flag = value" lines (flag without the dashes; '#' comments), read first, so
+///                the command line overrides them (--loop and --param add).
+struct TuneArgs {
+  wire::TuningRequest request;
+  double wait_s = 0.0;
+  bool json = false;
+  bool help = false;
+};
+
+/// Throws std::invalid_argument naming the flag and the allowed values, e.g.
+/// "--policy must be log, approve or guarded (got \"maybe\")". `default_job_id` and
+/// `default_requester` fill --job-id and --requester when absent; required: --asset, --loop,
+/// --class (generic and lpv), --reference.
+TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& default_job_id,
+                         const std::string& default_requester);
+
+/// Flags of watch/abort/approve/reject: JOB [--requester NAME] [--wait-s S] [--json].
+struct JobArgs {
+  std::string job_id;
+  std::string requester;
+  double wait_s = 30.0;
+  bool json = false;
+  bool help = false;
+};
+JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester);
+
+/// "[#####.....]  45%": width cells between the brackets, round(pct/100 * width) of them filled
+/// (half away from zero); pct clamped to 0..100, NaN as 0.
+std::string progress_bar(double pct, int width);
+/// One status line: "job J asset/loop PHASE_X 45% message".
+std::string status_line(const wire::JobStatus& s);
+/// The final result, several lines: phase, reason, old -> new gains, figures, report path.
+std::string result_text(const wire::JobResult& r);
+/// The final result as one JSON object (NaN as null).
+std::string result_json(const wire::JobResult& r);
+/// PHASE_DONE: 0; PHASE_FAILED, PHASE_ABORTED, PHASE_ROLLED_BACK: 1; other (not final): -1.
+int exit_code_of(wire::JobPhase p);
+bool is_final(wire::JobPhase p);
+std::string phase_text(wire::JobPhase p);
+std::string status_text(wire::ReplyStatus s);
+
+}  // namespace sintonia::tuner::cli
