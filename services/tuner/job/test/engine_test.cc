@@ -275,6 +275,7 @@ TEST(JobEngineAbort, DuringTheExperimentStopsItAndTouchesNoGains) {
   f.h->request(request("j1", "L1"));
   const auto o = f.h->control("j1", wire::JobAction::JOB_ABORT);
   EXPECT_EQ(o.reply.phase, JobPhase::PHASE_ABORTED);
+  EXPECT_TRUE(f.h->running.empty());
   EXPECT_EQ(f.h->all<StopExperiment>().size(), 1u);
   EXPECT_EQ(f.h->all<StopExperiment>()[0].experiment_id, "j1-s0-1");
   EXPECT_TRUE(f.h->all<GainCommand>().empty());
@@ -328,6 +329,58 @@ TEST(JobEngineAbort, WithACommitInFlightWaitsForItThenRollsBack) {
   ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
   f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_ROLLBACK, true, "", 3, f.h->now));
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
+}
+
+// Abort in every phase a single-loop job can be in: afterwards no experiment runs, nothing is
+// staged, the loop has its pre-job values, and the loop is free.
+TEST(JobEngineAbort, InEveryPhaseLeavesTheLoopAsBeforeTheJob) {
+  struct Case {
+    const char* name;
+    wire::ApplyPolicy policy;
+    std::function<void(Harness&)> drive;  // brings the job to the phase
+    JobPhase expect;
+  };
+  const std::vector<Case> cases{
+      {"experiment, ack pending", wire::ApplyPolicy::APPLY_GUARDED_TRIAL,
+       [](Harness& h) { h.auto_ack = h.auto_finish = false; }, JobPhase::PHASE_EXPERIMENT},
+      {"experiment running", wire::ApplyPolicy::APPLY_GUARDED_TRIAL, [](Harness& h) { h.auto_finish = false; },
+       JobPhase::PHASE_EXPERIMENT},
+      {"data pending", wire::ApplyPolicy::APPLY_GUARDED_TRIAL, [](Harness& h) { h.auto_data = false; },
+       JobPhase::PHASE_DATA},
+      {"awaiting approval", wire::ApplyPolicy::APPLY_ON_APPROVAL, [](Harness&) {},
+       JobPhase::PHASE_AWAITING_APPROVAL},
+      {"stage pending", wire::ApplyPolicy::APPLY_GUARDED_TRIAL, [](Harness& h) { h.auto_gain = false; },
+       JobPhase::PHASE_COMMITTING},
+      {"guarded trial", wire::ApplyPolicy::APPLY_GUARDED_TRIAL,
+       [](Harness& h) { h.auto_finish = false; },
+       JobPhase::PHASE_GUARDED_TRIAL},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    Fixture f;
+    c.drive(*f.h);
+    f.h->request(request("j1", "L1", c.policy));
+    if (c.expect == JobPhase::PHASE_GUARDED_TRIAL) f.h->finish_experiment("j1-s0-1");
+    ASSERT_EQ(*f.h->engine().phase("j1"), c.expect);
+    if (c.expect == JobPhase::PHASE_COMMITTING) {
+      // The stage reached the gain service; its reply is still in flight when the abort comes.
+      ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, {0.8}}).ok());
+    }
+    f.h->auto_gain = true;
+    const auto o = f.h->control("j1", wire::JobAction::JOB_ABORT);
+    EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
+    if (c.expect == JobPhase::PHASE_COMMITTING) {
+      // The late stage reply is ignored; the discard was sent right away.
+      f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_STAGE, true, "", 1, f.h->now));
+    }
+    EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
+    EXPECT_EQ(result(*f.h, "j1").reason, std::string("aborted by 'op' in ") + phase_name(c.expect));
+    EXPECT_TRUE(f.h->running.empty());  // every started experiment was stopped
+    EXPECT_FALSE(f.h->book("L1").staged().has_value());
+    EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
+    EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
+    EXPECT_TRUE(f.h->all<WriteJournal>().back().record.final);
+  }
 }
 
 TEST(JobEngineGuardedTrial, RollsBackWhenThePlantChangedAndTheTrialDiverges) {

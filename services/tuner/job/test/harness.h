@@ -43,7 +43,7 @@ class Harness {
   const std::vector<Action>& log() const { return log_; }
   double now = 0.0;
   bool auto_ack = true, auto_finish = true, auto_data = true, auto_gain = true;
-  std::map<std::string, std::string> running;  // experiment id -> excited loop
+  std::map<std::string, std::string> running;  // experiments started and neither finished nor stopped
 
   void feed(std::vector<Action> actions) {
     for (auto& a : actions) {
@@ -75,6 +75,7 @@ class Harness {
     return o;
   }
   void finish_experiment(const std::string& id) {
+    running.erase(id);
     feed(engine_->on_experiment_event(id, wire::ExperimentPhase::EXPERIMENT_FINISHED, "", now));
   }
 
@@ -95,6 +96,7 @@ class Harness {
   void handle(const Action& a) {
     if (const auto* s = std::get_if<StartExperiment>(&a)) {
       running[s->experiment_id] = s->loop_id;
+      excited_[s->experiment_id] = s->loop_id;
       designs_[s->experiment_id] = s->design;
       if (auto_ack) feed(engine_->on_experiment_ack(s->experiment_id, true, "", now));
       if (auto_finish) finish_experiment(s->experiment_id);
@@ -103,7 +105,7 @@ class Harness {
       ++stops;
     } else if (const auto* d = std::get_if<RequestDataset>(&a)) {
       if (auto_data)
-        feed(engine_->on_dataset(data_(d->loop_id, d->experiment_id, running.at(d->experiment_id),
+        feed(engine_->on_dataset(data_(d->loop_id, d->experiment_id, excited_.at(d->experiment_id),
                                        designs_.at(d->experiment_id)),
                                  now));
     } else if (const auto* g = std::get_if<GainCommand>(&a)) {
@@ -134,6 +136,7 @@ class Harness {
   std::map<std::string, controller::GainBook> books_;
   std::map<std::string, wire::ControllerClass> classes_;
   std::map<std::string, wire::ExperimentDesign> designs_;
+  std::map<std::string, std::string> excited_;  // experiment id -> excited loop
   std::vector<Action> log_;
   std::deque<Action> queue_;
   bool pumping_ = false;
