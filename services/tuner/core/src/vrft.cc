@@ -254,8 +254,10 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
     const std::size_t first = d + opt.skip_initial_rows;  // first row kept (stream index)
     // The target column is usually one IIR filter of u: it then runs interleaved with the shared
     // filter of y (two independent latency-bound recursions in one loop).
-    const bool pair_target = !shared.empty() && cf[p].size() == 1 && cf[p][0].fir.empty() &&
-                             cf[p][0].sig != Sig::kW0 && cf[p][0].sig != Sig::kW1;
+    auto single_iir = [](const std::vector<Fl>& c) {
+      return c.size() == 1 && c[0].fir.empty() && c[0].sig != Sig::kW0 && c[0].sig != Sig::kW1;
+    };
+    const bool pair_target = !shared.empty() && single_iir(cf[p]);
     for (std::size_t start = 0; start < n; start += bsz) {
       const std::size_t len = std::min(bsz, n - start);
       double* const target_col = buf.col(static_cast<Eigen::Index>(p)).data();
@@ -274,8 +276,24 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
           sf[s_i].process(ws);
         }
       }
-      for (std::size_t j = 0; j < p; ++j) fill(cf[j], start, len, buf.col(static_cast<Eigen::Index>(j)).data());
-      if (!pair_target) fill(cf[p], start, len, target_col);
+      // Columns that are single IIR filters of a data signal (no shared denominator) are filtered
+      // two at a time, interleaved: p independent latency-bound recursions.
+      const std::size_t ncols = pair_target ? p : p + 1;
+      for (std::size_t j = 0; j < ncols;) {
+        double* const dj = buf.col(static_cast<Eigen::Index>(j)).data();
+        if (j + 1 < ncols && single_iir(cf[j]) && single_iir(cf[j + 1])) {
+          double* const dn = buf.col(static_cast<Eigen::Index>(j + 1)).data();
+          const double* sj = source(cf[j][0].sig).data() + start;
+          const double* sn = source(cf[j + 1][0].sig).data() + start;
+          std::copy(sj, sj + len, dj);
+          std::copy(sn, sn + len, dn);
+          cf[j][0].f.process_with(std::span<double>(dj, len), cf[j + 1][0].f, std::span<double>(dn, len));
+          j += 2;
+        } else {
+          fill(cf[j], start, len, dj);
+          ++j;
+        }
+      }
       for (std::size_t j = 0; j < zf.size(); ++j) fill(zf[j], start, len, zbuf.col(static_cast<Eigen::Index>(j)).data());
       const std::size_t off = first > start ? std::min(len, first - start) : 0;
       const std::size_t kept = len - off;
