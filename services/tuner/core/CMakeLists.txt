@@ -17,7 +17,8 @@ sintonia_gtest(vrft_test unit
   test/standard_vrft_test.cc
   test/reference_models_test.cc
   test/methods_test.cc
-  test/bad_input_test.cc)
+  test/bad_input_test.cc
+  test/streaming_least_squares_test.cc)
 target_link_libraries(vrft_test PRIVATE sintonia_vrft)
 
 sintonia_gtest(vrft_closed_loop_test unit
