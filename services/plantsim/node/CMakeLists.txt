@@ -15,3 +15,7 @@ if(SINTONIA_WITH_DDS)
   sintonia_strict(sintonia-plantsim)
   install(TARGETS sintonia-plantsim RUNTIME DESTINATION bin)
 endif()
+
+sintonia_gtest(fleet_file_test unit test/fleet_file_test.cc)
+target_link_libraries(fleet_file_test PRIVATE sintonia_plantsim_node sintonia_controller_node)
+target_compile_definitions(fleet_file_test PRIVATE SINTONIA_FLEET_CONF="${PROJECT_SOURCE_DIR}/deploy/fleet/fleet.conf")
