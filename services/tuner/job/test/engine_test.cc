@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "harness.h"
+#include "sintonia/tuner/journal_replay.h"
 #include "sintonia/controller/controller_factory.h"
 #include "sintonia/vrft/closed_loop.h"
 
@@ -475,6 +476,60 @@ TEST(JobEngineVerification, RefusesACandidatePredictedWorseThanTheCurrentGains) 
   EXPECT_TRUE(f.h->all<GainCommand>().empty());
   EXPECT_FALSE(st.verified);
   EXPECT_EQ(st.outcome, "refused: verification");
+}
+
+// Restart at every point of a real job's journal: for each record n, the gain service as the
+// shell left it when it wrote record n (all earlier actions carried out), the replay of records
+// 1..n, and its recovery carried out on that gain service: the loop ends on its pre-job values
+// with nothing staged, whatever record the tuner wrote last.
+TEST(JobEngineJournal, ReplayAtEveryRecordOfAGuardedJobRestoresTheLoop) {
+  Fixture f;
+  std::vector<JournalRecord> records;
+  std::vector<controller::GainBook> books;  // the gain service when each record was written
+  f.h->on_journal = [&](const JournalRecord& r) {
+    records.push_back(r);
+    books.push_back(f.h->book("L1"));
+  };
+  f.h->request(request("j1", "L1"));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  ASSERT_GE(records.size(), 10u);
+  std::size_t rollbacks = 0, in_flight = 0;
+  for (std::size_t n = 1; n <= records.size(); ++n) {
+    const JournalRecord& last = records[n - 1];
+    SCOPED_TRACE("restart after record " + std::to_string(n) + " (" + phase_name(last.phase) + ")");
+    if (n > 1) {
+      EXPECT_EQ(last.seq, records[n - 2].seq + 1);
+    }
+    const auto rec = replay_journal({records.begin(), records.begin() + static_cast<std::ptrdiff_t>(n)}, 1000);
+    if (last.final) {
+      EXPECT_TRUE(rec.empty());
+      EXPECT_NEAR(books[n - 1].active()->values[0], 0.8, 1e-9);  // the job finished: its commit stays
+      continue;
+    }
+    ASSERT_EQ(rec.size(), 1u);
+    EXPECT_EQ(rec[0].reason, "tuner restarted during " + phase_name(last.phase));
+    controller::GainBook book = books[n - 1];
+    for (const auto& a : rec[0].actions) {
+      const auto* g = std::get_if<GainCommand>(&a);
+      if (g == nullptr) continue;
+      if (g->action == wire::GainAction::GAIN_DISCARD) book.discard_staged();
+      if (g->action == wire::GainAction::GAIN_ROLLBACK) {
+        ++rollbacks;
+        EXPECT_EQ(g->target_version, 1u);
+        // A confirmed commit gives the expected version; with a command in flight the shell takes
+        // it from the loop's GainState (the in-flight commit may or may not have happened).
+        const std::uint64_t expected =
+            last.loops[0].committed_version != 0 ? g->expected_version : book.active()->version;
+        in_flight += last.loops[0].committed_version == 0;
+        const auto st = book.rollback(g->target_version, expected);
+        EXPECT_TRUE(st.ok()) << st.message;
+      }
+    }
+    EXPECT_EQ(book.active()->values, std::vector<double>{0.2});
+    EXPECT_FALSE(book.staged().has_value());
+  }
+  EXPECT_GT(rollbacks, 0u);
+  EXPECT_GT(in_flight, 0u);
 }
 
 TEST(JobEngineParallel, JobsOnDifferentLoopsRunSideBySide) {

@@ -43,6 +43,8 @@ class Harness {
   const std::vector<Action>& log() const { return log_; }
   double now = 0.0;
   bool auto_ack = true, auto_finish = true, auto_data = true, auto_gain = true;
+  /// Called when the shell carries out a WriteJournal (after every earlier action).
+  std::function<void(const JournalRecord&)> on_journal;
   std::map<std::string, std::string> running;  // experiments started and neither finished nor stopped
 
   void feed(std::vector<Action> actions) {
@@ -100,6 +102,8 @@ class Harness {
       designs_[s->experiment_id] = s->design;
       if (auto_ack) feed(engine_->on_experiment_ack(s->experiment_id, true, "", now));
       if (auto_finish) finish_experiment(s->experiment_id);
+    } else if (const auto* w = std::get_if<WriteJournal>(&a)) {
+      if (on_journal) on_journal(w->record);
     } else if (const auto* st = std::get_if<StopExperiment>(&a)) {
       running.erase(st->experiment_id);
       ++stops;

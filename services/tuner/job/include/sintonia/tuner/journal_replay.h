@@ -16,8 +16,10 @@ struct Recovery {
   /// (a stage/commit was in flight) and GainCommand ROLLBACK to the pre-job version (a commit was
   /// made, or may have been: the job did not finish, so no commit of it is confirmed);
   /// WriteJournal (the final record); PublishResult (PHASE_FAILED with the reason).
-  /// ROLLBACK's expected_version is the committed version when known, else the pre-job version
-  /// (when the in-flight command never took effect, the rollback re-applies the same values).
+  /// ROLLBACK's expected_version is the committed version when the commit was confirmed. With a
+  /// stage/commit in flight it is only the pre-job version as a hint: the commit may or may not have
+  /// happened, so the shell must take the expected version from the loop's GainState at restart
+  /// (rolling back to the active version just re-applies the same values as a new version).
   std::vector<Action> actions;
   wire::JobPhase final_phase = wire::JobPhase::PHASE_FAILED;
   std::string reason;  // "tuner restarted during <phase>"
