@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <regex>
 
 #include "harness.h"
 
@@ -352,6 +353,36 @@ TEST(BadConfiguration, EachDaemonExitsTwoWithOneLineNamingTheFileAndKey) {
   ChildProcess flag({plantsim_bin(), "--config", p1, "--clock", "sometimes"});
   ASSERT_EQ(flag.wait(10s).value_or(-1), 2);
   EXPECT_NE(flag.err().find("--clock must be lockstep or realtime"), std::string::npos) << flag.err();
+}
+
+}  // namespace
+}  // namespace sintonia::testing::loops
+
+namespace sintonia::testing::loops {
+namespace {
+
+TEST(RealTime, OneKilohertzLoopTicksAtItsPeriodAndCountsMissedDeadlines) {
+  std::string conf = kAtomicityConf;
+  for (std::size_t at = conf.find("ts_s = 0.0041"); at != std::string::npos; at = conf.find("ts_s = 0.0041")) {
+    conf.replace(at, std::string("ts_s = 0.0041").size(), "ts_s = 0.001");
+  }
+  Loop loop(conf);
+  loop.start_controller({"--clock", "realtime"});
+  loop.start_plant({"--clock", "realtime", "--duration-s", "2"});
+  const auto rc = loop.plantsim->wait(30s);
+  ASSERT_TRUE(rc.has_value());
+  ASSERT_EQ(*rc, 0) << loop.plantsim->err();
+  const std::string out = loop.plantsim->out();
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex(R"(ticks=(\d+) missed=(\d+) miss_rate=\S+ skipped=(\d+))"))) << out;
+  const long ticks = std::stol(m[1]), missed = std::stol(m[2]), skipped = std::stol(m[3]);
+  // 2 s at 1 ms: every release is either run or skipped (skip policy), ±1 at the ends.
+  EXPECT_NEAR(static_cast<double>(ticks + skipped), 2000.0, 2.0) << out;
+  EXPECT_LE(missed, ticks) << out;
+  EXPECT_GT(ticks, 1000) << out;  // a loaded 2-core machine still runs most ticks
+  // The controller answered the plant's samples (steps are in its samples stream).
+  EXPECT_GT(loop.recorder->samples("quad-a/rate"), static_cast<std::size_t>(ticks / 2));
+  EXPECT_EQ(loop.controller->stop(), 0);
 }
 
 }  // namespace
