@@ -1,0 +1,195 @@
+// The tuner daemon end to end over DDS: sintonia-plantsim, -controller, -recorder and -tuner as
+// processes on a leased domain and a unique partition; jobs sent with `sintonia tune` (the front
+// end execs sintonia-tune). A generic single-loop job on the quadcopter's rate loop reaches
+// PHASE_DONE, the controller's GainState shows the committed version, and the report files exist;
+// a request naming an unknown loop is rejected with the engine's reason and changes nothing.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "harness.h"
+
+namespace sintonia::testing::loops {
+namespace {
+
+// One quadcopter whose roll rate loop (P) is the only level, held at r = 0 between experiments.
+constexpr const char* kConf = R"(
+[plant quad-t]
+kind = quadcopter
+ts_s = 0.0041
+
+[asset quad-t]
+levels = rate
+reference = constant
+batch = 50
+
+[loop quad-t rate]
+structure = p
+ts_s = 0.0041
+gains = kp
+initial = 0.0897
+min = 0
+max = 1
+u_min = -1
+u_max = 1
+measure = 0
+experiment_max_amplitude = 2
+experiment_max_duration_s = 60
+)";
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+struct System {
+  TempDir dir;
+  Fleet fleet;
+  std::unique_ptr<st::Transport> me;
+  std::unique_ptr<GainStateWatch> states;
+  std::unique_ptr<ChildProcess> controller, plantsim, recorder, tuner;
+  std::string cli_vendor_;
+
+  // vendors: controller+plantsim, recorder, tuner, cli/test participant.
+  System(const std::string& loop_vendor, const std::string& tuner_vendor_, const std::string& cli_vendor)
+      : cli_vendor_(cli_vendor) {
+    fleet.config_path = dir.write("fleet.conf", kConf);
+    me = fleet.participant(cli_vendor);
+    states = std::make_unique<GainStateWatch>(*me);
+    controller = fleet.controller(loop_vendor);
+    EXPECT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
+    std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
+    for (auto& a : fleet.transport_args(tuner_vendor_)) rec.push_back(a);
+    recorder = std::make_unique<ChildProcess>(rec);
+    EXPECT_TRUE(wait_for_output(*recorder, "recording into", 30s)) << recorder->err();
+    std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--state-dir", dir.path() + "/state",
+                                 "--report-dir", dir.path() + "/reports"};
+    for (auto& a : fleet.transport_args(tuner_vendor_)) tun.push_back(a);
+    tuner = std::make_unique<ChildProcess>(tun);
+    EXPECT_TRUE(wait_for_output(*tuner, "READY tuner loops=1 gain_states=1", 30s)) << tuner->out() << tuner->err();
+    plantsim = fleet.plantsim(loop_vendor, {"--steps", "100000000"});
+    EXPECT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
+    EXPECT_TRUE(st::wait_until([&] { return states->get("quad-t/rate").has_value(); }, 30s));
+  }
+  // `sintonia tune ...` (or another job command) through the front end; waits for its exit.
+  struct Run {
+    int code = -1;
+    std::string out, err;
+  };
+  Run sintonia(std::vector<std::string> args, std::chrono::milliseconds timeout = 240s) {
+    std::vector<std::string> argv{SINTONIA_CLI_BIN};
+    for (auto& a : args) argv.push_back(a);
+    for (auto& a : fleet.transport_args(cli_vendor_)) argv.push_back(a);
+    ChildProcess p(argv);
+    Run r;
+    const auto code = p.wait(timeout);
+    r.code = code.value_or(-1);
+    r.out = p.out();
+    r.err = p.err();
+    return r;
+  }
+  void stop_all() {
+    if (plantsim) plantsim->stop();
+    EXPECT_EQ(tuner->stop(), 0) << tuner->err();
+    EXPECT_NE(tuner->out().find("STOPPED tuner"), std::string::npos) << tuner->out();
+    EXPECT_EQ(recorder->stop(), 0) << recorder->err();
+    EXPECT_EQ(controller->stop(), 0) << controller->err();
+  }
+};
+
+// Flexible VRFT of the rate P gain against Td = k (1-a)^2/(z-a)^2 (REF_QUAD_RATE), from a
+// closed-loop pulse train of amplitude 1 rad/s; guarded trial with the committed gain.
+std::vector<std::string> generic_job(const std::string& job_id, const std::string& loop = "rate") {
+  return {"tune",        "--asset",      "quad-t",      "--loop",    loop,           "--class",
+          "p",           "--method",     "flexible_vrft", "--reference", "quad_rate", "--param",
+          "t_m_s=0.05",  "--excitation", "pulse_train", "--amplitude", "1",          "--output-limit",
+          "20",          "--policy",     "guarded",     "--experiment-timeout-s", "120", "--job-timeout-s",
+          "200",         "--filter",     "td2_normalised", "--job-id", job_id, "--json"};
+}
+
+void generic_job_end_to_end(const std::string& loop_vendor, const std::string& tuner_vendor,
+                            const std::string& cli_vendor) {
+  System sys(loop_vendor, tuner_vendor, cli_vendor);
+  const std::uint64_t v0 = sys.states->get("quad-t/rate")->active.version;
+  ASSERT_EQ(v0, 1u);
+
+  // A bad request first: rejected with the engine's reason, nothing changes.
+  const auto bad = sys.sintonia(generic_job("job-bad", "nope"), 60s);
+  EXPECT_EQ(bad.code, 1) << bad.out << bad.err;
+  EXPECT_NE(bad.err.find("STATUS_NOT_FOUND"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("loop_ids[0]: unknown loop 'nope' of asset 'quad-t'"), std::string::npos) << bad.err;
+  EXPECT_EQ(sys.states->get("quad-t/rate")->active.version, v0);
+  EXPECT_FALSE(std::filesystem::exists(sys.dir.path() + "/reports/job-bad"));
+
+  const auto run = sys.sintonia(generic_job("job-1"));
+  ASSERT_EQ(run.code, 0) << "stdout:\n" << run.out << "\nstderr:\n" << run.err << "\ntuner:\n" << sys.tuner->err();
+  EXPECT_NE(run.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << run.out;
+  EXPECT_NE(run.err.find("job job-1 accepted"), std::string::npos) << run.err;
+  // The commit shows in the controller's live state: one new version, the candidate's value.
+  ASSERT_TRUE(st::wait_until([&] { return sys.states->get("quad-t/rate")->active.version > v0; }, 10s));
+  const wire::GainState g = *sys.states->get("quad-t/rate");
+  EXPECT_EQ(g.active.version, v0 + 1);
+  ASSERT_EQ(g.active.values.size(), 1u);
+  EXPECT_NE(g.active.values[0], 0.0897);
+  EXPECT_GT(g.active.values[0], 0.0);
+  EXPECT_LE(g.active.values[0], 1.0);
+  std::printf("tuned kp = %.6g (was 0.0897)\n", g.active.values[0]);
+  // The result names the same set, and the report files exist.
+  const std::string reports = sys.dir.path() + "/reports/job-1";
+  EXPECT_NE(run.out.find("\"report_path\": \"" + reports + "\""), std::string::npos) << run.out;
+  for (const char* f : {"/report.json", "/summary.txt", "/trial_0.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(reports + f)) << reports << f;
+  }
+  const std::string json = slurp(reports + "/report.json");
+  EXPECT_NE(json.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"outcome\": \"committed (guarded trial passed)\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"verified\": true"), std::string::npos) << json;
+  // The JobResult carries the committed set's version.
+  EXPECT_NE(run.out.find("\"new_gains\": {\"version\": " + std::to_string(v0 + 1)), std::string::npos) << run.out;
+
+  // `sintonia jobs` lists it as done; `watch` on a finished job prints the result at once.
+  const auto jobs = sys.sintonia({"jobs"}, 30s);
+  EXPECT_EQ(jobs.code, 0) << jobs.err;
+  EXPECT_NE(jobs.out.find("job job-1 quad-t/rate PHASE_DONE"), std::string::npos) << jobs.out;
+  const auto watch = sys.sintonia({"watch", "job-1", "--json"}, 30s);
+  EXPECT_EQ(watch.code, 0) << watch.err;
+  EXPECT_NE(watch.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << watch.out;
+  // Control of a finished job: approve is refused (not awaiting approval) with exit 1.
+  const auto approve = sys.sintonia({"approve", "job-1"}, 30s);
+  EXPECT_EQ(approve.code, 1) << approve.out << approve.err;
+  sys.stop_all();
+}
+
+TEST(TunerDaemon, FastGenericJobCommitsAndUnknownLoopIsRejected) { generic_job_end_to_end("fast", "fast", "fast"); }
+
+TEST(TunerDaemon, CycloneGenericJobCommitsAndUnknownLoopIsRejected) {
+  generic_job_end_to_end("cyclone", "cyclone", "cyclone");
+}
+
+TEST(TunerDaemonInterop, MixedVendorsGenericJobCommits) { generic_job_end_to_end("cyclone", "fast", "cyclone"); }
+
+TEST(TunerDaemon, BadFlagsExitTwoWithOneLine) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{TUNER_BIN, "--bogus", "1"}, std::vector<std::string>{TUNER_BIN},
+        std::vector<std::string>{TUNER_BIN, "--config", "/nonexistent.conf"},
+        std::vector<std::string>{TUNER_BIN, "--config", "x", "--wait-gains-s", "soon"}}) {
+    ChildProcess p(args);
+    const auto code = p.wait(30s);
+    ASSERT_TRUE(code.has_value());
+    EXPECT_EQ(*code, 2) << args.back();
+    const std::string err = p.err();
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_EQ(err.rfind("sintonia-tuner: ", 0), 0u) << err;
+  }
+  // The commands: usage errors exit 2.
+  ChildProcess t({SINTONIA_CLI_BIN, "tune", "--asset", "a", "--loop", "l", "--class", "p", "--reference", "explicit"});
+  EXPECT_EQ(t.wait(30s).value_or(-1), 2);
+  EXPECT_NE(t.err().find("--reference explicit needs --num LIST and --den LIST"), std::string::npos) << t.err();
+}
+
+}  // namespace
+}  // namespace sintonia::testing::loops
