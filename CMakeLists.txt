@@ -24,6 +24,9 @@ if(SINTONIA_WITH_DDS)
   find_package(CycloneDDS 0.10 REQUIRED)
 endif()
 
+# The user commands (`sintonia` and the `sintonia-X` programs it runs for `sintonia X`) live together.
+set(SINTONIA_COMMAND_DIR ${PROJECT_BINARY_DIR}/bin)
+
 enable_testing()
 include(GoogleTest)
 

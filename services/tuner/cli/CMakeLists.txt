@@ -6,6 +6,7 @@ sintonia_strict(sintonia_tuner_cli)
 
 add_executable(sintonia src/main.cc)
 target_link_libraries(sintonia PRIVATE sintonia_tuner_cli)
+set_target_properties(sintonia PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
 sintonia_strict(sintonia)
 
 sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
