@@ -359,6 +359,9 @@ void TunerNode::start_experiment(const StartExperiment& s) {
   cmd.action = wire::ExperimentAction::EXPERIMENT_START;
   cmd.design = s.design;
   experiment_box_->post([this, cmd, id = s.experiment_id] {
+    // A fresh participant (a restart's recovery) may not have matched the service yet: a request
+    // written before the match is lost (command topics are volatile).
+    experiments_.wait_for_service(ms(config_.call_timeout_s));
     const auto ack = experiments_.call(cmd, ms(config_.call_timeout_s));
     const bool ok = ack && ack->rep.status == wire::ReplyStatus::STATUS_OK;
     const std::string reason = !ack ? "no ExperimentAck from the controller within " +
@@ -382,6 +385,7 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
   cmd.experiment_id = s.experiment_id;
   cmd.action = wire::ExperimentAction::EXPERIMENT_STOP;
   experiment_box_->post([this, cmd] {
+    experiments_.wait_for_service(ms(config_.call_timeout_s));
     const auto ack = experiments_.call(cmd, ms(config_.call_timeout_s));
     if (!ack || ack->rep.status != wire::ReplyStatus::STATUS_OK) {
       // The engine does not wait for the stop: the controller ends the experiment by itself, or
@@ -408,13 +412,16 @@ void TunerNode::request_dataset(const RequestDataset& d) {
       req.asset_id = d.asset_id;
       req.loop_id = d.loop_id;
       req.experiment_id = d.experiment_id;
+      datasets_.wait_for_service(ms(config_.call_timeout_s));
       const auto rep = datasets_.call(req, ms(config_.call_timeout_s));
       if (!rep) {
         problem = "no DatasetReply from the recorder";
+        std::fprintf(stderr, "tuner: dataset %s: no reply (attempt %d)\n", d.experiment_id.c_str(), attempt + 1);
         continue;
       }
       if (rep->rep.status != wire::ReplyStatus::STATUS_OK) {
         problem = "recorder: " + rep->rep.reason;
+        std::fprintf(stderr, "tuner: dataset %s: %s (attempt %d)\n", d.experiment_id.c_str(), problem.c_str(), attempt + 1);
         continue;
       }
       recorder::mcap::Bytes bytes;
@@ -469,6 +476,7 @@ void TunerNode::gain_command(const GainCommand& g) {
   req.expected_version = g.expected_version;
   req.target_version = g.target_version;
   gain_box_->post([this, req] {
+    gains_.wait_for_service(ms(config_.call_timeout_s));
     const auto rep = gains_.call(req, ms(config_.call_timeout_s));
     const bool ok = rep && rep->rep.status == wire::ReplyStatus::STATUS_OK;
     std::uint64_t active = 0;

@@ -7,7 +7,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "harness.h"
 
@@ -67,10 +70,12 @@ struct System {
     recorder = std::make_unique<ChildProcess>(rec);
     EXPECT_TRUE(wait_for_output(*recorder, "recording into", 30s)) << recorder->err();
     std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--state-dir", dir.path() + "/state",
-                                 "--report-dir", dir.path() + "/reports"};
+                                 "--report-dir", dir.path() + "/reports", "--wait-gains-s", "25"};
     for (auto& a : fleet.transport_args(tuner_vendor_)) tun.push_back(a);
     tuner = std::make_unique<ChildProcess>(tun);
-    EXPECT_TRUE(wait_for_output(*tuner, "READY tuner loops=1 gain_states=1", 30s)) << tuner->out() << tuner->err();
+    // Mixed-vendor discovery has once taken longer than 10 s here: the tuner waits up to 25 s for
+    // the controller's GainState before READY.
+    EXPECT_TRUE(wait_for_output(*tuner, "READY tuner loops=1 gain_states=1", 40s)) << tuner->out() << tuner->err();
     plantsim = fleet.plantsim(loop_vendor, {"--steps", "100000000"});
     EXPECT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
     EXPECT_TRUE(st::wait_until([&] { return states->get("quad-t/rate").has_value(); }, 30s));
@@ -171,6 +176,122 @@ TEST(TunerDaemon, CycloneGenericJobCommitsAndUnknownLoopIsRejected) {
 }
 
 TEST(TunerDaemonInterop, MixedVendorsGenericJobCommits) { generic_job_end_to_end("cyclone", "fast", "cyclone"); }
+
+// The latest JobStatus per job, as the test participant sees it.
+class StatusWatch {
+ public:
+  explicit StatusWatch(st::Transport& t)
+      : sub_(t, st::topics::job_status(), [this](const wire::JobStatus& s) {
+          std::lock_guard lock(mutex_);
+          latest_[s.job_id] = s.phase;
+        }) {}
+  bool reaches(const std::string& job, wire::JobPhase phase, std::chrono::milliseconds timeout) {
+    return st::wait_until([&] {
+      std::lock_guard lock(mutex_);
+      auto it = latest_.find(job);
+      return it != latest_.end() && it->second == phase;
+    }, timeout);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, wire::JobPhase> latest_;
+  st::Subscription<wire::JobStatus> sub_;
+};
+
+std::vector<std::string> with_policy(std::vector<std::string> job, const std::string& policy) {
+  for (std::size_t i = 0; i + 1 < job.size(); ++i) {
+    if (job[i] == "--policy") job[i + 1] = policy;
+  }
+  return job;
+}
+
+std::unique_ptr<ChildProcess> start_cli(System& sys, std::vector<std::string> args, const std::string& vendor) {
+  std::vector<std::string> argv{SINTONIA_CLI_BIN};
+  for (auto& a : args) argv.push_back(a);
+  for (auto& a : sys.fleet.transport_args(vendor)) argv.push_back(a);
+  return std::make_unique<ChildProcess>(argv);
+}
+
+// Reject and abort first: once a job has committed the better gain, a second job on the same
+// data is refused by the verification (its prediction is no better than the current gains').
+TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
+  System sys("fast", "fast", "fast");
+  StatusWatch status(*sys.me);
+  const std::uint64_t v0 = sys.states->get("quad-t/rate")->active.version;
+
+  // Reject: the job ends PHASE_ABORTED with the reason; the gains stay.
+  auto tune2 = start_cli(sys, with_policy(generic_job("job-r"), "approve"), "fast");
+  ASSERT_TRUE(status.reaches("job-r", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s))
+      << tune2->err() << "\ntuner:\n" << sys.tuner->err() << "\nrecorder:\n" << sys.recorder->err();
+  const auto reject = sys.sintonia({"reject", "job-r", "--requester", "carol"}, 30s);
+  EXPECT_EQ(reject.code, 0) << reject.out << reject.err;
+  EXPECT_EQ(tune2->wait(60s).value_or(-1), 1) << tune2->out() << tune2->err();
+  EXPECT_NE(tune2->err().find("job job-r PHASE_ABORTED: candidate rejected by 'carol'"), std::string::npos)
+      << tune2->err();
+
+  // Abort (here while it waits for approval, a phase the test can hold; the engine tests cover
+  // every phase): PHASE_ABORTED naming the phase; the gains stay.
+  auto tune3 = start_cli(sys, with_policy(generic_job("job-x"), "approve"), "fast");
+  ASSERT_TRUE(status.reaches("job-x", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s)) << tune3->err();
+  const auto abort = sys.sintonia({"abort", "job-x", "--requester", "dave"}, 30s);
+  EXPECT_EQ(abort.code, 0) << abort.out << abort.err;
+  EXPECT_EQ(tune3->wait(60s).value_or(-1), 1) << tune3->out() << tune3->err();
+  EXPECT_NE(tune3->err().find("job job-x PHASE_ABORTED: aborted by 'dave' in PHASE_AWAITING_APPROVAL"), std::string::npos)
+      << tune3->err();
+  // Approval policy: the job waits for `sintonia approve`, then commits.
+  auto tune = start_cli(sys, with_policy(generic_job("job-a"), "approve"), "fast");
+  ASSERT_TRUE(status.reaches("job-a", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s)) << tune->err();
+  EXPECT_EQ(sys.states->get("quad-t/rate")->active.version, v0);  // nothing committed while waiting
+  const auto approve = sys.sintonia({"approve", "job-a"}, 30s);
+  EXPECT_EQ(approve.code, 0) << approve.out << approve.err;
+  EXPECT_EQ(tune->wait(60s).value_or(-1), 0) << tune->out() << tune->err();
+  EXPECT_NE(tune->out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune->out();
+  ASSERT_TRUE(st::wait_until([&] { return sys.states->get("quad-t/rate")->active.version == v0 + 1; }, 10s));
+  const std::vector<double> committed = sys.states->get("quad-t/rate")->active.values;
+
+  // An unknown job: STATUS_NOT_FOUND, exit 1.
+  const auto unknown = sys.sintonia({"abort", "job-none"}, 30s);
+  EXPECT_EQ(unknown.code, 1) << unknown.out << unknown.err;
+  EXPECT_NE(unknown.err.find("STATUS_NOT_FOUND"), std::string::npos) << unknown.err;
+
+  std::this_thread::sleep_for(500ms);
+  const wire::GainState g = *sys.states->get("quad-t/rate");
+  EXPECT_EQ(g.active.version, v0 + 1);
+  EXPECT_EQ(g.active.values, committed);
+  sys.stop_all();
+}
+
+TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
+  System sys("cyclone", "cyclone", "cyclone");
+  StatusWatch status(*sys.me);
+  const wire::GainState before = *sys.states->get("quad-t/rate");
+  auto tune = start_cli(sys, with_policy(generic_job("job-k"), "log"), "cyclone");
+  ASSERT_TRUE(status.reaches("job-k", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << tune->err();
+  sys.tuner->kill_hard();
+  // The same state dir: the journal says job-k was in its experiment.
+  std::vector<std::string> tun{TUNER_BIN, "--config", sys.fleet.config_path, "--state-dir", sys.dir.path() + "/state",
+                               "--report-dir", sys.dir.path() + "/reports"};
+  for (auto& a : sys.fleet.transport_args("cyclone")) tun.push_back(a);
+  sys.tuner = std::make_unique<ChildProcess>(tun);
+  ASSERT_TRUE(wait_for_output(*sys.tuner, "READY tuner loops=1 gain_states=1 recovered=1", 30s))
+      << sys.tuner->out() << sys.tuner->err();
+  EXPECT_EQ(tune->wait(60s).value_or(-1), 1) << tune->out() << tune->err();
+  EXPECT_NE(tune->err().find("job job-k PHASE_FAILED: tuner restarted during PHASE_"), std::string::npos)
+      << tune->err();
+  const auto watch = sys.sintonia({"watch", "job-k", "--json"}, 30s);
+  EXPECT_EQ(watch.code, 1) << watch.err;
+  EXPECT_NE(watch.out.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << watch.out;
+  // Log-only and interrupted before any gain command: the gains are the ones before the job.
+  const wire::GainState after = *sys.states->get("quad-t/rate");
+  EXPECT_EQ(after.active.values, before.active.values);
+  EXPECT_EQ(after.active.version, before.active.version);
+  // A second restart finds nothing left to recover.
+  EXPECT_EQ(sys.tuner->stop(), 0);
+  sys.tuner = std::make_unique<ChildProcess>(tun);
+  ASSERT_TRUE(wait_for_output(*sys.tuner, "recovered=0", 30s)) << sys.tuner->out() << sys.tuner->err();
+  sys.stop_all();
+}
 
 TEST(TunerDaemon, BadFlagsExitTwoWithOneLine) {
   for (const std::vector<std::string>& args :
