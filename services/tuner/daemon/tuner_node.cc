@@ -142,6 +142,13 @@ TunerNode::TunerNode(transport::Transport& transport, TunerNodeConfig config)
   }
   events_ = std::make_unique<transport::Subscription<wire::ExperimentEvent>>(
       transport, transport::topics::experiment_events(), [this](const wire::ExperimentEvent& e) {
+        {
+          std::lock_guard lock(mutex_);
+          ExperimentSpan& span = experiments_seen_[e.experiment_id];
+          span.loop_id = e.loop_id;
+          if (e.phase == wire::ExperimentPhase::EXPERIMENT_STARTED) span.start_ns = e.stamp_ns;
+          else span.end_ns = e.stamp_ns;
+        }
         if (e.phase == wire::ExperimentPhase::EXPERIMENT_STARTED) return;
         enqueue([this, e] { carry_out(engine_.on_experiment_event(e.experiment_id, e.phase, e.reason, now_s())); });
       });
@@ -412,6 +419,17 @@ void TunerNode::request_dataset(const RequestDataset& d) {
       req.asset_id = d.asset_id;
       req.loop_id = d.loop_id;
       req.experiment_id = d.experiment_id;
+      {
+        // The experiment excited another level: its markers are on that level; this level's
+        // samples over the same span are asked for by time.
+        std::lock_guard lock(mutex_);
+        const auto it = experiments_seen_.find(d.experiment_id);
+        if (it != experiments_seen_.end() && it->second.loop_id != d.loop_id && it->second.end_ns > 0) {
+          req.experiment_id.clear();
+          req.from_ns = it->second.start_ns;
+          req.to_ns = it->second.end_ns;
+        }
+      }
       datasets_.wait_for_service(ms(config_.call_timeout_s));
       const auto rep = datasets_.call(req, ms(config_.call_timeout_s));
       if (!rep) {

@@ -102,6 +102,13 @@ class TunerNode {
   TunerCounters counters_;
   std::map<std::string, std::uint64_t> active_version_;  // "<asset>/<loop>" -> GainState version
   std::atomic<std::uint64_t> request_seq_{0};
+  // Experiments by id: the loop they excite and their marker stamps (for datasets of another
+  // level of the cascade, which carries no markers of its own: asked for by time range).
+  struct ExperimentSpan {
+    std::string loop_id;
+    std::int64_t start_ns = 0, end_ns = 0;
+  };
+  std::map<std::string, ExperimentSpan> experiments_seen_;
 
   transport::Writer<wire::JobStatus> status_;
   transport::Writer<wire::JobResult> results_;

@@ -293,6 +293,110 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
   sys.stop_all();
 }
 
+// The demo fleet's quadcopter cascade (deploy/fleet/fleet.conf: velocity PI -> angle P -> rate P),
+// detuned: the fleet's initial gains are the thesis's tuned ones already (a job on them finds
+// kp = 0.08967 for the rate loop against 0.0897 and the verification refuses it as no better).
+constexpr const char* kCascadeConf = R"(
+[plant quad-c]
+kind = quadcopter
+ts_s = 0.0041
+u_min = -1
+u_max = 1
+
+[asset quad-c]
+levels = velocity angle rate
+reference = constant
+batch = 100
+
+[loop quad-c velocity]
+structure = pi
+ts_s = 0.0041
+gains = rho varrho
+initial = 0.15 0.0008
+min = 0 0
+max = 2 0.1
+u_min = -0.5
+u_max = 0.5
+measure = 2
+experiment_max_amplitude = 1.0
+experiment_max_duration_s = 120
+
+[loop quad-c angle]
+structure = p
+ts_s = 0.0041
+gains = kp
+initial = 3
+min = 0
+max = 20
+u_min = -10
+u_max = 10
+measure = 1
+experiment_max_amplitude = 0.3
+experiment_max_duration_s = 120
+
+[loop quad-c rate]
+structure = p
+ts_s = 0.0041
+gains = kp
+initial = 0.05
+min = 0
+max = 1
+u_min = -1
+u_max = 1
+measure = 0
+experiment_max_amplitude = 2.0
+experiment_max_duration_s = 120
+)";
+
+// The thesis's methodology as one job: rate and angle by flexible VRFT on angle pulse trains, a
+// validation trial, velocity PI by VRFT on the x5 trial; guarded trials commit each step.
+TEST(TunerDaemon, QuadcopterCascadeRecipeRunsEveryStep) {
+  TempDir dir;
+  Fleet fleet;
+  fleet.config_path = dir.write("fleet.conf", kCascadeConf);
+  auto me = fleet.participant("fast");
+  GainStateWatch states(*me);
+  auto controller = fleet.controller("fast");
+  ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
+  std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
+  for (auto& a : fleet.transport_args("fast")) rec.push_back(a);
+  ChildProcess recorder(rec);
+  ASSERT_TRUE(wait_for_output(recorder, "recording into", 30s)) << recorder.err();
+  std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--report-dir", dir.path() + "/reports",
+                               "--wait-gains-s", "25"};
+  for (auto& a : fleet.transport_args("fast")) tun.push_back(a);
+  ChildProcess tuner(tun);
+  ASSERT_TRUE(wait_for_output(tuner, "READY tuner loops=3 gain_states=3", 40s)) << tuner.out() << tuner.err();
+  auto plantsim = fleet.plantsim("fast", {"--steps", "100000000"});
+  ASSERT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
+
+  std::vector<std::string> argv{SINTONIA_CLI_BIN, "tune", "--asset", "quad-c", "--loop", "rate,angle,velocity",
+                                "--recipe", "quadcopter_cascade", "--reference", "quad_rate", "--param",
+                                "t_m_s=0.0136", "--amplitude", "0.2", "--filter", "td2_normalised", "--policy",
+                                "guarded", "--experiment-timeout-s", "240", "--job-timeout-s", "900", "--job-id",
+                                "job-c", "--json"};
+  for (auto& a : fleet.transport_args("fast")) argv.push_back(a);
+  ChildProcess tune(argv);
+  const auto code = tune.wait(900s);
+  const std::string report = [&] {
+    std::ifstream f(dir.path() + "/reports/job-c/summary.txt");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  }();
+  std::printf("%s", report.c_str());
+  ASSERT_EQ(code.value_or(-1), 0) << tune.out() << tune.err() << "\ntuner:\n" << tuner.err();
+  EXPECT_NE(tune.out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out();
+  for (const char* loop : {"quad-c/rate", "quad-c/angle", "quad-c/velocity"}) {
+    ASSERT_TRUE(states.get(loop).has_value()) << loop;
+    EXPECT_GE(states.get(loop)->active.version, 2u) << loop << " committed";
+  }
+  plantsim->stop();
+  EXPECT_EQ(tuner.stop(), 0) << tuner.err();
+  EXPECT_EQ(recorder.stop(), 0);
+  EXPECT_EQ(controller->stop(), 0);
+}
+
 TEST(TunerDaemon, BadFlagsExitTwoWithOneLine) {
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{TUNER_BIN, "--bogus", "1"}, std::vector<std::string>{TUNER_BIN},
