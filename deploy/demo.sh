@@ -1,18 +1,22 @@
 #!/usr/bin/env bash
-# The main demo: sets up the machine, builds, and runs Sintonia live on loopback (Fast DDS):
-# the demo fleet's plants and loops (a quadcopter roll cascade, a UPS inverter, a CSTR), the recorder,
-# then the operator's view: the live gains of every loop and what the recorder holds. Stops cleanly.
+# The main demo: sets up the machine, builds, and runs Sintonia on loopback (Fast DDS):
+#   1. starts the four daemons (recorder, controller, tuner, plantsim) for a quadcopter on detuned gains
+#   2. tunes its roll cascade end to end with the thesis's recipe (rate and angle by flexible VRFT,
+#      a validation trial, velocity PI by VRFT), each step verified and committed through a guarded trial
+#   3. prints the result, the live gains and the report's path
+#   4. stops everything cleanly (SIGTERM)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build="$root/build"
 "$root/deploy/setup.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build "$build" -j"$(nproc)" --target sintonia-plantsim sintonia-controller sintonia-recorder \
-  sintonia sintonia-gains sintonia-record
+  sintonia-tuner sintonia sintonia-tune sintonia-gains sintonia-record
 
 work=$(mktemp -d /tmp/sintonia-demo-XXXXXX)
 domain=$(( 1 + $$ % 90 ))
 flags=(--vendor fast --domain "$domain" --partition "demo-$$")
+fleet="$root/deploy/fleet/demo_tuning.conf"
 pids=()
 cleanup() {
   for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
@@ -24,7 +28,7 @@ start() {  # name, ready pattern, command...
   local name=$1 ready=$2; shift 2
   "$@" > "$work/$name.out" 2> "$work/$name.err" &
   pids+=($!)
-  for _ in $(seq 1 200); do
+  for _ in $(seq 1 400); do
     grep -Eq "$ready" "$work/$name.out" 2>/dev/null && { echo "started $name"; return; }
     kill -0 "${pids[-1]}" 2>/dev/null || break
     sleep 0.1
@@ -32,16 +36,20 @@ start() {  # name, ready pattern, command...
   echo "demo: $name did not start:"; cat "$work/$name.err"; exit 1
 }
 
-fleet="$root/deploy/fleet/fleet.conf"
 start recorder "recording into" "$build/services/recorder/daemon/sintonia-recorder" --output "$work/recordings" "${flags[@]}"
-start controller "^READY" "$build/services/controller/node/sintonia-controller" --config "$fleet" --state-dir "$work/gains" --clock realtime "${flags[@]}"
-start plantsim "^READY" "$build/services/plantsim/node/sintonia-plantsim" --config "$fleet" --clock realtime "${flags[@]}"
+start controller "^READY" "$build/services/controller/node/sintonia-controller" --config "$fleet" --state-dir "$work/gains" "${flags[@]}"
+start tuner "^READY tuner" "$build/services/tuner/daemon/sintonia-tuner" --config "$fleet" --state-dir "$work/tuner" --report-dir "$work/reports" --wait-gains-s 25 "${flags[@]}"
+start plantsim "^READY" "$build/services/plantsim/node/sintonia-plantsim" --config "$fleet" --steps 100000000 "${flags[@]}"
 
-echo; echo "== live gains of every loop (sintonia gains)"
+echo; echo "== gains before the job"
+"$build/bin/sintonia" gains "${flags[@]}" --timeout 15
+echo; echo "== sintonia tune: the quadcopter roll cascade (thesis recipe, guarded trials)"
+"$build/bin/sintonia" tune --asset quad-1 --loop rate,angle,velocity --recipe quadcopter_cascade \
+  --reference quad_rate --param t_m_s=0.0136 --amplitude 0.2 --filter td2_normalised --policy guarded \
+  --experiment-timeout-s 240 --job-timeout-s 900 --job-id demo-cascade "${flags[@]}"
+echo; echo "== gains after the job"
 "$build/bin/sintonia" gains --history "${flags[@]}" --timeout 15
-echo; echo "== the loops run for 5 s in real time"
-sleep 5
+echo; echo "== report: $work/reports/demo-cascade"
+cat "$work/reports/demo-cascade/summary.txt" 2>/dev/null || ls "$work/reports/demo-cascade"
 cleanup; pids=()
-echo; echo "== what the recorder holds (sintonia record info), quadcopter rate loop"
-"$build/bin/sintonia" record info "$work"/recordings/quad-1/rate/*.mcap | head -30
-echo; echo "demo: recordings and gains are in $work"
+echo; echo "demo: stopped; recordings, gains and the report are in $work"
