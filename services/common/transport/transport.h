@@ -27,7 +27,6 @@ std::string_view to_string(QosClass qos);
 struct WireOps {
   wire::TypeId id;
   std::string_view type_name;  // as registered on the wire, e.g. "sintonia::GainState"
-  bool keyed;
   void* (*create)();
   void (*destroy)(void*);
   void (*copy)(const void* from, void* to);
@@ -38,7 +37,7 @@ template <class T>
 const WireOps& wire_ops() {
   using Info = wire::TypeInfo<T>;
   static const WireOps ops{
-      Info::kId, Info::kName, Info::kKeyed, [] { return static_cast<void*>(new T()); },
+      Info::kId, Info::kName, [] { return static_cast<void*>(new T()); },
       [](void* p) { delete static_cast<T*>(p); },
       [](const void* from, void* to) { *static_cast<T*>(to) = *static_cast<const T*>(from); },
       [](const void* p) { return Info::key(*static_cast<const T*>(p)); }};
