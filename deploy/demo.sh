@@ -50,6 +50,7 @@ echo; echo "== sintonia tune: the quadcopter roll cascade (thesis recipe, guarde
 echo; echo "== gains after the job"
 "$build/bin/sintonia" gains --history "${flags[@]}" --timeout 15
 echo; echo "== report: $work/reports/demo-cascade"
-cat "$work/reports/demo-cascade/summary.txt" 2>/dev/null || ls "$work/reports/demo-cascade"
+cat "$work/reports/demo-cascade/report.md" 2>/dev/null || ls "$work/reports/demo-cascade"
+ls "$work/reports/demo-cascade"
 cleanup; pids=()
 echo; echo "demo: stopped; recordings, gains and the report are in $work"

@@ -1,4 +1,5 @@
-# Shared libraries: pure signal math and controller classes, and the transport.
+# Shared libraries: pure signal math and controller classes, the transport, the daemons' mains.
 add_subdirectory(signal)
 add_subdirectory(control)
 add_subdirectory(transport)
+add_subdirectory(daemon)

@@ -2,6 +2,8 @@
 // process still talk over UDP loopback): each requester gets its own replies, and only those.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <mutex>
 #include <thread>
 
 #include "domain.h"
@@ -55,6 +57,76 @@ void expect_correlated(Backend service_vendor, Backend client_vendor) {
   }
   for (auto& c : callers) c.join();
   EXPECT_EQ(good.load(), 100);
+}
+
+// The CLI's case: a fresh process calls at once, with no wait for discovery. Each call is answered,
+// and carried out once however many times it was resent.
+void expect_first_call_answered(Backend service_vendor, Backend client_vendor) {
+  testing::DomainLease lease;
+  const std::string partition = "rr-first-" + std::to_string(getpid());
+  auto server = start(service_vendor, lease.id(), partition);
+  std::mutex mutex;
+  std::map<std::string, int> handled;
+  Replier<wire::GainRequest, wire::GainReply> service(*server, "test/gains", [&](const wire::GainRequest& r) {
+    std::lock_guard lock(mutex);
+    ++handled[r.req.request_id];
+    wire::GainReply rep;
+    rep.active_version = r.expected_version + 1;
+    return rep;
+  });
+  for (int i = 0; i < 5; ++i) {
+    auto client = start(client_vendor, lease.id(), partition);
+    Requester<wire::GainRequest, wire::GainReply> a(*client, "test/gains", 250ms);
+    wire::GainRequest req;
+    req.req.request_id = "first-" + std::to_string(i);
+    req.expected_version = static_cast<std::uint64_t>(i);
+    const auto reply = a.call(req, 20s);
+    ASSERT_TRUE(reply) << req.req.request_id;
+    EXPECT_EQ(reply->active_version, static_cast<std::uint64_t>(i + 1));
+  }
+  std::lock_guard lock(mutex);
+  ASSERT_EQ(handled.size(), 5u);
+  for (const auto& [id, n] : handled) EXPECT_EQ(n, 1) << id;
+}
+
+// A reply written before the requester's reader was matched still reaches it (kReply is
+// transient-local): here the reader is created only after the reply was written.
+void expect_reply_reaches_a_late_reader(Backend service_vendor, Backend client_vendor) {
+  testing::DomainLease lease;
+  const std::string partition = "rr-late-" + std::to_string(getpid());
+  auto server = start(service_vendor, lease.id(), partition);
+  auto client = start(client_vendor, lease.id(), partition);
+  Writer<wire::GainReply> replies(*server, reply_topic<wire::GainReply>("test/gains"));
+  wire::GainReply rep;
+  rep.rep.request_id = "written-before";
+  rep.active_version = 42;
+  ASSERT_TRUE(replies.write(rep));
+  Reader<wire::GainReply> late(*client, reply_topic<wire::GainReply>("test/gains"));
+  const auto got = late.take(20s);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->rep.request_id, "written-before");
+  EXPECT_EQ(got->active_version, 42u);
+}
+
+TEST(RequestReplyDds, FirstCallOfAFreshRequesterFast) { expect_first_call_answered(Backend::kFast, Backend::kFast); }
+TEST(RequestReplyDds, FirstCallOfAFreshRequesterCyclone) {
+  expect_first_call_answered(Backend::kCyclone, Backend::kCyclone);
+}
+TEST(RequestReplyDds, InteropFirstCallOfAFreshRequesterFastServiceCycloneClient) {
+  expect_first_call_answered(Backend::kFast, Backend::kCyclone);
+}
+TEST(RequestReplyDds, InteropFirstCallOfAFreshRequesterCycloneServiceFastClient) {
+  expect_first_call_answered(Backend::kCyclone, Backend::kFast);
+}
+TEST(RequestReplyDds, ReplyReachesALateReaderFast) { expect_reply_reaches_a_late_reader(Backend::kFast, Backend::kFast); }
+TEST(RequestReplyDds, ReplyReachesALateReaderCyclone) {
+  expect_reply_reaches_a_late_reader(Backend::kCyclone, Backend::kCyclone);
+}
+TEST(RequestReplyDds, InteropReplyReachesALateReaderFastToCyclone) {
+  expect_reply_reaches_a_late_reader(Backend::kFast, Backend::kCyclone);
+}
+TEST(RequestReplyDds, InteropReplyReachesALateReaderCycloneToFast) {
+  expect_reply_reaches_a_late_reader(Backend::kCyclone, Backend::kFast);
 }
 
 TEST(RequestReplyDds, Fast) { expect_correlated(Backend::kFast, Backend::kFast); }

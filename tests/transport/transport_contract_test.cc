@@ -139,6 +139,58 @@ TEST(TransportContract, RequestReplyIsCorrelatedById) {
   EXPECT_EQ(reply_b->active_version, 2u);
 }
 
+TEST(TransportContract, AResentRequestIdIsAnsweredAgainWithoutBeingCarriedOutTwice) {
+  auto t = bus("rr-dup");
+  std::atomic<int> handled{0};
+  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", [&](const wire::GainRequest& r) {
+    ++handled;
+    return answer(r);
+  });
+  std::vector<wire::GainReply> replies;
+  Subscription<wire::GainReply> watch(*t, reply_topic<wire::GainReply>("gains"),
+                                      [&](const wire::GainReply& r) { replies.push_back(r); });
+  Writer<wire::GainRequest> raw(*t, request_topic<wire::GainRequest>("gains"));
+  wire::GainRequest req;
+  req.req.request_id = "commit-1";
+  req.expected_version = 3;
+  ASSERT_TRUE(raw.write(req));
+  req.expected_version = 8;  // same id: the service must not look at it again
+  ASSERT_TRUE(raw.write(req));
+  EXPECT_EQ(handled.load(), 1);
+  ASSERT_EQ(replies.size(), 2u);
+  for (const auto& r : replies) {
+    EXPECT_EQ(r.rep.request_id, "commit-1");
+    EXPECT_EQ(r.active_version, 4u);
+  }
+  req.req.request_id = "commit-2";
+  ASSERT_TRUE(raw.write(req));
+  EXPECT_EQ(handled.load(), 2);
+  EXPECT_EQ(replies.back().active_version, 9u);
+}
+
+TEST(TransportContract, ARequestWithoutReplyIsResentWithTheSameIdUntilAnswered) {
+  auto t = bus("rr-resend");
+  // A service that drops the first two copies, as a reader not yet matched would.
+  std::vector<std::string> seen;
+  Writer<wire::GainReply> replies(*t, reply_topic<wire::GainReply>("gains"));
+  Subscription<wire::GainRequest> service(*t, request_topic<wire::GainRequest>("gains"),
+                                          [&](const wire::GainRequest& r) {
+                                            seen.push_back(r.req.request_id);
+                                            if (seen.size() < 3) return;
+                                            wire::GainReply rep = answer(r);
+                                            rep.rep.request_id = r.req.request_id;
+                                            replies.write(rep);
+                                          });
+  Requester<wire::GainRequest, wire::GainReply> a(*t, "gains", 20ms);
+  wire::GainRequest req;
+  req.req.request_id = "late-1";
+  req.expected_version = 1;
+  const auto reply = a.call(req, 2s);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->active_version, 2u);
+  EXPECT_EQ(seen, (std::vector<std::string>{"late-1", "late-1", "late-1"}));
+}
+
 TEST(TransportContract, KeyLongerThan255BytesIsRejectedWithAReason) {
   auto t = bus("longkey");
   Writer<wire::LoopSample> w(*t, topic<wire::LoopSample>("k", QosClass::kState));

@@ -8,6 +8,7 @@ std::string_view to_string(QosClass qos) {
     case QosClass::kStreamReliable: return "stream-reliable";
     case QosClass::kStreamBestEffort: return "stream-best-effort";
     case QosClass::kCommand: return "command";
+    case QosClass::kReply: return "reply";
   }
   return "?";
 }

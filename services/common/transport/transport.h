@@ -2,6 +2,7 @@
 // The narrow publish/subscribe interface every service uses. Backends: Fast DDS, Cyclone DDS, and an
 // in-process bus for unit tests of pure logic. Vendor types, return codes and exceptions never leave
 // the backend folders; services see only sintonia::wire structs.
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -13,13 +14,17 @@
 
 namespace sintonia::transport {
 
-// QoS by message class, written once (qos.md in this folder gives the vendor settings).
+// QoS by message class, written once (the vendor settings: apply_qos in fast/, make_qos in cyclone/;
+// in-process, kReply is volatile: matching is immediate there).
 enum class QosClass {
   kState,              // reliable, transient-local, keep-last 1 per key: late joiners get the current value
   kStreamReliable,     // reliable, volatile, keep-all up to `depth` unacknowledged samples per key:
                        // a full history blocks the writer (back-pressure), up to 200 ms, then the write fails
   kStreamBestEffort,   // best effort, volatile, keep-last `depth` per key
-  kCommand,            // reliable, volatile, keep-last `depth`: requests and correlated replies
+  kCommand,            // reliable, volatile, keep-last `depth`: requests, plant I/O
+  kReply,              // reliable, transient-local, keep-last `depth` per key: replies, so that a
+                       // requester whose reader the service's writer matched only after the reply
+                       // was written still receives it (discovery is not symmetric in time)
 };
 std::string_view to_string(QosClass qos);
 
@@ -77,6 +82,9 @@ class RawWriter {
   // Publishes one sample (a wire struct of the topic's type). False when the backend refused it.
   virtual bool write(const void* sample) = 0;
   virtual int matched_readers() const = 0;
+  // Waits until every matched reliable reader has acknowledged every sample written; false on
+  // timeout. A writer deleted before that may take unacknowledged samples with it.
+  virtual bool wait_for_acks(std::chrono::milliseconds timeout) = 0;
 };
 
 class RawReader {

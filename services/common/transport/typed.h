@@ -46,6 +46,7 @@ class Writer {
   bool wait_for_readers(int count, std::chrono::milliseconds timeout) const {
     return wait_until([&] { return raw_->matched_readers() >= count; }, timeout);
   }
+  bool wait_for_acks(std::chrono::milliseconds timeout) { return raw_->wait_for_acks(timeout); }
 
  private:
   std::string topic_;

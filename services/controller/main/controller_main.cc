@@ -5,21 +5,16 @@
 // accepted so both daemons of a fleet take the same flags.
 // Exit codes: 0 stopped by SIGINT/SIGTERM; 2 bad flags, configuration or gain store (one line on
 // stderr naming the flag, or the file, line and key); 1 transport failure.
-#include <signal.h>
-
-#include <atomic>
 #include <chrono>
 #include <iostream>
 #include <optional>
 #include <thread>
 
+#include "daemon.h"
 #include "flags.h"
 #include "sintonia/controller/controller_node.h"
-#include "topics.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
 
 constexpr const char* kUsage =
     "usage: sintonia-controller --config FILE [options] [transport flags]\n"
@@ -29,16 +24,12 @@ constexpr const char* kUsage =
     "  --clock lockstep|realtime  accepted for symmetry with plantsim (the plant owns time)\n"
     "  --service-id ID        heartbeat and reply identity (default controller)\n";
 
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   namespace st = sintonia::transport;
   namespace sc = sintonia::controller;
+  namespace sd = sintonia::daemon;
   std::vector<std::string> args(argv + 1, argv + argc);
   st::Config tconfig;
   std::string config_path, state_dir, service_id = "controller", clock = "lockstep";
@@ -46,19 +37,16 @@ int main(int argc, char** argv) {
   std::optional<sc::GainStore> store;
   try {
     tconfig = st::parse_transport_flags(args);
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a == "--help" || a == "-h") {
-        std::cout << kUsage << st::kTransportFlagsHelp;
-        return 0;
-      }
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value (or is unknown)");
-      const std::string& v = args[++i];
+    const auto flags = sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock"});
+    if (!flags) {
+      std::cout << kUsage << st::kTransportFlagsHelp;
+      return 0;
+    }
+    for (const auto& [a, v] : *flags) {
       if (a == "--config") config_path = v;
       else if (a == "--state-dir") state_dir = v;
       else if (a == "--service-id") service_id = v;
-      else if (a == "--clock") clock = v;
-      else throw std::invalid_argument("unknown flag " + a);
+      else clock = v;
     }
     if (clock != "lockstep" && clock != "realtime") {
       throw std::invalid_argument("--clock must be lockstep or realtime (got \"" + clock + "\")");
@@ -73,8 +61,7 @@ int main(int argc, char** argv) {
     std::cerr << "sintonia-controller: " << e.what() << "\n";
     return 2;
   }
-  signal(SIGINT, [](int) { g_stop = true; });
-  signal(SIGTERM, [](int) { g_stop = true; });
+  sd::install_stop_signals();
   try {
     tconfig.participant_name = service_id;
     auto transport = st::make_transport(tconfig);
@@ -85,35 +72,22 @@ int main(int argc, char** argv) {
       std::cerr << "sintonia-controller: gain store " << e.file().string() << ": " << e.what() << "\n";
       return 2;
     }
-    st::Writer<sintonia::wire::Heartbeat> heartbeat(*transport, st::topics::heartbeats());
+    sd::Heartbeat heartbeat(*transport, service_id, "controller", std::string(st::to_string(tconfig.backend)));
     node->start();
     std::cout << "READY controller assets=" << assets.size() << std::endl;
-    sintonia::wire::Heartbeat hb;
-    hb.service_id = service_id;
-    hb.service_kind = "controller";
-    hb.vendor = std::string(st::to_string(tconfig.backend));
-    hb.started_ns = wall_ns();
-    auto next_beat = std::chrono::steady_clock::now();
-    while (!g_stop) {
-      if (std::chrono::steady_clock::now() >= next_beat) {
+    while (!sd::stop_requested()) {
+      heartbeat.tick([&] {
         const sc::ControllerCounters c = node->counters();
-        hb.stamp_ns = wall_ns();
-        hb.counters = {{"steps", static_cast<double>(c.steps)},
-                       {"repeats", static_cast<double>(c.repeats)},
-                       {"ignored", static_cast<double>(c.ignored)},
-                       {"gain_requests", static_cast<double>(c.gain_requests)},
-                       {"experiment_commands", static_cast<double>(c.experiment_commands)},
-                       {"failed_writes", static_cast<double>(c.failed_writes)}};
-        heartbeat.write(hb);
-        ++hb.seq;
-        next_beat += std::chrono::seconds(1);
-      }
+        return std::vector<sintonia::wire::NamedValue>{{"steps", static_cast<double>(c.steps)},
+                                                       {"repeats", static_cast<double>(c.repeats)},
+                                                       {"ignored", static_cast<double>(c.ignored)},
+                                                       {"gain_requests", static_cast<double>(c.gain_requests)},
+                                                       {"experiment_commands", static_cast<double>(c.experiment_commands)},
+                                                       {"failed_writes", static_cast<double>(c.failed_writes)}};
+      });
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    node->stop();
-    // The last partial sample batches were just written: give reliable delivery a moment before
-    // the participant goes away.
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    node->stop();  // returns when the last sample batches are acknowledged (or after 10 s)
     const sc::ControllerCounters c = node->counters();
     std::cout << "STOPPED controller steps=" << c.steps << " repeats=" << c.repeats << " ignored=" << c.ignored
               << " gain_requests=" << c.gain_requests << " failed_writes=" << c.failed_writes

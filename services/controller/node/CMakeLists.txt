@@ -7,7 +7,7 @@ sintonia_strict(sintonia_controller_node)
 
 if(SINTONIA_WITH_DDS)
   add_executable(sintonia-controller ${CMAKE_CURRENT_SOURCE_DIR}/../main/controller_main.cc)
-  target_link_libraries(sintonia-controller PRIVATE sintonia_controller_node sintonia_transport)
+  target_link_libraries(sintonia-controller PRIVATE sintonia_controller_node sintonia_transport sintonia_daemon)
   sintonia_strict(sintonia-controller)
   install(TARGETS sintonia-controller RUNTIME DESTINATION bin)
 endif()

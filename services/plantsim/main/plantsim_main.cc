@@ -3,21 +3,15 @@
 //                     [--duration-s S] [--service-id ID] <transport flags>
 // Exit codes: 0 stopped by SIGINT/SIGTERM or run complete; 2 bad flags or configuration (one line
 // on stderr naming the flag, or the file, line and key); 1 transport failure.
-#include <signal.h>
-
-#include <atomic>
 #include <chrono>
-#include <cstdio>
 #include <iostream>
 #include <thread>
 
+#include "daemon.h"
 #include "flags.h"
 #include "sintonia/plantsim/plant_node.h"
-#include "topics.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
 
 constexpr const char* kUsage =
     "usage: sintonia-plantsim --config FILE [options] [transport flags]\n"
@@ -28,26 +22,12 @@ constexpr const char* kUsage =
     "  --duration-s S         realtime: run S seconds, then exit (default: until stopped)\n"
     "  --service-id ID        heartbeat identity (default plantsim)\n";
 
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-double parse_number(const std::string& flag, const std::string& v) {
-  try {
-    std::size_t used = 0;
-    const double d = std::stod(v, &used);
-    if (used == v.size()) return d;
-  } catch (const std::exception&) {
-  }
-  throw std::invalid_argument(flag + " must be a number (got \"" + v + "\")");
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   namespace st = sintonia::transport;
   namespace ps = sintonia::plantsim;
+  namespace sd = sintonia::daemon;
   std::vector<std::string> args(argv + 1, argv + argc);
   st::Config tconfig;
   ps::PlantNodeOptions options;
@@ -55,21 +35,19 @@ int main(int argc, char** argv) {
   std::vector<ps::PlantSpec> specs;
   try {
     tconfig = st::parse_transport_flags(args);
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a == "--help" || a == "-h") {
-        std::cout << kUsage << st::kTransportFlagsHelp;
-        return 0;
-      }
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value (or is unknown)");
-      const std::string& v = args[++i];
+    const auto flags = sd::parse_flags(args, {"--config", "--clock", "--steps", "--republish-ms", "--duration-s",
+                                              "--service-id"});
+    if (!flags) {
+      std::cout << kUsage << st::kTransportFlagsHelp;
+      return 0;
+    }
+    for (const auto& [a, v] : *flags) {
       if (a == "--config") config_path = v;
       else if (a == "--clock") options.clock = ps::parse_clock(v);
-      else if (a == "--steps") options.steps = static_cast<std::int64_t>(parse_number(a, v));
-      else if (a == "--republish-ms") options.republish_ms = static_cast<int>(parse_number(a, v));
-      else if (a == "--duration-s") options.duration_s = parse_number(a, v);
-      else if (a == "--service-id") service_id = v;
-      else throw std::invalid_argument("unknown flag " + a);
+      else if (a == "--steps") options.steps = static_cast<std::int64_t>(sd::parse_number(a, v));
+      else if (a == "--republish-ms") options.republish_ms = static_cast<int>(sd::parse_number(a, v));
+      else if (a == "--duration-s") options.duration_s = sd::parse_number(a, v);
+      else service_id = v;
     }
     if (config_path.empty()) throw std::invalid_argument("--config FILE is required");
     if (options.republish_ms < 1) throw std::invalid_argument("--republish-ms must be >= 1");
@@ -79,34 +57,24 @@ int main(int argc, char** argv) {
     std::cerr << "sintonia-plantsim: " << e.what() << "\n";
     return 2;
   }
-  signal(SIGINT, [](int) { g_stop = true; });
-  signal(SIGTERM, [](int) { g_stop = true; });
+  sd::install_stop_signals();
   try {
     tconfig.participant_name = service_id;
     auto transport = st::make_transport(tconfig);
     ps::PlantNode node(*transport, specs, options);
-    st::Writer<sintonia::wire::Heartbeat> heartbeat(*transport, st::topics::heartbeats());
+    sd::Heartbeat heartbeat(*transport, service_id, "plantsim", std::string(st::to_string(tconfig.backend)));
     node.start();
     std::cout << "READY plantsim plants=" << specs.size() << std::endl;
-    sintonia::wire::Heartbeat hb;
-    hb.service_id = service_id;
-    hb.service_kind = "plantsim";
-    hb.vendor = std::string(st::to_string(tconfig.backend));
-    hb.started_ns = wall_ns();
-    auto next_beat = std::chrono::steady_clock::now();
-    while (!g_stop && !node.done()) {
-      if (std::chrono::steady_clock::now() >= next_beat) {
-        hb.stamp_ns = wall_ns();
-        hb.counters.clear();
+    while (!sd::stop_requested() && !node.done()) {
+      heartbeat.tick([&] {
+        std::vector<sintonia::wire::NamedValue> counters;
         for (const auto& r : node.reports()) {
-          hb.counters.push_back({r.asset_id + ".steps", static_cast<double>(r.steps)});
-          hb.counters.push_back({r.asset_id + ".missed_deadlines", static_cast<double>(r.realtime.missed_deadlines)});
-          hb.counters.push_back({r.asset_id + ".republished", static_cast<double>(r.republished)});
+          counters.push_back({r.asset_id + ".steps", static_cast<double>(r.steps)});
+          counters.push_back({r.asset_id + ".missed_deadlines", static_cast<double>(r.realtime.missed_deadlines)});
+          counters.push_back({r.asset_id + ".republished", static_cast<double>(r.republished)});
         }
-        heartbeat.write(hb);
-        ++hb.seq;
-        next_beat += std::chrono::seconds(1);
-      }
+        return counters;
+      });
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     node.stop();

@@ -11,7 +11,7 @@ sintonia_strict(sintonia_plantsim_node)
 
 if(SINTONIA_WITH_DDS)
   add_executable(sintonia-plantsim ${CMAKE_CURRENT_SOURCE_DIR}/../main/plantsim_main.cc)
-  target_link_libraries(sintonia-plantsim PRIVATE sintonia_plantsim_node sintonia_transport)
+  target_link_libraries(sintonia-plantsim PRIVATE sintonia_plantsim_node sintonia_transport sintonia_daemon)
   sintonia_strict(sintonia-plantsim)
   install(TARGETS sintonia-plantsim RUNTIME DESTINATION bin)
 endif()

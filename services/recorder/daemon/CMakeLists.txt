@@ -5,7 +5,7 @@ target_link_libraries(sintonia_recorder_node PUBLIC sintonia_recorder_core sinto
 sintonia_strict(sintonia_recorder_node)
 
 add_executable(sintonia-recorder recorder_main.cc)
-target_link_libraries(sintonia-recorder PRIVATE sintonia_recorder_node)
+target_link_libraries(sintonia-recorder PRIVATE sintonia_recorder_node sintonia_daemon)
 sintonia_strict(sintonia-recorder)
 install(TARGETS sintonia-recorder RUNTIME DESTINATION bin)
 

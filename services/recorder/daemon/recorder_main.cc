@@ -1,8 +1,5 @@
 // sintonia-recorder: records the loops' sample streams, experiment markers and gain commits into
 // crash-safe MCAP files, and answers dataset requests. SIGTERM or SIGINT closes every file cleanly.
-#include <signal.h>
-
-#include <atomic>
 #include <charconv>
 #include <cstdio>
 #include <iostream>
@@ -12,6 +9,7 @@
 #include <vector>
 
 #include "../core/compression.h"
+#include "daemon.h"
 #include "flags.h"
 #include "recorder_node.h"
 
@@ -36,8 +34,6 @@ options:
   --id NAME               service id in heartbeats (default recorder)
 )";
 
-std::atomic<bool> g_stop{false};
-
 std::int64_t parse_int(const std::string& flag, const std::string& value) {
   std::int64_t v = 0;
   auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
@@ -61,22 +57,20 @@ std::vector<std::string> split(const std::string& list) {
 int main(int argc, char** argv) {
   namespace sr = sintonia::recorder;
   namespace st = sintonia::transport;
+  namespace sd = sintonia::daemon;
   std::vector<std::string> args(argv + 1, argv + argc);
-  for (const auto& a : args) {
-    if (a == "--help" || a == "-h") {
+  try {
+    st::Config transport_config = st::parse_transport_flags(args);
+    const auto flags = sd::parse_flags(args, {"--output", "--loops", "--compression", "--rotate-mb", "--rotate-s",
+                                              "--chunk-flush-ms", "--sync", "--dataset-dir", "--id"});
+    if (!flags) {
       std::cout << kHelp << st::kTransportFlagsHelp;
       return 0;
     }
-  }
-  try {
-    st::Config transport_config = st::parse_transport_flags(args);
     transport_config.participant_name = "sintonia-recorder";
     sr::NodeConfig config;
     config.vendor = std::string(st::to_string(transport_config.backend));
-    for (std::size_t i = 0; i < args.size(); i += 2) {
-      const std::string& flag = args[i];
-      if (i + 1 >= args.size()) throw std::invalid_argument(flag + " needs a value (see --help)");
-      const std::string& value = args[i + 1];
+    for (const auto& [flag, value] : *flags) {
       if (flag == "--output") config.recorder.output_dir = value;
       else if (flag == "--loops") config.recorder.loops = split(value);
       else if (flag == "--compression") config.recorder.writer.compression = sr::mcap::parse_compression(value, "--compression");
@@ -89,19 +83,17 @@ int main(int argc, char** argv) {
         else if (value == "off") config.sync = sr::SyncMode::kOff;
         else throw std::invalid_argument("--sync must be inline, background or off (got '" + value + "')");
       } else if (flag == "--dataset-dir") config.dataset_dir = value;
-      else if (flag == "--id") config.service_id = value;
-      else throw std::invalid_argument("unknown option " + flag + " (see --help)");
+      else config.service_id = value;
     }
     if (config.recorder.output_dir.empty()) throw std::invalid_argument("--output DIR is required (see --help)");
     config.recorder.validate();
 
-    signal(SIGTERM, [](int) { g_stop = true; });
-    signal(SIGINT, [](int) { g_stop = true; });
+    sd::install_stop_signals();
     auto transport = st::make_transport(transport_config);
     sr::RecorderNode node(*transport, config);
     std::cout << "sintonia-recorder: recording into " << config.recorder.output_dir << " (" << config.vendor
               << ", domain " << transport_config.domain_id << ")" << std::endl;
-    while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    while (!sd::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     node.stop();
     std::cout << "sintonia-recorder: files closed" << std::endl;
     return 0;

@@ -3,21 +3,16 @@
 //                  [--wait-gains-s S] <transport flags>
 // Exit codes: 0 stopped by SIGINT/SIGTERM; 2 bad flags or configuration (one line on stderr naming
 // the flag, or the file, line and key); 1 transport or journal failure.
-#include <signal.h>
-
-#include <atomic>
 #include <chrono>
-#include <cmath>
 #include <iostream>
 #include <optional>
 #include <thread>
 
+#include "daemon.h"
 #include "flags.h"
 #include "tuner_node.h"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
 
 constexpr const char* kUsage =
     "usage: sintonia-tuner --config FILE [options] [transport flags]\n"
@@ -33,6 +28,7 @@ constexpr const char* kUsage =
 int main(int argc, char** argv) {
   namespace st = sintonia::transport;
   namespace tu = sintonia::tuner;
+  namespace sd = sintonia::daemon;
   std::vector<std::string> args(argv + 1, argv + argc);
   st::Config tconfig;
   tu::TunerNodeConfig config;
@@ -40,39 +36,20 @@ int main(int argc, char** argv) {
   double wait_gains_s = 10.0;
   try {
     tconfig = st::parse_transport_flags(args);
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      if (a == "--help" || a == "-h") {
-        std::cout << kUsage << st::kTransportFlagsHelp;
-        return 0;
-      }
-      if (a.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument \"" + a + "\"");
-      if (a != "--config" && a != "--state-dir" && a != "--report-dir" && a != "--service-id" &&
-          a != "--wait-gains-s") {
-        throw std::invalid_argument("unknown flag " + a);
-      }
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-      const std::string& v = args[++i];
-      if (a == "--config") {
-        config_path = v;
-      } else if (a == "--state-dir") {
-        config.state_dir = v;
-      } else if (a == "--report-dir") {
-        config.report_dir = v;
-      } else if (a == "--service-id") {
-        config.service_id = v;
-      } else {
-        std::size_t used = 0;
-        try {
-          wait_gains_s = std::stod(v, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used != v.size() || !std::isfinite(wait_gains_s) || wait_gains_s < 0) {
-          throw std::invalid_argument("--wait-gains-s must be a number >= 0 (got \"" + v + "\")");
-        }
-      }
+    const auto flags =
+        sd::parse_flags(args, {"--config", "--state-dir", "--report-dir", "--service-id", "--wait-gains-s"});
+    if (!flags) {
+      std::cout << kUsage << st::kTransportFlagsHelp;
+      return 0;
     }
+    for (const auto& [a, v] : *flags) {
+      if (a == "--config") config_path = v;
+      else if (a == "--state-dir") config.state_dir = v;
+      else if (a == "--report-dir") config.report_dir = v;
+      else if (a == "--service-id") config.service_id = v;
+      else wait_gains_s = sd::parse_number(a, v);
+    }
+    if (wait_gains_s < 0) throw std::invalid_argument("--wait-gains-s must be >= 0");
     if (config_path.empty()) throw std::invalid_argument("--config FILE is required");
     if (config.report_dir.empty()) throw std::invalid_argument("--report-dir must not be empty");
     if (config.service_id.empty()) throw std::invalid_argument("--service-id must not be empty");
@@ -82,8 +59,7 @@ int main(int argc, char** argv) {
     std::cerr << "sintonia-tuner: " << e.what() << "\n";
     return 2;
   }
-  signal(SIGINT, [](int) { g_stop = true; });
-  signal(SIGTERM, [](int) { g_stop = true; });
+  sd::install_stop_signals();
   try {
     tconfig.participant_name = config.service_id;
     config.vendor = std::string(st::to_string(tconfig.backend));
@@ -92,13 +68,13 @@ int main(int argc, char** argv) {
     std::optional<tu::TunerNode> node;
     node.emplace(*transport, std::move(config));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(wait_gains_s * 1000));
-    while (!g_stop && node->counters().gain_states_seen < loops && std::chrono::steady_clock::now() < deadline) {
+    while (!sd::stop_requested() && node->counters().gain_states_seen < loops && std::chrono::steady_clock::now() < deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     const tu::TunerCounters c0 = node->counters();
     std::cout << "READY tuner loops=" << loops << " gain_states=" << c0.gain_states_seen
               << " recovered=" << c0.jobs_recovered << std::endl;
-    while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    while (!sd::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     node->stop();
     const tu::TunerCounters c = node->counters();
     std::cout << "STOPPED tuner requests=" << c.requests << " accepted=" << c.accepted << " controls=" << c.controls

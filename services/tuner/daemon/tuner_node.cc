@@ -9,10 +9,10 @@
 
 #include "posix_file.h"
 #include "recording_reader.h"
-#include "report_files.h"
 #include "sintonia/controller/controller_node.h"
 #include "sintonia/controller/gain_book.h"
 #include "sintonia/tuner/journal_replay.h"
+#include "sintonia/tuner/report_writer.h"
 
 namespace sintonia::tuner {
 namespace {
@@ -260,31 +260,26 @@ void TunerNode::run() {
   }
 }
 
-wire::TuningReply TunerNode::on_request(const wire::TuningRequest& r) {
-  auto verdict = std::make_shared<std::promise<wire::TuningReply>>();
+template <class Reply, class Decide>
+Reply TunerNode::ask_worker(const std::string& job_id, Decide decide) {
+  auto verdict = std::make_shared<std::promise<Reply>>();
   auto answered = verdict->get_future();
-  enqueue([this, r, verdict] {
-    wire::TuningReply reply;
+  enqueue([this, job_id, verdict, decide = std::move(decide)] {
     try {
-      RequestOutcome o = engine_.on_request(r, now_s());
-      reply = o.reply;
-      {
-        std::lock_guard lock(mutex_);
-        ++counters_.requests;
-        if (reply.rep.status == wire::ReplyStatus::STATUS_OK) ++counters_.accepted;
-      }
+      auto [reply, actions] = decide();
       verdict->set_value(reply);  // answer first: the actions may take a while
-      carry_out(std::move(o.actions));
+      carry_out(std::move(actions));
     } catch (const std::exception& e) {
-      reply.job_id = r.job_id;
+      Reply reply;
+      reply.job_id = job_id;
       reply.rep.status = wire::ReplyStatus::STATUS_ERROR;
       reply.rep.reason = e.what();
       verdict->set_value(reply);
     }
   });
   if (answered.wait_for(10s) != std::future_status::ready) {
-    wire::TuningReply busy;
-    busy.job_id = r.job_id;
+    Reply busy;
+    busy.job_id = job_id;
     busy.rep.responder = config_.service_id;
     busy.rep.status = wire::ReplyStatus::STATUS_ERROR;
     busy.rep.reason = "tuner worker did not answer within 10 s (stopping?)";
@@ -293,35 +288,27 @@ wire::TuningReply TunerNode::on_request(const wire::TuningRequest& r) {
   return answered.get();
 }
 
-wire::JobControlReply TunerNode::on_control(const wire::JobControl& c) {
-  auto verdict = std::make_shared<std::promise<wire::JobControlReply>>();
-  auto answered = verdict->get_future();
-  enqueue([this, c, verdict] {
-    try {
-      ControlOutcome o = engine_.on_control(c, now_s());
-      {
-        std::lock_guard lock(mutex_);
-        ++counters_.controls;
-      }
-      verdict->set_value(o.reply);
-      carry_out(std::move(o.actions));
-    } catch (const std::exception& e) {
-      wire::JobControlReply reply;
-      reply.job_id = c.job_id;
-      reply.rep.status = wire::ReplyStatus::STATUS_ERROR;
-      reply.rep.reason = e.what();
-      verdict->set_value(reply);
+wire::TuningReply TunerNode::on_request(const wire::TuningRequest& r) {
+  return ask_worker<wire::TuningReply>(r.job_id, [this, r] {
+    RequestOutcome o = engine_.on_request(r, now_s());
+    {
+      std::lock_guard lock(mutex_);
+      ++counters_.requests;
+      if (o.reply.rep.status == wire::ReplyStatus::STATUS_OK) ++counters_.accepted;
     }
+    return std::pair{o.reply, std::move(o.actions)};
   });
-  if (answered.wait_for(10s) != std::future_status::ready) {
-    wire::JobControlReply busy;
-    busy.job_id = c.job_id;
-    busy.rep.responder = config_.service_id;
-    busy.rep.status = wire::ReplyStatus::STATUS_ERROR;
-    busy.rep.reason = "tuner worker did not answer within 10 s (stopping?)";
-    return busy;
-  }
-  return answered.get();
+}
+
+wire::JobControlReply TunerNode::on_control(const wire::JobControl& c) {
+  return ask_worker<wire::JobControlReply>(c.job_id, [this, c] {
+    ControlOutcome o = engine_.on_control(c, now_s());
+    {
+      std::lock_guard lock(mutex_);
+      ++counters_.controls;
+    }
+    return std::pair{o.reply, std::move(o.actions)};
+  });
 }
 
 void TunerNode::carry_out(std::vector<Action> actions) {
@@ -350,7 +337,11 @@ void TunerNode::carry_out(std::vector<Action> actions) {
     } else if (auto* j = std::get_if<WriteJournal>(&a)) {
       if (journal_) journal_->append(j->record);  // throws on I/O failure: logged by run()
     } else if (auto* w = std::get_if<WriteReport>(&a)) {
-      write_report(w->report);
+      try {
+        write_report(w->report, config_.report_dir);
+      } catch (const std::exception& e) {  // the job's outcome stands; the operator sees why its report is short
+        std::fprintf(stderr, "tuner: report of job %s: %s\n", w->report.job_id.c_str(), e.what());
+      }
     }
   }
 }
@@ -516,14 +507,6 @@ void TunerNode::gain_command(const GainCommand& g) {
       carry_out(engine_.on_gain_reply(req.asset_id, req.loop_id, req.action, ok, reason, active, now_s()));
     });
   });
-}
-
-void TunerNode::write_report(const JobReport& r) {
-  try {
-    write_report_files(config_.report_dir + "/" + r.job_id, r);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tuner: %s\n", e.what());
-  }
 }
 
 void TunerNode::publish_heartbeat() {

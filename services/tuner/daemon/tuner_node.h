@@ -11,7 +11,7 @@
 //       GainCommand                      ──► gains outbox ──► GainRequest (controller)
 //       PublishStatus / PublishResult    ──► JobStatus / JobResult (transient-local)
 //       WriteJournal                     ──► journal file (fsync) when a state dir is given
-//       WriteReport                      ──► <report_dir>/<job_id>/ files (report_files.h)
+//       WriteReport                      ──► <report_dir>/<job_id>/ report.json, report.md, trial CSVs and PNGs (report_writer.h)
 //   Each outbox is one thread doing blocking Requester::call()s in order and feeding the reply
 //   back to the worker as an event, so neither the worker nor a DDS callback ever blocks on a
 //   reply (a DDS thread blocked on a reply that the same thread must deliver would deadlock).
@@ -81,8 +81,11 @@ class TunerNode {
   void stop_experiment(const StopExperiment& s);
   void request_dataset(const RequestDataset& d);
   void gain_command(const GainCommand& g);
-  void write_report(const JobReport& r);
   void publish_heartbeat();
+  // Runs `decide` (returning {reply, actions}) on the worker; answers with its reply, then carries
+  // out the actions. An exception becomes a STATUS_ERROR reply; no answer within 10 s, too.
+  template <class Reply, class Decide>
+  Reply ask_worker(const std::string& job_id, Decide decide);
   wire::TuningReply on_request(const wire::TuningRequest& r);
   wire::JobControlReply on_control(const wire::JobControl& c);
   std::string next_request_id();

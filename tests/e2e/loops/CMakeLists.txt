@@ -20,6 +20,7 @@ add_dependencies(loops_e2e_test sintonia-plantsim sintonia-controller)
 # Not a test: bench_loops [--steps N] [--pings N] [--realtime-s S]
 add_executable(bench_loops bench_loops.cc)
 target_link_libraries(bench_loops PRIVATE sintonia_test_support sintonia_transport)
+target_include_directories(bench_loops PRIVATE ${PROJECT_SOURCE_DIR}/services/common/transport/bench)
 target_compile_definitions(bench_loops PRIVATE ${_loops_defs} BENCH_TRANSPORT_BIN="$<TARGET_FILE:bench_transport>")
 add_dependencies(bench_loops sintonia-plantsim sintonia-controller bench_transport)
 sintonia_strict(bench_loops)

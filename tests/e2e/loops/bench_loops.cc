@@ -1,6 +1,6 @@
 // Loop benchmark (not a test): the lockstep closed loop across two processes (plantsim and
 // controller daemons) on every vendor pair, beside the raw reliable ping-pong of the same pair
-// measured in the same run (bench_transport's listener-driven logic, with its own pong peer).
+// measured in the same run (bench/pingpong.h, against bench_transport's pong peer).
 //   bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/fast,...]
 // Lockstep: one CSTR loop (cheap plant), plantsim --steps N; its "PLANT" line gives steps/s and
 // the per-step latency y(k) published → u(k) received (median, p99, over k ≥ 100).
@@ -16,11 +16,10 @@
 #include <thread>
 
 #include "harness.h"
+#include "pingpong.h"
 
 namespace sintonia::testing::loops {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 constexpr const char* kLockstepConf = R"(
 [plant cstr-b]
@@ -70,61 +69,6 @@ max = 1
 measure = 0
 )";
 
-struct Latency {
-  double median_us = 0, p99_us = 0;
-};
-
-// bench_transport's measure_pingpong: each pong's callback records the round trip and sends the
-// next ping (64-byte LoopSample, reliable).
-Latency pingpong(st::Transport& t, int pings) {
-  const int warmup = 200;
-  std::vector<double> rtt;
-  rtt.reserve(static_cast<std::size_t>(pings));
-  std::atomic<int> next{0};
-  std::atomic<bool> done{false};
-  Clock::time_point sent_at;
-  st::Writer<wire::LoopSample> ping(t, st::topic<wire::LoopSample>("bench/ping", st::QosClass::kStreamReliable, 8));
-  auto send = [&](int i) {
-    wire::LoopSample s;
-    s.asset_id = "bench";
-    s.loop_id = "rate";
-    s.seq = static_cast<std::uint64_t>(i);
-    s.reference = 1.0;
-    sent_at = Clock::now();
-    ping.write(s);
-  };
-  st::Subscription<wire::LoopSample> pong(
-      t, st::topic<wire::LoopSample>("bench/pong", st::QosClass::kStreamReliable, 8), [&](const wire::LoopSample& s) {
-        const int i = next.load();
-        if (s.seq != static_cast<std::uint64_t>(i)) return;
-        if (i >= warmup) rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - sent_at).count());
-        if (i + 1 == warmup + pings) {
-          done = true;
-          return;
-        }
-        next = i + 1;
-        send(i + 1);
-      });
-  if (!ping.wait_for_readers(1, 20s) || !pong.wait_for_writers(1, 20s)) return {};
-  std::this_thread::sleep_for(1500ms);
-  send(0);
-  int last = -1;
-  const auto give_up = Clock::now() + 60s;
-  while (!done && Clock::now() < give_up) {
-    std::this_thread::sleep_for(200ms);
-    const int now = next.load();
-    if (now == last && !done) send(now);
-    last = now;
-  }
-  if (!done) {
-    std::fprintf(stderr, "ping-pong gave up after 60 s at ping %d\n", next.load());
-    return {};  // the pong callback may still run: rtt is abandoned, not read
-  }
-  std::sort(rtt.begin(), rtt.end());
-  if (rtt.empty()) return {};
-  return {rtt[rtt.size() / 2], rtt[std::min(rtt.size() - 1, rtt.size() * 99 / 100)]};
-}
-
 double field(const std::string& text, const std::string& name) {
   std::smatch m;
   if (!std::regex_search(text, m, std::regex(name + "=([-0-9.e+]+)"))) return -1;
@@ -159,7 +103,7 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs) {
       plant_line = plantsim->out();
       controller->stop();
     }
-    Latency rtt;
+    st::bench::Latency rtt;
     {
       ChildProcess pong({BENCH_TRANSPORT_BIN, "pong", "--vendor", b, "--domain", std::to_string(fleet.lease.id()),
                          "--partition", "bench"});
@@ -169,7 +113,7 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs) {
         c.domain_id = fleet.lease.id();
         c.partition = "bench";
         auto t = st::make_transport(c);
-        rtt = pingpong(*t, pings);
+        rtt = st::bench::measure_pingpong(*t, pings);
       }
     }
     const double p50 = field(plant_line, "step_p50_us");

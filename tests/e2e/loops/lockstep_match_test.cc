@@ -81,6 +81,8 @@ void run_match(const std::string& plant_vendor, const std::string& controller_ve
   ASSERT_TRUE(rc.has_value()) << "plantsim did not finish:\n" << plantsim->out() << plantsim->err();
   ASSERT_EQ(*rc, 0) << plantsim->err();
   EXPECT_EQ(controller->stop(), 0) << controller->err();  // flushes the last partial batches
+  // Not one batch dropped on the controller's side (queue full, or not acknowledged at stop).
+  EXPECT_NE(controller->out().find(" failed_writes=0 "), std::string::npos) << controller->out() << controller->err();
   const auto want = simulate(fleet.config_path, kSteps);
   ASSERT_EQ(want.size(), 6u);  // quad velocity/angle/rate, ups voltage/current, cstr concentration
   st::wait_until([&] {

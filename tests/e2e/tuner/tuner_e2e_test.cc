@@ -146,7 +146,7 @@ void generic_job_end_to_end(const std::string& loop_vendor, const std::string& t
   // The result names the same set, and the report files exist.
   const std::string reports = sys.dir.path() + "/reports/job-1";
   EXPECT_NE(run.out.find("\"report_path\": \"" + reports + "\""), std::string::npos) << run.out;
-  for (const char* f : {"/report.json", "/summary.txt", "/trial_0.csv"}) {
+  for (const char* f : {"/report.json", "/report.md", "/trial_1.csv", "/trial_1.png"}) {
     EXPECT_TRUE(std::filesystem::exists(reports + f)) << reports << f;
   }
   const std::string json = slurp(reports + "/report.json");
@@ -175,12 +175,7 @@ TEST(TunerDaemon, CycloneGenericJobCommitsAndUnknownLoopIsRejected) {
   generic_job_end_to_end("cyclone", "cyclone", "cyclone");
 }
 
-// Disabled (shown as such by ctest): flaky. Passed 7 of 9 runs; the failures were cross-vendor
-// deliveries that never came: once the tuner (Fast) saw no GainState from the controller (Cyclone)
-// within 10 s; once the CLI (Cyclone) got no TuningReply within 15 s after wait_for_service()
-// succeeded, and in the same run the guarded trial's EXPERIMENT_FINISHED from the controller never
-// reached the tuner (experiment_timeout_s, rolled back). Not diagnosed yet.
-TEST(TunerDaemonInterop, DISABLED_MixedVendorsGenericJobCommits) { generic_job_end_to_end("cyclone", "fast", "cyclone"); }
+TEST(TunerDaemonInterop, MixedVendorsGenericJobCommits) { generic_job_end_to_end("cyclone", "fast", "cyclone"); }
 
 // The latest JobStatus per job, as the test participant sees it.
 class StatusWatch {
@@ -384,7 +379,7 @@ TEST(TunerDaemon, QuadcopterCascadeRecipeRunsEveryStep) {
   ChildProcess tune(argv);
   const auto code = tune.wait(900s);
   const std::string report = [&] {
-    std::ifstream f(dir.path() + "/reports/job-c/summary.txt");
+    std::ifstream f(dir.path() + "/reports/job-c/report.md");
     std::stringstream ss;
     ss << f.rdbuf();
     return ss.str();

@@ -18,6 +18,7 @@
 #include "domain.h"
 #include "flags.h"
 #include "process.h"
+#include "pingpong.h"
 #include "typed.h"
 
 namespace st = sintonia::transport;
@@ -29,15 +30,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 std::string g_self;
-
-sw::LoopSample ping_sample(std::uint64_t seq) {
-  sw::LoopSample s;
-  s.asset_id = "bench";
-  s.loop_id = "rate";
-  s.seq = seq;
-  s.reference = 1.0;
-  return s;  // 64 bytes of CDR payload for these strings
-}
 
 sw::SampleBatch batch_sample(std::uint64_t first_seq, std::size_t count) {
   sw::SampleBatch b;
@@ -52,9 +44,8 @@ sw::SampleBatch batch_sample(std::uint64_t first_seq, std::size_t count) {
 }
 
 int run_pong(st::Transport& t) {
-  st::Writer<sw::LoopSample> pong(t, st::topic<sw::LoopSample>("bench/pong", st::QosClass::kStreamReliable, 8));
-  st::Subscription<sw::LoopSample> ping(t, st::topic<sw::LoopSample>("bench/ping", st::QosClass::kStreamReliable, 8),
-                                        [&](const sw::LoopSample& s) { pong.write(s); });
+  st::Writer<sw::LoopSample> pong(t, st::bench::pong_topic());
+  st::Subscription<sw::LoopSample> ping(t, st::bench::ping_topic(), [&](const sw::LoopSample& s) { pong.write(s); });
   std::cout << "READY" << std::endl;
   while (!g_stop) std::this_thread::sleep_for(20ms);
   return 0;
@@ -84,52 +75,6 @@ int run_sink(st::Transport& t, std::size_t batch) {
   return 0;
 }
 
-struct Latency {
-  double median_us = 0, p99_us = 0, max_us = 0;
-  std::size_t count = 0;
-};
-
-// Listener-driven, as ddsperf does: each pong's callback records the round trip and sends the next ping.
-Latency measure_pingpong(st::Transport& t, int pings) {
-  const int warmup = 200;
-  std::vector<double> rtt;
-  rtt.reserve(static_cast<std::size_t>(pings));
-  std::atomic<int> next{0};
-  std::atomic<bool> done{false};
-  Clock::time_point sent_at;
-  st::Writer<sw::LoopSample> ping(t, st::topic<sw::LoopSample>("bench/ping", st::QosClass::kStreamReliable, 8));
-  auto send = [&](int i) {
-    sent_at = Clock::now();
-    ping.write(ping_sample(static_cast<std::uint64_t>(i)));
-  };
-  st::Subscription<sw::LoopSample> pong(
-      t, st::topic<sw::LoopSample>("bench/pong", st::QosClass::kStreamReliable, 8), [&](const sw::LoopSample& s) {
-        const int i = next.load();
-        if (s.seq != static_cast<std::uint64_t>(i)) return;
-        if (i >= warmup) rtt.push_back(std::chrono::duration<double, std::micro>(Clock::now() - sent_at).count());
-        if (i + 1 == warmup + pings) {
-          done = true;
-          return;
-        }
-        next = i + 1;
-        send(i + 1);
-      });
-  if (!ping.wait_for_readers(1, 20s) || !pong.wait_for_writers(1, 20s)) return {};
-  std::this_thread::sleep_for(1500ms);  // cross-vendor discovery settles after the first match
-  send(0);
-  // A lost ping would stall the chain: resend the current one after a quiet 200 ms.
-  int last = -1;
-  while (!done) {
-    std::this_thread::sleep_for(200ms);
-    const int now = next.load();
-    if (now == last && !done) send(now);
-    last = now;
-  }
-  std::sort(rtt.begin(), rtt.end());
-  if (rtt.empty()) return {};
-  return {rtt[rtt.size() / 2], rtt[std::min(rtt.size() - 1, rtt.size() * 99 / 100)], rtt.back(), rtt.size()};
-}
-
 struct Throughput {
   double sent_per_s = 0, received_per_s = 0;
   std::uint64_t lost = 0;
@@ -144,7 +89,7 @@ Throughput measure_throughput(st::Transport& t, sintonia::testing::ChildProcess&
     std::this_thread::sleep_for(1500ms);
     start = Clock::now();
     while (Clock::now() - start < std::chrono::duration<double>(seconds)) {
-      if (w.write(ping_sample(sent))) ++sent;
+      if (w.write(st::bench::ping_sample(sent))) ++sent;
     }
   } else {
     st::Writer<sw::SampleBatch> w(t, st::topic<sw::SampleBatch>("bench/batches", st::QosClass::kStreamReliable, 1000));
@@ -217,12 +162,12 @@ int run_matrix(int pings, double seconds) {
               "maxus", "sent/s", "recv/s", "lost", "batch100 rcv/s", "lost", "wall s");
   for (auto [a, b] : pairs) {
     const auto pair_start = Clock::now();
-    Latency lat;
+    st::bench::Latency lat;
     {
       sintonia::testing::ChildProcess pong(peer_args("pong", b, d));
       if (wait_ready(pong)) {
         auto t = local(a, d);
-        lat = measure_pingpong(*t, pings);
+        lat = st::bench::measure_pingpong(*t, pings);
       }
     }
     Throughput single, batched;

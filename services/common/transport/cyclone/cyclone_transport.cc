@@ -98,10 +98,10 @@ dds_qos_t* make_qos(const TopicSpec& spec) {
   } else {
     dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
   }
-  if (state) {
+  if (state || spec.qos == QosClass::kReply) {
     dds_qset_durability(q, DDS_DURABILITY_TRANSIENT_LOCAL);
     // Late joiners are served from durability_service's history, not from `history`.
-    dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, 1, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
+    dds_qset_durability_service(q, 0, DDS_HISTORY_KEEP_LAST, depth, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
                                 DDS_LENGTH_UNLIMITED);
   } else {
     dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
@@ -181,6 +181,9 @@ class CycloneWriter : public RawWriter {
     dds_sample_free(sample_, support_.desc, DDS_FREE_CONTENTS);
     std::memset(sample_, 0, support_.desc->m_size);
     return rc == DDS_RETCODE_OK;
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    return dds_wait_for_acks(writer_, DDS_MSECS(timeout.count())) == DDS_RETCODE_OK;
   }
   int matched_readers() const override {
     dds_publication_matched_status_t status{};

@@ -61,7 +61,8 @@ void apply_qos(const TopicSpec& spec, Qos& q) {
   q.reliability().kind = spec.qos == QosClass::kStreamBestEffort ? dds::BEST_EFFORT_RELIABILITY_QOS
                                                                  : dds::RELIABLE_RELIABILITY_QOS;
   q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 200'000'000);
-  q.durability().kind = state ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
+  const bool durable = state || spec.qos == QosClass::kReply;
+  q.durability().kind = durable ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   q.history().kind = spec.qos == QosClass::kStreamReliable ? dds::KEEP_ALL_HISTORY_QOS : dds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;
   q.resource_limits().max_instances = kMaxInstances;
@@ -176,6 +177,12 @@ class FastWriter : public RawWriter {
     std::lock_guard lock(mutex_);
     support_.to_vendor(sample, sample_.get());
     return writer_->write(sample_.get());
+  }
+  bool wait_for_acks(std::chrono::milliseconds timeout) override {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(timeout).count();
+    const eprosima::fastrtps::Duration_t max_wait(static_cast<std::int32_t>(ns / 1'000'000'000),
+                                                  static_cast<std::uint32_t>(ns % 1'000'000'000));
+    return writer_->wait_for_acknowledgments(max_wait) == ReturnCode_t::RETCODE_OK;
   }
   int matched_readers() const override {
     dds::PublicationMatchedStatus status;

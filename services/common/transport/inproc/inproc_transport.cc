@@ -81,6 +81,7 @@ class InprocWriter : public RawWriter {
     for (auto& r : readers) deliver(r, sample);
     return true;
   }
+  bool wait_for_acks(std::chrono::milliseconds) override { return true; }  // delivery is synchronous
   int matched_readers() const override {
     std::lock_guard lock(bus_->mutex);
     int n = 0;

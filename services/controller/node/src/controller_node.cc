@@ -1,6 +1,8 @@
 #include "sintonia/controller/controller_node.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <stdexcept>
 
 #include "topics.h"
@@ -33,6 +35,7 @@ wire::ReplyStatus status_of(ReplyCode c) {
 
 constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
 constexpr std::size_t kMaxQueuedBatches = 100000;
+constexpr std::chrono::seconds kDrainOnStop{10};  // within systemd's default stop timeout (90 s)
 constexpr std::int64_t kApplyTimeoutNs = 5'000'000'000;
 
 }  // namespace
@@ -73,11 +76,8 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
       gain_state_(transport, transport::topics::gain_state()),
       loop_descriptors_(transport, transport::topics::loops()),
       asset_descriptors_(transport, transport::topics::assets()),
-      gain_replies_(transport, transport::topic<wire::GainReply>(std::string(transport::topics::kServiceGains) + "/reply",
-                                                                 transport::QosClass::kCommand)),
-      experiment_acks_(transport, transport::topic<wire::ExperimentAck>(
-                                      std::string(transport::topics::kServiceExperiments) + "/reply",
-                                      transport::QosClass::kCommand)) {
+      gain_replies_(transport, transport::reply_topic<wire::GainReply>(transport::topics::kServiceGains)),
+      experiment_acks_(transport, transport::reply_topic<wire::ExperimentAck>(transport::topics::kServiceExperiments)) {
   for (auto& ac : assets) {
     if (by_asset_.count(ac.asset_id)) throw std::invalid_argument("asset_id '" + ac.asset_id + "' is configured twice");
     auto a = std::make_unique<Asset>();
@@ -133,11 +133,9 @@ void ControllerNode::start() {
     asset_descriptors_.write(ad);
   }
   gain_requests_ = std::make_unique<transport::Reader<wire::GainRequest>>(
-      transport_, transport::topic<wire::GainRequest>(std::string(transport::topics::kServiceGains) + "/request",
-                                                      transport::QosClass::kCommand));
+      transport_, transport::request_topic<wire::GainRequest>(transport::topics::kServiceGains));
   experiment_commands_ = std::make_unique<transport::Reader<wire::ExperimentCommand>>(
-      transport_, transport::topic<wire::ExperimentCommand>(
-                      std::string(transport::topics::kServiceExperiments) + "/request", transport::QosClass::kCommand));
+      transport_, transport::request_topic<wire::ExperimentCommand>(transport::topics::kServiceExperiments));
   publisher_ = std::thread([this] { publish_batches(); });
   workers_.emplace_back([this] { gains_worker(); });
   workers_.emplace_back([this] { experiments_worker(); });
@@ -160,10 +158,19 @@ void ControllerNode::stop() {
   }
   {
     std::lock_guard lock(outbox_mutex_);
+    drain_deadline_ = std::chrono::steady_clock::now() + kDrainOnStop;
     outbox_closed_ = true;
   }
   outbox_ready_.notify_one();
-  if (publisher_.joinable()) publisher_.join();
+  if (publisher_.joinable()) {
+    publisher_.join();
+    // Written is not delivered: the last batches are lost if the writer goes before the readers acked.
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(drain_deadline_ - std::chrono::steady_clock::now());
+    if (!samples_.wait_for_acks(std::max(left, std::chrono::milliseconds(0)))) {
+      std::fprintf(stderr, "controller: sample batches not acknowledged by every reader within %lld s of stop\n",
+                   static_cast<long long>(kDrainOnStop.count()));
+    }
+  }
 }
 
 void ControllerNode::publish_batches() {
@@ -174,11 +181,11 @@ void ControllerNode::publish_batches() {
     wire::SampleBatch b = std::move(outbox_.front());
     outbox_.pop_front();
     lock.unlock();
-    // A refused write is retried (the reader's acknowledgements free the history); at shutdown
-    // a batch gets a few more tries, then counts as lost.
-    int tries = 0;
+    // A refused write is retried (the reader's acknowledgements free the history). At shutdown
+    // the queue drains for up to kDrainOnStop in all, then what is left counts as lost: a
+    // per-batch budget would let a slow reader lose batches in the middle of the tail.
     while (!samples_.write(b)) {
-      if (outbox_closed_ && ++tries >= 5) {
+      if (outbox_closed_ && std::chrono::steady_clock::now() >= drain_deadline_) {
         failed_writes_.fetch_add(1, std::memory_order_relaxed);
         break;
       }
@@ -437,7 +444,7 @@ void ControllerNode::gains_worker() {
     auto req = gain_requests_->take(std::chrono::milliseconds(50));
     if (!req) continue;
     ++gain_requests_count_;
-    gain_replies_.write(handle_gain(*req));
+    transport::answer_once(gain_answers_, gain_replies_, *req, [this](const auto& r) { return handle_gain(r); });
   }
 }
 
@@ -507,7 +514,8 @@ void ControllerNode::experiments_worker() {
     auto cmd = experiment_commands_->take(std::chrono::milliseconds(50));
     if (!cmd) continue;
     ++experiment_commands_count_;
-    experiment_acks_.write(handle_experiment(*cmd));
+    transport::answer_once(experiment_answers_, experiment_acks_, *cmd,
+                           [this](const auto& c) { return handle_experiment(c); });
   }
 }
 

@@ -115,6 +115,13 @@ std::string report_json(const JobReport& r, const std::vector<std::string>& plot
       o << (k ? ", " : "") << jstr(s.figures[k].name) << ": " << jnum(s.figures[k].value);
     o << "}}";
   }
+  o << "\n  ],\n  \"trials\": [";
+  for (std::size_t i = 0; i < r.trials.size(); ++i) {
+    const TrialTrace& t = r.trials[i];
+    o << (i ? "," : "") << "\n    {\"name\": " << jstr(t.name) << ", \"loop_id\": " << jstr(t.loop_id)
+      << ", \"ts_s\": " << jnum(t.ts_s) << ", \"samples\": " << t.output.size() << ", \"data\": "
+      << jstr("trial_" + std::to_string(i + 1) + ".csv") << "}";
+  }
   o << "\n  ],\n  \"plots\": [";
   for (std::size_t i = 0; i < plot_files.size(); ++i) o << (i ? ", " : "") << jstr(plot_files[i]);
   o << "]\n}\n";
@@ -246,6 +253,37 @@ void plot_trial(const TrialTrace& t, const std::string& png_path, int width, int
     throw std::runtime_error("PLplot wrote no image to '" + png_path + "'");
 }
 
+namespace {
+
+// Through a temporary file and a rename, so that a reader never sees half a file.
+void write_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+}
+
+}  // namespace
+
+std::string trial_csv(const TrialTrace& t) {
+  std::ostringstream o;
+  o << "k,t_s,reference,output,model_output,control\n";
+  const auto at = [](const std::vector<double>& v, std::size_t k) { return k < v.size() ? jnum(v[k]) : std::string(); };
+  const std::size_t n =
+      std::max({t.reference.size(), t.output.size(), t.model_output.size(), t.control.size()});
+  for (std::size_t k = 0; k < n; ++k) {
+    o << k << "," << jnum(static_cast<double>(k) * t.ts_s) << "," << at(t.reference, k) << "," << at(t.output, k)
+      << "," << at(t.model_output, k) << "," << at(t.control, k) << "\n";
+  }
+  return o.str();
+}
+
 ReportFiles write_report(const JobReport& r, const std::string& root_dir) {
   namespace fs = std::filesystem;
   ReportFiles f;
@@ -253,24 +291,26 @@ ReportFiles write_report(const JobReport& r, const std::string& root_dir) {
   std::error_code ec;
   fs::create_directories(f.dir, ec);
   if (ec) throw std::runtime_error("cannot create report folder '" + f.dir + "': " + ec.message());
+  // Data first, plots next, the summaries last: a plot that fails costs neither the data nor the report.
   std::vector<std::string> names;
+  std::string plot_error;
   for (std::size_t i = 0; i < r.trials.size(); ++i) {
-    const std::string name = "trial_" + std::to_string(i + 1) + ".png";
-    const std::string path = (fs::path(f.dir) / name).string();
-    plot_trial(r.trials[i], path);
-    names.push_back(name);
-    f.plots.push_back(path);
+    const std::string stem = (fs::path(f.dir) / ("trial_" + std::to_string(i + 1))).string();
+    write_atomically(stem + ".csv", trial_csv(r.trials[i]));
+    f.data.push_back(stem + ".csv");
+    try {
+      plot_trial(r.trials[i], stem + ".png");
+      names.push_back(fs::path(stem + ".png").filename().string());
+      f.plots.push_back(stem + ".png");
+    } catch (const std::exception& e) {
+      if (plot_error.empty()) plot_error = e.what();
+    }
   }
-  auto write = [](const std::string& path, const std::string& text) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) throw std::runtime_error("cannot write '" + path + "'");
-  };
   f.json = (fs::path(f.dir) / "report.json").string();
   f.markdown = (fs::path(f.dir) / "report.md").string();
-  write(f.json, report_json(r, names));
-  write(f.markdown, report_markdown(r, names));
+  write_atomically(f.json, report_json(r, names));
+  write_atomically(f.markdown, report_markdown(r, names));
+  if (!plot_error.empty()) throw std::runtime_error("report '" + f.dir + "' written without a plot: " + plot_error);
   return f;
 }
 

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -130,6 +131,22 @@ TEST(ReportWriter, WritesJsonWithTheNumbersMarkdownAndPngPlots) {
   EXPECT_TRUE(s.fields().at("verified").bool_value());
   EXPECT_EQ(num(s.fields().at("figures").struct_value(), "envelope_worst_deviation_pct"), 0.7);
   EXPECT_EQ(doc.fields().at("plots").list_value().values(1).string_value(), "trial_2.png");
+  const auto& trials = doc.fields().at("trials").list_value();
+  ASSERT_EQ(trials.values_size(), 2);
+  EXPECT_EQ(trials.values(1).struct_value().fields().at("data").string_value(), "trial_2.csv");
+  EXPECT_EQ(num(trials.values(0).struct_value(), "samples"), static_cast<double>(rep.trials[0].output.size()));
+
+  ASSERT_EQ(f.data.size(), 2u);
+  std::ifstream cin(f.data[0]);
+  std::string header, first;
+  std::getline(cin, header);
+  std::getline(cin, first);
+  EXPECT_EQ(header, "k,t_s,reference,output,model_output,control");
+  const TrialTrace& t0 = rep.trials[0];
+  char expect[256];
+  std::snprintf(expect, sizeof expect, "0,0,%.17g,%.17g,%.17g,%.17g", t0.reference[0], t0.output[0], t0.model_output[0],
+                t0.control[0]);
+  EXPECT_EQ(first, expect);
 
   std::ifstream min(f.markdown);
   std::stringstream md;
@@ -137,6 +154,25 @@ TEST(ReportWriter, WritesJsonWithTheNumbersMarkdownAndPngPlots) {
   EXPECT_NE(md.str().find("| J_MR before (measured) | 0.0123457 |"), std::string::npos) << md.str();
   EXPECT_NE(md.str().find("| new gains | kp = 0.8 (v2) |"), std::string::npos);
   EXPECT_NE(md.str().find("![L1 guarded trial](trial_2.png)"), std::string::npos);
+  fs::remove_all(root);
+}
+
+TEST(ReportWriter, ATrialThatCannotBePlottedStillLeavesItsDataAndTheReport) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("sintonia_report_bad_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  JobReport rep = sample_report();
+  rep.trials[1].control.pop_back();
+  try {
+    write_report(rep, root.string());
+    ADD_FAILURE() << "expected a plot error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("written without a plot: trace:"), std::string::npos) << e.what();
+  }
+  const fs::path dir = root / "job-42";
+  for (const char* name : {"report.json", "report.md", "trial_1.csv", "trial_1.png", "trial_2.csv"})
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  EXPECT_FALSE(fs::exists(dir / "trial_2.png"));
   fs::remove_all(root);
 }
 

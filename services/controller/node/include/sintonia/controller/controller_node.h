@@ -19,6 +19,7 @@
 // Wire ↔ core ids: the core loop id is "<asset>.<loop>" (core_loop_id), so hashes are unique across
 // assets; a GainRequest's gains.asset_id/gains.loop_id must name the request's own loop.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <cstdint>
@@ -32,7 +33,7 @@
 
 #include "sintonia/controller/loop_host.h"
 #include "sintonia/fleet/fleet_file.h"
-#include "typed.h"
+#include "request_reply.h"
 
 namespace sintonia::controller {
 
@@ -130,6 +131,8 @@ class ControllerNode {
   transport::Writer<wire::AssetDescriptor> asset_descriptors_;
   transport::Writer<wire::GainReply> gain_replies_;
   transport::Writer<wire::ExperimentAck> experiment_acks_;
+  transport::ReplyCache<wire::GainReply> gain_answers_;  // a resent request id gets its first reply
+  transport::ReplyCache<wire::ExperimentAck> experiment_answers_;
   std::unique_ptr<transport::Reader<wire::GainRequest>> gain_requests_;
   std::unique_ptr<transport::Reader<wire::ExperimentCommand>> experiment_commands_;
   std::unique_ptr<transport::Subscription<wire::PlantOutput>> outputs_;
@@ -141,6 +144,7 @@ class ControllerNode {
   std::condition_variable outbox_ready_;
   std::deque<wire::SampleBatch> outbox_;
   std::atomic<bool> outbox_closed_{false};
+  std::chrono::steady_clock::time_point drain_deadline_;  // written before outbox_closed_ is set
   std::thread publisher_;
   std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0};
   std::vector<std::thread> workers_;

@@ -1,6 +1,6 @@
 #pragma once
 // The job report on disk (issue 6 §5): a folder per job holding report.json (machine-readable),
-// report.md (for an engineer) and one PNG per trial (reference, output, reference-model output
+// report.md (for an engineer), one CSV and one PNG per trial (reference, output, reference-model output
 // and control signal), drawn with PLplot's pngcairo device. Not pure: the shell calls it for the
 // engine's WriteReport action.
 #include <string>
@@ -16,7 +16,7 @@ namespace sintonia::tuner {
 ///  "condition_number", "k_flexible", "verified", "verification", "max_pole_modulus", "arx_order",
 ///  "data_quality": {"ok", "reason", "samples", "gap_count", "expected_samples", "received_samples",
 ///  "pe_order", "regressor_condition_number", "regressor_rank", "u_rms", "y_rms"}, "figures": {...}}],
-///  "plots": [file names]}. Numbers are printed with 17 significant digits; NaN/Inf as null.
+///  "trials": [{"name", "loop_id", "ts_s", "samples", "data"}], "plots": [file names]}. Numbers are printed with 17 significant digits; NaN/Inf as null.
 std::string report_json(const JobReport& r, const std::vector<std::string>& plot_files = {});
 /// report.md: a summary table per step (old/new gains, J_MR measured and predicted, data quality,
 /// verification) and the plots.
@@ -28,13 +28,19 @@ std::string report_markdown(const JobReport& r, const std::vector<std::string>& 
 /// naming "trace" when the signals are empty or of different lengths.
 void plot_trial(const TrialTrace& trace, const std::string& png_path, int width = 1000, int height = 700);
 
+/// One trial's samples as CSV: k,t_s,reference,output,model_output,control (17 significant digits;
+/// a missing value is an empty field).
+std::string trial_csv(const TrialTrace& trace);
+
 struct ReportFiles {
   std::string dir, json, markdown;
-  std::vector<std::string> plots;  // full paths
+  std::vector<std::string> data, plots;  // full paths: trial_<i>.csv, trial_<i>.png
 };
 
-/// Writes root_dir/<job_id>/{report.json, report.md, trial_<i>.png} (creating the folders).
-/// Throws std::runtime_error naming the path on an I/O error.
+/// Writes root_dir/<job_id>/{trial_<i>.csv, trial_<i>.png, report.json, report.md} (i from 1,
+/// creating the folders), each text file through a temporary file and a rename. Throws
+/// std::runtime_error naming the path on an I/O error; when a plot cannot be drawn, after
+/// writing everything else.
 ReportFiles write_report(const JobReport& r, const std::string& root_dir);
 
 }  // namespace sintonia::tuner

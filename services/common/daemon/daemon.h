@@ -1,0 +1,51 @@
+#pragma once
+// What the daemons' mains share: the stop signals, their own flags (after the transport flags were
+// taken out by parse_transport_flags) and the once-a-second heartbeat.
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "topics.h"
+
+namespace sintonia::daemon {
+
+// SIGINT and SIGTERM set stop_requested().
+void install_stop_signals();
+bool stop_requested();
+
+std::int64_t wall_ns();
+
+// `--flag value` pairs, each flag among `known`. nullopt when --help or -h is among the args.
+// Throws std::invalid_argument naming a stray argument, an unknown flag or a missing value.
+std::optional<std::map<std::string, std::string>> parse_flags(const std::vector<std::string>& args,
+                                                              const std::vector<std::string>& known);
+// The whole text as a finite number; else std::invalid_argument "FLAG must be a number (got "TEXT")".
+double parse_number(const std::string& flag, const std::string& text);
+
+// The service's Heartbeat sample, published by tick() once a second.
+class Heartbeat {
+ public:
+  Heartbeat(transport::Transport& transport, const std::string& service_id, const std::string& kind,
+            const std::string& vendor);
+  // Call often; when a second has passed, publishes with the counters `collect()` returns.
+  template <class Collect>
+  void tick(Collect collect) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now < next_) return;
+    sample_.counters = collect();
+    sample_.stamp_ns = wall_ns();
+    writer_.write(sample_);
+    ++sample_.seq;
+    next_ += std::chrono::seconds(1);
+  }
+
+ private:
+  transport::Writer<wire::Heartbeat> writer_;
+  wire::Heartbeat sample_;
+  std::chrono::steady_clock::time_point next_ = std::chrono::steady_clock::now();
+};
+
+}  // namespace sintonia::daemon
