@@ -1,5 +1,6 @@
-# Shared libraries: pure signal math and controller classes, the transport, the daemons' mains.
+# Shared libraries: pure signal math and controller classes, JSON text, the transport, the daemons' mains.
 add_subdirectory(signal)
 add_subdirectory(control)
+add_subdirectory(json)
 add_subdirectory(transport)
 add_subdirectory(daemon)

@@ -8,6 +8,7 @@
 
 #include "loop_file.h"
 #include "recording.pb.h"
+#include "sintonia/json/json_text.h"
 
 namespace sintonia::recorder {
 namespace {
@@ -76,29 +77,7 @@ class InfoVisitor : public mcap::RecordVisitor {
   std::map<std::uint16_t, std::size_t> index_;
 };
 
-std::string json_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\r': o += "\\r"; break;
-      case '\t': o += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", c);
-          o += b;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o;
-}
-
-std::string q(const std::string& s) { return "\"" + json_escape(s) + "\""; }
+std::string q(const std::string& s) { return json::quote(s); }
 
 std::string format_ns(std::uint64_t ns) {
   char b[64];

@@ -1,7 +1,7 @@
 # `sintonia` offline CLI: design and evaluate subcommands; other subcommands exec sintonia-<name>.
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim)
+target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json)
 sintonia_strict(sintonia_tuner_cli)
 
 add_executable(sintonia src/main.cc)

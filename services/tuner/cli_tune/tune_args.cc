@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include "sintonia/json/json_text.h"
 
 namespace sintonia::tuner::cli {
 namespace {
@@ -122,23 +123,6 @@ std::string num(double v) {
   return text;
 }
 
-std::string json_str(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char esc[8];
-      std::snprintf(esc, sizeof esc, "\\u%04x", static_cast<unsigned>(c));
-      out += esc;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-
 std::string gains_text(const wire::GainSet& g) {
   std::ostringstream o;
   o << "v" << g.version;
@@ -152,8 +136,8 @@ std::string gains_json(const wire::GainSet& g) {
   std::ostringstream o;
   o << "{\"version\": " << g.version << ", \"values\": {";
   for (std::size_t i = 0; i < g.values.size(); ++i) {
-    o << (i ? ", " : "") << json_str(i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << ": "
-      << num(g.values[i]);
+    o << (i ? ", " : "") << json::quote(i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << ": "
+      << json::number(g.values[i]);
   }
   o << "}}";
   return o.str();
@@ -359,16 +343,16 @@ std::string result_text(const wire::JobResult& r) {
 
 std::string result_json(const wire::JobResult& r) {
   std::ostringstream o;
-  o << "{\"job_id\": " << json_str(r.job_id) << ", \"asset_id\": " << json_str(r.asset_id)
-    << ", \"loop_id\": " << json_str(r.loop_id) << ", \"final_phase\": " << json_str(phase_text(r.final_phase))
-    << ", \"reason\": " << json_str(r.reason) << ", \"old_gains\": " << gains_json(r.old_gains)
-    << ", \"new_gains\": " << gains_json(r.new_gains) << ", \"jmr_before\": " << num(r.jmr_before)
-    << ", \"jmr_after\": " << num(r.jmr_after) << ", \"jmr_predicted\": " << num(r.jmr_predicted)
-    << ", \"jvr\": " << num(r.jvr) << ", \"condition_number\": " << num(r.condition_number) << ", \"figures\": {";
+  o << "{\"job_id\": " << json::quote(r.job_id) << ", \"asset_id\": " << json::quote(r.asset_id)
+    << ", \"loop_id\": " << json::quote(r.loop_id) << ", \"final_phase\": " << json::quote(phase_text(r.final_phase))
+    << ", \"reason\": " << json::quote(r.reason) << ", \"old_gains\": " << gains_json(r.old_gains)
+    << ", \"new_gains\": " << gains_json(r.new_gains) << ", \"jmr_before\": " << json::number(r.jmr_before)
+    << ", \"jmr_after\": " << json::number(r.jmr_after) << ", \"jmr_predicted\": " << json::number(r.jmr_predicted)
+    << ", \"jvr\": " << json::number(r.jvr) << ", \"condition_number\": " << json::number(r.condition_number) << ", \"figures\": {";
   for (std::size_t i = 0; i < r.figures.size(); ++i) {
-    o << (i ? ", " : "") << json_str(r.figures[i].name) << ": " << num(r.figures[i].value);
+    o << (i ? ", " : "") << json::quote(r.figures[i].name) << ": " << json::number(r.figures[i].value);
   }
-  o << "}, \"report_path\": " << json_str(r.report_path) << "}";
+  o << "}, \"report_path\": " << json::quote(r.report_path) << "}";
   return o.str();
 }
 

@@ -16,6 +16,7 @@
 #include "sintonia/plantsim/ups_inverter.h"
 #include "sintonia/vrft/closed_loop.h"
 #include "spec.h"
+#include "sintonia/json/json_text.h"
 
 namespace sintonia::tuner {
 namespace {
@@ -133,26 +134,6 @@ std::vector<vrft::Experiment> load_experiments(const Args& args, const DesignSet
   return out;
 }
 
-std::string json_str(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (c == '\n') {
-      o += "\\n";
-      continue;
-    }
-    o += c;
-  }
-  return o + "\"";
-}
-
-std::string json_num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(17) << v;
-  return os.str();
-}
-
 std::string cplx(std::complex<double> z) {
   std::ostringstream os;
   os << std::setprecision(6) << z.real();
@@ -163,26 +144,26 @@ std::string cplx(std::complex<double> z) {
 void print_result(std::ostream& out, const DesignSetup& d, const vrft::VrftResult& r, bool json) {
   const auto& dg = r.diagnostics;
   if (json) {
-    out << "{\n  \"status\": " << json_str(vrft::to_string(r.status)) << ",\n  \"reason\": " << json_str(r.reason)
-        << ",\n  \"method\": " << json_str(d.method) << ",\n  \"controller\": " << json_str(d.controller_kind)
-        << ",\n  \"reference\": " << json_str(d.td.to_string()) << ",\n  \"gains\": {";
+    out << "{\n  \"status\": " << json::quote(vrft::to_string(r.status)) << ",\n  \"reason\": " << json::quote(r.reason)
+        << ",\n  \"method\": " << json::quote(d.method) << ",\n  \"controller\": " << json::quote(d.controller_kind)
+        << ",\n  \"reference\": " << json::quote(d.td.to_string()) << ",\n  \"gains\": {";
     for (std::size_t i = 0; i < d.param_names.size() && static_cast<Eigen::Index>(i) < r.rho.size(); ++i)
-      out << (i ? ", " : "") << json_str(d.param_names[i]) << ": " << json_num(r.rho(static_cast<Eigen::Index>(i)));
+      out << (i ? ", " : "") << json::quote(d.param_names[i]) << ": " << json::number(r.rho(static_cast<Eigen::Index>(i)));
     out << "},\n  \"gain_vector\": [";
-    for (Eigen::Index i = 0; i < r.rho.size(); ++i) out << (i ? ", " : "") << json_num(r.rho(i));
-    out << "],\n  \"k\": " << json_num(r.k);
+    for (Eigen::Index i = 0; i < r.rho.size(); ++i) out << (i ? ", " : "") << json::number(r.rho(i));
+    out << "],\n  \"k\": " << json::number(r.k);
     if (d.method == "lpv")
-      out << ",\n  \"schedule_range\": [" << json_num(r.schedule_range.min) << ", " << json_num(r.schedule_range.max) << "]";
-    out << ",\n  \"diagnostics\": {\"j_vr\": " << json_num(dg.j_vr) << ", \"condition_number\": "
-        << json_num(dg.condition_number) << ", \"rank\": " << dg.rank << ", \"num_params\": " << dg.num_params
+      out << ",\n  \"schedule_range\": [" << json::number(r.schedule_range.min) << ", " << json::number(r.schedule_range.max) << "]";
+    out << ",\n  \"diagnostics\": {\"j_vr\": " << json::number(dg.j_vr) << ", \"condition_number\": "
+        << json::number(dg.condition_number) << ", \"rank\": " << dg.rank << ", \"num_params\": " << dg.num_params
         << ", \"samples_used\": " << dg.samples_used << ", \"rows_dropped_per_experiment\": "
-        << dg.rows_dropped_per_experiment << ", \"iv_condition_number\": " << json_num(dg.iv_condition_number)
+        << dg.rows_dropped_per_experiment << ", \"iv_condition_number\": " << json::number(dg.iv_condition_number)
         << ", \"controller_zeros\": [";
     for (Eigen::Index i = 0; i < dg.controller_zeros.size(); ++i)
-      out << (i ? ", " : "") << "[" << json_num(dg.controller_zeros[i].real()) << ", "
-          << json_num(dg.controller_zeros[i].imag()) << "]";
+      out << (i ? ", " : "") << "[" << json::number(dg.controller_zeros[i].real()) << ", "
+          << json::number(dg.controller_zeros[i].imag()) << "]";
     out << "]},\n  \"warnings\": [";
-    for (std::size_t i = 0; i < dg.warnings.size(); ++i) out << (i ? ", " : "") << json_str(dg.warnings[i]);
+    for (std::size_t i = 0; i < dg.warnings.size(); ++i) out << (i ? ", " : "") << json::quote(dg.warnings[i]);
     out << "]\n}\n";
     return;
   }
@@ -399,10 +380,10 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       jmr = vrft::j_mr(td, rd, yd);
     }
     if (args.has_bool("--json")) {
-      out << "{\n  \"plant\": " << json_str(plant_name) << ",\n  \"j_mr\": " << json_num(jmr)
+      out << "{\n  \"plant\": " << json::quote(plant_name) << ",\n  \"j_mr\": " << json::number(jmr)
           << ",\n  \"samples\": " << tr.y.size() << ",\n  \"diverged\": " << (sim.diverged ? "true" : "false")
-          << ",\n  \"max_abs_u\": " << json_num(umax) << ",\n  \"schedule_out_of_range\": " << sim.schedule_out_of_range
-          << ",\n  \"k\": " << json_num(k) << "\n}\n";
+          << ",\n  \"max_abs_u\": " << json::number(umax) << ",\n  \"schedule_out_of_range\": " << sim.schedule_out_of_range
+          << ",\n  \"k\": " << json::number(k) << "\n}\n";
     } else {
       out << std::setprecision(6) << "plant:       " << plant_name << "\ncontroller:  " << d.controller_kind << " [";
       for (std::size_t i = 0; i < gains.size(); ++i) out << (i ? ", " : "") << gains[i];

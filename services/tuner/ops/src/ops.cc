@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include "sintonia/json/json_text.h"
 
 namespace sintonia::ops {
 
@@ -85,30 +86,6 @@ const std::string& value_of(const std::vector<std::string>& args, std::size_t& i
   if (v.empty()) throw UsageError(args[i - 1] + " must not be empty");
   return v;
 }
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-std::string json_number(double v) { return std::isfinite(v) ? format_double(v) : "null"; }
 
 std::string gains_text(const wire::GainSet& g) {
   std::string out;
@@ -198,16 +175,16 @@ void print_gain_states(std::ostream& out, const std::map<std::string, wire::Gain
 
 std::string gain_state_json(const wire::GainState& s, bool history) {
   std::ostringstream o;
-  o << "{\"asset_id\":" << json_string(s.asset_id) << ",\"loop_id\":" << json_string(s.loop_id)
-    << ",\"controller_class\":" << json_string(enum_name(s.active.controller_class))
-    << ",\"version\":" << s.active.version << ",\"hash\":" << json_string(format_hash(s.active.hash)) << ",\"gains\":{";
+  o << "{\"asset_id\":" << json::quote(s.asset_id) << ",\"loop_id\":" << json::quote(s.loop_id)
+    << ",\"controller_class\":" << json::quote(enum_name(s.active.controller_class))
+    << ",\"version\":" << s.active.version << ",\"hash\":" << json::quote(format_hash(s.active.hash)) << ",\"gains\":{";
   for (std::size_t i = 0; i < s.active.values.size() && i < s.active.names.size(); ++i) {
-    o << (i ? "," : "") << json_string(s.active.names[i]) << ":" << json_number(s.active.values[i]);
+    o << (i ? "," : "") << json::quote(s.active.names[i]) << ":" << json::number(s.active.values[i]);
   }
   o << "},\"names\":[";
-  for (std::size_t i = 0; i < s.active.names.size(); ++i) o << (i ? "," : "") << json_string(s.active.names[i]);
+  for (std::size_t i = 0; i < s.active.names.size(); ++i) o << (i ? "," : "") << json::quote(s.active.names[i]);
   o << "],\"values\":[";
-  for (std::size_t i = 0; i < s.active.values.size(); ++i) o << (i ? "," : "") << json_number(s.active.values[i]);
+  for (std::size_t i = 0; i < s.active.values.size(); ++i) o << (i ? "," : "") << json::number(s.active.values[i]);
   o << "],\"active_since_step\":"
     << (s.active_since_step < 0 ? std::string("null") : std::to_string(s.active_since_step))
     << ",\"staged_version\":" << (s.staged_version == 0 ? std::string("null") : std::to_string(s.staged_version));
@@ -264,12 +241,12 @@ void print_rollback(std::ostream& out, const RollbackOutcome& o) {
 std::string rollback_json(const RollbackOutcome& o) {
   std::ostringstream j;
   const bool ok = o.replied && o.reply.rep.status == wire::ReplyStatus::STATUS_OK;
-  j << "{\"ok\":" << (ok && o.verified ? "true" : "false") << ",\"asset_id\":" << json_string(o.asset_id)
-    << ",\"loop_id\":" << json_string(o.loop_id) << ",\"target_version\":" << o.target_version
+  j << "{\"ok\":" << (ok && o.verified ? "true" : "false") << ",\"asset_id\":" << json::quote(o.asset_id)
+    << ",\"loop_id\":" << json::quote(o.loop_id) << ",\"target_version\":" << o.target_version
     << ",\"previous_version\":" << o.previous_version << ",\"replied\":" << (o.replied ? "true" : "false");
   if (o.replied) {
-    j << ",\"status\":" << json_string(enum_name(o.reply.rep.status)) << ",\"reason\":" << json_string(o.reply.rep.reason)
-      << ",\"responder\":" << json_string(o.reply.rep.responder) << ",\"active_version\":" << o.reply.active_version
+    j << ",\"status\":" << json::quote(enum_name(o.reply.rep.status)) << ",\"reason\":" << json::quote(o.reply.rep.reason)
+      << ",\"responder\":" << json::quote(o.reply.rep.responder) << ",\"active_version\":" << o.reply.active_version
       << ",\"effective_step\":"
       << (o.reply.effective_step < 0 ? std::string("null") : std::to_string(o.reply.effective_step));
   }

@@ -10,37 +10,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/json/json_text.h"
+
 namespace sintonia::tuner {
 namespace {
-
-std::string jnum(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
-      case '\r': o += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          o += buf;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
 
 template <class E>
 std::string ename(E e) {
@@ -52,9 +25,9 @@ std::string ename(E e) {
 std::string gains_json(const wire::GainSet& g) {
   std::ostringstream o;
   o << "{\"version\": " << g.version << ", \"names\": [";
-  for (std::size_t i = 0; i < g.names.size(); ++i) o << (i ? ", " : "") << jstr(g.names[i]);
+  for (std::size_t i = 0; i < g.names.size(); ++i) o << (i ? ", " : "") << json::quote(g.names[i]);
   o << "], \"values\": [";
-  for (std::size_t i = 0; i < g.values.size(); ++i) o << (i ? ", " : "") << jnum(g.values[i]);
+  for (std::size_t i = 0; i < g.values.size(); ++i) o << (i ? ", " : "") << json::number(g.values[i]);
   o << "]}";
   return o.str();
 }
@@ -89,41 +62,41 @@ std::string md_num(double v) {
 
 std::string report_json(const JobReport& r, const std::vector<std::string>& plot_files) {
   std::ostringstream o;
-  o << "{\n  \"job_id\": " << jstr(r.job_id) << ",\n  \"asset_id\": " << jstr(r.asset_id)
-    << ",\n  \"recipe\": " << jstr(r.recipe) << ",\n  \"requester\": " << jstr(r.requester)
-    << ",\n  \"policy\": " << jstr(ename(r.policy)) << ",\n  \"final_phase\": " << jstr(ename(r.final_phase))
-    << ",\n  \"reason\": " << jstr(r.reason) << ",\n  \"steps\": [";
+  o << "{\n  \"job_id\": " << json::quote(r.job_id) << ",\n  \"asset_id\": " << json::quote(r.asset_id)
+    << ",\n  \"recipe\": " << json::quote(r.recipe) << ",\n  \"requester\": " << json::quote(r.requester)
+    << ",\n  \"policy\": " << json::quote(ename(r.policy)) << ",\n  \"final_phase\": " << json::quote(ename(r.final_phase))
+    << ",\n  \"reason\": " << json::quote(r.reason) << ",\n  \"steps\": [";
   for (std::size_t i = 0; i < r.steps.size(); ++i) {
     const StepReport& s = r.steps[i];
     const DataQuality& q = s.quality;
-    o << (i ? "," : "") << "\n    {\"name\": " << jstr(s.name) << ", \"loop_id\": " << jstr(s.loop_id)
-      << ", \"method\": " << jstr(s.method) << ", \"outcome\": " << jstr(s.outcome)
+    o << (i ? "," : "") << "\n    {\"name\": " << json::quote(s.name) << ", \"loop_id\": " << json::quote(s.loop_id)
+      << ", \"method\": " << json::quote(s.method) << ", \"outcome\": " << json::quote(s.outcome)
       << ",\n     \"old_gains\": " << gains_json(s.old_gains) << ", \"new_gains\": " << gains_json(s.new_gains)
-      << ",\n     \"jmr_before\": " << jnum(s.jmr_before) << ", \"jmr_after\": " << jnum(s.jmr_after)
-      << ", \"jmr_predicted\": " << jnum(s.jmr_predicted)
-      << ", \"jmr_predicted_current\": " << jnum(s.jmr_predicted_current) << ", \"jvr\": " << jnum(s.jvr)
-      << ", \"condition_number\": " << jnum(s.condition_number) << ", \"k_flexible\": " << jnum(s.k_flexible)
-      << ",\n     \"verified\": " << (s.verified ? "true" : "false") << ", \"verification\": " << jstr(s.verification)
-      << ", \"max_pole_modulus\": " << jnum(s.max_pole_modulus) << ", \"arx_order\": " << s.arx_order
-      << ",\n     \"data_quality\": {\"ok\": " << (q.ok ? "true" : "false") << ", \"reason\": " << jstr(q.reason)
+      << ",\n     \"jmr_before\": " << json::number(s.jmr_before) << ", \"jmr_after\": " << json::number(s.jmr_after)
+      << ", \"jmr_predicted\": " << json::number(s.jmr_predicted)
+      << ", \"jmr_predicted_current\": " << json::number(s.jmr_predicted_current) << ", \"jvr\": " << json::number(s.jvr)
+      << ", \"condition_number\": " << json::number(s.condition_number) << ", \"k_flexible\": " << json::number(s.k_flexible)
+      << ",\n     \"verified\": " << (s.verified ? "true" : "false") << ", \"verification\": " << json::quote(s.verification)
+      << ", \"max_pole_modulus\": " << json::number(s.max_pole_modulus) << ", \"arx_order\": " << s.arx_order
+      << ",\n     \"data_quality\": {\"ok\": " << (q.ok ? "true" : "false") << ", \"reason\": " << json::quote(q.reason)
       << ", \"samples\": " << q.samples << ", \"gap_count\": " << q.gap_count
       << ", \"expected_samples\": " << q.expected_samples << ", \"received_samples\": " << q.received_samples
-      << ", \"pe_order\": " << q.pe_order << ", \"regressor_condition_number\": " << jnum(q.regressor_condition_number)
-      << ", \"regressor_rank\": " << q.regressor_rank << ", \"u_rms\": " << jnum(q.u_rms)
-      << ", \"y_rms\": " << jnum(q.y_rms) << "},\n     \"figures\": {";
+      << ", \"pe_order\": " << q.pe_order << ", \"regressor_condition_number\": " << json::number(q.regressor_condition_number)
+      << ", \"regressor_rank\": " << q.regressor_rank << ", \"u_rms\": " << json::number(q.u_rms)
+      << ", \"y_rms\": " << json::number(q.y_rms) << "},\n     \"figures\": {";
     for (std::size_t k = 0; k < s.figures.size(); ++k)
-      o << (k ? ", " : "") << jstr(s.figures[k].name) << ": " << jnum(s.figures[k].value);
+      o << (k ? ", " : "") << json::quote(s.figures[k].name) << ": " << json::number(s.figures[k].value);
     o << "}}";
   }
   o << "\n  ],\n  \"trials\": [";
   for (std::size_t i = 0; i < r.trials.size(); ++i) {
     const TrialTrace& t = r.trials[i];
-    o << (i ? "," : "") << "\n    {\"name\": " << jstr(t.name) << ", \"loop_id\": " << jstr(t.loop_id)
-      << ", \"ts_s\": " << jnum(t.ts_s) << ", \"samples\": " << t.output.size() << ", \"data\": "
-      << jstr("trial_" + std::to_string(i + 1) + ".csv") << "}";
+    o << (i ? "," : "") << "\n    {\"name\": " << json::quote(t.name) << ", \"loop_id\": " << json::quote(t.loop_id)
+      << ", \"ts_s\": " << json::number(t.ts_s) << ", \"samples\": " << t.output.size() << ", \"data\": "
+      << json::quote("trial_" + std::to_string(i + 1) + ".csv") << "}";
   }
   o << "\n  ],\n  \"plots\": [";
-  for (std::size_t i = 0; i < plot_files.size(); ++i) o << (i ? ", " : "") << jstr(plot_files[i]);
+  for (std::size_t i = 0; i < plot_files.size(); ++i) o << (i ? ", " : "") << json::quote(plot_files[i]);
   o << "]\n}\n";
   return o.str();
 }
@@ -274,11 +247,11 @@ void write_atomically(const std::string& path, const std::string& text) {
 std::string trial_csv(const TrialTrace& t) {
   std::ostringstream o;
   o << "k,t_s,reference,output,model_output,control\n";
-  const auto at = [](const std::vector<double>& v, std::size_t k) { return k < v.size() ? jnum(v[k]) : std::string(); };
+  const auto at = [](const std::vector<double>& v, std::size_t k) { return k < v.size() ? json::number(v[k]) : std::string(); };
   const std::size_t n =
       std::max({t.reference.size(), t.output.size(), t.model_output.size(), t.control.size()});
   for (std::size_t k = 0; k < n; ++k) {
-    o << k << "," << jnum(static_cast<double>(k) * t.ts_s) << "," << at(t.reference, k) << "," << at(t.output, k)
+    o << k << "," << json::number(static_cast<double>(k) * t.ts_s) << "," << at(t.reference, k) << "," << at(t.output, k)
       << "," << at(t.model_output, k) << "," << at(t.control, k) << "\n";
   }
   return o.str();

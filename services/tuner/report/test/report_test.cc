@@ -3,7 +3,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -142,11 +141,13 @@ TEST(ReportWriter, WritesJsonWithTheNumbersMarkdownAndPngPlots) {
   std::getline(cin, header);
   std::getline(cin, first);
   EXPECT_EQ(header, "k,t_s,reference,output,model_output,control");
+  // The first row reads back exactly: k, t, r, y, Td r, u.
   const TrialTrace& t0 = rep.trials[0];
-  char expect[256];
-  std::snprintf(expect, sizeof expect, "0,0,%.17g,%.17g,%.17g,%.17g", t0.reference[0], t0.output[0], t0.model_output[0],
-                t0.control[0]);
-  EXPECT_EQ(first, expect);
+  std::vector<double> row;
+  std::stringstream fields(first);
+  for (std::string v; std::getline(fields, v, ',');) row.push_back(std::strtod(v.c_str(), nullptr));
+  EXPECT_EQ(row, (std::vector<double>{0.0, 0.0, t0.reference[0], t0.output[0], t0.model_output[0], t0.control[0]}))
+      << first;
 
   std::ifstream min(f.markdown);
   std::stringstream md;

@@ -16,7 +16,7 @@ namespace sintonia::tuner {
 ///  "condition_number", "k_flexible", "verified", "verification", "max_pole_modulus", "arx_order",
 ///  "data_quality": {"ok", "reason", "samples", "gap_count", "expected_samples", "received_samples",
 ///  "pe_order", "regressor_condition_number", "regressor_rank", "u_rms", "y_rms"}, "figures": {...}}],
-///  "trials": [{"name", "loop_id", "ts_s", "samples", "data"}], "plots": [file names]}. Numbers are printed with 17 significant digits; NaN/Inf as null.
+///  "trials": [{"name", "loop_id", "ts_s", "samples", "data"}], "plots": [file names]}. Numbers read back exactly (sintonia/json); NaN/Inf as null.
 std::string report_json(const JobReport& r, const std::vector<std::string>& plot_files = {});
 /// report.md: a summary table per step (old/new gains, J_MR measured and predicted, data quality,
 /// verification) and the plots.
@@ -28,8 +28,8 @@ std::string report_markdown(const JobReport& r, const std::vector<std::string>& 
 /// naming "trace" when the signals are empty or of different lengths.
 void plot_trial(const TrialTrace& trace, const std::string& png_path, int width = 1000, int height = 700);
 
-/// One trial's samples as CSV: k,t_s,reference,output,model_output,control (17 significant digits;
-/// a missing value is an empty field).
+/// One trial's samples as CSV: k,t_s,reference,output,model_output,control (numbers read back
+/// exactly; a missing value is an empty field).
 std::string trial_csv(const TrialTrace& trace);
 
 struct ReportFiles {
