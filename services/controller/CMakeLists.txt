@@ -58,13 +58,14 @@ add_dependencies(controller_durability_test controller_durability_probe)
 # Transport-free daemon logic: many loops, gain and experiment commands, persistence, hand-over
 # to the loop threads. The DDS node is a thin shell over it.
 add_library(sintonia_controller_host STATIC
-  host/src/loop_host.cc)
+  host/src/loop_host.cc
+  host/src/quad_roll_host.cc)
 target_include_directories(sintonia_controller_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/host/include)
 target_link_libraries(sintonia_controller_host PUBLIC sintonia_controller_core sintonia_controller_store
   sintonia_controller_mailbox)
 sintonia_strict(sintonia_controller_host)
 
-sintonia_gtest(controller_host_test unit test/loop_host_test.cc)
+sintonia_gtest(controller_host_test unit test/loop_host_test.cc test/quad_roll_host_test.cc)
 target_link_libraries(controller_host_test PRIVATE sintonia_controller_host)
 
 # Real-time contract: no allocation in LoopCore::step (replaces the global operator new).

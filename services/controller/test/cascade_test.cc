@@ -148,7 +148,7 @@ TEST(QuadRollCascade, SwitchingALevelOffAbortsItsExperiment) {
     ASSERT_EQ(s.velocity.experiment, ExperimentState::kRunning);
     plant.step(s.motor_command);
   }
-  c.step(FlightMode::kStabilized, 0.0, plant.y());
+  EXPECT_EQ(c.step(FlightMode::kStabilized, 0.0, plant.y()).velocity.experiment, ExperimentState::kAborted);
   EXPECT_FALSE(c.velocity().experiment_running());
   std::string why;
   EXPECT_EQ(c.velocity().experiment_report(&why).decision.reason, AbortReason::kLevelSwitchedOff);

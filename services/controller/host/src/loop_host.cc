@@ -181,6 +181,12 @@ LoopStep LoopHost::step(double reference, double measurement, double schedule) n
   return s;
 }
 
+void LoopHost::abort_experiment(AbortReason reason) noexcept {
+  if (plan_mailbox_.exchange(nullptr, std::memory_order_acq_rel)) refused_experiments_.fetch_add(1, std::memory_order_relaxed);
+  core_.abort_experiment(reason);
+  experiment_running_.store(false, std::memory_order_release);
+}
+
 LoopHost& ControllerHost::add_loop(HostedLoopConfig config) {
   const std::string id = config.spec.loop_id;
   if (loops_.count(id)) throw std::invalid_argument("loop_id '" + id + "' is already hosted");

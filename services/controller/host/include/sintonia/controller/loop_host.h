@@ -98,6 +98,13 @@ class LoopHost {
   LoopStep step(double reference, double measurement, double schedule = 0.0) noexcept;
   // After a step that ended an experiment: its report and reason (allocates; call after step()).
   ExperimentReport experiment_report(std::string* reason) const { return core_.experiment_report(reason); }
+  // The level interface of QuadRollSwitch (cascade.h), for a level a flight mode switches on and
+  // off: LoopCore::prepare_resume; abort_experiment also drops a plan not yet started (counted in
+  // refused_experiments: it cannot run on a level that is not stepped).
+  bool prepare_resume(double u0) noexcept { return core_.prepare_resume(u0); }
+  void abort_experiment(AbortReason reason) noexcept;
+  bool experiment_running() const noexcept { return core_.experiment_running(); }
+  const std::shared_ptr<const GainSet>& active() const noexcept { return core_.active(); }
 
  private:
   CommandReply reply(ReplyCode code, std::string reason) const;
