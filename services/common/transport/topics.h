@@ -18,6 +18,7 @@ inline TopicSpec experiment_events() { return topic<wire::ExperimentEvent>("sint
 inline TopicSpec assets() { return topic<wire::AssetDescriptor>("sintonia/fleet/assets", QosClass::kState); }
 inline TopicSpec loops() { return topic<wire::LoopDescriptor>("sintonia/fleet/loops", QosClass::kState); }
 inline TopicSpec gain_state() { return topic<wire::GainState>("sintonia/gains/state", QosClass::kState); }
+inline TopicSpec mode_state() { return topic<wire::ModeState>("sintonia/mode/state", QosClass::kState); }
 inline TopicSpec job_status() { return topic<wire::JobStatus>("sintonia/tuning/status", QosClass::kState); }
 inline TopicSpec job_results() { return topic<wire::JobResult>("sintonia/tuning/results", QosClass::kState); }
 inline TopicSpec heartbeats() { return topic<wire::Heartbeat>("sintonia/health/heartbeat", QosClass::kState); }
@@ -25,6 +26,7 @@ inline TopicSpec heartbeats() { return topic<wire::Heartbeat>("sintonia/health/h
 // Request/reply services.
 inline constexpr const char* kServiceGains = "sintonia/gains";            // GainRequest -> GainReply
 inline constexpr const char* kServiceExperiments = "sintonia/experiment";  // ExperimentCommand -> ExperimentAck
+inline constexpr const char* kServiceMode = "sintonia/mode";              // ModeRequest -> ModeReply
 inline constexpr const char* kServiceTuning = "sintonia/tuning";          // TuningRequest -> TuningReply
 inline constexpr const char* kServiceJobControl = "sintonia/tuning/control";  // JobControl -> JobControlReply
 inline constexpr const char* kServiceDatasets = "sintonia/recorder";      // DatasetRequest -> DatasetReply

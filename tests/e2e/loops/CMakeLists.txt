@@ -11,6 +11,13 @@ target_link_libraries(loops_lockstep_test PRIVATE sintonia_test_support sintonia
 target_compile_definitions(loops_lockstep_test PRIVATE ${_loops_defs})
 add_dependencies(loops_lockstep_test sintonia-plantsim sintonia-controller)
 
+# Flight-mode switches of the quadcopter cascade mid-run, against the pure cascade (label e2e).
+sintonia_gtest(loops_mode_test e2e mode_switch_test.cc)
+target_link_libraries(loops_mode_test PRIVATE sintonia_test_support sintonia_transport
+  sintonia_plantsim_node sintonia_controller_node)
+target_compile_definitions(loops_mode_test PRIVATE ${_loops_defs})
+add_dependencies(loops_mode_test sintonia-plantsim sintonia-controller)
+
 # Whole-system scenarios: atomicity, durability, experiments, bad input, bad configuration.
 sintonia_gtest(loops_e2e_test e2e loops_e2e_test.cc)
 target_link_libraries(loops_e2e_test PRIVATE sintonia_test_support sintonia_transport)

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "domain.h"
 #include "process.h"
 #include "request_reply.h"
@@ -55,6 +57,7 @@ struct LevelTrace {
   std::vector<std::int64_t> step;
   std::vector<std::string> experiment;
   std::vector<bool> present;
+  std::vector<bool> switched_off;  // SampleBatch.switched_off of the sample's batch
   std::size_t batches = 0;
   std::size_t size() const { return reference.size(); }
   bool complete() const {
@@ -105,6 +108,7 @@ class SampleRecorder {
       t.step.resize(end);
       t.experiment.resize(end);
       t.present.resize(end, false);
+      t.switched_off.resize(end, false);
     }
     for (std::size_t i = 0; i < b.reference.size(); ++i) {
       const std::size_t s = b.first_seq + i;
@@ -115,12 +119,27 @@ class SampleRecorder {
       t.step[s] = b.first_step + static_cast<std::int64_t>(i);
       t.experiment[s] = b.experiment_id;
       t.present[s] = true;
+      t.switched_off[s] = b.switched_off;
     }
   }
   std::mutex mutex_;
   std::map<std::string, LevelTrace> traces_;
   st::Subscription<wire::SampleBatch> sub_;
 };
+
+// The recorded trace of one level equals the in-process twin's, sample for sample.
+inline void expect_same_trace(const std::string& key, const LevelTrace& got, const LevelTrace& want) {
+  ASSERT_EQ(got.size(), want.size()) << key;
+  ASSERT_TRUE(got.complete()) << key << ": a sample batch is missing (first_seq gap)";
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    // Same code, same inputs, same order of operations: bit-for-bit equal.
+    ASSERT_EQ(got.step[k], want.step[k]) << key << " seq " << k;
+    ASSERT_EQ(got.reference[k], want.reference[k]) << key << " step " << k;
+    ASSERT_EQ(got.measurement[k], want.measurement[k]) << key << " step " << k;
+    ASSERT_EQ(got.control[k], want.control[k]) << key << " step " << k;
+    ASSERT_EQ(got.version[k], want.version[k]) << key << " step " << k;
+  }
+}
 
 struct Fleet {
   DomainLease lease;

@@ -55,19 +55,6 @@ std::map<std::string, LevelTrace> simulate(const std::string& config, std::int64
   return out;
 }
 
-void expect_same_trace(const std::string& key, const LevelTrace& got, const LevelTrace& want) {
-  ASSERT_EQ(got.size(), want.size()) << key;
-  ASSERT_TRUE(got.complete()) << key << ": a sample batch is missing (first_seq gap)";
-  for (std::size_t k = 0; k < want.size(); ++k) {
-    // Same code, same inputs, same order of operations: bit-for-bit equal.
-    ASSERT_EQ(got.step[k], want.step[k]) << key << " seq " << k;
-    ASSERT_EQ(got.reference[k], want.reference[k]) << key << " step " << k;
-    ASSERT_EQ(got.measurement[k], want.measurement[k]) << key << " step " << k;
-    ASSERT_EQ(got.control[k], want.control[k]) << key << " step " << k;
-    ASSERT_EQ(got.version[k], want.version[k]) << key << " step " << k;
-  }
-}
-
 void run_match(const std::string& plant_vendor, const std::string& controller_vendor) {
   Fleet fleet;
   fleet.config_path = SINTONIA_FLEET_CONF;

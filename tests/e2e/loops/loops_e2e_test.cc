@@ -142,6 +142,10 @@ TEST(GainAtomicity, TenThousandCommitsDuringARunningLoopNeverMixVersions) {
   EXPECT_EQ(state->active.version, kCommits + 1);
   EXPECT_EQ(state->active.values, gains_of(kCommits + 1));
   EXPECT_EQ(state->active_since_step, last_effective);
+  // The state sample carries the last 64 committed versions, not all 10,001.
+  ASSERT_EQ(state->history.size(), 64u);
+  EXPECT_EQ(state->history.front(), kCommits + 1 - 63);
+  EXPECT_EQ(state->history.back(), kCommits + 1);
 }
 
 TEST(GainDurability, KillNineRestartsWithTheLastCommitAndForgetsTheStagedSet) {

@@ -148,6 +148,23 @@ std::vector<AssetConfig> controller_assets_from(const fleet::FleetFile& file) {
       used_loops.insert(it->first);
       a.levels.push_back(level_from(*it->second, a.asset_id, id));
     }
+    const std::string cascade = s->text_or("cascade", "chain");
+    if (cascade == "quad_roll") {
+      a.quad_roll = true;
+      if (a.levels.size() != 3) throw s->error("levels", "cascade = quad_roll needs three levels: velocity angle rate (outermost first)");
+      for (const auto& l : a.levels) {
+        if (l.schedule_index >= 0) throw s->error("cascade", "quad_roll levels take no schedule (loop '" + l.loop_id + "' has one)");
+      }
+      const std::string mode = s->text_or("mode", "position");
+      if (mode == "rate") a.initial_mode = FlightMode::kRate;
+      else if (mode == "stabilized") a.initial_mode = FlightMode::kStabilized;
+      else if (mode == "position") a.initial_mode = FlightMode::kPosition;
+      else throw s->error("mode", "must be rate, stabilized or position (got \"" + mode + "\")");
+    } else if (cascade != "chain") {
+      throw s->error("cascade", "must be chain or quad_roll (got \"" + cascade + "\")");
+    } else if (s->has("mode")) {
+      throw s->error("mode", "is only for cascade = quad_roll");
+    }
     s->reject_unused();
     assets.push_back(std::move(a));
   }

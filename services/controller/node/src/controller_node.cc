@@ -34,6 +34,9 @@ wire::ReplyStatus status_of(ReplyCode c) {
 constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
 constexpr std::size_t kMaxQueuedBatches = 100000;
 constexpr std::int64_t kApplyTimeoutNs = 5'000'000'000;
+// GainState carries the last kPublishedHistory committed versions: a state sample must not grow
+// with every commit of a long-lived loop. The durable store keeps the complete history.
+constexpr std::size_t kPublishedHistory = 64;
 
 }  // namespace
 
@@ -48,6 +51,8 @@ struct ControllerNode::Level {
   std::atomic<std::int64_t> applied_step{-1};     // plant step from which applied_version runs
   std::atomic<std::int64_t> experiment_start{-1}; // plant step of the last experiment start
   std::atomic<std::uint64_t> experiment_serial{0};
+  int depth = -1;  // quad_roll: 0 rate, 1 angle, 2 velocity (mode_runs); −1 in a plain chain
+  std::atomic<bool> state_dirty{false};  // applied_step changed outside a gain command: GainState to publish
 };
 
 struct ControllerNode::Asset {
@@ -60,6 +65,8 @@ struct ControllerNode::Asset {
   wire::Actuation actuation;
   std::atomic<std::int64_t> last_step_ns{0};
   std::atomic<std::int64_t> steps{0}, repeats{0};
+  std::unique_ptr<QuadRollHost> quad;  // quad_roll assets only
+  std::atomic<bool> mode_dirty{false};  // the loop started or switched: ModeState to publish
 };
 
 ControllerNode::ControllerNode(transport::Transport& transport, std::vector<AssetConfig> assets,
@@ -77,7 +84,10 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
                                                                  transport::QosClass::kCommand)),
       experiment_acks_(transport, transport::topic<wire::ExperimentAck>(
                                       std::string(transport::topics::kServiceExperiments) + "/reply",
-                                      transport::QosClass::kCommand)) {
+                                      transport::QosClass::kCommand)),
+      mode_state_(transport, transport::topics::mode_state()),
+      mode_replies_(transport, transport::topic<wire::ModeReply>(std::string(transport::topics::kServiceMode) + "/reply",
+                                                                 transport::QosClass::kCommand)) {
   for (auto& ac : assets) {
     if (by_asset_.count(ac.asset_id)) throw std::invalid_argument("asset_id '" + ac.asset_id + "' is configured twice");
     auto a = std::make_unique<Asset>();
@@ -98,6 +108,12 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
       l->pending_experiment_id.reserve(64);
       a->levels.push_back(std::move(l));
     }
+    if (ac.quad_roll) {
+      // Outermost first: velocity, angle, rate.
+      for (std::size_t i = 0; i < 3; ++i) a->levels[i]->depth = 2 - static_cast<int>(i);
+      a->quad = std::make_unique<QuadRollHost>(*a->levels[2]->host, *a->levels[1]->host, *a->levels[0]->host,
+                                               ac.initial_mode);
+    }
     by_asset_[ac.asset_id] = a.get();
     assets_.push_back(std::move(a));
   }
@@ -109,7 +125,7 @@ void ControllerNode::start() {
   for (auto& a : assets_) {
     wire::AssetDescriptor ad;
     ad.asset_id = a->config.asset_id;
-    ad.kind = wire::AssetKind::ASSET_GENERIC;
+    ad.kind = a->quad ? wire::AssetKind::ASSET_QUADCOPTER : wire::AssetKind::ASSET_GENERIC;
     ad.description = "hosted by " + service_id_;
     for (std::size_t i = 0; i < a->levels.size(); ++i) {
       Level& l = *a->levels[i];
@@ -131,6 +147,7 @@ void ControllerNode::start() {
       publish_state(*a, l);
     }
     asset_descriptors_.write(ad);
+    if (a->quad) publish_mode(*a);
   }
   gain_requests_ = std::make_unique<transport::Reader<wire::GainRequest>>(
       transport_, transport::topic<wire::GainRequest>(std::string(transport::topics::kServiceGains) + "/request",
@@ -138,9 +155,13 @@ void ControllerNode::start() {
   experiment_commands_ = std::make_unique<transport::Reader<wire::ExperimentCommand>>(
       transport_, transport::topic<wire::ExperimentCommand>(
                       std::string(transport::topics::kServiceExperiments) + "/request", transport::QosClass::kCommand));
+  mode_requests_ = std::make_unique<transport::Reader<wire::ModeRequest>>(
+      transport_, transport::topic<wire::ModeRequest>(std::string(transport::topics::kServiceMode) + "/request",
+                                                      transport::QosClass::kCommand));
   publisher_ = std::thread([this] { publish_batches(); });
   workers_.emplace_back([this] { gains_worker(); });
   workers_.emplace_back([this] { experiments_worker(); });
+  workers_.emplace_back([this] { modes_worker(); });
   outputs_ = std::make_unique<transport::Subscription<wire::PlantOutput>>(
       transport_, transport::topics::plant_output(), [this](const wire::PlantOutput& y) { on_output(y); });
 }
@@ -154,6 +175,7 @@ void ControllerNode::stop() {
   outputs_.reset();
   gain_requests_.reset();
   experiment_commands_.reset();
+  mode_requests_.reset();
   for (auto& a : assets_) {
     std::lock_guard lock(a->mutex);
     for (auto& l : a->levels) flush(*a, *l);
@@ -199,6 +221,7 @@ ControllerCounters ControllerNode::counters() const {
   c.retried_writes = retried_writes_.load();
   c.gain_requests = gain_requests_count_.load();
   c.experiment_commands = experiment_commands_count_.load();
+  c.mode_requests = mode_requests_count_.load();
   return c;
 }
 
@@ -231,15 +254,35 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
   if (!a.started) {
     a.started = true;
     a.step_offset = y.step;
+    // The initial or restored set runs from this first step: GainState names it (not −1).
+    for (auto& l : a.levels) {
+      l->applied_step.store(y.step, std::memory_order_release);
+      l->state_dirty.store(true, std::memory_order_release);
+    }
   }
   double r = a.config.reference.value(y.step, a.levels.front()->host->spec().ts_s);
-  for (auto& lp : a.levels) {
-    Level& l = *lp;
-    const double m = y.y[static_cast<std::size_t>(l.config.measure_index)];
-    const double p = l.config.schedule_index >= 0 ? y.y[static_cast<std::size_t>(l.config.schedule_index)] : 0.0;
-    const LoopStep s = l.host->step(r, m, p);
-    record(a, l, s, p, y.step, y.stamp_ns);
-    r = s.control;
+  if (a.quad) {
+    Level& vel = *a.levels[0];
+    Level& ang = *a.levels[1];
+    Level& rate = *a.levels[2];
+    const auto at = [&](const Level& l) { return y.y[static_cast<std::size_t>(l.config.measure_index)]; };
+    const FlightMode before = a.quad->live().mode;
+    const bool first = a.quad->live().since_step < 0;
+    const QuadRollStep q = a.quad->step(y.step, r, {at(rate), at(ang), at(vel)});
+    record(a, vel, q.velocity, 0.0, y.step, y.stamp_ns);
+    record(a, ang, q.angle, 0.0, y.step, y.stamp_ns);
+    record(a, rate, q.rate, 0.0, y.step, y.stamp_ns);
+    r = q.motor_command;
+    if (first || q.mode != before) a.mode_dirty.store(true, std::memory_order_release);
+  } else {
+    for (auto& lp : a.levels) {
+      Level& l = *lp;
+      const double m = y.y[static_cast<std::size_t>(l.config.measure_index)];
+      const double p = l.config.schedule_index >= 0 ? y.y[static_cast<std::size_t>(l.config.schedule_index)] : 0.0;
+      const LoopStep s = l.host->step(r, m, p);
+      record(a, l, signals_of(s), p, y.step, y.stamp_ns);
+      r = s.control;
+    }
   }
   std::fill(a.actuation.u.begin(), a.actuation.u.end(), 0.0);
   a.actuation.u[static_cast<std::size_t>(a.config.control_input)] = r;
@@ -251,7 +294,7 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
   a.steps.fetch_add(1, std::memory_order_relaxed);
 }
 
-void ControllerNode::record(Asset& a, Level& l, const LoopStep& s, double schedule, std::int64_t step,
+void ControllerNode::record(Asset& a, Level& l, const LevelSignals& s, double schedule, std::int64_t step,
                             std::int64_t stamp_ns) {
   if (s.applied_commit) {
     l.applied_step.store(step, std::memory_order_release);
@@ -275,12 +318,15 @@ void ControllerNode::record(Asset& a, Level& l, const LoopStep& s, double schedu
     l.batch.experiment_id.clear();
   }
   l.last_experiment = s.experiment;
-  if (!l.batch.reference.empty() && l.batch.gain_version != s.version) flush(a, l);
+  if (!l.batch.reference.empty() && (l.batch.gain_version != s.version || l.batch.switched_off == s.active)) {
+    flush(a, l);
+  }
   if (l.batch.reference.empty()) {
     l.batch.first_seq = l.next_seq;
     l.batch.first_step = step;
     l.batch.first_stamp_ns = stamp_ns;
     l.batch.gain_version = s.version;
+    l.batch.switched_off = !s.active;
   }
   l.batch.reference.push_back(s.reference);
   l.batch.measurement.push_back(s.measurement);
@@ -361,12 +407,13 @@ void ControllerNode::publish_state(Asset& a, Level& l) {
   g.active.hash = snap.committed->hash;
   g.active.names = snap.committed->names;
   g.active.values = snap.committed->values;
-  // The step the committed version runs since, or −1 while the loop has not applied it yet (not
-  // stepping) or has run it since before this process started.
+  // The step the committed version runs since (the first step for the initial or restored set),
+  // or −1 while the loop has not applied it yet (not stepping).
   const std::int64_t applied = l.applied_step.load(std::memory_order_acquire);
   g.active_since_step = l.applied_version.load() == snap.committed->version ? applied : -1;
   g.staged_version = snap.staged_version;
-  g.history = snap.history;
+  const std::size_t skip = snap.history.size() > kPublishedHistory ? snap.history.size() - kPublishedHistory : 0;
+  g.history.assign(snap.history.begin() + static_cast<std::ptrdiff_t>(skip), snap.history.end());
   g.stamp_ns = wall_ns();
   gain_state_.write(g);
 }
@@ -420,7 +467,9 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
   rep.rep.reason = r.reason;
   rep.active_version = r.active_version;
   rep.staged_version = r.staged_version;
-  if (r.code == ReplyCode::kOk && (c.action == GainAction::kCommit || c.action == GainAction::kRollback)) {
+  // A level the flight mode switched off applies a commit when the mode runs it again: no step yet.
+  if (r.code == ReplyCode::kOk && (c.action == GainAction::kCommit || c.action == GainAction::kRollback) &&
+      !switched_off(*a, *l)) {
     // Off the loop: wait until the loop has run the new version, so the reply names its step.
     const std::uint64_t v = r.active_version;
     if (wait_while_running(*a, [&] { return l->applied_version.load(std::memory_order_acquire) >= v; }) &&
@@ -435,9 +484,15 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
 void ControllerNode::gains_worker() {
   while (!stop_) {
     auto req = gain_requests_->take(std::chrono::milliseconds(50));
-    if (!req) continue;
-    ++gain_requests_count_;
-    gain_replies_.write(handle_gain(*req));
+    if (req) {
+      ++gain_requests_count_;
+      gain_replies_.write(handle_gain(*req));
+    }
+    for (auto& a : assets_) {
+      for (auto& l : a->levels) {
+        if (l->state_dirty.exchange(false, std::memory_order_acq_rel)) publish_state(*a, *l);
+      }
+    }
   }
 }
 
@@ -481,6 +536,12 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   c.design.seed = d.seed;
   c.design.output_limit = d.output_limit;
   c.design.max_saturation_s = d.max_saturation_s;
+  if (c.start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
+    ack.rep.status = wire::ReplyStatus::STATUS_REJECTED;
+    ack.rep.reason = "loop '" + cmd.loop_id + "' of asset '" + cmd.asset_id + "' is switched off in " +
+                     flight_mode_name(a->quad->requested_mode()) + " mode: it runs no experiment";
+    return ack;
+  }
   std::string previous;
   const std::uint64_t serial = l->experiment_serial.load();
   if (c.start) {
@@ -508,6 +569,74 @@ void ControllerNode::experiments_worker() {
     if (!cmd) continue;
     ++experiment_commands_count_;
     experiment_acks_.write(handle_experiment(*cmd));
+  }
+}
+
+// ---------------------------------------------------------------- flight modes (worker thread)
+
+bool ControllerNode::switched_off(const Asset& a, const Level& l) const {
+  return a.quad && !mode_runs(a.quad->live().mode, l.depth);
+}
+
+void ControllerNode::publish_mode(Asset& a) {
+  const QuadRollHost::LiveMode live = a.quad->live();
+  wire::ModeState m;
+  m.asset_id = a.config.asset_id;
+  m.mode = static_cast<wire::FlightMode>(static_cast<int>(live.mode));
+  m.since_step = live.since_step;
+  m.stamp_ns = wall_ns();
+  mode_state_.write(m);
+}
+
+wire::ModeReply ControllerNode::handle_mode(const wire::ModeRequest& req) {
+  wire::ModeReply rep;
+  rep.rep.request_id = req.req.request_id;
+  rep.rep.responder = service_id_;
+  rep.asset_id = req.asset_id;
+  rep.effective_step = -1;
+  auto it = by_asset_.find(req.asset_id);
+  if (it == by_asset_.end()) {
+    rep.rep.status = wire::ReplyStatus::STATUS_NOT_FOUND;
+    rep.rep.reason = "asset_id '" + req.asset_id + "' is not hosted by " + service_id_;
+    return rep;
+  }
+  Asset& a = *it->second;
+  if (!a.quad) {
+    rep.rep.status = wire::ReplyStatus::STATUS_REJECTED;
+    rep.rep.reason = "asset '" + req.asset_id + "' has no flight modes (not a quadcopter cascade: cascade = quad_roll)";
+    return rep;
+  }
+  rep.mode = static_cast<wire::FlightMode>(static_cast<int>(a.quad->live().mode));
+  const int m = static_cast<int>(req.mode);
+  if (m < 0 || m > static_cast<int>(FlightMode::kPosition)) {
+    rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
+    rep.rep.reason = "mode must be MODE_RATE, MODE_STABILIZED or MODE_POSITION (got " + std::to_string(m) + ")";
+    return rep;
+  }
+  const auto mode = static_cast<FlightMode>(m);
+  a.quad->request_mode(mode);
+  // Off the loop: wait until the loop runs the mode, so the reply names the step it runs from.
+  if (wait_while_running(a, [&] { return a.quad->live().mode == mode && a.quad->live().since_step >= 0; })) {
+    rep.effective_step = a.quad->live().since_step;
+  }
+  rep.rep.status = wire::ReplyStatus::STATUS_OK;
+  rep.mode = req.mode;
+  a.mode_dirty.store(false, std::memory_order_release);
+  publish_mode(a);
+  return rep;
+}
+
+void ControllerNode::modes_worker() {
+  while (!stop_) {
+    auto req = mode_requests_->take(std::chrono::milliseconds(50));
+    if (req) {
+      ++mode_requests_count_;
+      mode_replies_.write(handle_mode(*req));
+    }
+    // The first step and switches made by the loop: late joiners see the step the mode runs from.
+    for (auto& a : assets_) {
+      if (a->quad && a->mode_dirty.exchange(false, std::memory_order_acq_rel)) publish_mode(*a);
+    }
   }
 }
 

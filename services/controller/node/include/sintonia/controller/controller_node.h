@@ -11,7 +11,12 @@
 //   numbers samples per level for loss detection. Batches go to the wire from a publisher thread
 //   (a slow sample reader back-pressures that thread, never the loop; refused writes are retried). ExperimentEvent markers at experiment starts
 //   and ends; GainState (reliable, transient-local) at start and after every gain command.
-//   GainRequest/ExperimentCommand are served by one worker thread each (never on a listener
+//   Quadcopter assets (`cascade = quad_roll`) step their levels through QuadRollHost instead: the
+//   reference drives the level the flight mode names, and the levels outside it publish samples
+//   with switched_off = true. ModeRequest sets the mode (taken at the next sample boundary; the
+//   reply waits for it like a commit and names its effective_step); ModeState (reliable,
+//   transient-local) carries the live mode, at start, on the first step and after every switch.
+//   GainRequest/ExperimentCommand/ModeRequest are served by one worker thread each (never on a listener
 //   thread, which also carries the loop's samples): a commit is persisted (GainStore), handed to
 //   the loop, and, while the asset is running, the reply waits until the loop applied it, so
 //   GainReply.effective_step is the plant step from which the new version was used.
@@ -31,6 +36,7 @@
 #include <vector>
 
 #include "sintonia/controller/loop_host.h"
+#include "sintonia/controller/quad_roll_host.h"
 #include "sintonia/fleet/fleet_file.h"
 #include "typed.h"
 
@@ -58,6 +64,10 @@ struct AssetConfig {
   std::string asset_id;
   ReferenceConfig reference;
   std::vector<LevelConfig> levels;  // outermost first; each level's control is the next's reference
+  // Quadcopter roll cascade (`cascade = quad_roll`): levels are velocity, angle, rate, switched by
+  // the flight mode (QuadRollHost); the reference drives the level the mode names.
+  bool quad_roll = false;
+  FlightMode initial_mode = FlightMode::kPosition;
   int control_input = 0;            // index into Actuation.u driven by the innermost control
   int num_inputs = 1;               // length of Actuation.u (other inputs are 0)
   int batch = 100;                  // samples per SampleBatch, 1..10000
@@ -78,6 +88,7 @@ struct ControllerCounters {
   std::int64_t ignored = 0;        // older steps, unknown assets, wrong-size outputs
   std::int64_t gain_requests = 0;
   std::int64_t experiment_commands = 0;
+  std::int64_t mode_requests = 0;
   std::int64_t failed_writes = 0;   // batches or actuations lost (refused at shutdown, outbox full)
   std::int64_t retried_writes = 0;  // batch writes refused by a full reliable history, then retried
 };
@@ -103,13 +114,17 @@ class ControllerNode {
   struct Level;
   struct Asset;
   void on_output(const wire::PlantOutput& y);
-  void record(Asset& a, Level& l, const LoopStep& s, double schedule, std::int64_t step, std::int64_t stamp_ns);
+  void record(Asset& a, Level& l, const LevelSignals& s, double schedule, std::int64_t step, std::int64_t stamp_ns);
   void flush(Asset& a, Level& l);
   void event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
              const std::string& reason);
   void publish_batches();
   void gains_worker();
   void experiments_worker();
+  void modes_worker();
+  wire::ModeReply handle_mode(const wire::ModeRequest& req);
+  void publish_mode(Asset& a);
+  bool switched_off(const Asset& a, const Level& l) const;
   wire::GainReply handle_gain(const wire::GainRequest& req);
   wire::ExperimentAck handle_experiment(const wire::ExperimentCommand& cmd);
   void publish_state(Asset& a, Level& l);
@@ -130,6 +145,9 @@ class ControllerNode {
   transport::Writer<wire::AssetDescriptor> asset_descriptors_;
   transport::Writer<wire::GainReply> gain_replies_;
   transport::Writer<wire::ExperimentAck> experiment_acks_;
+  transport::Writer<wire::ModeState> mode_state_;
+  transport::Writer<wire::ModeReply> mode_replies_;
+  std::unique_ptr<transport::Reader<wire::ModeRequest>> mode_requests_;
   std::unique_ptr<transport::Reader<wire::GainRequest>> gain_requests_;
   std::unique_ptr<transport::Reader<wire::ExperimentCommand>> experiment_commands_;
   std::unique_ptr<transport::Subscription<wire::PlantOutput>> outputs_;
@@ -142,7 +160,7 @@ class ControllerNode {
   std::deque<wire::SampleBatch> outbox_;
   std::atomic<bool> outbox_closed_{false};
   std::thread publisher_;
-  std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0};
+  std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0}, mode_requests_count_{0};
   std::vector<std::thread> workers_;
 };
 
