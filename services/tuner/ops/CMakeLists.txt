@@ -1,4 +1,4 @@
-# Operator commands `sintonia gains` and `sintonia rollback`: a pure part (argument parsing and
+# Operator commands `sintonia gains`, `sintonia rollback` and `sintonia mode`: a pure part (argument parsing and
 # output formatting over the wire structs) and, with DDS, the commands over the transport.
 add_library(sintonia_ops STATIC src/ops.cc)
 target_include_directories(sintonia_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -18,14 +18,14 @@ if(SINTONIA_WITH_DDS)
   if(NOT _sintonia_dir)
     get_target_property(_sintonia_dir sintonia BINARY_DIR)
   endif()
-  foreach(_cmd gains rollback)
+  foreach(_cmd gains rollback mode)
     add_executable(sintonia-${_cmd} src/${_cmd}_main.cc)
     target_link_libraries(sintonia-${_cmd} PRIVATE sintonia_ops_commands)
     set_target_properties(sintonia-${_cmd} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${_sintonia_dir})
     sintonia_strict(sintonia-${_cmd})
   endforeach()
   # Installed with the front end, which finds them in its own directory.
-  install(TARGETS sintonia sintonia-gains sintonia-rollback RUNTIME DESTINATION bin)
+  install(TARGETS sintonia sintonia-gains sintonia-rollback sintonia-mode RUNTIME DESTINATION bin)
 
   # Over DDS against a real sintonia-controller (and sintonia-plantsim), through the front end.
   sintonia_gtest(ops_e2e_test e2e test/ops_e2e_test.cc)
@@ -37,5 +37,5 @@ if(SINTONIA_WITH_DDS)
     PLANTSIM_BIN="$<TARGET_FILE:sintonia-plantsim>"
     CONTROLLER_BIN="$<TARGET_FILE:sintonia-controller>"
     PYTHON3_BIN="${Python3_EXECUTABLE}")
-  add_dependencies(ops_e2e_test sintonia sintonia-gains sintonia-rollback sintonia-plantsim sintonia-controller)
+  add_dependencies(ops_e2e_test sintonia sintonia-gains sintonia-rollback sintonia-mode sintonia-plantsim sintonia-controller)
 endif()

@@ -59,6 +59,36 @@ exit codes: 0 rolled back (and confirmed on the GainState topic); 1 refused (unk
             live state did not confirm the reply)
 )";
 
+const char* const kModeHelp = R"(usage: sintonia mode ASSET [rate|stabilized|position] [--requester ID] [--json] [--timeout S] [transport flags]
+
+Prints or sets the flight mode of a quadcopter roll cascade (thesis 000 §3.1): the external reference
+drives the rate loop (rate), the angle loop (stabilized) or the velocity loop (position); the levels
+outside it are not run and their samples say so. The switch happens at a sample boundary and is
+bumpless (an outer level resumes from the reference its inner level was using). The live mode is read
+from the ModeState topic (a late joiner receives it), and read again after a switch to confirm it
+(or, on refusal, that nothing changed).
+
+arguments:
+  ASSET            the asset (required)
+  MODE             rate, stabilized or position; without it the live mode is printed
+
+options:
+  --requester ID   identity sent with the request (default: the login name, $USER)
+  --json           print one JSON document instead of text
+  --timeout S      seconds to wait for each of: the mode state, the service, the reply (default 5)
+  -h, --help       this text
+
+examples:
+  sintonia mode quad-1                      # the live mode and the step it runs from
+  sintonia mode quad-1 stabilized
+  sintonia mode quad-1 position --json --vendor cyclone --domain 7
+
+exit codes: 0 printed / switched (and confirmed on the ModeState topic); 1 refused (unknown asset,
+            not a quadcopter, bad mode: the reply's status and reason are printed), or no mode state
+            for the asset within the timeout; 2 usage or transport error; 3 timeout (no service or
+            reply, or the live state did not confirm the switch)
+)";
+
 namespace {
 
 double parse_timeout(const std::string& v) {
@@ -160,6 +190,99 @@ RollbackOptions parse_rollback_args(const std::vector<std::string>& args) {
   return o;
 }
 
+ModeOptions parse_mode_args(const std::vector<std::string>& args) {
+  ModeOptions o;
+  std::vector<std::string> positional;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") o.help = true;
+    else if (a == "--json") o.json = true;
+    else if (a == "--requester") o.requester = value_of(args, i);
+    else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
+    else if (a.rfind("-", 0) == 0) throw UsageError("unknown argument '" + a + "' (see --help)");
+    else positional.push_back(a);
+  }
+  if (o.help) return o;
+  if (positional.empty()) throw UsageError("ASSET is required");
+  if (positional.size() > 2) throw UsageError("unexpected argument '" + positional[2] + "' (usage: sintonia mode ASSET [MODE])");
+  o.asset_id = positional[0];
+  if (positional.size() == 2) {
+    const std::string& m = positional[1];
+    if (m == "rate") o.mode = wire::FlightMode::MODE_RATE;
+    else if (m == "stabilized") o.mode = wire::FlightMode::MODE_STABILIZED;
+    else if (m == "position") o.mode = wire::FlightMode::MODE_POSITION;
+    else throw UsageError("MODE must be rate, stabilized or position (got '" + m + "')");
+  }
+  return o;
+}
+
+std::string mode_text(wire::FlightMode mode) {
+  switch (mode) {
+    case wire::FlightMode::MODE_RATE: return "rate";
+    case wire::FlightMode::MODE_STABILIZED: return "stabilized";
+    case wire::FlightMode::MODE_POSITION: return "position";
+  }
+  return "UNKNOWN(" + std::to_string(static_cast<long long>(mode)) + ")";
+}
+
+int mode_exit_code(const ModeOutcome& o) {
+  if (!o.requested) return o.live_after ? kExitOk : kExitRefused;
+  if (!o.replied) return kExitTimeout;
+  if (o.reply.rep.status != wire::ReplyStatus::STATUS_OK) return kExitRefused;
+  return o.verified ? kExitOk : kExitTimeout;
+}
+
+void print_mode(std::ostream& out, const ModeOutcome& o) {
+  if (!o.requested) {
+    if (!o.live_after) {
+      out << o.asset_id << ": no mode state (unknown asset, or not a quadcopter cascade)\n";
+      return;
+    }
+    out << o.asset_id << ": mode " << mode_text(o.live_after->mode);
+    if (o.live_after->since_step >= 0) out << " since step " << o.live_after->since_step;
+    else out << " (the loop has not stepped yet)";
+    out << "\n";
+    return;
+  }
+  if (!o.replied) {
+    out << o.asset_id << ": no reply to the switch to mode " << mode_text(*o.requested) << "\n";
+    return;
+  }
+  if (o.reply.rep.status == wire::ReplyStatus::STATUS_OK) {
+    out << o.asset_id << ": mode " << mode_text(*o.requested);
+    if (o.reply.effective_step >= 0) out << ", effective from step " << o.reply.effective_step;
+    else out << " (the loop is not stepping: taken at its next sample)";
+    if (!o.verified) out << "; the live state does not show it yet";
+    out << "\n";
+    return;
+  }
+  out << o.asset_id << ": mode " << mode_text(*o.requested) << " refused (" << enum_name(o.reply.rep.status)
+      << "): " << o.reply.rep.reason;
+  if (o.live_after) out << "; live mode " << (o.verified ? "still " : "now ") << mode_text(o.live_after->mode);
+  out << "\n";
+}
+
+std::string mode_json(const ModeOutcome& o) {
+  std::ostringstream j;
+  j << "{\"ok\":" << (mode_exit_code(o) == kExitOk ? "true" : "false") << ",\"asset_id\":" << json_string(o.asset_id)
+    << ",\"requested\":" << (o.requested ? json_string(mode_text(*o.requested)) : std::string("null"))
+    << ",\"replied\":" << (o.replied ? "true" : "false");
+  if (o.replied) {
+    j << ",\"status\":" << json_string(enum_name(o.reply.rep.status)) << ",\"reason\":" << json_string(o.reply.rep.reason)
+      << ",\"responder\":" << json_string(o.reply.rep.responder) << ",\"effective_step\":"
+      << (o.reply.effective_step < 0 ? std::string("null") : std::to_string(o.reply.effective_step));
+  }
+  j << ",\"verified\":" << (o.verified ? "true" : "false") << ",\"live\":";
+  if (o.live_after) {
+    j << "{\"mode\":" << json_string(mode_text(o.live_after->mode)) << ",\"since_step\":"
+      << (o.live_after->since_step < 0 ? std::string("null") : std::to_string(o.live_after->since_step)) << "}";
+  } else {
+    j << "null";
+  }
+  j << "}";
+  return j.str();
+}
+
 std::string loop_key(const std::string& asset_id, const std::string& loop_id) { return asset_id + "/" + loop_id; }
 
 bool selected(const GainsOptions& options, const wire::GainState& state) {
@@ -182,6 +305,8 @@ std::string format_hash(std::uint64_t hash) {
   return buf;
 }
 
+bool history_truncated(const wire::GainState& s) { return !s.history.empty() && s.history.front() > 1; }
+
 void print_gain_states(std::ostream& out, const std::map<std::string, wire::GainState>& states, bool history) {
   for (const auto& [key, s] : states) {
     out << key << " version=" << s.active.version << " hash=" << format_hash(s.active.hash)
@@ -189,7 +314,7 @@ void print_gain_states(std::ostream& out, const std::map<std::string, wire::Gain
         << (s.active_since_step < 0 ? std::string("unknown") : std::to_string(s.active_since_step))
         << " staged=" << (s.staged_version == 0 ? std::string("none") : std::to_string(s.staged_version));
     if (history) {
-      out << " history=";
+      out << " history=" << (history_truncated(s) ? "...," : "");
       for (std::size_t i = 0; i < s.history.size(); ++i) out << (i ? "," : "") << s.history[i];
     }
     out << "\n";
@@ -215,6 +340,7 @@ std::string gain_state_json(const wire::GainState& s, bool history) {
     o << ",\"history\":[";
     for (std::size_t i = 0; i < s.history.size(); ++i) o << (i ? "," : "") << s.history[i];
     o << "]";
+    if (history_truncated(s)) o << ",\"history_truncated\":true";
   }
   o << "}";
   return o.str();

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <map>
@@ -214,6 +215,103 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
     err << "sintonia rollback: ";
     print_rollback(err, outcome);
     if (!outcome.replied) err << "  (no reply within " << o.timeout_s << " s; " << where(tc) << ")\n";
+  }
+  return code;
+}
+
+int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
+  st::Config tc;
+  ModeOptions o;
+  try {
+    tc = st::parse_transport_flags(args);
+    o = parse_mode_args(args);
+  } catch (const std::exception& e) {
+    err << "sintonia mode: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (o.help) {
+    out << kModeHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
+    return kExitOk;
+  }
+  if (o.requester.empty()) {
+    const char* user = std::getenv("USER");
+    o.requester = user && *user ? user : "operator";
+  }
+  tc.participant_name = "sintonia-mode";
+  const auto timeout = to_ms(o.timeout_s);
+  ModeOutcome outcome;
+  outcome.asset_id = o.asset_id;
+  outcome.requested = o.mode;
+  try {
+    auto transport = st::make_transport(tc);
+    std::mutex mutex;
+    std::optional<wire::ModeState> live;
+    st::Subscription<wire::ModeState> states(*transport, st::topics::mode_state(), [&](const wire::ModeState& m) {
+      if (m.asset_id != o.asset_id) return;
+      std::lock_guard lock(mutex);
+      live = m;
+    });
+    const auto current = [&] {
+      std::lock_guard lock(mutex);
+      return live;
+    };
+    st::wait_until([&] { return current().has_value(); }, timeout);
+    const std::optional<wire::ModeState> before = current();
+    if (o.mode) {
+      st::Requester<wire::ModeRequest, wire::ModeReply> modes(*transport, st::topics::kServiceMode);
+      if (!modes.wait_for_service(timeout)) {
+        err << "sintonia mode: no mode service (sintonia-controller) within " << o.timeout_s << " s (" << where(tc)
+            << ")\n";
+        return kExitTimeout;
+      }
+      wire::ModeRequest req;
+      char host[256] = "host";
+      gethostname(host, sizeof host - 1);
+      req.req.request_id = "mode-" + std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns());
+      req.req.requester = o.requester;
+      req.req.sent_ns = wall_ns();
+      req.asset_id = o.asset_id;
+      req.mode = *o.mode;
+      // Setting a mode is idempotent, so the request is resent each second until --timeout: a reply
+      // written before the controller's reply writer matched this reader (discovery is not
+      // symmetric, notably across vendors) is lost, and the resend gets another.
+      std::optional<wire::ModeReply> reply;
+      for (const auto end = Clock::now() + timeout; !reply && Clock::now() < end;) {
+        reply = modes.call(req, std::min<std::chrono::milliseconds>(
+                                    1000ms, std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now())));
+      }
+      if (reply) {
+        outcome.replied = true;
+        outcome.reply = *reply;
+        if (reply->rep.status == wire::ReplyStatus::STATUS_OK) {
+          // The controller publishes the new state as it replies; allow for delivery.
+          outcome.verified = st::wait_until(
+              [&] {
+                const auto now = current();
+                return now && now->mode == *o.mode && (reply->effective_step < 0 || now->since_step == reply->effective_step);
+              },
+              timeout);
+        } else {
+          // A refusal changes nothing: give a racing state a moment to arrive, then compare.
+          std::this_thread::sleep_for(200ms);
+          const auto now = current();
+          outcome.verified = !before || (now && now->mode == before->mode && now->since_step == before->since_step);
+        }
+      }
+    }
+    outcome.live_after = current();
+  } catch (const st::TransportError& e) {
+    err << "sintonia mode: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const int code = mode_exit_code(outcome);
+  if (o.json) out << mode_json(outcome) << "\n";
+  if (code == kExitOk) {
+    if (!o.json) print_mode(out, outcome);
+  } else {
+    err << "sintonia mode: ";
+    print_mode(err, outcome);
+    if (o.mode && !outcome.replied) err << "  (no reply within " << o.timeout_s << " s; " << where(tc) << ")\n";
   }
   return code;
 }

@@ -1,4 +1,4 @@
-// `sintonia gains` and `sintonia rollback` as an operator runs them: through the `sintonia` front
+// `sintonia gains`, `sintonia rollback` and `sintonia mode` as an operator runs them: through the `sintonia` front
 // end, as separate processes over DDS, against a real sintonia-controller stepped by a real-time
 // sintonia-plantsim. Each vendor alone, and mixed (Interop: the command on one vendor, the daemons
 // on the other). The JSON documents are read back by Python's json module (an independent parser).
@@ -41,6 +41,50 @@ measure = 0
 allowed_requesters = ops-alice loops-test
 )";
 
+// kConf plus a quadcopter roll cascade with flight modes.
+const std::string kModeConf = std::string(kConf) + R"(
+[plant quad-m]
+kind = quadcopter
+ts_s = 0.0041
+
+[asset quad-m]
+levels = velocity angle rate
+cascade = quad_roll
+reference = constant
+reference_offset = 0.05
+
+[loop quad-m velocity]
+structure = pi
+ts_s = 0.0041
+gains = rho varrho
+initial = 0.2361 0.001273
+min = 0 0
+max = 2 0.1
+u_min = -0.5
+u_max = 0.5
+measure = 2
+
+[loop quad-m angle]
+structure = p
+ts_s = 0.0041
+gains = kp
+initial = 5.1049
+min = 0
+max = 20
+u_min = -10
+u_max = 10
+measure = 1
+
+[loop quad-m rate]
+structure = p
+ts_s = 0.0041
+gains = kp
+initial = 0.0897
+min = 0
+max = 1
+measure = 0
+)";
+
 const std::vector<double> kV1{0.03, 0.005}, kV2{0.04, 0.001}, kV3{0.05, 0.002};
 
 struct CommandRun {
@@ -68,9 +112,9 @@ std::map<std::string, std::string> python_fields(const TempDir& dir, const std::
 
 class OpsCommands {
  public:
-  OpsCommands(const std::string& cli_vendor, const std::string& daemon_vendor)
+  OpsCommands(const std::string& cli_vendor, const std::string& daemon_vendor, const std::string& conf = kConf)
       : cli_vendor_(cli_vendor), daemon_vendor_(daemon_vendor) {
-    fleet_.config_path = dir_.write("fleet.conf", kConf);
+    fleet_.config_path = dir_.write("fleet.conf", conf);
     me_ = fleet_.participant(daemon_vendor);
     states_ = std::make_unique<GainStateWatch>(*me_);
     samples_ = std::make_unique<SampleRecorder>(*me_);
@@ -118,6 +162,7 @@ class OpsCommands {
     EXPECT_TRUE(s.has_value());
     return s.value_or(wire::GainState{});
   }
+  std::optional<wire::GainState> gain_state(const std::string& key) { return states_->get(key); }
   bool live_version_is(std::uint64_t v) {
     return st::wait_until([&] { auto s = states_->get("quad-a/rate"); return s && s->active.version == v; }, 10s);
   }
@@ -258,6 +303,62 @@ void refusals_change_nothing(const std::string& cli_vendor, const std::string& d
   EXPECT_EQ(v.code, 2);
   EXPECT_EQ(v.err, "sintonia gains: --domain must be an integer in 0..232 (got '999')\n");
 }
+
+constexpr const char* kModeFields = R"(
+for k in ["ok", "status", "requested", "effective_step", "verified"]:
+    print(k + "=" + str(d.get(k)))
+print("live.mode=" + str(d["live"]["mode"]))
+print("live.since_step=" + str(d["live"]["since_step"]))
+)";
+
+void flight_mode(const std::string& cli_vendor, const std::string& daemon_vendor) {
+  OpsCommands ops(cli_vendor, daemon_vendor, kModeConf);
+  ASSERT_NO_FATAL_FAILURE(ops.start());
+  // The live mode: the configured one (position), since the first step, from which the initial
+  // gains run too.
+  std::optional<wire::GainState> first;
+  ASSERT_TRUE(st::wait_until([&] { first = ops.gain_state("quad-m/rate"); return first && first->active_since_step >= 0; }, 10s));
+  const CommandRun q = ops.sintonia({"mode", "quad-m", "--timeout", "20"});
+  ASSERT_EQ(q.code, 0) << q.err;
+  EXPECT_EQ(q.out, "quad-m: mode position since step " + std::to_string(first->active_since_step) + "\n");
+
+  const CommandRun s = ops.sintonia({"mode", "quad-m", "stabilized", "--json", "--timeout", "20"});
+  ASSERT_EQ(s.code, 0) << s.out << s.err;
+  auto f = python_fields(ops.dir(), s.out, kModeFields);
+  EXPECT_EQ(f["ok"], "True");
+  EXPECT_EQ(f["status"], "STATUS_OK");
+  EXPECT_EQ(f["requested"], "stabilized");
+  EXPECT_EQ(f["verified"], "True");
+  EXPECT_EQ(f["live.mode"], "stabilized");
+  EXPECT_EQ(f["live.since_step"], f["effective_step"]);
+  EXPECT_GT(std::stoll(f["effective_step"]), 0);
+
+  // Refusals: exit 1 with the controller's reason on one line; the live mode is unchanged.
+  const CommandRun chain = ops.sintonia({"mode", "quad-a", "rate", "--timeout", "5"});
+  EXPECT_EQ(chain.code, 1) << chain.out << chain.err;
+  EXPECT_NE(chain.err.find("quad-a: mode rate refused (STATUS_REJECTED): asset 'quad-a' has no flight modes"),
+            std::string::npos)
+      << chain.err;
+  const CommandRun unknown = ops.sintonia({"mode", "nope", "rate", "--timeout", "5"});
+  EXPECT_EQ(unknown.code, 1) << unknown.out << unknown.err;
+  EXPECT_NE(unknown.err.find("nope: mode rate refused (STATUS_NOT_FOUND): asset_id 'nope' is not hosted by"),
+            std::string::npos)
+      << unknown.err;
+  const CommandRun after = ops.sintonia({"mode", "quad-m", "--timeout", "20"});
+  ASSERT_EQ(after.code, 0) << after.err;
+  EXPECT_EQ(after.out, "quad-m: mode stabilized since step " + f["live.since_step"] + "\n");
+  // Usage: exit 2 naming what is wrong; --help exits 0.
+  const CommandRun u = ops.sintonia({"mode", "quad-m", "acro"});
+  EXPECT_EQ(u.code, 2);
+  EXPECT_EQ(u.err, "sintonia mode: MODE must be rate, stabilized or position (got 'acro')\n");
+  const CommandRun h = ops.sintonia({"mode", "--help"});
+  EXPECT_EQ(h.code, 0) << h.err;
+  EXPECT_NE(h.out.find("usage: sintonia mode ASSET"), std::string::npos) << h.out;
+  EXPECT_NE(h.out.find("exit codes:"), std::string::npos);
+}
+
+TEST(OpsFast, FlightMode) { flight_mode("fast", "fast"); }
+TEST(OpsInterop, FlightModeCycloneCommandFastDaemons) { flight_mode("cyclone", "fast"); }
 
 TEST(OpsFast, GainsAndRollback) { gains_and_rollback("fast", "fast"); }
 TEST(OpsCyclone, GainsAndRollback) { gains_and_rollback("cyclone", "cyclone"); }

@@ -114,6 +114,94 @@ TEST(OpsFormat, JsonDocument) {
   EXPECT_EQ(gain_states_json({}, false), R"({"loops":[]})");
 }
 
+TEST(OpsFormat, TruncatedHistoryIsMarked) {
+  // The controller publishes the last 64 versions: history 37..100 of version 100.
+  wire::GainState s = state_of("q", "r", 100, {0.5, 0.25});
+  s.history.erase(s.history.begin(), s.history.begin() + 36);
+  ASSERT_EQ(s.history.size(), 64u);
+  EXPECT_TRUE(history_truncated(s));
+  EXPECT_FALSE(history_truncated(state_of("q", "r", 3, {0.5, 0.25})));
+  std::ostringstream out;
+  print_gain_states(out, {{"q/r", s}}, true);
+  EXPECT_NE(out.str().find(" history=...,37,38,"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find(",99,100\n"), std::string::npos) << out.str();
+  const std::string j = gain_state_json(s, true);
+  EXPECT_NE(j.find(R"("history":[37,38,)"), std::string::npos) << j;
+  EXPECT_NE(j.find(R"(99,100],"history_truncated":true})"), std::string::npos) << j;
+  EXPECT_EQ(gain_state_json(state_of("q", "r", 2, {0.5, 0.25}), true).find("history_truncated"), std::string::npos);
+}
+
+TEST(OpsModeArgs, AssetThenOptionalMode) {
+  const ModeOptions q = parse_mode_args({"quad-1"});
+  EXPECT_EQ(q.asset_id, "quad-1");
+  EXPECT_FALSE(q.mode.has_value());
+  const ModeOptions s = parse_mode_args({"quad-1", "stabilized", "--json", "--requester", "ops", "--timeout", "2"});
+  EXPECT_EQ(s.mode, wire::FlightMode::MODE_STABILIZED);
+  EXPECT_TRUE(s.json);
+  EXPECT_EQ(s.requester, "ops");
+  EXPECT_EQ(s.timeout_s, 2.0);
+  EXPECT_EQ(parse_mode_args({"quad-1", "rate"}).mode, wire::FlightMode::MODE_RATE);
+  EXPECT_EQ(parse_mode_args({"quad-1", "position"}).mode, wire::FlightMode::MODE_POSITION);
+  EXPECT_TRUE(parse_mode_args({"--help"}).help);
+  const auto message = [](const std::vector<std::string>& args) {
+    try {
+      parse_mode_args(args);
+    } catch (const UsageError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message({}), "ASSET is required");
+  EXPECT_EQ(message({"quad-1", "acro"}), "MODE must be rate, stabilized or position (got 'acro')");
+  EXPECT_EQ(message({"quad-1", "rate", "x"}), "unexpected argument 'x' (usage: sintonia mode ASSET [MODE])");
+  EXPECT_EQ(message({"quad-1", "--fast"}), "unknown argument '--fast' (see --help)");
+}
+
+TEST(OpsModeOutcome, ExitCodesAndText) {
+  wire::ModeState live;
+  live.asset_id = "quad-1";
+  live.mode = wire::FlightMode::MODE_STABILIZED;
+  live.since_step = 1234;
+  ModeOutcome query;
+  query.asset_id = "quad-1";
+  EXPECT_EQ(mode_exit_code(query), kExitRefused);  // no state: unknown asset or not a quadcopter
+  query.live_after = live;
+  EXPECT_EQ(mode_exit_code(query), kExitOk);
+  std::ostringstream q;
+  print_mode(q, query);
+  EXPECT_EQ(q.str(), "quad-1: mode stabilized since step 1234\n");
+  EXPECT_EQ(mode_json(query), R"({"ok":true,"asset_id":"quad-1","requested":null,"replied":false,"verified":false,)"
+                              R"("live":{"mode":"stabilized","since_step":1234}})");
+
+  ModeOutcome set;
+  set.asset_id = "quad-1";
+  set.requested = wire::FlightMode::MODE_STABILIZED;
+  EXPECT_EQ(mode_exit_code(set), kExitTimeout);
+  set.replied = true;
+  set.reply.rep.status = wire::ReplyStatus::STATUS_OK;
+  set.reply.effective_step = 1234;
+  set.live_after = live;
+  EXPECT_EQ(mode_exit_code(set), kExitTimeout);  // not confirmed on ModeState
+  set.verified = true;
+  EXPECT_EQ(mode_exit_code(set), kExitOk);
+  std::ostringstream ok;
+  print_mode(ok, set);
+  EXPECT_EQ(ok.str(), "quad-1: mode stabilized, effective from step 1234\n");
+
+  ModeOutcome refused = set;
+  refused.asset_id = "cstr-1";
+  refused.requested = wire::FlightMode::MODE_RATE;
+  refused.reply.rep.status = wire::ReplyStatus::STATUS_REJECTED;
+  refused.reply.rep.reason = "asset 'cstr-1' has no flight modes";
+  refused.reply.effective_step = -1;
+  refused.live_after.reset();
+  EXPECT_EQ(mode_exit_code(refused), kExitRefused);
+  std::ostringstream r;
+  print_mode(r, refused);
+  EXPECT_EQ(r.str(), "cstr-1: mode rate refused (STATUS_REJECTED): asset 'cstr-1' has no flight modes\n");
+  EXPECT_EQ(mode_text(static_cast<wire::FlightMode>(9)), "UNKNOWN(9)");
+}
+
 TEST(OpsSelection, AssetAndLoopFilter) {
   GainsOptions o;
   const auto s = state_of("quad-a", "rate", 1, {1, 2});

@@ -20,4 +20,10 @@ int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& er
 // An unknown loop is still sent (expected_version 0) so that the controller's reply says why.
 int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream& err);
 
+// `sintonia mode ASSET [MODE]`: reads the asset's ModeState (up to --timeout); with MODE, sends a
+// ModeRequest to the mode service (resent each second until a reply: a mode request is
+// idempotent), waits for the reply, then reads ModeState again: on OK until it
+// shows the requested mode; on refusal it checks that the live mode is unchanged.
+int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err);
+
 }  // namespace sintonia::ops

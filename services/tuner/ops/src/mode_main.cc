@@ -1,0 +1,8 @@
+// sintonia-mode: `sintonia mode` (run through the `sintonia` front end, or directly).
+#include <iostream>
+
+#include "sintonia/ops/ops_commands.h"
+
+int main(int argc, char** argv) {
+  return sintonia::ops::run_mode(std::vector<std::string>(argv + 1, argv + argc), std::cout, std::cerr);
+}
