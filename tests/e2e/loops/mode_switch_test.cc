@@ -200,6 +200,7 @@ void run_switches(const std::string& plant_vendor, const std::string& controller
   SampleRecorder recorder(*observer);
   ModeWatch watch(*observer);
   ModeClient modes(*observer, st::topics::kServiceMode);
+  ExperimentClient experiments(*observer, st::topics::kServiceExperiments);
   auto controller = fleet.controller(controller_vendor);
   ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
   ASSERT_TRUE(modes.wait_for_service(30s));
@@ -243,6 +244,23 @@ void run_switches(const std::string& plant_vendor, const std::string& controller
     switches.push_back({last, static_cast<sc::FlightMode>(static_cast<int>(mode))});
     ASSERT_TRUE(st::wait_until([&] { return watch.get("quad-1")->since_step == last; }, 10s));
     EXPECT_EQ(watch.get("quad-1")->mode, mode);
+    if (mode == wire::FlightMode::MODE_STABILIZED) {
+      // The velocity level is not run: an experiment on it is refused (and changes nothing, as
+      // the sample-for-sample comparison below shows).
+      wire::ExperimentCommand cmd;
+      cmd.req.request_id = next_request_id();
+      cmd.req.requester = "loops-test";
+      cmd.asset_id = "quad-1";
+      cmd.loop_id = "velocity";
+      cmd.experiment_id = "trial4";
+      cmd.action = wire::ExperimentAction::EXPERIMENT_START;
+      cmd.design.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN_X5;
+      cmd.design.amplitude = 0.3;
+      const auto ack = experiments.call(cmd, 10s);
+      ASSERT_TRUE(ack.has_value());
+      EXPECT_EQ(ack->rep.status, wire::ReplyStatus::STATUS_REJECTED);
+      EXPECT_EQ(ack->rep.reason, "loop 'velocity' of asset 'quad-1' is switched off in stabilized mode: it runs no experiment");
+    }
   }
   ASSERT_TRUE(st::wait_until([&] { return recorder.samples("quad-1/rate") >= static_cast<std::size_t>(last) + 1500; }, 60s));
   EXPECT_EQ(plantsim->stop(), 0) << plantsim->err();
