@@ -1,5 +1,6 @@
 #include "sintonia/plantsim/real_time_schedule.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -35,9 +36,13 @@ RealTimeSchedule::Outcome RealTimeSchedule::complete(std::int64_t now_ns) {
   }
   if (out.missed && policy_ == OverrunPolicy::kSkip) {
     // first tick m with release(m) >= now: m = ceil((now − start)/period); m > tick_ + 1 here
-    const std::int64_t elapsed = now_ns - start_ns_;
-    const std::int64_t m = elapsed / period_ns_ + (elapsed % period_ns_ != 0 ? 1 : 0);
-    out.skipped = m - (tick_ + 1);
+    const auto first_at_or_after = [&](std::int64_t t) {
+      const std::int64_t elapsed = t - start_ns_;
+      return elapsed / period_ns_ + (elapsed % period_ns_ != 0 ? 1 : 0);
+    };
+    const std::int64_t m = first_at_or_after(now_ns);
+    const std::int64_t counted = end_ns_ == INT64_MAX ? m : std::min(m, first_at_or_after(end_ns_));
+    out.skipped = std::max<std::int64_t>(0, counted - (tick_ + 1));
     counters_.skipped_ticks += out.skipped;
     tick_ = m;
   } else {

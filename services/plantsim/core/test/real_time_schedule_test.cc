@@ -49,6 +49,18 @@ TEST(RealTimeSchedule, SkipPolicyCountsTheMissAndRealignsToTheGrid) {
   EXPECT_EQ(s.counters().max_lateness_ns, 2200);
 }
 
+TEST(RealTimeSchedule, ALateTickAtTheEndSkipsOnlyTheTicksOfTheRun) {
+  RealTimeSchedule s(1000, 0, OverrunPolicy::kSkip);
+  s.end_at(10'000);  // ticks 0..9
+  for (int k = 0; k < 7; ++k) s.complete(k * 1000 + 100);
+  // tick 7 completes at 54 500, far past the end: ticks 8 and 9 are skipped, not 8..54
+  const auto out = s.complete(54'500);
+  EXPECT_TRUE(out.missed);
+  EXPECT_EQ(out.skipped, 2);
+  EXPECT_GE(out.next_release_ns, 10'000);  // the node stops here
+  EXPECT_EQ(s.counters().completed_ticks + s.counters().skipped_ticks, 10);
+}
+
 TEST(RealTimeSchedule, CatchUpPolicyRunsEveryTickAndCountsEachLateOne) {
   RealTimeSchedule s(1000, 0, OverrunPolicy::kCatchUp);
   auto out = s.complete(3500);  // tick 0, deadline 1000: late by 2500

@@ -208,6 +208,7 @@ void PlantNode::run_realtime(Instance& inst) {
   RealTimeSchedule schedule = RealTimeSchedule::from_ts_s(inst.plant->ts_s(), start);
   const std::int64_t end =
       options_.duration_s > 0 ? start + static_cast<std::int64_t>(options_.duration_s * 1e9) : INT64_MAX;
+  schedule.end_at(end);
   std::vector<double> y(inst.plant->num_outputs());
   std::vector<double> u(inst.plant->num_inputs(), 0.0);
   std::int64_t k = 0;

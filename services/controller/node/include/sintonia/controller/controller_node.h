@@ -11,7 +11,12 @@
 //   numbers samples per level for loss detection. Batches go to the wire from a publisher thread
 //   (a slow sample reader back-pressures that thread, never the loop; refused writes are retried). ExperimentEvent markers at experiment starts
 //   and ends; GainState (reliable, transient-local) at start and after every gain command.
-//   GainRequest/ExperimentCommand are served by one worker thread each (never on a listener
+//   Quadcopter assets (`cascade = quad_roll`) step their levels through QuadRollHost instead: the
+//   reference drives the level the flight mode names, and the levels outside it publish samples
+//   with switched_off = true. ModeRequest sets the mode (taken at the next sample boundary; the
+//   reply waits for it like a commit and names its effective_step); ModeState (reliable,
+//   transient-local) carries the live mode, at start, on the first step and after every switch.
+//   GainRequest/ExperimentCommand/ModeRequest are served by one worker thread each (never on a listener
 //   thread, which also carries the loop's samples): a commit is persisted (GainStore), handed to
 //   the loop, and, while the asset is running, the reply waits until the loop applied it, so
 //   GainReply.effective_step is the plant step from which the new version was used.
@@ -32,6 +37,7 @@
 #include <vector>
 
 #include "sintonia/controller/loop_host.h"
+#include "sintonia/controller/quad_roll_host.h"
 #include "sintonia/fleet/fleet_file.h"
 #include "request_reply.h"
 
@@ -59,6 +65,10 @@ struct AssetConfig {
   std::string asset_id;
   ReferenceConfig reference;
   std::vector<LevelConfig> levels;  // outermost first; each level's control is the next's reference
+  // Quadcopter roll cascade (`cascade = quad_roll`): levels are velocity, angle, rate, switched by
+  // the flight mode (QuadRollHost); the reference drives the level the mode names.
+  bool quad_roll = false;
+  FlightMode initial_mode = FlightMode::kPosition;
   int control_input = 0;            // index into Actuation.u driven by the innermost control
   int num_inputs = 1;               // length of Actuation.u (other inputs are 0)
   int batch = 100;                  // samples per SampleBatch, 1..10000
@@ -79,6 +89,7 @@ struct ControllerCounters {
   std::int64_t ignored = 0;        // older steps, unknown assets, wrong-size outputs
   std::int64_t gain_requests = 0;
   std::int64_t experiment_commands = 0;
+  std::int64_t mode_requests = 0;
   std::int64_t failed_writes = 0;   // batches or actuations lost (refused at shutdown, outbox full)
   std::int64_t retried_writes = 0;  // batch writes refused by a full reliable history, then retried
 };
@@ -104,13 +115,17 @@ class ControllerNode {
   struct Level;
   struct Asset;
   void on_output(const wire::PlantOutput& y);
-  void record(Asset& a, Level& l, const LoopStep& s, double schedule, std::int64_t step, std::int64_t stamp_ns);
+  void record(Asset& a, Level& l, const LevelSignals& s, double schedule, std::int64_t step, std::int64_t stamp_ns);
   void flush(Asset& a, Level& l);
   void event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
              const std::string& reason);
   void publish_batches();
   void gains_worker();
   void experiments_worker();
+  void modes_worker();
+  wire::ModeReply handle_mode(const wire::ModeRequest& req);
+  void publish_mode(Asset& a);
+  bool switched_off(const Asset& a, const Level& l) const;
   wire::GainReply handle_gain(const wire::GainRequest& req);
   wire::ExperimentAck handle_experiment(const wire::ExperimentCommand& cmd);
   void publish_state(Asset& a, Level& l);
@@ -133,6 +148,10 @@ class ControllerNode {
   transport::Writer<wire::ExperimentAck> experiment_acks_;
   transport::ReplyCache<wire::GainReply> gain_answers_;  // a resent request id gets its first reply
   transport::ReplyCache<wire::ExperimentAck> experiment_answers_;
+  transport::Writer<wire::ModeState> mode_state_;
+  transport::Writer<wire::ModeReply> mode_replies_;
+  transport::ReplyCache<wire::ModeReply> mode_answers_;
+  std::unique_ptr<transport::Reader<wire::ModeRequest>> mode_requests_;
   std::unique_ptr<transport::Reader<wire::GainRequest>> gain_requests_;
   std::unique_ptr<transport::Reader<wire::ExperimentCommand>> experiment_commands_;
   std::unique_ptr<transport::Subscription<wire::PlantOutput>> outputs_;
@@ -146,7 +165,7 @@ class ControllerNode {
   std::atomic<bool> outbox_closed_{false};
   std::chrono::steady_clock::time_point drain_deadline_;  // written before outbox_closed_ is set
   std::thread publisher_;
-  std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0};
+  std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0}, mode_requests_count_{0};
   std::vector<std::thread> workers_;
 };
 

@@ -51,6 +51,9 @@ class RealTimeSchedule {
   // no allocation. now_ns before the current release is counted as a clock anomaly and treated as
   // on time.
   Outcome complete(std::int64_t now_ns);
+  // The run ends before the first release at or after end_ns: a late completion near the end
+  // counts as skipped only the ticks released before it (default: no end).
+  void end_at(std::int64_t end_ns) { end_ns_ = end_ns; }
 
   std::int64_t period_ns() const { return period_ns_; }
   std::int64_t tick() const { return tick_; }                   // the tick to run now/next
@@ -65,6 +68,7 @@ class RealTimeSchedule {
   std::int64_t start_ns_;
   OverrunPolicy policy_;
   std::int64_t tick_ = 0;
+  std::int64_t end_ns_ = INT64_MAX;
   RealTimeCounters counters_;
 };
 
