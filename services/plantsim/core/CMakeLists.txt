@@ -7,6 +7,7 @@ add_library(sintonia_plantsim_core STATIC
   src/ups_inverter.cc
   src/lpv_plant.cc
   src/cstr.cc
+  src/cstr_experiments.cc
   src/real_time_schedule.cc
   src/lockstep_stepper.cc
   src/plant_host.cc)
@@ -22,6 +23,7 @@ sintonia_gtest(plantsim_core_test unit
   test/lpv_closed_loop_test.cc
   test/cstr_test.cc
   test/cstr_closed_loop_test.cc
+  test/cstr_experiments_test.cc
   test/profiles_test.cc
   test/gaussian_noise_test.cc
   test/real_time_schedule_test.cc

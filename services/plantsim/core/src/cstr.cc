@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "sintonia/plantsim/check.h"
 #include "sintonia/plantsim/rk4.h"
@@ -30,6 +32,13 @@ Eigen::Vector2d Cstr::equilibrium(double u) {
   // positive root of 2x₁² + u·x₁ − u = 0
   const double x1 = (-u + std::sqrt(u * u + 8.0 * u)) / 4.0;
   return Eigen::Vector2d(x1, x1 * x1 / u);
+}
+
+double Cstr::equilibrium_input(double y) {
+  // At equilibrium 2x₁² = (1 − x₁)u and x₁² = u·y, so 2y = 1 − x₁.
+  if (!(y > 0.0 && y < 0.5)) throw std::invalid_argument("y must be in (0, 0.5) (got " + std::to_string(y) + ")");
+  const double x1 = 1.0 - 2.0 * y;
+  return x1 * x1 / y;
 }
 
 const std::vector<std::string>& Cstr::input_names() const {

@@ -21,21 +21,11 @@ constexpr Theta kLpvVrft = {{0.0516, -4.615, 11.87}, {-1.883, 5.186, -7.606}, {-
 constexpr Theta kInterpolated = {{-0.0065, -0.8249, 2.408}, {-0.5508, -3.144, 1.563}, {-10.25, 64.31, -92.08}};
 constexpr Theta kLtiPid = {{0.2721, 0.0, 0.0}, {-1.8803, 0.0, 0.0}, {0.4939, 0.0, 0.0}};
 
-// The constant u whose equilibrium output is y (y decreases monotonically with u), by bisection.
-double u_for(double y) {
-  double lo = 1e-6, hi = 1e3;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = std::sqrt(lo * hi);
-    (Cstr::equilibrium(mid)(1) > y ? lo : hi) = mid;
-  }
-  return std::sqrt(lo * hi);
-}
-
 // J = mean[(y − Td r)²] in deviations from the initial equilibrium y = r(0),
 // Td = 0.0172(z + 0.88)/(z − 0.82)².
 double closed_loop_j(const Theta& th, const std::vector<double>& r) {
   const double r0 = r[0];
-  const double u0 = u_for(r0);
+  const double u0 = Cstr::equilibrium_input(r0);
   const Eigen::Vector2d x0 = Cstr::equilibrium(u0);
   Cstr::Params p;
   p.x1_0 = x0(0);

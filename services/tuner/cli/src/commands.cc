@@ -11,6 +11,7 @@
 
 #include "csv.h"
 #include "sintonia/plantsim/cstr.h"
+#include "sintonia/plantsim/cstr_experiments.h"
 #include "sintonia/plantsim/lpv_plant.h"
 #include "sintonia/plantsim/quad_roll_axis.h"
 #include "sintonia/plantsim/ups_inverter.h"
@@ -241,11 +242,11 @@ const char* kEvaluateHelp =
     "  --load-s Y         ups: resistive load admittance in S (default 0)\n"
     "  --amplitude A      reference amplitude (defaults: quad rate 1 rad/s, angle 0.2 rad, lpv 1,\n"
     "                     ups 127*sqrt(2) V)\n"
-    "  --duration-s D     duration (defaults: quad 15 s, lpv 160 s, cstr 120 s, ups 0.1 s)\n"
+    "  --duration-s D     duration (defaults: quad 15 s, lpv 160 s, cstr 110 s, ups 0.1 s)\n"
     "  --set key=value    override a spec key;  --json  machine-readable output\n"
     "References: quad_roll: Fig. 7-style pulse train (widths 0.25, 0.5, 1, 2 s); lpv: +-1 square wave\n"
-    "of period 20 s with p a 0.4..1.6 sinusoid of period 80 s; cstr: staircase 0.1..0.4 in 0.06 steps\n"
-    "around the equilibrium u = 1, y = 0.25; ups: sine at 60 Hz.\n"
+    "of period 20 s with p a 0.4..1.6 sinusoid of period 80 s; cstr: 0.1 -> 0.4 -> 0.1 in 0.06 steps of\n"
+    "10 s from the equilibrium y = 0.1, u = 6.4 (the thesis's test); ups: sine at 60 Hz.\n"
     "exit codes: 0 ok, 1 design failed, 2 usage or input error, 3 closed loop diverged, 4 internal error\n";
 
 std::vector<double> repeat_to(const std::vector<double>& pattern, std::size_t n) {
@@ -366,12 +367,17 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       opt.exogenous_inputs[1] = p;
       loops.push_back({controller.get(), 0, std::size_t{1}, {}, false});
     } else if (plant_name == "cstr") {
-      plant = std::make_unique<plantsim::Cstr>();
-      const auto n = static_cast<std::size_t>(args.number("--duration-s", 120.0) / plant->ts_s());
-      const std::vector<double> levels{0.25, 0.22, 0.16, 0.10, 0.16, 0.22, 0.28, 0.34, 0.40, 0.34, 0.28, 0.22};
-      for (std::size_t i = 0; i < n; ++i) r.push_back(levels[std::min(levels.size() - 1, i / 100)]);
-      opt.input_offset = 1.0;
-      y_offset = 0.25;
+      const std::vector<double> profile = plantsim::cstr_test_reference();
+      const double u0 = plantsim::Cstr::equilibrium_input(profile.front());
+      const Eigen::Vector2d x0 = plantsim::Cstr::equilibrium(u0);
+      plantsim::Cstr::Params pp;
+      pp.x1_0 = x0(0);
+      pp.x2_0 = x0(1);
+      plant = std::make_unique<plantsim::Cstr>(pp);
+      const auto n = static_cast<std::size_t>(args.number("--duration-s", 110.0) / plant->ts_s());
+      for (std::size_t i = 0; i < n; ++i) r.push_back(profile[std::min(profile.size() - 1, i)]);
+      opt.input_offset = u0;
+      y_offset = profile.front();
       loops.push_back({controller.get(), 0, std::size_t{0}, {}, false});
     } else if (plant_name == "ups") {
       plantsim::UpsInverter::Params pp;

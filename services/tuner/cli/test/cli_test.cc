@@ -131,6 +131,24 @@ TEST_F(CliTest, EvaluateQuadRateLoopReportsJmr) {
   EXPECT_EQ(run({"--spec", spec, "--plant", "quad_roll", "--gains", "40"}, true), kExitDiverged) << out_.str();
 }
 
+TEST_F(CliTest, EvaluateCstrRunsTheThesisTestOnTheThesisGains) {
+  // The LPV thesis's Theta and LTI PID (§4.2) on plantsim::cstr_test_reference(): the same figures
+  // as LpvCstr.ThesisGainsReproduceThesisClosedLoopCost (thesis: 1.17e-5 and 1.56e-4).
+  const auto spec = write("cstr.spec",
+                          "method = lpv\ncontroller = lpv_pid\nlpv.basis_degree = 2\nreference = explicit\n"
+                          "td.num = 0.0172 0.015136\ntd.den = 1 -1.64 0.6724\ncolumns.p = p\n");
+  EXPECT_EQ(run({"--spec", spec, "--plant", "cstr", "--gains", "0.0516,-4.615,11.87,-1.883,5.186,-7.606,-9.141,60.610,-92.05"},
+                true),
+            kExitOk)
+      << err_.str();
+  EXPECT_THAT(out_.str(), HasSubstr("J_MR:        9.31264e-06"));
+  EXPECT_THAT(out_.str(), HasSubstr("samples:     1100"));
+  EXPECT_EQ(run({"--spec", spec, "--set", "lpv.basis_degree=0", "--plant", "cstr", "--gains", "0.2721,-1.8803,0.4939"}, true),
+            kExitOk)
+      << err_.str();
+  EXPECT_THAT(out_.str(), HasSubstr("J_MR:        0.000158805"));
+}
+
 TEST_F(CliTest, HelpAndBadFlags) {
   EXPECT_EQ(run({"--help"}), kExitOk);
   EXPECT_THAT(out_.str(), HasSubstr("usage: sintonia design"));

@@ -49,6 +49,9 @@ class Cstr final : public Plant {
   // The equilibrium [x₁, x₂] for a constant u > 0 (throws std::invalid_argument "u must be
   // finite and > 0" otherwise).
   static Eigen::Vector2d equilibrium(double u);
+  // The constant input whose equilibrium output is y: from x₁ = 1 − 2y, u = (1 − 2y)²/y. Throws
+  // std::invalid_argument "y must be in (0, 0.5)" otherwise (no input reaches it).
+  static double equilibrium_input(double y);
 
   std::size_t num_inputs() const override { return 1; }
   std::size_t num_outputs() const override { return 1; }

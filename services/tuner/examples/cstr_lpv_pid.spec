@@ -1,0 +1,9 @@
+# LPV PID scheduled on the output, f = {1, y, y^2} (LPV thesis §4.2, the CSTR). With
+# --set lpv.basis_degree=0 it is the LTI PID of the same velocity form.
+method     = lpv
+controller = lpv_pid
+lpv.basis_degree = 2
+reference  = explicit
+td.num     = 0.0172 0.015136     # 0.0172 (z + 0.88)
+td.den     = 1 -1.64 0.6724      # (z - 0.82)^2
+columns.p  = p
