@@ -1,0 +1,149 @@
+// The LPV recipe on the CSTR of the LPV thesis (§4.2), scheduled on its output, against an LTI PID
+// job (the same recipe with a degree-0 basis: the LTI PID of the same velocity form) on the same
+// simulated loop: both identify from the same open-loop trial (plantsim::cstr_identification_input)
+// and are measured on the same guarded trial (plantsim::cstr_test_reference). The loop works in
+// deviations from the initial equilibrium y = 0.1, u = 6.4; the schedule is the absolute y.
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "harness.h"
+#include "sintonia/controller/controller_factory.h"
+#include "sintonia/plantsim/cstr.h"
+#include "sintonia/plantsim/cstr_experiments.h"
+#include "sintonia/vrft/closed_loop.h"
+
+namespace sintonia::tuner {
+namespace {
+
+const double kY0 = plantsim::cstr_test_reference().front();
+const double kU0 = plantsim::Cstr::equilibrium_input(kY0);
+
+plantsim::Cstr cstr_at_rest() {
+  const Eigen::Vector2d x0 = plantsim::Cstr::equilibrium(kU0);
+  plantsim::Cstr::Params p;
+  p.x1_0 = x0(0);
+  p.x2_0 = x0(1);
+  return plantsim::Cstr(p);
+}
+
+LoopConfig cstr_loop(int degree) {
+  LoopConfig l;
+  l.descriptor.asset_id = "cstr1";
+  l.descriptor.loop_id = "y";
+  l.descriptor.controller_class = wire::ControllerClass::CTRL_LPV_PID;
+  l.descriptor.ts_s = 0.1;
+  l.descriptor.schedule_signal = "y";
+  l.spec.loop_id = "y";
+  l.spec.structure = controller::Structure::kLpvPid;
+  l.spec.ts_s = 0.1;
+  l.spec.lpv_degree = degree;
+  const auto m = static_cast<std::size_t>(degree + 1);
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j < m; ++j) l.spec.gain_names.push_back("t" + std::to_string(i) + std::to_string(j));
+  l.spec.bounds.assign(3 * m, {-500.0, 500.0});
+  l.spec.u_min = -kU0;  // the flow stays >= 0
+  l.spec.u_max = 100.0;
+  // Initial gains: a detuned LTI PID, half the thesis's b = {0.2721, -1.8803, 0.4939}, independent
+  // of y. (The designs do not depend on them, only the verification's "better than the current
+  // gains" gate does; see the test below.)
+  std::vector<double> g(3 * m, 0.0);
+  g[0] = 0.5 * 0.2721;
+  g[m] = 0.5 * -1.8803;
+  g[2 * m] = 0.5 * 0.4939;
+  const controller::GainBook book(l.spec, g);
+  l.active = testing::wire_set("cstr1", *book.active(), wire::ControllerClass::CTRL_LPV_PID);
+  return l;
+}
+
+struct JobFigures {
+  wire::JobPhase phase{};
+  std::string reason;
+  double jmr_after = 0.0;
+  std::vector<double> gains;
+};
+
+JobFigures run_job(int degree) {
+  std::unique_ptr<testing::Harness> h;
+  h = std::make_unique<testing::Harness>(
+      std::vector<LoopConfig>{cstr_loop(degree)},
+      [&h](const std::string& loop, const std::string& id, const std::string&, const wire::ExperimentDesign& d) {
+        plantsim::Cstr plant = cstr_at_rest();
+        Dataset ds;
+        ds.experiment_id = id;
+        ds.loop_id = loop;
+        if (d.excitation == wire::ExcitationKind::EXC_STEPS) {  // §4.2 data, open loop
+          const auto u = plantsim::cstr_identification_input();
+          const auto y = vrft::simulate_open_loop(plant, {u})[0];
+          for (std::size_t k = 0; k < u.size(); ++k) {
+            ds.control.push_back(u[k] - kU0);
+            ds.measurement.push_back(y[k] - kY0);
+          }
+          ds.schedule = y;
+          ds.reference.assign(u.size(), 0.0);
+        } else {  // guarded trial: the §4.2 test reference in closed loop
+          std::vector<double> r = plantsim::cstr_test_reference();
+          for (auto& v : r) v -= kY0;
+          auto c = controller::make_controller(h->book(loop).spec(), h->book(loop).active()->values);
+          // Absolute r and y, so the controller is scheduled on the absolute y; u is a deviation.
+          vrft::SimulationOptions opt;
+          opt.input_offset = kU0;
+          const std::vector<vrft::Loop> loops{{c.get(), 0, std::size_t{0}, {}, false}};
+          const auto sim = vrft::simulate_closed_loop(plant, loops, plantsim::cstr_test_reference(), opt);
+          ds.reference = r;
+          for (double y : sim.loops[0].y) ds.measurement.push_back(y - kY0);
+          ds.control = sim.loops[0].u;
+          ds.schedule = sim.loops[0].y;
+        }
+        ds.expected_samples = ds.received_samples = ds.measurement.size();
+        return ds;
+      });
+  wire::TuningRequest r;
+  r.req.requester = "op";
+  r.job_id = "cstr-job";
+  r.asset_id = "cstr1";
+  r.loop_ids = {"y"};
+  r.recipe = "lpv";
+  r.method = wire::TuningMethod::METHOD_LPV_VRFT;
+  r.controller_class = wire::ControllerClass::CTRL_LPV_PID;
+  r.reference_model.model = {{0.0172, 0.0172 * 0.88}, {1.0, -1.64, 0.6724}};  // 0.0172(z+0.88)/(z-0.82)^2
+  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.experiment.excitation = wire::ExcitationKind::EXC_STEPS;
+  r.experiment.amplitude = 0.025;
+  r.experiment.period_s = 6.0;
+  r.experiment.duration_s = 360.0;
+  r.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
+  r.experiment_timeout_s = 600.0;
+  r.job_timeout_s = 3600.0;
+  const auto o = h->request(r);
+  EXPECT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
+  JobFigures f;
+  const auto& res = h->engine().results().at("cstr-job");
+  f.phase = res.final_phase;
+  f.reason = res.reason;
+  const auto rep = h->all<WriteReport>().at(0).report;
+  f.jmr_after = rep.steps.at(0).jmr_after;
+  f.gains = rep.steps.at(0).new_gains.values;
+  return f;
+}
+
+// Known gap: the engine verifies an LPV candidate on ONE ARX model of the whole trial with the
+// controller frozen at the trial's mean schedule. On the CSTR that model is poor, and starting from
+// the thesis's LTI PID itself the LPV job is refused ("predicted J_MR 0.00171638 is worse than the
+// current gains' 0.00151101") although it measures 25x better in closed loop.
+TEST(LpvRecipe, CstrLpvJobBeatsAnLtiPidJobOnTheSameLoopByFiveTimes) {
+  const JobFigures lpv = run_job(2);
+  const JobFigures lti = run_job(0);
+  std::cout << "CSTR jobs: LPV " << phase_name(lpv.phase) << " J_MR after " << lpv.jmr_after << "; LTI PID "
+            << phase_name(lti.phase) << " J_MR after " << lti.jmr_after << " (ratio " << lti.jmr_after / lpv.jmr_after
+            << ")\n";
+  ASSERT_EQ(lpv.phase, wire::JobPhase::PHASE_DONE) << lpv.reason;
+  ASSERT_EQ(lti.phase, wire::JobPhase::PHASE_DONE) << lti.reason;
+  EXPECT_LE(5.0 * lpv.jmr_after, lti.jmr_after);
+  // The same figures as the core's LpvCstr.LpvPidScheduledOnOutputBeatsLtiPidByFiveTimes.
+  EXPECT_NEAR(lpv.jmr_after, 4.805e-6, 0.001e-6);
+  EXPECT_NEAR(lti.jmr_after, 1.190e-4, 0.001e-4);
+}
+
+}  // namespace
+}  // namespace sintonia::tuner
