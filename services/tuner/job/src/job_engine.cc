@@ -811,6 +811,36 @@ std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
   return out;
 }
 
+std::vector<Action> JobEngine::on_dataset_error(const std::string& experiment_id, const std::string& loop_id,
+                                                const std::string& reason, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  Impl::Job* j = m.job_of_experiment(experiment_id);
+  if (j == nullptr || j->ending || experiment_id != j->experiment_id) return out;
+  if (!loop_id.empty() && loop_id != m.tuned_loop(*j)) return out;
+  const std::string why = "dataset of " + m.tuned_loop(*j) + " (experiment " + experiment_id + "): " + reason;
+  if (j->wait == Wait::kDataset) {
+    // The step's report names the refusal, as a failed data gate does.
+    const RecipeStep& st = m.step_of(*j);
+    StepReport rep;
+    rep.name = st.name;
+    rep.loop_id = m.tuned_loop(*j);
+    rep.method = st.kind == StepKind::kTune
+                     ? std::string(wire::EnumInfo<wire::TuningMethod>::kNames[static_cast<std::size_t>(st.method)])
+                     : "validation";
+    rep.old_gains = rep.new_gains = m.loop_of(*j, rep.loop_id).active;
+    rep.outcome = "refused: dataset";
+    j->reports.push_back(rep);
+    m.end_job(*j, wire::JobPhase::PHASE_FAILED, why, now_s, out);
+  } else if (j->wait == Wait::kGuardDataset) {
+    // Without the trial's data its J_MR cannot be measured nor, if the live samples were lost, the
+    // trial judged at all: the commit is rolled back rather than kept on trust.
+    if (!j->reports.empty()) j->reports.back().outcome = "rolled back: guarded trial dataset unavailable";
+    m.end_job(*j, wire::JobPhase::PHASE_ROLLED_BACK, "guarded trial " + why, now_s, out);
+  }
+  return out;
+}
+
 std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const std::string& loop_id,
                                              wire::GainAction action, bool ok, const std::string& reason,
                                              std::uint64_t active_version, double now_s) {

@@ -445,6 +445,51 @@ TEST(JobEngineDataGate, RejectsADatasetWithGaps) {
   EXPECT_TRUE(f.h->all<GainCommand>().empty());
 }
 
+TEST(JobEngineDataset, ARecorderRefusalFailsTheJobWithTheRecordersReason) {
+  Fixture f;
+  f.h->auto_data = false;
+  f.h->request(request("j1", "L1"));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DATA);
+  // Another experiment's failure, or another loop's, is not this job's.
+  f.h->feed(f.h->engine().on_dataset_error("j9-s0-1", "L1", "recorder: nope", f.h->now));
+  f.h->feed(f.h->engine().on_dataset_error("j1-s0-1", "L2", "recorder: nope", f.h->now));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DATA);
+  f.h->feed(f.h->engine().on_dataset_error("j1-s0-1", "L1", "recorder: no markers of experiment j1-s0-1", f.h->now));
+  const auto& r = result(*f.h, "j1");
+  EXPECT_EQ(r.final_phase, JobPhase::PHASE_FAILED);
+  EXPECT_EQ(r.reason, "dataset of L1 (experiment j1-s0-1): recorder: no markers of experiment j1-s0-1");
+  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_EQ(f.h->book("L1").active()->version, 1u);
+  EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
+  const auto rep = f.h->all<WriteReport>().at(0).report;
+  ASSERT_EQ(rep.steps.size(), 1u);
+  EXPECT_EQ(rep.steps[0].outcome, "refused: dataset");
+  EXPECT_EQ(rep.reason, r.reason);
+  // A late dataset for the ended job changes nothing.
+  EXPECT_TRUE(f.h->engine().on_dataset(f.world.trial("L1", "j1-s0-1", {}), f.h->now).empty());
+}
+
+TEST(JobEngineDataset, NoDatasetOfTheGuardedTrialRollsTheCommitBack) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");  // -> data, solve, verify, stage, commit, guarded trial starts
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  ASSERT_EQ(f.h->book("L1").active()->version, 2u);
+  f.h->auto_data = false;
+  f.h->finish_experiment("j1-s0-guard-2");
+  f.h->feed(f.h->engine().on_dataset_error("j1-s0-guard-2", "L1", "no DatasetReply from the recorder", f.h->now));
+  const auto& r = result(*f.h, "j1");
+  EXPECT_EQ(r.final_phase, JobPhase::PHASE_ROLLED_BACK);
+  EXPECT_EQ(r.reason, "guarded trial dataset of L1 (experiment j1-s0-guard-2): no DatasetReply from the recorder");
+  // Version 3 is the rollback to version 1's gain.
+  EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 1u);
+  EXPECT_EQ(f.h->book("L1").active()->version, 3u);
+  EXPECT_EQ(f.h->book("L1").active()->values[0], 0.2);
+  EXPECT_EQ(f.h->all<WriteReport>().at(0).report.steps.back().outcome,
+            "rolled back: guarded trial dataset unavailable");
+}
+
 TEST(JobEngineExperiment, AControllerAbortFailsTheJob) {
   Fixture f;
   f.h->auto_finish = false;

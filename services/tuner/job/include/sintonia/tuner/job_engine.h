@@ -6,7 +6,7 @@
 // One job per loop at a time: a job holds every loop of its request (a cascade holds all its
 // levels), and many jobs on disjoint loops run in parallel. Each job walks its recipe's steps:
 //   PHASE_EXPERIMENT (start; wait for the ack and the end) -> PHASE_DATA (request the dataset of the
-//   tuned loop; data-quality gate) -> PHASE_SOLVING (VRFT) -> PHASE_VERIFYING (controller core
+//   tuned loop; data-quality gate; a dataset the recorder cannot give fails the job) -> PHASE_SOLVING (VRFT) -> PHASE_VERIFYING (controller core
 //   checks + independent ARX verification) -> by policy:
 //     APPLY_LOG_ONLY      never touches gains: the candidate goes into the report;
 //     APPLY_ON_APPROVAL   PHASE_AWAITING_APPROVAL until JOB_APPROVE (commit) or JOB_REJECT;
@@ -72,6 +72,13 @@ class JobEngine {
   std::vector<Action> on_experiment_event(const std::string& experiment_id, wire::ExperimentPhase phase,
                                           const std::string& reason, double now_s);
   std::vector<Action> on_dataset(const Dataset& dataset, double now_s);
+  /// The dataset of experiment_id could not be had (the recorder refused it, never replied, or
+  /// its file held no samples of loop_id); reason says which. A tuning or validation step ends the
+  /// job PHASE_FAILED, a guarded trial PHASE_ROLLED_BACK (a commit is never kept unjudged); either
+  /// way through the abort path, with "dataset of <loop_id> (experiment <id>): <reason>".
+  /// Ignored unless the job is waiting for that dataset.
+  std::vector<Action> on_dataset_error(const std::string& experiment_id, const std::string& loop_id,
+                                       const std::string& reason, double now_s);
   /// The gain service's reply for a GainCommand of this loop.
   std::vector<Action> on_gain_reply(const std::string& asset_id, const std::string& loop_id, wire::GainAction action,
                                     bool ok, const std::string& reason, std::uint64_t active_version, double now_s);
