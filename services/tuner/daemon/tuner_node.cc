@@ -472,11 +472,16 @@ void TunerNode::request_dataset(const RequestDataset& d) {
       break;
     }
     if (!problem.empty()) {
-      // The engine has no dataset-failure event: an empty dataset fails its data gate.
       std::fprintf(stderr, "tuner: dataset of %s (%s): %s\n", key(d.asset_id, d.loop_id).c_str(),
                    d.experiment_id.c_str(), problem.c_str());
-      std::lock_guard lock(mutex_);
-      ++counters_.calls_failed;
+      {
+        std::lock_guard lock(mutex_);
+        ++counters_.calls_failed;
+      }
+      enqueue([this, d, problem] {
+        carry_out(engine_.on_dataset_error(d.experiment_id, d.loop_id, problem, now_s()));
+      });
+      return;
     }
     enqueue([this, ds] { carry_out(engine_.on_dataset(ds, now_s())); });
   });

@@ -7,7 +7,8 @@
 //   worker thread: owns the JobEngine; JobEngine::on_time every 100 ms; carries out the actions:
 //       StartExperiment / StopExperiment ──► experiments outbox ──► ExperimentCommand (controller)
 //       RequestDataset                   ──► datasets outbox ──► DatasetRequest (recorder), MCAP
-//                                            file at reply.path decoded with load_loops()
+//                                            file at reply.path decoded with load_loops();
+//                                            no dataset: on_dataset_error with the reason
 //       GainCommand                      ──► gains outbox ──► GainRequest (controller)
 //       PublishStatus / PublishResult    ──► JobStatus / JobResult (transient-local)
 //       WriteJournal                     ──► journal file (fsync) when a state dir is given
