@@ -1,14 +1,18 @@
 # The tuner daemon end to end: plantsim + controller + recorder + tuner as processes, jobs sent
-# with `sintonia tune` through the front end.
-sintonia_gtest(tuner_e2e_test e2e tuner_e2e_test.cc)
-target_link_libraries(tuner_e2e_test PRIVATE sintonia_test_support sintonia_transport)
-# The loop tests' process harness (TempDir, Fleet, GainStateWatch).
-target_include_directories(tuner_e2e_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/e2e/loops)
-target_compile_definitions(tuner_e2e_test PRIVATE
-  SINTONIA_CLI_BIN="$<TARGET_FILE:sintonia>"
-  PLANTSIM_BIN="$<TARGET_FILE:sintonia-plantsim>"
-  CONTROLLER_BIN="$<TARGET_FILE:sintonia-controller>"
-  RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
-  TUNER_BIN="$<TARGET_FILE:sintonia-tuner>")
-add_dependencies(tuner_e2e_test sintonia sintonia-tune sintonia-watch sintonia-jobs sintonia-abort sintonia-approve
-  sintonia-reject sintonia-plantsim sintonia-controller sintonia-recorder sintonia-tuner)
+# with `sintonia tune` through the front end (fixture: tuner_system.h).
+function(sintonia_tuner_e2e name)
+  sintonia_gtest(${name} e2e ${name}.cc)
+  target_link_libraries(${name} PRIVATE sintonia_test_support sintonia_transport)
+  # The loop tests' process harness (TempDir, Fleet, GainStateWatch, SampleRecorder).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/e2e/loops)
+  target_compile_definitions(${name} PRIVATE
+    SINTONIA_CLI_BIN="$<TARGET_FILE:sintonia>"
+    PLANTSIM_BIN="$<TARGET_FILE:sintonia-plantsim>"
+    CONTROLLER_BIN="$<TARGET_FILE:sintonia-controller>"
+    RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
+    TUNER_BIN="$<TARGET_FILE:sintonia-tuner>")
+  add_dependencies(${name} sintonia sintonia-tune sintonia-watch sintonia-jobs sintonia-abort sintonia-approve
+    sintonia-reject sintonia-gains sintonia-plantsim sintonia-controller sintonia-recorder sintonia-tuner)
+endfunction()
+
+sintonia_tuner_e2e(tuner_e2e_test)

@@ -7,114 +7,12 @@
 
 #include <filesystem>
 #include <fstream>
-#include <map>
-#include <mutex>
-#include <sstream>
 #include <thread>
 
-#include "harness.h"
+#include "tuner_system.h"
 
 namespace sintonia::testing::loops {
 namespace {
-
-// One quadcopter whose roll rate loop (P) is the only level, held at r = 0 between experiments.
-constexpr const char* kConf = R"(
-[plant quad-t]
-kind = quadcopter
-ts_s = 0.0041
-
-[asset quad-t]
-levels = rate
-reference = constant
-batch = 50
-
-[loop quad-t rate]
-structure = p
-ts_s = 0.0041
-gains = kp
-initial = 0.0897
-min = 0
-max = 1
-u_min = -1
-u_max = 1
-measure = 0
-experiment_max_amplitude = 2
-experiment_max_duration_s = 60
-)";
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-struct System {
-  TempDir dir;
-  Fleet fleet;
-  std::unique_ptr<st::Transport> me;
-  std::unique_ptr<GainStateWatch> states;
-  std::unique_ptr<ChildProcess> controller, plantsim, recorder, tuner;
-  std::string cli_vendor_;
-
-  // vendors: controller+plantsim, recorder, tuner, cli/test participant.
-  System(const std::string& loop_vendor, const std::string& tuner_vendor_, const std::string& cli_vendor)
-      : cli_vendor_(cli_vendor) {
-    fleet.config_path = dir.write("fleet.conf", kConf);
-    me = fleet.participant(cli_vendor);
-    states = std::make_unique<GainStateWatch>(*me);
-    controller = fleet.controller(loop_vendor);
-    EXPECT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
-    std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
-    for (auto& a : fleet.transport_args(tuner_vendor_)) rec.push_back(a);
-    recorder = std::make_unique<ChildProcess>(rec);
-    EXPECT_TRUE(wait_for_output(*recorder, "recording into", 30s)) << recorder->err();
-    std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--state-dir", dir.path() + "/state",
-                                 "--report-dir", dir.path() + "/reports", "--wait-gains-s", "25"};
-    for (auto& a : fleet.transport_args(tuner_vendor_)) tun.push_back(a);
-    tuner = std::make_unique<ChildProcess>(tun);
-    // Mixed-vendor discovery has once taken longer than 10 s here: the tuner waits up to 25 s for
-    // the controller's GainState before READY.
-    EXPECT_TRUE(wait_for_output(*tuner, "READY tuner loops=1 gain_states=1", 40s)) << tuner->out() << tuner->err();
-    plantsim = fleet.plantsim(loop_vendor, {"--steps", "100000000"});
-    EXPECT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
-    EXPECT_TRUE(st::wait_until([&] { return states->get("quad-t/rate").has_value(); }, 30s));
-  }
-  // `sintonia tune ...` (or another job command) through the front end; waits for its exit.
-  struct Run {
-    int code = -1;
-    std::string out, err;
-  };
-  Run sintonia(std::vector<std::string> args, std::chrono::milliseconds timeout = 240s) {
-    std::vector<std::string> argv{SINTONIA_CLI_BIN};
-    for (auto& a : args) argv.push_back(a);
-    for (auto& a : fleet.transport_args(cli_vendor_)) argv.push_back(a);
-    ChildProcess p(argv);
-    Run r;
-    const auto code = p.wait(timeout);
-    r.code = code.value_or(-1);
-    r.out = p.out();
-    r.err = p.err();
-    return r;
-  }
-  void stop_all() {
-    if (plantsim) plantsim->stop();
-    EXPECT_EQ(tuner->stop(), 0) << tuner->err();
-    EXPECT_NE(tuner->out().find("STOPPED tuner"), std::string::npos) << tuner->out();
-    EXPECT_EQ(recorder->stop(), 0) << recorder->err();
-    EXPECT_EQ(controller->stop(), 0) << controller->err();
-  }
-};
-
-// Flexible VRFT of the rate P gain against Td = k (1-a)^2/(z-a)^2 (REF_QUAD_RATE), from a
-// closed-loop pulse train of amplitude 1 rad/s; guarded trial with the committed gain.
-std::vector<std::string> generic_job(const std::string& job_id, const std::string& loop = "rate") {
-  return {"tune",        "--asset",      "quad-t",      "--loop",    loop,           "--class",
-          "p",           "--method",     "flexible_vrft", "--reference", "quad_rate", "--param",
-          "t_m_s=0.05",  "--excitation", "pulse_train", "--amplitude", "1",          "--output-limit",
-          "20",          "--policy",     "guarded",     "--experiment-timeout-s", "120", "--job-timeout-s",
-          "200",         "--filter",     "td2_normalised", "--job-id", job_id, "--json"};
-}
 
 void generic_job_end_to_end(const std::string& loop_vendor, const std::string& tuner_vendor,
                             const std::string& cli_vendor) {
@@ -182,42 +80,6 @@ TEST(TunerDaemon, CycloneGenericJobCommitsAndUnknownLoopIsRejected) {
 // reached the tuner (experiment_timeout_s, rolled back). Not diagnosed yet.
 TEST(TunerDaemonInterop, DISABLED_MixedVendorsGenericJobCommits) { generic_job_end_to_end("cyclone", "fast", "cyclone"); }
 
-// The latest JobStatus per job, as the test participant sees it.
-class StatusWatch {
- public:
-  explicit StatusWatch(st::Transport& t)
-      : sub_(t, st::topics::job_status(), [this](const wire::JobStatus& s) {
-          std::lock_guard lock(mutex_);
-          latest_[s.job_id] = s.phase;
-        }) {}
-  bool reaches(const std::string& job, wire::JobPhase phase, std::chrono::milliseconds timeout) {
-    return st::wait_until([&] {
-      std::lock_guard lock(mutex_);
-      auto it = latest_.find(job);
-      return it != latest_.end() && it->second == phase;
-    }, timeout);
-  }
-
- private:
-  std::mutex mutex_;
-  std::map<std::string, wire::JobPhase> latest_;
-  st::Subscription<wire::JobStatus> sub_;
-};
-
-std::vector<std::string> with_policy(std::vector<std::string> job, const std::string& policy) {
-  for (std::size_t i = 0; i + 1 < job.size(); ++i) {
-    if (job[i] == "--policy") job[i + 1] = policy;
-  }
-  return job;
-}
-
-std::unique_ptr<ChildProcess> start_cli(System& sys, std::vector<std::string> args, const std::string& vendor) {
-  std::vector<std::string> argv{SINTONIA_CLI_BIN};
-  for (auto& a : args) argv.push_back(a);
-  for (auto& a : sys.fleet.transport_args(vendor)) argv.push_back(a);
-  return std::make_unique<ChildProcess>(argv);
-}
-
 // Reject and abort first: once a job has committed the better gain, a second job on the same
 // data is refused by the verification (its prediction is no better than the current gains').
 TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
@@ -226,7 +88,7 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
   const std::uint64_t v0 = sys.states->get("quad-t/rate")->active.version;
 
   // Reject: the job ends PHASE_ABORTED with the reason; the gains stay.
-  auto tune2 = start_cli(sys, with_policy(generic_job("job-r"), "approve"), "fast");
+  auto tune2 = sys.start_cli(with_policy(generic_job("job-r"), "approve"));
   ASSERT_TRUE(status.reaches("job-r", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s))
       << tune2->err() << "\ntuner:\n" << sys.tuner->err() << "\nrecorder:\n" << sys.recorder->err();
   const auto reject = sys.sintonia({"reject", "job-r", "--requester", "carol"}, 30s);
@@ -237,7 +99,7 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
 
   // Abort (here while it waits for approval, a phase the test can hold; the engine tests cover
   // every phase): PHASE_ABORTED naming the phase; the gains stay.
-  auto tune3 = start_cli(sys, with_policy(generic_job("job-x"), "approve"), "fast");
+  auto tune3 = sys.start_cli(with_policy(generic_job("job-x"), "approve"));
   ASSERT_TRUE(status.reaches("job-x", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s)) << tune3->err();
   const auto abort = sys.sintonia({"abort", "job-x", "--requester", "dave"}, 30s);
   EXPECT_EQ(abort.code, 0) << abort.out << abort.err;
@@ -245,7 +107,7 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
   EXPECT_NE(tune3->err().find("job job-x PHASE_ABORTED: aborted by 'dave' in PHASE_AWAITING_APPROVAL"), std::string::npos)
       << tune3->err();
   // Approval policy: the job waits for `sintonia approve`, then commits.
-  auto tune = start_cli(sys, with_policy(generic_job("job-a"), "approve"), "fast");
+  auto tune = sys.start_cli(with_policy(generic_job("job-a"), "approve"));
   ASSERT_TRUE(status.reaches("job-a", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s)) << tune->err();
   EXPECT_EQ(sys.states->get("quad-t/rate")->active.version, v0);  // nothing committed while waiting
   const auto approve = sys.sintonia({"approve", "job-a"}, 30s);
@@ -271,7 +133,7 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
   System sys("cyclone", "cyclone", "cyclone");
   StatusWatch status(*sys.me);
   const wire::GainState before = *sys.states->get("quad-t/rate");
-  auto tune = start_cli(sys, with_policy(generic_job("job-k"), "log"), "cyclone");
+  auto tune = sys.start_cli(with_policy(generic_job("job-k"), "log"));
   ASSERT_TRUE(status.reaches("job-k", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << tune->err();
   sys.tuner->kill_hard();
   // The same state dir: the journal says job-k was in its experiment.

@@ -1,0 +1,174 @@
+#pragma once
+// The tuner e2e tests' process fixture: sintonia-controller, -recorder, -tuner and -plantsim as
+// processes on a leased domain and a unique partition (tests/e2e/loops/harness.h), a test-side
+// participant that watches GainState and JobStatus, and `sintonia ...` runs through the front end.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "harness.h"
+
+namespace sintonia::testing::loops {
+
+// One quadcopter whose roll rate loop (P) is the only level, held at r = 0 between experiments.
+constexpr const char* kRateConf = R"(
+[plant quad-t]
+kind = quadcopter
+ts_s = 0.0041
+
+[asset quad-t]
+levels = rate
+reference = constant
+batch = 50
+
+[loop quad-t rate]
+structure = p
+ts_s = 0.0041
+gains = kp
+initial = 0.0897
+min = 0
+max = 1
+u_min = -1
+u_max = 1
+measure = 0
+experiment_max_amplitude = 2
+experiment_max_duration_s = 60
+)";
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+struct SystemOptions {
+  std::string conf = kRateConf;
+  std::vector<std::string> loops{"quad-t/rate"};          // "<asset>/<loop>" of every loop in conf
+  std::vector<std::string> plantsim_args{"--steps", "100000000"};  // lockstep by default
+};
+
+struct System {
+  TempDir dir;
+  Fleet fleet;
+  std::unique_ptr<st::Transport> me;
+  std::unique_ptr<GainStateWatch> states;
+  std::unique_ptr<ChildProcess> controller, plantsim, recorder, tuner;
+  std::string cli_vendor_;
+
+  // vendors: controller+plantsim, recorder+tuner, cli/test participant.
+  System(const std::string& loop_vendor, const std::string& tuner_vendor, const std::string& cli_vendor,
+         const SystemOptions& o = {})
+      : cli_vendor_(cli_vendor) {
+    fleet.config_path = dir.write("fleet.conf", o.conf);
+    me = fleet.participant(cli_vendor);
+    states = std::make_unique<GainStateWatch>(*me);
+    controller = fleet.controller(loop_vendor);
+    EXPECT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
+    std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
+    for (auto& a : fleet.transport_args(tuner_vendor)) rec.push_back(a);
+    recorder = std::make_unique<ChildProcess>(rec);
+    EXPECT_TRUE(wait_for_output(*recorder, "recording into", 30s)) << recorder->err();
+    std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--state-dir", dir.path() + "/state",
+                                 "--report-dir", dir.path() + "/reports", "--wait-gains-s", "25"};
+    for (auto& a : fleet.transport_args(tuner_vendor)) tun.push_back(a);
+    tuner = std::make_unique<ChildProcess>(tun);
+    // Mixed-vendor discovery has once taken longer than 10 s here: the tuner waits up to 25 s for
+    // the controller's GainState before READY.
+    const std::string n = std::to_string(o.loops.size());
+    EXPECT_TRUE(wait_for_output(*tuner, "READY tuner loops=" + n + " gain_states=" + n, 40s))
+        << tuner->out() << tuner->err();
+    plantsim = fleet.plantsim(loop_vendor, o.plantsim_args);
+    EXPECT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
+    for (const auto& k : o.loops)
+      EXPECT_TRUE(st::wait_until([&] { return states->get(k).has_value(); }, 30s)) << k;
+  }
+  // `sintonia tune ...` (or another job command) through the front end; waits for its exit.
+  struct Run {
+    int code = -1;
+    std::string out, err;
+  };
+  Run sintonia(std::vector<std::string> args, std::chrono::milliseconds timeout = 240s) {
+    ChildProcess p(cli_argv(std::move(args)));
+    Run r;
+    const auto code = p.wait(timeout);
+    r.code = code.value_or(-1);
+    r.out = p.out();
+    r.err = p.err();
+    return r;
+  }
+  // The same, left running.
+  std::unique_ptr<ChildProcess> start_cli(std::vector<std::string> args) {
+    return std::make_unique<ChildProcess>(cli_argv(std::move(args)));
+  }
+  std::vector<std::string> cli_argv(std::vector<std::string> args) const {
+    std::vector<std::string> argv{SINTONIA_CLI_BIN};
+    for (auto& a : args) argv.push_back(a);
+    for (auto& a : fleet.transport_args(cli_vendor_)) argv.push_back(a);
+    return argv;
+  }
+  void stop_all() {
+    if (plantsim) plantsim->stop();
+    EXPECT_EQ(tuner->stop(), 0) << tuner->err();
+    EXPECT_NE(tuner->out().find("STOPPED tuner"), std::string::npos) << tuner->out();
+    EXPECT_EQ(recorder->stop(), 0) << recorder->err();
+    EXPECT_EQ(controller->stop(), 0) << controller->err();
+  }
+};
+
+// Flexible VRFT of the rate P gain against Td = k (1-a)^2/(z-a)^2 (REF_QUAD_RATE), from a
+// closed-loop pulse train of amplitude 1 rad/s; guarded trial with the committed gain.
+inline std::vector<std::string> generic_job(const std::string& job_id, const std::string& loop = "rate") {
+  return {"tune",        "--asset",      "quad-t",      "--loop",    loop,           "--class",
+          "p",           "--method",     "flexible_vrft", "--reference", "quad_rate", "--param",
+          "t_m_s=0.05",  "--excitation", "pulse_train", "--amplitude", "1",          "--output-limit",
+          "20",          "--policy",     "guarded",     "--experiment-timeout-s", "120", "--job-timeout-s",
+          "200",         "--filter",     "td2_normalised", "--job-id", job_id, "--json"};
+}
+
+// The same request with one flag's value replaced (the flag must be present).
+inline std::vector<std::string> with_flag(std::vector<std::string> job, const std::string& flag,
+                                          const std::string& value) {
+  for (std::size_t i = 0; i + 1 < job.size(); ++i) {
+    if (job[i] == flag) {
+      job[i + 1] = value;
+      return job;
+    }
+  }
+  ADD_FAILURE() << "no " << flag << " in the request";
+  return job;
+}
+
+inline std::vector<std::string> with_policy(std::vector<std::string> job, const std::string& policy) {
+  return with_flag(std::move(job), "--policy", policy);
+}
+
+// The latest JobStatus per job, as the test participant sees it.
+class StatusWatch {
+ public:
+  explicit StatusWatch(st::Transport& t)
+      : sub_(t, st::topics::job_status(), [this](const wire::JobStatus& s) {
+          std::lock_guard lock(mutex_);
+          latest_[s.job_id] = s.phase;
+        }) {}
+  bool reaches(const std::string& job, wire::JobPhase phase, std::chrono::milliseconds timeout) {
+    return st::wait_until([&] {
+      std::lock_guard lock(mutex_);
+      auto it = latest_.find(job);
+      return it != latest_.end() && it->second == phase;
+    }, timeout);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, wire::JobPhase> latest_;
+  st::Subscription<wire::JobStatus> sub_;
+};
+
+}  // namespace sintonia::testing::loops
