@@ -16,3 +16,5 @@ function(sintonia_tuner_e2e name)
 endfunction()
 
 sintonia_tuner_e2e(tuner_e2e_test)
+# Issue 6's safety cases: a dangerous job refused, abort mid-experiment, bad requests.
+sintonia_tuner_e2e(safety_e2e_test)
