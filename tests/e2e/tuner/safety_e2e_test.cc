@@ -8,10 +8,10 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
-#include <map>
 #include <mutex>
+#include <optional>
 #include <regex>
-#include <thread>
+#include <sstream>
 
 #include "tuner_system.h"
 
@@ -106,8 +106,9 @@ double json_number_after(const std::string& text, const std::string& key) {
 
 // ------------------------------------------------------------------------------ dangerous job
 // The velocity PI by VRFT with L = Td(1-Td) (the thesis's warning): on the roll axis it gives a
-// negative integral gain (engine test: C3 = 0.3436 - 5.45e-5 z/(z-1)). The ARX verification of
-// the same data predicts an unstable closed loop and refuses it; nothing is staged.
+// negative integral gain (engine test: C3 = 0.3436 - 5.45e-5 z/(z-1); over DDS, with the loop's
+// own recorded data, 0.3502 - 3.14e-5 z/(z-1)). The ARX verification of the same data predicts
+// an unstable closed loop (pole at 1.00008) and refuses it; nothing is staged.
 void dangerous_velocity_job_is_refused(const std::string& vendor) {
   SystemOptions o;
   o.conf = kCascadeConf;
@@ -303,10 +304,11 @@ TEST(TunerSafety, CycloneARecorderRefusalFailsTheJobWithTheRecordersReason) {
 }
 
 // ------------------------------------------------------------------------------ bad requests
+using TuningClient = st::Requester<wire::TuningRequest, wire::TuningReply>;
+
 // A raw TuningRequest from the test participant: what a client other than `sintonia tune` could
 // send (the CLI refuses non-finite numbers before sending).
-wire::TuningReply send_raw(System& sys, wire::TuningRequest r) {
-  st::Requester<wire::TuningRequest, wire::TuningReply> tuning(*sys.me, st::topics::kServiceTuning);
+wire::TuningReply send_raw(TuningClient& tuning, wire::TuningRequest r) {
   EXPECT_TRUE(tuning.wait_for_service(30s));
   r.req.request_id = next_request_id();
   r.req.requester = "safety-test";
@@ -318,6 +320,10 @@ wire::TuningReply send_raw(System& sys, wire::TuningRequest r) {
 void bad_requests_change_nothing(const std::string& vendor) {
   System sys(vendor, vendor, vendor);
   StatusWatch status(*sys.me);
+  // Made long before its first call: wait_for_service sees only this side's matches, and a reply
+  // reader that the tuner's reply writer has not matched yet misses its reply (seen on Fast DDS
+  // with a Requester made just before the call).
+  TuningClient tuning(*sys.me, st::topics::kServiceTuning);
   const wire::GainState before = *sys.states->get("quad-t/rate");
 
   // Busy: a job waiting for approval holds the loop; a second job on it is refused, naming it.
@@ -381,12 +387,12 @@ void bad_requests_change_nothing(const std::string& vendor) {
   raw.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
   raw.experiment_timeout_s = 60.0;
   raw.job_timeout_s = 120.0;
-  const auto nan_param = send_raw(sys, raw);
+  const auto nan_param = send_raw(tuning, raw);
   EXPECT_EQ(nan_param.rep.status, wire::ReplyStatus::STATUS_INVALID);
   EXPECT_EQ(nan_param.rep.reason, "reference_model.params.t_m_s must be finite (got nan)");
   raw.reference_model.params = {{"t_m_s", 0.05}};
   raw.experiment.amplitude = std::numeric_limits<double>::quiet_NaN();
-  const auto nan_amplitude = send_raw(sys, raw);
+  const auto nan_amplitude = send_raw(tuning, raw);
   EXPECT_EQ(nan_amplitude.rep.status, wire::ReplyStatus::STATUS_INVALID);
   EXPECT_EQ(nan_amplitude.rep.reason, "experiment.amplitude must be finite (got nan)");
 
