@@ -109,11 +109,13 @@ double json_number_after(const std::string& text, const std::string& key) {
 // negative integral gain (engine test: C3 = 0.3436 - 5.45e-5 z/(z-1); over DDS, with the loop's
 // own recorded data, 0.3502 - 3.14e-5 z/(z-1)). The ARX verification of the same data predicts
 // an unstable closed loop (pole at 1.00008) and refuses it; nothing is staged.
-void dangerous_velocity_job_is_refused(const std::string& vendor) {
+// Vendors: controller+plantsim, recorder+tuner, CLI.
+void dangerous_velocity_job_is_refused(const std::string& loop_vendor, const std::string& tuner_vendor,
+                                       const std::string& cli_vendor) {
   SystemOptions o;
   o.conf = kCascadeConf;
   o.loops = {"quad-s/velocity", "quad-s/angle", "quad-s/rate"};
-  System sys(vendor, vendor, vendor, o);
+  System sys(loop_vendor, tuner_vendor, cli_vendor, o);
   const LiveGains before = live_gains(sys, "quad-s", "velocity");
   ASSERT_EQ(before.version, 1u);
   ASSERT_EQ(before.values, (std::vector<double>{0.1809, 0.0}));
@@ -158,8 +160,15 @@ void dangerous_velocity_job_is_refused(const std::string& vendor) {
   sys.stop_all();
 }
 
-TEST(TunerSafety, FastDangerousVelocityJobIsRefusedByVerification) { dangerous_velocity_job_is_refused("fast"); }
-TEST(TunerSafety, CycloneDangerousVelocityJobIsRefusedByVerification) { dangerous_velocity_job_is_refused("cyclone"); }
+TEST(TunerSafety, FastDangerousVelocityJobIsRefusedByVerification) {
+  dangerous_velocity_job_is_refused("fast", "fast", "fast");
+}
+TEST(TunerSafety, CycloneDangerousVelocityJobIsRefusedByVerification) {
+  dangerous_velocity_job_is_refused("cyclone", "cyclone", "cyclone");
+}
+TEST(TunerSafetyInterop, MixedVendorsDangerousVelocityJobIsRefusedByVerification) {
+  dangerous_velocity_job_is_refused("cyclone", "fast", "cyclone");
+}
 
 // ------------------------------------------------------------------------------ abort
 // Every ExperimentEvent, as the test participant sees it.
@@ -190,10 +199,11 @@ class ExperimentEvents {
 
 // The plant runs in real time, so that the pulse train (about 7 s) is still running when the
 // abort arrives; the abort stops it and the loop is back on r = 0 with the pre-job gains.
-void abort_mid_experiment(const std::string& vendor) {
+void abort_mid_experiment(const std::string& loop_vendor, const std::string& tuner_vendor,
+                          const std::string& cli_vendor) {
   SystemOptions o;
   o.plantsim_args = {"--clock", "realtime"};
-  System sys(vendor, vendor, vendor, o);
+  System sys(loop_vendor, tuner_vendor, cli_vendor, o);
   StatusWatch status(*sys.me);
   ExperimentEvents events(*sys.me);
   SampleRecorder samples(*sys.me);
@@ -258,8 +268,18 @@ void abort_mid_experiment(const std::string& vendor) {
   sys.stop_all();
 }
 
-TEST(TunerSafety, FastAbortMidExperimentStopsItAndKeepsThePreJobGains) { abort_mid_experiment("fast"); }
-TEST(TunerSafety, CycloneAbortMidExperimentStopsItAndKeepsThePreJobGains) { abort_mid_experiment("cyclone"); }
+TEST(TunerSafety, FastAbortMidExperimentStopsItAndKeepsThePreJobGains) { abort_mid_experiment("fast", "fast", "fast"); }
+TEST(TunerSafety, CycloneAbortMidExperimentStopsItAndKeepsThePreJobGains) {
+  abort_mid_experiment("cyclone", "cyclone", "cyclone");
+}
+// Disabled (shown as such by ctest): passed 6 of 8 runs. Both failures were the CLI's (Cyclone)
+// request to the tuner (Fast) before any job existed: once "no tuner answers on this domain and
+// partition (10 s)", once "no TuningReply within 15 s" after wait_for_service() succeeded; the
+// same request/reply loss as TunerDaemonInterop.DISABLED_MixedVendorsGenericJobCommits. Enable it
+// with the request/reply retries.
+TEST(TunerSafetyInterop, DISABLED_MixedVendorsAbortMidExperimentStopsItAndKeepsThePreJobGains) {
+  abort_mid_experiment("cyclone", "fast", "cyclone");
+}
 
 // ------------------------------------------------------------------------------ no dataset
 // The recorder loses the loop's recording while the experiment runs (its files unlinked, as a
