@@ -272,12 +272,7 @@ TEST(TunerSafety, FastAbortMidExperimentStopsItAndKeepsThePreJobGains) { abort_m
 TEST(TunerSafety, CycloneAbortMidExperimentStopsItAndKeepsThePreJobGains) {
   abort_mid_experiment("cyclone", "cyclone", "cyclone");
 }
-// Disabled (shown as such by ctest): passed 6 of 8 runs. Both failures were the CLI's (Cyclone)
-// request to the tuner (Fast) before any job existed: once "no tuner answers on this domain and
-// partition (10 s)", once "no TuningReply within 15 s" after wait_for_service() succeeded; the
-// same request/reply loss as TunerDaemonInterop.DISABLED_MixedVendorsGenericJobCommits. Enable it
-// with the request/reply retries.
-TEST(TunerSafetyInterop, DISABLED_MixedVendorsAbortMidExperimentStopsItAndKeepsThePreJobGains) {
+TEST(TunerSafetyInterop, MixedVendorsAbortMidExperimentStopsItAndKeepsThePreJobGains) {
   abort_mid_experiment("cyclone", "fast", "cyclone");
 }
 
