@@ -96,6 +96,45 @@ TEST(ExperimentDesign, PulseTrainsAreClosedLoopAndNoLimitMeansNone) {
   for (int k = 0; k < 100; ++k) ASSERT_EQ(sup.observe(k, 1e12, true).verdict, Verdict::kContinue) << k;
 }
 
+TEST(ExperimentDesign, LoadStepIsPlacedInExperimentSamples) {
+  ExperimentDesign d;
+  d.excitation = ExcitationKind::kSine;
+  d.amplitude = 10.0;
+  d.period_s = 0.1;
+  d.duration_s = 1.0;
+  const ExperimentPlan none = make_experiment_plan("x", d, loop(), kBounds);
+  EXPECT_EQ(none.load_admittance_s, 0.0);
+  d.load_step_at_s = 0.25;
+  d.load_step_duration_s = 0.5;
+  d.load_step_admittance_s = 0.2;
+  const ExperimentPlan p = make_experiment_plan("x", d, loop(), kBounds);  // ts 1 ms
+  EXPECT_EQ(p.load_from, 250);
+  EXPECT_EQ(p.load_to, 750);
+  EXPECT_EQ(p.load_admittance_s, 0.2);
+}
+
+TEST(ExperimentDesign, LoadStepRejectionsNameTheField) {
+  ExperimentDesign d;
+  d.excitation = ExcitationKind::kSine;
+  d.amplitude = 10.0;
+  d.period_s = 0.1;
+  d.duration_s = 1.0;
+  d.load_step_at_s = 0.25;
+  d.load_step_duration_s = 0.5;
+  ExperimentDesign bad = d;
+  bad.load_step_admittance_s = -0.2;
+  EXPECT_THAT(message_of(bad), HasSubstr("load_step_admittance_s must be finite and >= 0 (0 = no load step)"));
+  bad = d;
+  bad.load_step_admittance_s = 0.2;
+  bad.load_step_duration_s = 0.0;
+  EXPECT_THAT(message_of(bad), HasSubstr("load_step_duration_s must be finite and > 0"));
+  bad.load_step_duration_s = 0.8;
+  EXPECT_THAT(message_of(bad), HasSubstr("load_step_duration_s must be such that the load step ends within the experiment (1 s)"));
+  bad.load_step_duration_s = 0.5;
+  bad.load_step_at_s = NAN;
+  EXPECT_THAT(message_of(bad), HasSubstr("load_step_at_s must be finite and >= 0"));
+}
+
 TEST(ExperimentDesign, RejectionsNameTheField) {
   ExperimentDesign d;
   d.excitation = ExcitationKind::kSquare;

@@ -135,6 +135,31 @@ TEST_F(LoopCoreTest, OpenLoopExcitationReplacesUAndFinishes) {
   EXPECT_EQ(core_.step(1.0, 0.0).experiment, ExperimentState::kIdle);
 }
 
+TEST_F(LoopCoreTest, LoadStepReportsItsAdmittanceOverItsSamples) {
+  ExperimentBounds b{1.0, 10.0};
+  auto sig = std::make_shared<StepSequence>(StepSequenceSpec{{0.5}, {0.05}, 0.01}, b);
+  ExperimentPlan plan{"load1", ExperimentKind::kClosedLoop, sig, AbortLimits{-100, 100, 0.1, 10.0}, false};
+  plan.load_from = 1;
+  plan.load_to = 3;
+  plan.load_admittance_s = 0.2;
+  core_.start_experiment(std::move(plan));
+  EXPECT_FALSE(core_.open_loop_experiment_running());  // closed loop: the levels above run on
+  const std::vector<double> want = {0.0, 0.2, 0.2, 0.0, 0.0};
+  for (std::size_t k = 0; k < want.size(); ++k) EXPECT_EQ(core_.step(0.0, 1.0).load_admittance_s, want[k]) << k;
+  EXPECT_EQ(core_.step(0.0, 1.0).load_admittance_s, 0.0);  // idle
+}
+
+TEST_F(LoopCoreTest, OpenLoopExperimentIsReportedWhileItRuns) {
+  ExperimentBounds b{1.0, 10.0};
+  auto sig = std::make_shared<StepSequence>(StepSequenceSpec{{0.5}, {0.02}, 0.01}, b);
+  core_.start_experiment({"ol2", ExperimentKind::kOpenLoop, sig, AbortLimits{-5, 5, 0.1, 10.0}, false});
+  EXPECT_TRUE(core_.open_loop_experiment_running());
+  core_.step(0.0, 0.0);
+  EXPECT_TRUE(core_.open_loop_experiment_running());
+  EXPECT_EQ(core_.step(0.0, 0.0).experiment, ExperimentState::kFinished);
+  EXPECT_FALSE(core_.open_loop_experiment_running());
+}
+
 TEST_F(LoopCoreTest, EnvelopeAbortRestoresThePreExperimentLoop) {
   // Reference: the same loop without the experiment.
   LoopCore twin(pi_spec(), book_.active());

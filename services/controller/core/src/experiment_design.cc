@@ -108,6 +108,23 @@ ExperimentPlan make_experiment_plan(const std::string& experiment_id, const Expe
   // The duration cap is the signal's own length (already bounded by bounds.max_duration_s).
   plan.limits.max_duration_s = static_cast<double>(plan.signal->length()) * ts;
   plan.relative_to_start = false;
+  if (!std::isfinite(d.load_step_admittance_s) || d.load_step_admittance_s < 0.0)
+    fail("load_step_admittance_s", "finite and >= 0 (0 = no load step)", d.load_step_admittance_s);
+  if (d.load_step_admittance_s > 0.0) {
+    if (!std::isfinite(d.load_step_at_s) || d.load_step_at_s < 0.0)
+      fail("load_step_at_s", "finite and >= 0", d.load_step_at_s);
+    if (!std::isfinite(d.load_step_duration_s) || d.load_step_duration_s <= 0.0)
+      fail("load_step_duration_s", "finite and > 0", d.load_step_duration_s);
+    plan.load_from = std::llround(d.load_step_at_s / ts);
+    plan.load_to = std::llround((d.load_step_at_s + d.load_step_duration_s) / ts);
+    if (plan.load_to > plan.signal->length()) {
+      std::ostringstream rule;
+      rule << "such that the load step ends within the experiment (" << static_cast<double>(plan.signal->length()) * ts
+           << " s)";
+      fail("load_step_duration_s", rule.str(), d.load_step_duration_s);
+    }
+    plan.load_admittance_s = d.load_step_admittance_s;
+  }
   return plan;
 }
 

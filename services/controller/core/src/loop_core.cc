@@ -139,6 +139,7 @@ LoopStep LoopCore::step(double r, double y, double p) noexcept {
         r_used = s;
       }
       out.experiment = ExperimentState::kRunning;
+      if (exp_k_ >= plan_.load_from && exp_k_ < plan_.load_to) out.load_admittance_s = plan_.load_admittance_s;
       if (d.verdict == Verdict::kFinished) {
         report_.decision = d;
         finishing = true;

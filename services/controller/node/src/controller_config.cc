@@ -138,6 +138,10 @@ std::vector<AssetConfig> controller_assets_from(const fleet::FleetFile& file) {
     if (!(a.reference.period_s > 0)) throw s->error("reference_period_s", "must be > 0");
     a.num_inputs = static_cast<int>(s->integer_or("inputs", 1, 1, 64));
     a.control_input = static_cast<int>(s->integer_or("control_input", 0, 0, a.num_inputs - 1));
+    a.load_input = static_cast<int>(s->integer_or("load_input", -1, -1, a.num_inputs - 1));
+    if (a.load_input >= 0 && a.load_input == a.control_input)
+      throw s->error("load_input", "must differ from control_input (" + std::to_string(a.control_input) + ")");
+    a.load_measure = static_cast<int>(s->integer_or("load_measure", 0, 0, 1023));
     a.batch = static_cast<int>(s->integer_or("batch", 100, 1, 10000));
     const auto levels = s->words("levels");
     if (levels.empty()) throw s->error("levels", "must name at least one loop");

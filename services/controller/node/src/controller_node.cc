@@ -233,16 +233,30 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
     a.step_offset = y.step;
   }
   double r = a.config.reference.value(y.step, a.levels.front()->host->spec().ts_s);
-  for (auto& lp : a.levels) {
-    Level& l = *lp;
+  // Levels above one in an open-loop experiment drive nothing: they are held (stepped with zero
+  // error) so that they do not wind up on an error they cannot act on.
+  std::size_t held = 0;
+  for (std::size_t i = a.levels.size(); i-- > 1;)
+    if (a.levels[i]->host->open_loop_experiment_running()) {
+      held = i;
+      break;
+    }
+  double load_s = 0.0;
+  for (std::size_t i = 0; i < a.levels.size(); ++i) {
+    Level& l = *a.levels[i];
     const double m = y.y[static_cast<std::size_t>(l.config.measure_index)];
     const double p = l.config.schedule_index >= 0 ? y.y[static_cast<std::size_t>(l.config.schedule_index)] : 0.0;
-    const LoopStep s = l.host->step(r, m, p);
+    const LoopStep s = l.host->step(i < held ? m : r, m, p);
     record(a, l, s, p, y.step, y.stamp_ns);
     r = s.control;
+    load_s += s.load_admittance_s;
   }
   std::fill(a.actuation.u.begin(), a.actuation.u.end(), 0.0);
   a.actuation.u[static_cast<std::size_t>(a.config.control_input)] = r;
+  // The load current over this sample, from the voltage at its start (a resistive load held
+  // over the sample).
+  if (a.config.load_input >= 0 && static_cast<std::size_t>(a.config.load_measure) < y.y.size())
+    a.actuation.u[static_cast<std::size_t>(a.config.load_input)] = load_s * y.y[static_cast<std::size_t>(a.config.load_measure)];
   a.actuation.step = y.step;
   if (!actuation_.write(a.actuation)) failed_writes_.fetch_add(1, std::memory_order_relaxed);
   ++a.actuation.seq;
@@ -481,6 +495,14 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   c.design.seed = d.seed;
   c.design.output_limit = d.output_limit;
   c.design.max_saturation_s = d.max_saturation_s;
+  c.design.load_step_at_s = d.load_step_at_s;
+  c.design.load_step_duration_s = d.load_step_duration_s;
+  c.design.load_step_admittance_s = d.load_step_admittance_s;
+  if (c.start && d.load_step_admittance_s != 0.0 && a->config.load_input < 0) {
+    ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
+    ack.rep.reason = "design.load_step_admittance_s: asset '" + cmd.asset_id + "' has no load_input for a load step";
+    return ack;
+  }
   std::string previous;
   const std::uint64_t serial = l->experiment_serial.load();
   if (c.start) {

@@ -32,6 +32,12 @@ struct ExperimentDesign {
   std::uint32_t seed = 1;         // kPrbs (LFSR seed, ≥ 1)
   double output_limit = 0.0;      // abort when |y| > output_limit; 0 = no envelope
   double max_saturation_s = 0.0;  // abort after this long continuously saturated; 0 = no limit
+  // Load step (UPS load test): over experiment samples [round(at/ts), round((at + duration)/ts)),
+  // the loop asks for the load admittance_s (LoopStep::load_admittance_s). 0 = none;
+  // else at_s >= 0, duration_s > 0 and the step must end within the experiment.
+  double load_step_at_s = 0.0;
+  double load_step_duration_s = 0.0;
+  double load_step_admittance_s = 0.0;
 };
 
 // Builds the generator and the abort limits. The amplitude bound is `bounds.max_amplitude`

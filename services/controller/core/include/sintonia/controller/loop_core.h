@@ -33,6 +33,11 @@ struct ExperimentPlan {
   // false: the generator's value is the signal; true: it is added to the value at the start
   // (the last u for open loop, the reference of the first experiment step for closed loop).
   bool relative_to_start = false;
+  // Load step: over experiment samples [load_from, load_to) the step reports load_admittance_s
+  // (S; 0: none).
+  std::int64_t load_from = 0;
+  std::int64_t load_to = 0;
+  double load_admittance_s = 0.0;
 };
 
 enum class ExperimentState : std::uint8_t { kIdle, kRunning, kFinished, kAborted };
@@ -59,6 +64,8 @@ struct LoopStep {
   std::uint64_t hash = 0;         // its hash
   bool applied_commit = false;    // a newly offered set took effect at this step
   ExperimentState experiment = ExperimentState::kIdle;  // kFinished / kAborted on the step it ended
+  double load_admittance_s = 0.0; // the experiment's load step while it lasts, else 0 (the node
+                                  // draws admittance × the asset's load voltage)
 };
 
 class LoopCore {
@@ -108,6 +115,11 @@ class LoopCore {
   // restored now and the report carries `reason`. No effect without a running experiment.
   void abort_experiment(AbortReason reason) noexcept;
   bool experiment_running() const noexcept { return running_; }
+  // An open-loop experiment is running: this loop's controller is frozen and the levels above it
+  // in a cascade drive nothing (the node holds them, see ControllerNode::on_output).
+  bool open_loop_experiment_running() const noexcept {
+    return running_ && plan_.kind == ExperimentKind::kOpenLoop;
+  }
   // The last experiment's report with reason_text (e.g. "output 1.2 outside envelope [-1, 1] at
   // step 37"). Allocates: call it off the real-time path.
   ExperimentReport experiment_report(std::string* reason_text = nullptr) const;

@@ -96,6 +96,8 @@ class LoopHost {
 
   // ---- loop side (the loop's thread only)
   LoopStep step(double reference, double measurement, double schedule = 0.0) noexcept;
+  // Whether the loop is running an open-loop experiment (as of its last step).
+  bool open_loop_experiment_running() const noexcept { return core_.open_loop_experiment_running(); }
   // After a step that ended an experiment: its report and reason (allocates; call after step()).
   ExperimentReport experiment_report(std::string* reason) const { return core_.experiment_report(reason); }
 

@@ -60,6 +60,9 @@ struct AssetConfig {
   std::vector<LevelConfig> levels;  // outermost first; each level's control is the next's reference
   int control_input = 0;            // index into Actuation.u driven by the innermost control
   int num_inputs = 1;               // length of Actuation.u (other inputs are 0)
+  int load_input = -1;              // index into Actuation.u of the load current an experiment's
+                                    // load step draws (UPS: i_dist_a); −1: no load steps
+  int load_measure = 0;             // index into PlantOutput.y of the voltage the load sees
   int batch = 100;                  // samples per SampleBatch, 1..10000
 };
 
