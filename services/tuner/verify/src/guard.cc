@@ -84,6 +84,13 @@ EnvelopeResult check_voltage_envelope(const std::vector<double>& rms, double ts_
     res.worst_deviation_pct = std::max(res.worst_deviation_pct, dev_pct);
     res.value_pct_after_2s = ratio * 100.0;
     const double dt = t - t_step_s;
+    if (dt < 0.1 - 1e-12) res.worst_deviation_first_100ms_pct = std::max(res.worst_deviation_first_100ms_pct, dev_pct);
+    else res.worst_deviation_after_100ms_pct = std::max(res.worst_deviation_after_100ms_pct, dev_pct);
+    if (dt >= 2.0 - 1e-12) {
+      // fmin/fmax skip the NaN of "not judged yet".
+      res.min_pct_after_2s = std::fmin(res.min_pct_after_2s, ratio * 100.0);
+      res.max_pct_after_2s = std::fmax(res.max_pct_after_2s, ratio * 100.0);
+    }
     char buf[200];
     if (res.ok && dev_pct > 30.0) {
       std::snprintf(buf, sizeof buf, "IEC 62040-3: RMS %.2f %% of nominal at t = %.4f s (step + %.4f s), band +/-30 %%",

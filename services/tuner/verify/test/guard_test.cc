@@ -117,6 +117,27 @@ TEST(VoltageEnvelope, AcceptsTheThesisSizedDeviation) {
   EXPECT_NEAR(res.value_pct_after_2s, 100.0, 1e-12);
 }
 
+TEST(VoltageEnvelope, ReportsEachBandsWorstValue) {
+  // 95 % until 0.2 s (inside the first 100 ms and 70 ms beyond), then 104 % to the end.
+  const auto res = check_voltage_envelope(trace(0.95, 0.2, 1.04), 1e-3, 127.0, 0.03);
+  EXPECT_TRUE(res.ok) << res.reason;
+  EXPECT_NEAR(res.worst_deviation_first_100ms_pct, 5.0, 1e-9);
+  EXPECT_NEAR(res.worst_deviation_after_100ms_pct, 5.0, 1e-9);
+  EXPECT_NEAR(res.min_pct_after_2s, 104.0, 1e-9);
+  EXPECT_NEAR(res.max_pct_after_2s, 104.0, 1e-9);
+  // Only the second band after the recovery: 2 % deviation.
+  const auto late = check_voltage_envelope(trace(0.95, 0.12, 0.98), 1e-3, 127.0, 0.03);
+  EXPECT_NEAR(late.worst_deviation_first_100ms_pct, 5.0, 1e-9);
+  EXPECT_NEAR(late.worst_deviation_after_100ms_pct, 2.0, 1e-9);
+}
+
+TEST(VoltageEnvelope, Ieee944IsNotJudgedOnATraceShorterThanTwoSecondsAfterTheStep) {
+  const auto res = check_voltage_envelope(trace(0.993, 0.05, 1.0, 1.5), 1e-3, 127.0, 0.03);
+  EXPECT_TRUE(res.ok) << res.reason;
+  EXPECT_TRUE(std::isnan(res.min_pct_after_2s));
+  EXPECT_TRUE(std::isnan(res.max_pct_after_2s));
+}
+
 TEST(VoltageEnvelope, IecThirtyPercentAtOnce) {
   const auto res = check_voltage_envelope(trace(0.65, 0.05, 1.0), 1e-3, 127.0, 0.03);
   EXPECT_FALSE(res.ok);

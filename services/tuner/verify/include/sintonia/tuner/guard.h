@@ -75,6 +75,14 @@ struct EnvelopeResult {
   std::string reason;                // which standard, when, the value and the band
   double worst_deviation_pct = 0.0;  // max |rms/nominal - 1| * 100 from the load step on
   double value_pct_after_2s = std::numeric_limits<double>::quiet_NaN();  // rms/nominal at the end
+  /// The same deviation over [step, step + 100 ms) (IEC band 30 %) and from step + 100 ms on
+  /// (IEC band 10 %); 0 when no sample falls there.
+  double worst_deviation_first_100ms_pct = 0.0;
+  double worst_deviation_after_100ms_pct = 0.0;
+  /// min and max of rms/nominal * 100 from step + 2 s on (IEEE 944 band 87-106 %); NaN when the
+  /// trace ends before step + 2 s (IEEE 944 then was not judged).
+  double min_pct_after_2s = std::numeric_limits<double>::quiet_NaN();
+  double max_pct_after_2s = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// RMS-voltage envelope after a load step at t_step_s (times t = k ts_s):
