@@ -18,7 +18,8 @@ sintonia_strict(sintonia_tuner_journal)
 sintonia_gtest(tuner_job_test unit
   test/engine_test.cc
   test/recipe_test.cc
-  test/lpv_recipe_test.cc)
+  test/lpv_recipe_test.cc
+  test/ups_recipe_test.cc)
 target_link_libraries(tuner_job_test PRIVATE sintonia_tuner_job sintonia_vrft_sim)
 
 sintonia_gtest(tuner_journal_test unit test/journal_test.cc)

@@ -83,6 +83,21 @@ std::vector<double> filtered(const TransferFunction& td, const std::vector<doubl
 
 bool closed_loop_excitation(wire::ExcitationKind k) { return is_closed_loop(k); }
 
+// The controller's zeros as figures: zero_<i>_re, zero_<i>_im, max_zero_modulus, min_zero_real_part.
+void zeros_figures(const TransferFunction& c, std::vector<wire::NamedValue>& figures) {
+  const Eigen::VectorXcd z = c.zeros();
+  double max_mod = 0.0, min_re = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < z.size(); ++i) {
+    const std::string n = "zero_" + std::to_string(i);
+    figures.push_back({n + "_re", z(i).real()});
+    figures.push_back({n + "_im", z(i).imag()});
+    max_mod = std::max(max_mod, std::abs(z(i)));
+    min_re = std::min(min_re, z(i).real());
+  }
+  figures.push_back({"max_zero_modulus", max_mod});
+  figures.push_back({"min_zero_real_part", min_re});
+}
+
 enum class Wait {
   kNone, kExpAck, kExpEnd, kDataset, kApproval, kStage, kCommit, kGuardAck, kGuardEnd, kGuardDataset, kRollback
 };
@@ -112,6 +127,11 @@ struct JobEngine::Impl {
     std::string gain_loop;                            // loop of the stage/commit in flight
     std::vector<StepReport> reports;
     std::vector<TrialTrace> trials;
+    // The tracking error r - y of the last validation trial per loop (a later guard's baseline).
+    std::map<std::string, std::vector<double>> validation_error;
+    std::map<std::string, double> validation_jmr;
+    // A validation step's datasets as they arrive (its own loop's, the bus loop's).
+    std::optional<Dataset> step_data, bus_data;
     // Ending: waiting for the rollbacks.
     bool ending = false;
     JobPhase final_phase = JobPhase::PHASE_FAILED;
@@ -131,6 +151,18 @@ struct JobEngine::Impl {
   LoopConfig& loop_of(const Job& j, const std::string& loop_id) { return loops.at(key(j.req.asset_id, loop_id)); }
   const RecipeStep& step_of(const Job& j) const { return j.recipe.steps[j.step]; }
   const std::string& tuned_loop(const Job& j) const { return j.loop_ids[step_of(j).loop_index]; }
+  // The loop the step's guarded trial runs on and is judged by.
+  const std::string& guard_loop(const Job& j) const {
+    const RecipeStep& st = step_of(j);
+    return st.guard_loop_index ? j.loop_ids[*st.guard_loop_index] : tuned_loop(j);
+  }
+  const std::string& guard_excited_loop(const Job& j) const {
+    const RecipeStep& st = step_of(j);
+    return j.loop_ids[st.guard_loop_index ? *st.guard_loop_index : st.excite_loop_index];
+  }
+  const TransferFunction& guard_td(const Job& j) const {
+    return step_of(j).guard_loop_index ? step_of(j).guard_td : j.step_td.at(j.step);
+  }
 
   // ------------------------------------------------------------------------------ outputs
   double progress(const Job& j) const {
@@ -202,7 +234,7 @@ struct JobEngine::Impl {
     const RecipeStep& st = step_of(j);
     j.experiment_id = j.req.job_id + "-s" + std::to_string(j.step) + (guard ? "-guard-" : "-") +
                       std::to_string(++j.experiment_seq);
-    j.experiment_loop = j.loop_ids[st.excite_loop_index];
+    j.experiment_loop = guard ? guard_excited_loop(j) : j.loop_ids[st.excite_loop_index];
     j.experiment_started_s = now_s;
     experiment_job[j.experiment_id] = j.req.job_id;
     out.push_back(StartExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id,
@@ -222,6 +254,8 @@ struct JobEngine::Impl {
     ++j.step;
     j.monitor.reset();
     j.streamed = false;
+    j.step_data.reset();
+    j.bus_data.reset();
     if (j.step >= j.recipe.steps.size()) {
       j.step = j.recipe.steps.size() - 1;
       finish(j, JobPhase::PHASE_DONE, "", out);
@@ -311,7 +345,16 @@ struct JobEngine::Impl {
     set_phase(j, JobPhase::PHASE_VERIFYING, Wait::kNone, "verifying the candidate for " + loop_id, out,
               {{"jvr", rep.jvr}, {"condition_number", rep.condition_number}});
 
-    const CandidateCheck cc = validate_candidate(lc.spec, j.values);
+    controller::LoopSpec spec = lc.spec;
+    spec.require_stable_positive_zeros = spec.require_stable_positive_zeros || st.zeros_in_right_half_disc;
+    if (spec.require_stable_positive_zeros && !beta.empty() && !feedback) {
+      try {
+        zeros_figures(vrft::controller_transfer_function(beta, res.rho), rep.figures);
+      } catch (const std::exception&) {
+        // a zero numerator has no zeros to report; the candidate check below names it
+      }
+    }
+    const CandidateCheck cc = validate_candidate(spec, j.values);
     if (!cc.ok) {
       rep.outcome = "refused: candidate " + cc.code;
       j.reports.push_back(rep);
@@ -365,6 +408,8 @@ struct JobEngine::Impl {
     rep.jmr_predicted = v.jmr_predicted_candidate;
     rep.jmr_predicted_current = v.jmr_predicted_current;
     if (closed_loop_excitation(st.experiment.excitation)) rep.jmr_before = measured_jmr(td, d.reference, y);
+    else if (const auto b = j.validation_jmr.find(guard_loop(j)); st.guard_loop_index && b != j.validation_jmr.end())
+      rep.jmr_before = b->second;  // the pre-step figure of the loop the guard judges
     j.e_pre.resize(y.size());
     for (std::size_t k = 0; k < y.size(); ++k) j.e_pre[k] = (k < d.reference.size() ? d.reference[k] : 0.0) - y[k];
     j.trials.push_back({st.name + " (trial " + d.experiment_id + ")", loop_id, lc.descriptor.ts_s, d.reference, y,
@@ -413,7 +458,7 @@ struct JobEngine::Impl {
     set_phase(j, JobPhase::PHASE_COMMITTING, Wait::kStage, "staging the candidate on " + loop_id, out);
   }
 
-  void validate_step(Job& j, const Dataset& d, double now_s, std::vector<Action>& out) {
+  void validate_step(Job& j, const Dataset& d, const Dataset* bus, double now_s, std::vector<Action>& out) {
     const RecipeStep& st = step_of(j);
     const std::string loop_id = tuned_loop(j);
     const LoopConfig& lc = loop_of(j, loop_id);
@@ -432,6 +477,10 @@ struct JobEngine::Impl {
                         d.measurement, filtered(td, d.reference), d.control});
     if (st.validates_step < j.reports.size() && std::isnan(j.reports[st.validates_step].jmr_after))
       j.reports[st.validates_step].jmr_after = rep.jmr_after;
+    j.validation_jmr[loop_id] = rep.jmr_after;
+    auto& err = j.validation_error[loop_id];
+    err.resize(d.measurement.size());
+    for (std::size_t k = 0; k < err.size(); ++k) err[k] = (k < d.reference.size() ? d.reference[k] : 0.0) - d.measurement[k];
     if (d.gap_count > 0 && !st.quality.allow_gaps) {
       rep.outcome = "refused: data quality";
       j.reports.push_back(rep);
@@ -439,20 +488,69 @@ struct JobEngine::Impl {
       return;
     }
     if (st.envelope) {
-      EnvelopeResult env;
-      try {
-        env = check_voltage_envelope(sliding_rms(d.measurement, st.rms_window), lc.descriptor.ts_s, st.nominal_rms,
-                                     st.load_step_s);
-      } catch (const std::exception& e) {
-        env.ok = false;
-        env.reason = e.what();
+      // Each load step (on, and back off) is judged from its instant to the next one.
+      const double on_s = st.experiment.load_step_at_s;
+      const double off_s = on_s + st.experiment.load_step_duration_s;
+      const std::vector<double> rms = sliding_rms(d.measurement, st.rms_window);
+      const auto off_k = std::min(rms.size(), static_cast<std::size_t>(std::llround(off_s / lc.descriptor.ts_s)));
+      std::string failed;
+      const std::pair<const char*, double> steps[] = {{"load_on", on_s}, {"load_off", off_s}};
+      for (const auto& [name, t_s] : steps) {
+        EnvelopeResult env;
+        try {
+          const bool first = t_s == on_s;
+          const std::vector<double> part(rms.begin(), first ? rms.begin() + static_cast<std::ptrdiff_t>(off_k) : rms.end());
+          env = check_voltage_envelope(part, lc.descriptor.ts_s, st.nominal_rms, t_s);
+          if (env.ok && std::isnan(env.min_pct_after_2s)) {
+            env.ok = false;
+            env.reason = "IEEE 944 not judged: the trial holds less than 2 s after the step at " + num(t_s) + " s";
+          }
+        } catch (const std::exception& e) {
+          env.ok = false;
+          env.reason = e.what();
+        }
+        const std::string p = std::string(name) + ".";
+        rep.figures.push_back({p + "rms_worst_deviation_pct", env.worst_deviation_pct});
+        rep.figures.push_back({p + "rms_worst_deviation_first_100ms_pct", env.worst_deviation_first_100ms_pct});
+        rep.figures.push_back({p + "rms_worst_deviation_after_100ms_pct", env.worst_deviation_after_100ms_pct});
+        rep.figures.push_back({p + "rms_min_pct_after_2s", env.min_pct_after_2s});
+        rep.figures.push_back({p + "rms_max_pct_after_2s", env.max_pct_after_2s});
+        if (!env.ok && failed.empty()) failed = std::string(name) + ": " + env.reason;
       }
-      rep.figures.push_back({"envelope_worst_deviation_pct", env.worst_deviation_pct});
-      rep.figures.push_back({"rms_pct_at_end", env.value_pct_after_2s});
-      if (!env.ok) {
+      if (!failed.empty()) {
         rep.outcome = "refused: envelope";
         j.reports.push_back(rep);
-        end_job(j, JobPhase::PHASE_ROLLED_BACK, "validation: " + env.reason, now_s, out);
+        end_job(j, JobPhase::PHASE_ROLLED_BACK, "validation: " + failed, now_s, out);
+        return;
+      }
+    }
+    if (st.bus_loop_index) {
+      // The bus loop's control is the plant input: at its clamp, the bridge asks for more than
+      // the bus has.
+      const LoopConfig& bl = loop_of(j, j.loop_ids[*st.bus_loop_index]);
+      double max_abs = 0.0;
+      std::size_t at_limit = 0;
+      for (double u : bus ? bus->control : std::vector<double>{}) {
+        max_abs = std::max(max_abs, std::abs(u));
+        at_limit += (u <= bl.spec.u_min || u >= bl.spec.u_max) ? 1 : 0;
+      }
+      const double limit = std::min(std::abs(bl.spec.u_min), std::abs(bl.spec.u_max));
+      rep.figures.push_back({"bus.max_abs_u", max_abs});
+      rep.figures.push_back({"bus.limit", limit});
+      rep.figures.push_back({"bus.samples_at_limit", static_cast<double>(at_limit)});
+      rep.figures.push_back({"bus.samples", static_cast<double>(bus ? bus->control.size() : 0)});
+      std::string why;
+      // The bus loop's samples over the trial are cut by time, so their count may differ from the
+      // excited loop's by the edges; an empty set is a missing dataset.
+      if (bus == nullptr || bus->control.empty())
+        why = "no samples of the bus loop '" + bl.descriptor.loop_id + "' over the trial";
+      else if (at_limit > 0)
+        why = "DC bus saturation: the bridge voltage of '" + bl.descriptor.loop_id + "' reached its limit in " +
+              std::to_string(at_limit) + " samples (max |u| " + num(max_abs) + " V)";
+      if (!why.empty()) {
+        rep.outcome = "refused: bus";
+        j.reports.push_back(rep);
+        end_job(j, JobPhase::PHASE_ROLLED_BACK, "validation: " + why, now_s, out);
         return;
       }
     }
@@ -558,6 +656,7 @@ struct JobEngine::Impl {
       res.figures.push_back({s.loop_id + ".jmr_before", s.jmr_before});
       res.figures.push_back({s.loop_id + ".jmr_after", s.jmr_after});
       res.figures.push_back({s.loop_id + ".jmr_predicted", s.jmr_predicted});
+      for (const auto& f : s.figures) res.figures.push_back({s.loop_id + "." + f.name, f.value});
     }
     for (const auto& id : j.loop_ids) {
       const auto c = j.committed.find(id);
@@ -766,8 +865,10 @@ std::vector<Action> JobEngine::on_experiment_event(const std::string& experiment
               "experiment " + experiment_id + " aborted by the controller: " + reason, now_s, out);
     return out;
   }
-  const std::string loop_id = m.tuned_loop(*j);
+  const std::string loop_id = guard ? m.guard_loop(*j) : m.tuned_loop(*j);
   out.push_back(RequestDataset{j->req.job_id, j->req.asset_id, loop_id, experiment_id});
+  if (const auto& bus = m.step_of(*j).bus_loop_index; bus && !guard)
+    out.push_back(RequestDataset{j->req.job_id, j->req.asset_id, j->loop_ids[*bus], experiment_id});
   if (guard) {
     j->wait = Wait::kGuardDataset;
     m.journal(*j, "guarded trial finished; requesting its dataset", false, out);
@@ -784,12 +885,19 @@ std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
   std::vector<Action> out;
   Impl::Job* j = m.job_of_experiment(d.experiment_id);
   if (j == nullptr || j->ending || d.experiment_id != j->experiment_id) return out;
-  if (!d.loop_id.empty() && d.loop_id != m.tuned_loop(*j)) return out;
   if (j->wait == Wait::kDataset) {
-    if (m.step_of(*j).kind == StepKind::kTune) m.tune(*j, d, now_s, out);
-    else m.validate_step(*j, d, now_s, out);
+    const RecipeStep& st = m.step_of(*j);
+    const bool mine = d.loop_id.empty() || d.loop_id == m.tuned_loop(*j);
+    const bool bus = st.bus_loop_index && d.loop_id == j->loop_ids[*st.bus_loop_index];
+    if (!mine && !bus) return out;
+    (mine ? j->step_data : j->bus_data) = d;
+    if (!j->step_data || (st.bus_loop_index && !j->bus_data)) return out;  // the other one is on its way
+    const Dataset own = *j->step_data;
+    if (st.kind == StepKind::kTune) m.tune(*j, own, now_s, out);
+    else m.validate_step(*j, own, j->bus_data ? &*j->bus_data : nullptr, now_s, out);
     return out;
   }
+  if (!d.loop_id.empty() && d.loop_id != m.guard_loop(*j)) return out;
   if (j->wait == Wait::kGuardDataset) {
     if (!j->streamed) {
       const std::string job_id = j->req.job_id;
@@ -797,13 +905,14 @@ std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
       if (!m.jobs.count(job_id) || j->ending) return out;
     }
     const auto& st = m.step_of(*j);
-    const std::string loop_id = m.tuned_loop(*j);
+    const std::string loop_id = m.guard_loop(*j);
+    const TransferFunction& td = m.guard_td(*j);
     auto& rep = j->reports.back();
-    rep.jmr_after = measured_jmr(j->step_td.at(j->step), d.reference, d.measurement);
+    rep.jmr_after = measured_jmr(td, d.reference, d.measurement);
     rep.outcome = "committed (guarded trial passed)";
     j->trials.push_back({st.name + " (guarded trial " + d.experiment_id + ")", loop_id,
                          m.loop_of(*j, loop_id).descriptor.ts_s, d.reference, d.measurement,
-                         filtered(j->step_td.at(j->step), d.reference), d.control});
+                         filtered(td, d.reference), d.control});
     m.status(*j, "guarded trial on " + loop_id + " passed: J_MR " + num(rep.jmr_after), out,
              {{"jmr_after", rep.jmr_after}, {"jmr_before", rep.jmr_before}});
     m.next_step(*j, now_s, out);
@@ -879,16 +988,22 @@ std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const 
     j.reports.back().outcome = "committed";
     j.wait = Wait::kNone;
     m.journal(j, "committed version " + std::to_string(active_version) + " on " + loop_id, false, out);
-    if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL) {
+    if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL && m.step_of(j).guarded) {
       GuardOptions go = m.opt.guard;
-      go.ts_s = lc.descriptor.ts_s;
-      go.u_min = lc.spec.u_min;
-      go.u_max = lc.spec.u_max;
-      if (go.max_saturation_s == 0.0) go.max_saturation_s = m.step_of(j).experiment.max_saturation_s;
-      if (go.output_limit == 0.0) go.output_limit = m.step_of(j).experiment.output_limit;
+      const LoopConfig& gl = m.loop_of(j, m.guard_loop(j));
+      go.ts_s = gl.descriptor.ts_s;
+      go.u_min = gl.spec.u_min;
+      go.u_max = gl.spec.u_max;
+      if (go.max_saturation_s == 0.0) go.max_saturation_s = m.step_of(j).guard_experiment.max_saturation_s;
+      if (go.output_limit == 0.0) go.output_limit = m.step_of(j).guard_experiment.output_limit;
       // A closed-loop trial of the step gives the pre-job tracking error; after an open-loop
       // trial the baseline is the candidate's predicted tracking error.
-      if (closed_loop_excitation(m.step_of(j).experiment.excitation)) j.monitor.emplace(go, j.e_pre);
+      // A guard on another loop than the tuned one compares with that loop's last validation
+      // trial (the same design).
+      const auto base = j.validation_error.find(m.guard_loop(j));
+      if (closed_loop_excitation(m.step_of(j).experiment.excitation) && !m.step_of(j).guard_loop_index)
+        j.monitor.emplace(go, j.e_pre);
+      else if (base != j.validation_error.end()) j.monitor.emplace(go, base->second);
       else j.monitor.emplace(go, j.t_pred);
       m.start_experiment(j, true, now_s, out);
     } else {

@@ -170,7 +170,10 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   const double p0 = param(req.reference_model, "p0");
   const double f0 = param(req.reference_model, "f0_hz", 60.0);
   const double c_f = param(req.reference_model, "c_f_f", 300e-6);
-  const double y0 = param(req.reference_model, "y0_s", 0.0);
+  const double y_step = param(req.reference_model, "load_admittance_s", 0.2);
+  if (!(y_step > 0.0))
+    throw std::invalid_argument("reference_model.params.load_admittance_s must be > 0 (got " + num(y_step) + ")");
+  const double y0 = param(req.reference_model, "y0_s", y_step);
   const auto model = vrft::ups_reference_model(p0, f0, fs);
   wire::ExperimentDesign ms;
   ms.excitation = wire::ExcitationKind::EXC_MULTISINE;
@@ -179,34 +182,61 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   ms.tones_hz = {10, 60, 100, 150, 200, 300};
   ms.output_limit = req.experiment.output_limit;
   ms.max_saturation_s = req.experiment.max_saturation_s;
-  Recipe r;
-  r.name = req.recipe;
-  RecipeStep s1 = base_step("1-2 open-loop multisine trial, K_iL by feedback-path VRFT", 0, 0, ms);
-  s1.method = TuningMethod::METHOD_FEEDBACK_VRFT;
-  s1.td = vrft::ups_current_model(model.td, c_f, fs, y0);
-  // The multisine is PE of order 12; the gate asks for the 4 lags of its regressor.
-  s1.quality.required_pe_order = 4;
-  RecipeStep s2 = base_step("3-4 second trial with the current loop closed, resonant VRFT", 1, 1, ms);
-  s2.method = TuningMethod::METHOD_VRFT;
-  s2.td = model.td;
-  s2.prefilter = prefilter_from_request(req.filter, req.user_filter);
-  s2.quality.required_pe_order = 4;
+  // The identification trials run loaded (the thesis's Y0): the load damps the LC's free ringing
+  // from the state the running loop leaves, which unloaded would persist through the whole trial
+  // and is not the response to u that VRFT assumes.
+  ms.load_step_at_s = 0.0;
+  ms.load_step_duration_s = ms.duration_s;
+  ms.load_step_admittance_s = y_step;
+  // The nominal output, 127 V rms at f0: the baseline and the guarded trials (30 cycles).
   wire::ExperimentDesign sine;
   sine.excitation = wire::ExcitationKind::EXC_SINE;
   sine.amplitude = 127.0 * std::numbers::sqrt2;
   sine.period_s = 1.0 / f0;
-  sine.duration_s = 2.5;
+  sine.duration_s = 0.5;
   sine.output_limit = req.experiment.output_limit;
-  s1.guard_experiment = sine;
+  // The load test: the step comes 0.5 s in, once the reference's phase jump at the start of the
+  // trial has settled; each step is followed for 2.2 s, past IEEE 944's 2 s.
+  wire::ExperimentDesign load = sine;
+  load.load_step_at_s = 0.5;
+  load.load_step_duration_s = 2.2;
+  load.load_step_admittance_s = y_step;
+  load.duration_s = 0.5 + 2.0 * 2.2;
+  Recipe r;
+  r.name = req.recipe;
+  RecipeStep s0 = base_step("0 baseline: the voltage loop on the nominal sine", 1, 1, sine);
+  s0.kind = StepKind::kValidate;
+  s0.td = model.td;
+  RecipeStep s1 = base_step("1-2 open-loop multisine trial, K_iL by feedback-path VRFT", 0, 0, ms);
+  s1.method = TuningMethod::METHOD_FEEDBACK_VRFT;
+  s1.td = vrft::ups_current_model(model.td, c_f, fs, y0);
+  // The multisine is PE of order 12 in exact arithmetic, but at 21.6 kHz its tones (<= 300 Hz)
+  // leave every lag direction beyond the third below the gate's rank tolerance: the gate asks
+  // for the order the regressor needs (one gain here, the default 2), three for the resonant.
+
+  // K_iL changes the voltage loop's plant: the voltage controller in service was not designed for
+  // it (with the physical T_diL the gain drops from the thesis's ~4 to ~0.1, and the fleet's
+  // resonant gains go unstable with it), so K_iL is judged with the resonant controller tuned for
+  // it: by step 4's guarded trial and step 5's validation, which roll both loops back.
+  s1.guarded = false;
+  RecipeStep s2 = base_step("3-4 second trial with the current loop closed, resonant VRFT", 1, 1, ms);
+  s2.method = TuningMethod::METHOD_VRFT;
+  s2.td = model.td;
+  s2.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  s2.quality.required_pe_order = 3;  // what the tones give at 21.6 kHz (see above)
+  s2.zeros_in_right_half_disc = true;
   s2.guard_experiment = sine;
-  RecipeStep s3 = base_step("5 load-step validation (IEC 62040-3, IEEE 944)", 1, 1, sine);
+  s2.guard_loop_index = 1;
+  s2.guard_td = model.td;
+  RecipeStep s3 = base_step("5 load-step validation (IEC 62040-3, IEEE 944)", 1, 1, load);
   s3.kind = StepKind::kValidate;
-  s3.validates_step = 1;
+  s3.validates_step = 2;
   s3.td = model.td;
   s3.envelope = true;
   s3.nominal_rms = 127.0;
   s3.rms_window = static_cast<std::size_t>(std::lround(fs / f0));
-  r.steps = {s1, s2, s3};
+  s3.bus_loop_index = 0;
+  r.steps = {s0, s1, s2, s3};
   return r;
 }
 

@@ -128,32 +128,61 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   r.reference_model.params = {{"p0", 0.6}};
   r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
   const Recipe rec = make_recipe(r, {&cur, &volt});
-  ASSERT_EQ(rec.steps.size(), 3u);
+  ASSERT_EQ(rec.steps.size(), 4u);
+  // 0: baseline of the voltage loop on the nominal sine 127 sqrt(2) sin(2 pi 60 t), 0.5 s.
+  const auto& s0 = rec.steps[0];
+  EXPECT_EQ(s0.kind, StepKind::kValidate);
+  EXPECT_EQ(s0.loop_index, 1u);
+  EXPECT_EQ(s0.experiment.excitation, wire::ExcitationKind::EXC_SINE);
+  EXPECT_NEAR(s0.experiment.amplitude, 179.60512242, 1e-8);
+  EXPECT_NEAR(s0.experiment.period_s, 1.0 / 60.0, 1e-15);
+  EXPECT_EQ(s0.experiment.duration_s, 0.5);
+  EXPECT_EQ(s0.experiment.load_step_admittance_s, 0.0);
   // 1-2: open-loop multisine 10*sum sin(2 pi f t), f in {10, 60, 100, 150, 200, 300} Hz, 1 s; K_iL by
-  // feedback-path VRFT against T_diL = [C_f f_s (z-1)/z + Y0] Td.
-  const auto& s1 = rec.steps[0];
+  // feedback-path VRFT against T_diL = [C_f f_s (z-1)/z + Y0] Td; guarded on the voltage loop.
+  const auto& s1 = rec.steps[1];
   EXPECT_EQ(s1.method, wire::TuningMethod::METHOD_FEEDBACK_VRFT);
   EXPECT_EQ(s1.experiment.excitation, wire::ExcitationKind::EXC_MULTISINE);
   EXPECT_EQ(s1.experiment.amplitude, 10.0);
   EXPECT_EQ(s1.experiment.duration_s, 1.0);
   EXPECT_EQ(s1.experiment.tones_hz, (std::vector<double>{10, 60, 100, 150, 200, 300}));
   EXPECT_EQ(s1.loop_index, 0u);
-  // |T_diL(e^jw)| at 60 Hz = |C_f f_s (1 - e^-jw)| since |Td| = 1 there (Y0 = 0).
+  EXPECT_EQ(s1.excite_loop_index, 0u);
+  EXPECT_FALSE(s1.guarded);  // judged with the resonant controller tuned for it, in steps 4-5
+  // Loaded over the whole trial by the default 0.2 S (the thesis's Y0).
+  EXPECT_EQ(s1.experiment.load_step_at_s, 0.0);
+  EXPECT_EQ(s1.experiment.load_step_duration_s, 1.0);
+  EXPECT_EQ(s1.experiment.load_step_admittance_s, 0.2);
+  // |T_diL(e^jw)| at 60 Hz = |C_f f_s (1 - e^-jw) + Y0| since Td = 1 there.
   const double w = 2.0 * std::numbers::pi * 60.0 / 21600.0;
-  EXPECT_NEAR(std::abs(s1.td.freq_response(w)), 300e-6 * 21600.0 * std::abs(1.0 - std::polar(1.0, -w)), 1e-9);
+  EXPECT_NEAR(std::abs(s1.td.freq_response(w)), std::abs(300e-6 * 21600.0 * (1.0 - std::polar(1.0, -w)) + 0.2), 1e-9);
   // 3-4: second trial with the current loop closed, resonant VRFT with Td = k z (z-z0)^2/(z-p0)^4.
-  const auto& s2 = rec.steps[1];
+  const auto& s2 = rec.steps[2];
   EXPECT_EQ(s2.method, wire::TuningMethod::METHOD_VRFT);
   EXPECT_EQ(s2.loop_index, 1u);
+  EXPECT_TRUE(s2.zeros_in_right_half_disc);
   EXPECT_NEAR(std::abs(s2.td.freq_response(w)), 1.0, 1e-9);
   EXPECT_NEAR(std::arg(s2.td.freq_response(w)), 0.0, 1e-9);
-  // 5: load-step validation of the RMS voltage against the envelopes, window one 60 Hz cycle.
-  const auto& s3 = rec.steps[2];
+  EXPECT_EQ(s2.guard_experiment.excitation, wire::ExcitationKind::EXC_SINE);
+  EXPECT_TRUE(s2.guarded);
+  ASSERT_TRUE(s2.guard_loop_index.has_value());
+  EXPECT_EQ(*s2.guard_loop_index, 1u);
+  EXPECT_EQ(s2.experiment.load_step_admittance_s, 0.2);
+  // 5: load step 0 -> 0.2 S at 0.5 s and back at 2.7 s, RMS over one 60 Hz cycle against the
+  // envelopes, the bridge voltage (the current loop's control) against the bus limits.
+  const auto& s3 = rec.steps[3];
   EXPECT_EQ(s3.kind, StepKind::kValidate);
   EXPECT_TRUE(s3.envelope);
+  EXPECT_EQ(s3.validates_step, 2u);
   EXPECT_EQ(s3.rms_window, 360u);
   EXPECT_EQ(s3.nominal_rms, 127.0);
   EXPECT_EQ(s3.experiment.excitation, wire::ExcitationKind::EXC_SINE);
+  EXPECT_EQ(s3.experiment.load_step_at_s, 0.5);
+  EXPECT_EQ(s3.experiment.load_step_duration_s, 2.2);
+  EXPECT_EQ(s3.experiment.load_step_admittance_s, 0.2);
+  EXPECT_NEAR(s3.experiment.duration_s, 4.9, 1e-12);
+  ASSERT_TRUE(s3.bus_loop_index.has_value());
+  EXPECT_EQ(*s3.bus_loop_index, 0u);
 }
 
 TEST(UpsRecipe, RejectsAVoltageLoopOfTheWrongClass) {

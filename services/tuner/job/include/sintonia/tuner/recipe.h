@@ -5,6 +5,7 @@
 // feasibility check: it throws std::invalid_argument naming the field.
 #include <cstddef>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,11 +36,27 @@ struct RecipeStep {
   vrft::Prefilter prefilter;
   /// kValidate: measure against the Td of this earlier step (its flexible k applied).
   std::size_t validates_step = std::numeric_limits<std::size_t>::max();
-  /// kValidate on the UPS: check the RMS envelopes (IEC 62040-3, IEEE 944) of the measurement.
+  /// APPLY_GUARDED_TRIAL: false commits without a trial of its own, for a step whose gains a
+  /// later step's guarded trial (and the recipe's validation) judge together with its own.
+  bool guarded = true;
+  /// The loop the guarded trial runs on and is judged by (default: the step's own loops, as
+  /// above), with the Td its J_MR is measured against. The UPS judges a new K_iL by the voltage
+  /// loop it serves. The monitor's baseline is then the tracking error of the job's last
+  /// validation trial on that loop (the same design), if any.
+  std::optional<std::size_t> guard_loop_index;
+  signal::TransferFunction guard_td;
+  /// kValidate on the UPS: check the RMS envelopes (IEC 62040-3, IEEE 944) of the measurement
+  /// after each load step (experiment.load_step_at_s, and its end, the step back).
   bool envelope = false;
   double nominal_rms = 127.0;
-  double load_step_s = 0.03;
   std::size_t rms_window = 360;
+  /// kValidate: the loop whose control is the plant's input (the UPS bridge voltage); its dataset
+  /// over the same trial is judged against that loop's limits (u_min, u_max): any sample at a
+  /// limit fails the validation ("DC bus saturation").
+  std::optional<std::size_t> bus_loop_index;
+  /// kTune, linear controllers: refuse a candidate with a zero outside the open unit disc or with
+  /// a real part <= 0 (the UPS thesis's acceptance of a resonant design).
+  bool zeros_in_right_half_disc = false;
   /// Orders searched by the independent ARX verification.
   std::size_t verify_max_order = 6;
   DataQualityOptions quality;
@@ -69,9 +86,15 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 ///                        1 rate by flexible VRFT, 2 angle by flexible VRFT (both on angle pulse-train
 ///                        trials), 3 validation trial, 4 velocity by VRFT (PI, request.filter) from a
 ///                        closed-loop x5 pulse-train trial; Td from T_m and T (vrft designers);
-///   "ups"                loops {current (feedback gain), voltage (resonant)}; params p0, c_f_f, y0_s;
-///                        1 open-loop multisine, 2 K_iL by feedback-path VRFT, 3 second trial with the
-///                        current loop closed, 4 resonant VRFT, 5 load-step validation (envelopes);
+///   "ups"                loops {current (feedback gain), voltage (resonant)}; params p0 [, f0_hz (60),
+///                        c_f_f (300e-6), load_admittance_s (0.2), y0_s (= load_admittance_s)]; 0
+///                        baseline trial of the voltage loop (sine, the guards' baseline and J_MR
+///                        before), 1 open-loop multisine, loaded, 2 K_iL by feedback-path VRFT against
+///                        T_diL with Y0 = y0_s (guarded on the voltage loop), 3 second trial with the
+///                        current loop closed, loaded, 4 resonant VRFT (zeros in the
+///                        right half of the unit disc), 5 load-step validation: 0 -> load_admittance_s
+///                        at 0.5 s and back 2.2 s later, both RMS envelopes after each step, no
+///                        sample of the bridge voltage at the bus limits;
 ///   "lpv"                one loop of class CTRL_LPV_PID, METHOD_LPV_VRFT, scheduled on the loop's
 ///                        schedule signal (CSTR: its output; LPV plant: p).
 /// Throws std::invalid_argument naming the field: "recipe" (unknown), "loop_ids" (count),
