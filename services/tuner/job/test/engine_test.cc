@@ -134,6 +134,8 @@ TEST(JobEngineRequest, RejectsWithASpecificReasonAndNoStateChange) {
        "requester 'mallory' is not allowed to change loop 'L1'"},
       {"NaN amplitude", [](auto& r) { r.experiment.amplitude = std::numeric_limits<double>::quiet_NaN(); },
        ReplyStatus::STATUS_INVALID, "experiment.amplitude must be finite (got nan)"},
+      {"NaN load step", [](auto& r) { r.experiment.load_step_admittance_s = std::numeric_limits<double>::infinity(); },
+       ReplyStatus::STATUS_INVALID, "experiment.load_step_admittance_s must be finite (got inf)"},
       {"NaN model", [](auto& r) { r.reference_model.model.den[1] = std::numeric_limits<double>::infinity(); },
        ReplyStatus::STATUS_INVALID, "reference_model.model.den[1] must be finite"},
       {"NaN param",

@@ -226,5 +226,37 @@ TEST(UpsRecipe, RefusesTheTwoPoleResonantForThePhysicalKilAndRollsKilBack) {
   EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 1u);
 }
 
+// Closed-loop poles of the UPS loops: the exact ZOH half-bridge (state [i_L, v_C]), u = u_c - K i_L,
+// u_c = C(z)(r - v) with C = (r0 z^2 + r1 z + r2)/(z^2 - 2 cos(W) z + 1) in controllable form.
+double max_closed_loop_pole(const std::vector<double>& r, double k_il, double load_s) {
+  plantsim::UpsInverter::Params p;
+  const auto [ad, bd] = plantsim::UpsInverter::discretize(p, load_s);
+  const double w = 2.0 * std::numbers::pi * 60.0 / kFs;
+  const double a1 = -2.0 * std::cos(w), a2 = 1.0;
+  // u_c = d e + c1 xc1 + c2 xc2; xc+ = [[-a1, -a2], [1, 0]] xc + [1, 0] e; e = -v.
+  const double d = r[0], c1 = r[1] - r[0] * a1, c2 = r[2] - r[0] * a2;
+  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    m(i, 0) = ad(i, 0) - bd(i, 0) * k_il;
+    m(i, 1) = ad(i, 1) - bd(i, 0) * d;
+    m(i, 2) = bd(i, 0) * c1;
+    m(i, 3) = bd(i, 0) * c2;
+  }
+  m(2, 1) = -1.0;
+  m(2, 2) = -a1;
+  m(2, 3) = -a2;
+  m(3, 2) = 1.0;
+  return m.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+// deploy/fleet/fleet.conf's UPS gains, unloaded and with 5 ohm (figures also found independently
+// from the same equations in double precision, outside this code base).
+TEST(UpsFleetGains, CloseAStableLoopWhereTheFormerOnesDidNot) {
+  EXPECT_NEAR(max_closed_loop_pole({0.5, -0.95, 0.45125}, 3.955, 0.0), 0.99168, 1e-5);
+  EXPECT_NEAR(max_closed_loop_pole({0.5, -0.95, 0.45125}, 3.955, 0.2), 0.99168, 1e-5);
+  EXPECT_NEAR(max_closed_loop_pole({0.5, -0.9, 0.41}, 3.955, 0.0), 1.01902, 1e-5);
+  EXPECT_NEAR(max_closed_loop_pole({0.5, -0.9, 0.41}, 3.955, 0.2), 1.01067, 1e-5);
+}
+
 }  // namespace
 }  // namespace sintonia::tuner
