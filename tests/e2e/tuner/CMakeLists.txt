@@ -18,3 +18,5 @@ endfunction()
 sintonia_tuner_e2e(tuner_e2e_test)
 # Issue 6's safety cases: a dangerous job refused, abort mid-experiment, bad requests.
 sintonia_tuner_e2e(safety_e2e_test)
+# The UPS recipe over DDS (each vendor): the half-bridge in lockstep at 21.6 kHz.
+sintonia_tuner_e2e(ups_job_test)

@@ -266,6 +266,7 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
     }
   }
   double r = a.config.reference.value(y.step, a.levels.front()->host->spec().ts_s);
+  double load_s = 0.0;  // the load admittance a load-step experiment asks for at this sample
   if (a.quad) {
     Level& vel = *a.levels[0];
     Level& ang = *a.levels[1];
@@ -280,17 +281,30 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
     r = q.motor_command;
     if (first || q.mode != before) a.mode_dirty.store(true, std::memory_order_release);
   } else {
-    for (auto& lp : a.levels) {
-      Level& l = *lp;
+    // Levels above one in an open-loop experiment drive nothing: they are held (stepped with zero
+    // error) so that they do not wind up on an error they cannot act on.
+    std::size_t held = 0;
+    for (std::size_t i = a.levels.size(); i-- > 1;)
+      if (a.levels[i]->host->open_loop_experiment_running()) {
+        held = i;
+        break;
+      }
+    for (std::size_t i = 0; i < a.levels.size(); ++i) {
+      Level& l = *a.levels[i];
       const double m = y.y[static_cast<std::size_t>(l.config.measure_index)];
       const double p = l.config.schedule_index >= 0 ? y.y[static_cast<std::size_t>(l.config.schedule_index)] : 0.0;
-      const LoopStep s = l.host->step(r, m, p);
+      const LoopStep s = l.host->step(i < held ? m : r, m, p);
       record(a, l, signals_of(s), p, y.step, y.stamp_ns);
       r = s.control;
+      load_s += s.load_admittance_s;
     }
   }
   std::fill(a.actuation.u.begin(), a.actuation.u.end(), 0.0);
   a.actuation.u[static_cast<std::size_t>(a.config.control_input)] = r;
+  // The load current over this sample, from the voltage at its start (a resistive load held
+  // over the sample).
+  if (a.config.load_input >= 0 && static_cast<std::size_t>(a.config.load_measure) < y.y.size())
+    a.actuation.u[static_cast<std::size_t>(a.config.load_input)] = load_s * y.y[static_cast<std::size_t>(a.config.load_measure)];
   a.actuation.step = y.step;
   if (!actuation_.write(a.actuation)) failed_writes_.fetch_add(1, std::memory_order_relaxed);
   ++a.actuation.seq;
@@ -541,10 +555,18 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   c.design.seed = d.seed;
   c.design.output_limit = d.output_limit;
   c.design.max_saturation_s = d.max_saturation_s;
+  c.design.load_step_at_s = d.load_step_at_s;
+  c.design.load_step_duration_s = d.load_step_duration_s;
+  c.design.load_step_admittance_s = d.load_step_admittance_s;
   if (c.start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
     ack.rep.status = wire::ReplyStatus::STATUS_REJECTED;
     ack.rep.reason = "loop '" + cmd.loop_id + "' of asset '" + cmd.asset_id + "' is switched off in " +
                      flight_mode_name(a->quad->requested_mode()) + " mode: it runs no experiment";
+    return ack;
+  }
+  if (c.start && d.load_step_admittance_s != 0.0 && a->config.load_input < 0) {
+    ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
+    ack.rep.reason = "design.load_step_admittance_s: asset '" + cmd.asset_id + "' has no load_input for a load step";
     return ack;
   }
   std::string previous;
