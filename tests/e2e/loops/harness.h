@@ -60,11 +60,12 @@ struct LevelTrace {
   std::vector<bool> switched_off;  // SampleBatch.switched_off of the sample's batch
   std::size_t batches = 0;
   std::size_t size() const { return reference.size(); }
-  bool complete() const {
-    for (bool p : present) {
-      if (!p) return false;
-    }
-    return true;
+  bool complete() const { return first_missing() == present.size(); }
+  // The first sequence number not received (size() when none is missing).
+  std::size_t first_missing() const {
+    std::size_t k = 0;
+    while (k < present.size() && present[k]) ++k;
+    return k;
   }
 };
 
@@ -130,7 +131,8 @@ class SampleRecorder {
 // The recorded trace of one level equals the in-process twin's, sample for sample.
 inline void expect_same_trace(const std::string& key, const LevelTrace& got, const LevelTrace& want) {
   ASSERT_EQ(got.size(), want.size()) << key;
-  ASSERT_TRUE(got.complete()) << key << ": a sample batch is missing (first_seq gap)";
+  ASSERT_TRUE(got.complete()) << key << ": a sample batch is missing (first_seq gap): first missing seq "
+                              << got.first_missing() << " of " << got.size();
   for (std::size_t k = 0; k < want.size(); ++k) {
     // Same code, same inputs, same order of operations: bit-for-bit equal.
     ASSERT_EQ(got.step[k], want.step[k]) << key << " seq " << k;
@@ -177,6 +179,19 @@ struct Fleet {
 
 inline bool wait_for_output(const ChildProcess& p, const std::string& text, std::chrono::milliseconds timeout) {
   return st::wait_until([&] { return p.out().find(text) != std::string::npos; }, timeout);
+}
+
+// Waits until the controller's heartbeat says its sample writer has matched `readers` readers.
+// A reader that has matched the writer is not enough: batches written before the writer matched
+// the reader never reach it (volatile), so a test that must see every batch waits for this.
+inline bool wait_for_sample_readers(st::Transport& t, int readers, std::chrono::milliseconds timeout) {
+  std::atomic<int> seen{0};
+  st::Subscription<wire::Heartbeat> beats(t, st::topics::heartbeats(), [&](const wire::Heartbeat& h) {
+    if (h.service_kind != "controller") return;
+    for (const auto& c : h.counters)
+      if (c.name == "sample_readers") seen = static_cast<int>(c.value);
+  });
+  return st::wait_until([&] { return seen.load() >= readers; }, timeout);
 }
 
 inline std::string next_request_id() {

@@ -63,6 +63,7 @@ void run_match(const std::string& plant_vendor, const std::string& controller_ve
   auto controller = fleet.controller(controller_vendor);
   ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
   ASSERT_TRUE(recorder.wait_for_writer(30s));
+  ASSERT_TRUE(wait_for_sample_readers(*observer, 1, 30s)) << controller->err();
   auto plantsim = fleet.plantsim(plant_vendor, {"--steps", std::to_string(kSteps)});
   const auto rc = plantsim->wait(120s);
   ASSERT_TRUE(rc.has_value()) << "plantsim did not finish:\n" << plantsim->out() << plantsim->err();

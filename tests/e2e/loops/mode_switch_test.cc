@@ -224,6 +224,7 @@ void run_switches(const std::string& plant_vendor, const std::string& controller
   ASSERT_TRUE(st::wait_until([&] { return gains.get("quad-1/rate").has_value(); }, 10s));
   EXPECT_EQ(gains.get("quad-1/rate")->active_since_step, -1);  // not stepped yet
   ASSERT_TRUE(recorder.wait_for_writer(30s));
+  ASSERT_TRUE(wait_for_sample_readers(*observer, 1, 30s));
   auto plantsim = fleet.plantsim(plant_vendor, {"--steps", "2000000"});
   // The initial set runs from the first step (0), and GainState says so once the loop runs.
   EXPECT_TRUE(st::wait_until([&] { return gains.get("quad-1/rate")->active_since_step == 0; }, 30s))

@@ -95,6 +95,8 @@ struct ControllerCounters {
   std::int64_t mode_requests = 0;
   std::int64_t failed_writes = 0;   // batches or actuations lost (refused at shutdown, outbox full)
   std::int64_t retried_writes = 0;  // batch writes refused by a full reliable history, then retried
+  std::int64_t sample_readers = 0;  // readers the sample writer has matched (recorder, tuner, ...):
+                                    // batches written before a reader is matched never reach it
 };
 
 class ControllerNode {
