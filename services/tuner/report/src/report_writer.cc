@@ -130,7 +130,10 @@ std::string report_markdown(const JobReport& r, const std::vector<std::string>& 
       << s.quality.expected_samples << ", " << s.quality.gap_count << ") |\n"
       << "| PE order of u | " << s.quality.pe_order << " |\n"
       << "| gate regressor condition number | " << md_num(s.quality.regressor_condition_number) << " |\n"
-      << "| verification | " << (s.verified ? "passed" : "not passed") << ": " << md_cell(s.verification) << " |\n"
+      << "| verification | "
+      << (s.verification.empty() ? std::string("-")  // a step that verifies nothing (a validation trial)
+                                 : (s.verified ? "passed: " : "not passed: ") + md_cell(s.verification))
+      << " |\n"
       << "| ARX order used | " << s.arx_order << " |\n";
     for (const auto& f : s.figures) o << "| " << f.name << " | " << md_num(f.value) << " |\n";
     o << "\n";

@@ -158,6 +158,15 @@ TEST(ReportWriter, WritesJsonWithTheNumbersMarkdownAndPngPlots) {
   fs::remove_all(root);
 }
 
+TEST(ReportWriter, AStepThatVerifiesNothingSaysSo) {
+  JobReport rep = sample_report();
+  rep.steps[0].verified = false;
+  rep.steps[0].verification.clear();  // e.g. the cascade's validation trial
+  const std::string md = report_markdown(rep);
+  EXPECT_NE(md.find("| verification | - |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("not passed"), std::string::npos) << md;
+}
+
 TEST(ReportWriter, ATrialThatCannotBePlottedStillLeavesItsDataAndTheReport) {
   namespace fs = std::filesystem;
   const fs::path root = fs::temp_directory_path() / ("sintonia_report_bad_" + std::to_string(::getpid()));
