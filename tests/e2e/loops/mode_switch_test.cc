@@ -41,6 +41,7 @@ reference_period_s = 4
 batch = 100
 
 [loop quad-1 velocity]
+allowed_requesters = loops-test operator
 structure = pi
 ts_s = 0.0041
 gains = rho varrho
@@ -52,6 +53,7 @@ u_max = 0.5
 measure = 2
 
 [loop quad-1 angle]
+allowed_requesters = loops-test operator
 structure = p
 ts_s = 0.0041
 gains = kp
@@ -63,6 +65,7 @@ u_max = 10
 measure = 1
 
 [loop quad-1 rate]
+allowed_requesters = loops-test operator
 structure = p
 ts_s = 0.0041
 gains = kp
@@ -213,6 +216,10 @@ void run_switches(const std::string& plant_vendor, const std::string& controller
                  "asset_id 'quad-9' is not hosted");
   expect_refused(modes, watch, mode_request("cstr-1", wire::FlightMode::MODE_RATE), wire::ReplyStatus::STATUS_REJECTED,
                  "asset 'cstr-1' has no flight modes");
+  wire::ModeRequest intruder = mode_request("quad-1", wire::FlightMode::MODE_RATE);
+  intruder.req.requester = "mallory";
+  expect_refused(modes, watch, intruder, wire::ReplyStatus::STATUS_UNAUTHORIZED,
+                 "requester 'mallory' may not switch the flight mode of 'quad-1': not in allowed_requesters of loop");
   if (controller_vendor == "fast" && plant_vendor == "fast") {
     // An out-of-range enumerator (a newer or broken client): Cyclone drops such samples on
     // receipt, Fast delivers them, and the controller refuses them.

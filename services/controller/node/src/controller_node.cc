@@ -636,6 +636,15 @@ wire::ModeReply ControllerNode::handle_mode(const wire::ModeRequest& req) {
     return rep;
   }
   rep.mode = static_cast<wire::FlightMode>(static_cast<int>(a.quad->live().mode));
+  // A mode decides what every level runs: the requester must be allowed on each of them.
+  for (const auto& l : a.levels) {
+    if (!l->host->authorized(req.req.requester)) {
+      rep.rep.status = wire::ReplyStatus::STATUS_UNAUTHORIZED;
+      rep.rep.reason = "requester '" + req.req.requester + "' may not switch the flight mode of '" + req.asset_id +
+                       "': not in allowed_requesters of loop '" + l->config.loop_id + "'";
+      return rep;
+    }
+  }
   const int m = static_cast<int>(req.mode);
   if (m < 0 || m > static_cast<int>(FlightMode::kPosition)) {
     rep.rep.status = wire::ReplyStatus::STATUS_INVALID;

@@ -107,10 +107,11 @@ class LoopHost {
   void abort_experiment(AbortReason reason) noexcept;
   bool experiment_running() const noexcept { return core_.experiment_running(); }
   const std::shared_ptr<const GainSet>& active() const noexcept { return core_.active(); }
+  // Whether `requester` may command this loop (allowed_requesters; empty: anyone).
+  bool authorized(const std::string& requester) const;
 
  private:
   CommandReply reply(ReplyCode code, std::string reason) const;
-  bool authorized(const std::string& requester) const;
 
   LoopSpec spec_;
   ExperimentBounds experiment_bounds_;
