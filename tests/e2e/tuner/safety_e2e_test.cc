@@ -273,11 +273,11 @@ TEST(TunerSafety, CycloneAbortMidExperimentStopsItAndKeepsThePreJobGains) {
   abort_mid_experiment("cyclone", "cyclone", "cyclone");
 }
 // Disabled (shown as such by ctest): fails in about 4 of 5 runs, and not on the tuner's side. In a
-// failing run the CLI (Cyclone) follows the job into PHASE_EXPERIMENT, but this process's Cyclone
-// participant stops receiving anything: its loop samples stay at exactly 5,000 (5,050 in another
-// run) and no ExperimentEvent or JobStatus arrives afterwards. Its reception stalls while a real-time
-// Cyclone loop and a Fast tuner share the domain. Not diagnosed yet: a blocked receive thread or a
-// reader resource limit, to be found before this is enabled again.
+// failing run the CLI (Cyclone) follows the job into PHASE_EXPERIMENT, and this process's Cyclone
+// participant keeps receiving the controller's loop samples (about 5,000 after 20 s at 4.1 ms), but
+// neither the controller's EXPERIMENT_STARTED nor any JobStatus from the (Fast) tuner reaches it.
+// Not diagnosed yet: some endpoints of this participant seem never to match; to be found before
+// this is enabled again.
 TEST(TunerSafetyInterop, DISABLED_MixedVendorsAbortMidExperimentStopsItAndKeepsThePreJobGains) {
   abort_mid_experiment("cyclone", "fast", "cyclone");
 }
