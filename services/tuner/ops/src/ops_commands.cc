@@ -81,6 +81,20 @@ class StateCollector {
   st::Subscription<wire::GainState> sub_;  // last: destroyed first, before the state it fills
 };
 
+// A request id no other process and no other request of this one uses: command, host, pid, time.
+std::string unique_request_id(const std::string& command) {
+  char host[256] = "host";
+  gethostname(host, sizeof host - 1);
+  return command + "-" + std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns());
+}
+
+// --requester when given, else $USER, else "operator".
+std::string requester_or_default(const std::string& given) {
+  if (!given.empty()) return given;
+  const char* user = std::getenv("USER");
+  return user && *user ? user : "operator";
+}
+
 }  // namespace
 
 int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
@@ -145,10 +159,7 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
     out << kRollbackHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
     return kExitOk;
   }
-  if (o.requester.empty()) {
-    const char* user = std::getenv("USER");
-    o.requester = user && *user ? user : "operator";
-  }
+  o.requester = requester_or_default(o.requester);
   tc.participant_name = "sintonia-rollback";
   const std::string key = loop_key(o.asset_id, o.loop_id);
   const auto timeout = to_ms(o.timeout_s);
@@ -171,9 +182,7 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
     }
     outcome.previous_version = before ? before->active.version : 0;
     wire::GainRequest req;
-    char host[256] = "host";
-    gethostname(host, sizeof host - 1);
-    req.req.request_id = "rollback-" + std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns());
+    req.req.request_id = unique_request_id("rollback");
     req.req.requester = o.requester;
     req.req.sent_ns = wall_ns();
     req.asset_id = o.asset_id;
@@ -233,10 +242,7 @@ int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err
     out << kModeHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
     return kExitOk;
   }
-  if (o.requester.empty()) {
-    const char* user = std::getenv("USER");
-    o.requester = user && *user ? user : "operator";
-  }
+  o.requester = requester_or_default(o.requester);
   tc.participant_name = "sintonia-mode";
   const auto timeout = to_ms(o.timeout_s);
   ModeOutcome outcome;
@@ -265,9 +271,7 @@ int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err
         return kExitTimeout;
       }
       wire::ModeRequest req;
-      char host[256] = "host";
-      gethostname(host, sizeof host - 1);
-      req.req.request_id = "mode-" + std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns());
+      req.req.request_id = unique_request_id("mode");
       req.req.requester = o.requester;
       req.req.sent_ns = wall_ns();
       req.asset_id = o.asset_id;
