@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "flags.h"
@@ -95,23 +96,42 @@ std::string requester_or_default(const std::string& given) {
   return user && *user ? user : "operator";
 }
 
+// The transport flags and the command's own (`parse` turns the rest into Options). Returns the exit
+// code to stop with (a usage error, or --help printed), or nullopt to go on.
+template <class Options, class Parse>
+std::optional<int> parse_command(std::vector<std::string>& args, const std::string& name, const char* help,
+                                 Parse parse, st::Config& tc, Options& o, std::ostream& out, std::ostream& err) {
+  try {
+    tc = st::parse_transport_flags(args);
+    o = parse(args);
+  } catch (const std::exception& e) {
+    err << "sintonia " << name << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
+  if (o.help) {
+    out << help << "\ntransport flags:\n" << st::kTransportFlagsHelp;
+    return kExitOk;
+  }
+  tc.participant_name = "sintonia-" + name;
+  return std::nullopt;
+}
+
+// Whether the live state agrees with a reply: an accepted request must show in it (`applied`)
+// within `timeout`; a refused one must leave it as it was (`unchanged`), checked after 200 ms for a
+// state already on its way.
+template <class Applied, class Unchanged>
+bool state_agrees(bool accepted, Applied applied, Unchanged unchanged, std::chrono::milliseconds timeout) {
+  if (accepted) return st::wait_until(applied, timeout);
+  std::this_thread::sleep_for(200ms);
+  return unchanged();
+}
+
 }  // namespace
 
 int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
   st::Config tc;
   GainsOptions o;
-  try {
-    tc = st::parse_transport_flags(args);
-    o = parse_gains_args(args);
-  } catch (const std::exception& e) {
-    err << "sintonia gains: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (o.help) {
-    out << kGainsHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
-    return kExitOk;
-  }
-  tc.participant_name = "sintonia-gains";
+  if (const auto stop = parse_command(args, "gains", kGainsHelp, parse_gains_args, tc, o, out, err)) return *stop;
   std::map<std::string, wire::GainState> states;
   try {
     auto transport = st::make_transport(tc);
@@ -148,19 +168,8 @@ int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& er
 int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
   st::Config tc;
   RollbackOptions o;
-  try {
-    tc = st::parse_transport_flags(args);
-    o = parse_rollback_args(args);
-  } catch (const std::exception& e) {
-    err << "sintonia rollback: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (o.help) {
-    out << kRollbackHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
-    return kExitOk;
-  }
+  if (const auto stop = parse_command(args, "rollback", kRollbackHelp, parse_rollback_args, tc, o, out, err)) return *stop;
   o.requester = requester_or_default(o.requester);
-  tc.participant_name = "sintonia-rollback";
   const std::string key = loop_key(o.asset_id, o.loop_id);
   const auto timeout = to_ms(o.timeout_s);
   RollbackOutcome outcome;
@@ -196,20 +205,17 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
     if (reply) {
       outcome.replied = true;
       outcome.reply = *reply;
-      if (reply->rep.status == wire::ReplyStatus::STATUS_OK) {
-        // The controller publishes the new state before it replies; allow for delivery.
-        outcome.verified = st::wait_until(
-            [&] {
-              const auto now = collector.get(key);
-              return now && now->active.version == reply->active_version;
-            },
-            timeout);
-      } else {
-        // A refusal changes nothing: give a racing state a moment to arrive, then compare.
-        std::this_thread::sleep_for(200ms);
-        const auto now = collector.get(key);
-        outcome.verified = !before || (now && now->active.version == before->active.version);
-      }
+      outcome.verified = state_agrees(
+          reply->rep.status == wire::ReplyStatus::STATUS_OK,
+          [&] {
+            const auto now = collector.get(key);
+            return now && now->active.version == reply->active_version;
+          },
+          [&] {
+            const auto now = collector.get(key);
+            return !before || (now && now->active.version == before->active.version);
+          },
+          timeout);
       outcome.live_after = collector.get(key);
     }
   } catch (const st::TransportError& e) {
@@ -231,19 +237,8 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
 int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
   st::Config tc;
   ModeOptions o;
-  try {
-    tc = st::parse_transport_flags(args);
-    o = parse_mode_args(args);
-  } catch (const std::exception& e) {
-    err << "sintonia mode: " << e.what() << "\n";
-    return kExitUsage;
-  }
-  if (o.help) {
-    out << kModeHelp << "\ntransport flags:\n" << st::kTransportFlagsHelp;
-    return kExitOk;
-  }
+  if (const auto stop = parse_command(args, "mode", kModeHelp, parse_mode_args, tc, o, out, err)) return *stop;
   o.requester = requester_or_default(o.requester);
-  tc.participant_name = "sintonia-mode";
   const auto timeout = to_ms(o.timeout_s);
   ModeOutcome outcome;
   outcome.asset_id = o.asset_id;
@@ -280,20 +275,17 @@ int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err
       if (reply) {
         outcome.replied = true;
         outcome.reply = *reply;
-        if (reply->rep.status == wire::ReplyStatus::STATUS_OK) {
-          // The controller publishes the new state as it replies; allow for delivery.
-          outcome.verified = st::wait_until(
-              [&] {
-                const auto now = current();
-                return now && now->mode == *o.mode && (reply->effective_step < 0 || now->since_step == reply->effective_step);
-              },
-              timeout);
-        } else {
-          // A refusal changes nothing: give a racing state a moment to arrive, then compare.
-          std::this_thread::sleep_for(200ms);
-          const auto now = current();
-          outcome.verified = !before || (now && now->mode == before->mode && now->since_step == before->since_step);
-        }
+        outcome.verified = state_agrees(
+            reply->rep.status == wire::ReplyStatus::STATUS_OK,
+            [&] {
+              const auto now = current();
+              return now && now->mode == *o.mode && (reply->effective_step < 0 || now->since_step == reply->effective_step);
+            },
+            [&] {
+              const auto now = current();
+              return !before || (now && now->mode == before->mode && now->since_step == before->since_step);
+            },
+            timeout);
       }
     }
     outcome.live_after = current();
