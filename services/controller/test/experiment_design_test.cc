@@ -135,6 +135,22 @@ TEST(ExperimentDesign, LoadStepRejectionsNameTheField) {
   EXPECT_THAT(message_of(bad), HasSubstr("load_step_at_s must be finite and >= 0"));
 }
 
+TEST(ExperimentDesign, SettleTimeIsCountedInSamplesAndBounded) {
+  ExperimentDesign d;
+  d.excitation = ExcitationKind::kSine;
+  d.amplitude = 10.0;
+  d.period_s = 0.1;
+  d.duration_s = 1.0;
+  EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).settle_steps, 0);
+  d.settle_s = 0.0125;
+  EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).settle_steps, 13);  // round(12.5) at ts 1 ms
+  for (double bad : {-0.001, 30.5, static_cast<double>(NAN)}) {
+    d.settle_s = bad;
+    EXPECT_THAT(message_of(d), HasSubstr("settle_s must be finite, >= 0 and at most the loop's max_duration_s 30"))
+        << bad;
+  }
+}
+
 TEST(ExperimentDesign, RejectionsNameTheField) {
   ExperimentDesign d;
   d.excitation = ExcitationKind::kSquare;

@@ -245,6 +245,58 @@ TEST_F(LoopCoreTest, OperatorAbortAndRelativeOpenLoop) {
   EXPECT_EQ(core_.experiment_report().decision.reason, AbortReason::kOperator);
 }
 
+TEST_F(LoopCoreTest, SettleRunsTheLoopAsItIsBeforeTheFirstExperimentSample) {
+  LoopCore twin(pi_spec(), book_.active());  // the same loop without the experiment
+  ExperimentBounds b{1.0, 10.0};
+  auto sig = std::make_shared<StepSequence>(StepSequenceSpec{{-0.5}, {0.02}, 0.01}, b);
+  ExperimentPlan plan{"settled", ExperimentKind::kOpenLoop, sig, AbortLimits{-5, 5, 0.1, 10.0}, false};
+  plan.settle_steps = 3;
+  core_.start_experiment(std::move(plan));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(core_.experiment_running()) << k;            // the loop is busy ...
+    EXPECT_FALSE(core_.open_loop_experiment_running()) << k;  // ... but still runs closed
+    const LoopStep s = core_.step(1.0, 0.0);
+    EXPECT_EQ(s.experiment, ExperimentState::kIdle) << k;
+    EXPECT_DOUBLE_EQ(s.control, twin.step(1.0, 0.0).control) << k;  // 0.55, 0.6, 0.65
+  }
+  EXPECT_TRUE(core_.open_loop_experiment_running());
+  LoopStep s = core_.step(1.0, 0.0);
+  EXPECT_EQ(s.experiment, ExperimentState::kRunning);
+  EXPECT_DOUBLE_EQ(s.control, -0.5);
+  s = core_.step(1.0, 0.0);
+  EXPECT_EQ(s.experiment, ExperimentState::kFinished);
+  const ExperimentReport r = core_.experiment_report();
+  EXPECT_EQ(r.start_step, 3);
+  EXPECT_EQ(r.end_step, 5);
+}
+
+TEST_F(LoopCoreTest, AnAbortWhileSettlingEndsTheExperimentBeforeItsFirstSample) {
+  LoopCore twin(pi_spec(), book_.active());
+  ExperimentBounds b{1.0, 10.0};
+  auto sig = std::make_shared<StepSequence>(StepSequenceSpec{{-0.5}, {0.02}, 0.01}, b);
+  ExperimentPlan plan{"cut", ExperimentKind::kOpenLoop, sig, AbortLimits{-5, 5, 0.1, 10.0}, false};
+  plan.settle_steps = 5;
+  core_.start_experiment(std::move(plan));
+  for (int k = 0; k < 2; ++k) EXPECT_DOUBLE_EQ(core_.step(1.0, 0.0).control, twin.step(1.0, 0.0).control);
+  core_.request_abort();
+  const LoopStep s = core_.step(1.0, 0.0);
+  EXPECT_EQ(s.experiment, ExperimentState::kAborted);
+  EXPECT_DOUBLE_EQ(s.control, twin.step(1.0, 0.0).control);  // the excitation never ran
+  EXPECT_FALSE(core_.experiment_running());
+  const ExperimentReport r = core_.experiment_report();
+  EXPECT_EQ(r.state, ExperimentState::kAborted);
+  EXPECT_EQ(r.decision.reason, AbortReason::kOperator);
+  EXPECT_EQ(r.start_step, -1);
+  ExperimentPlan negative{"neg", ExperimentKind::kOpenLoop, sig, AbortLimits{}, false};
+  negative.settle_steps = -1;
+  try {
+    core_.start_experiment(std::move(negative));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("settle_steps must be >= 0 (got -1)"));
+  }
+}
+
 TEST_F(LoopCoreTest, StartRejectsMismatchedSamplingPeriod) {
   ExperimentBounds b{1.0, 10.0};
   auto sig = std::make_shared<StepSequence>(StepSequenceSpec{{0.1}, {1.0}, 0.02}, b);

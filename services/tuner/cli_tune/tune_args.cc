@@ -232,6 +232,8 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
       r.experiment.output_limit = parse_number(a, v);
     } else if (a == "--max-saturation-s") {
       r.experiment.max_saturation_s = parse_number(a, v);
+    } else if (a == "--settle-s") {
+      r.experiment.settle_s = parse_number(a, v);
     } else if (a == "--policy") {
       if (v == "log") r.policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
       else if (v == "approve") r.policy = wire::ApplyPolicy::APPLY_ON_APPROVAL;

@@ -58,6 +58,8 @@ std::string usage() {
            "  --excitation multisine|square|prbs|steps|pulse_train|pulse_train_x5|sine|ref_steps\n"
            "  --amplitude A --offset O --duration-s S --period-s S --tones-hz LIST --seed N\n"
            "  --output-limit Y --max-saturation-s S\n"
+           "  --settle-s S              run the loop as it is this long before each trial (0; the\n"
+           "                            quadcopter_cascade recipe uses 3 when 0)\n"
            "  --policy log|approve|guarded (log)\n"
            "  --experiment-timeout-s S (60)  --job-timeout-s S (600)\n"
            "  --job-id ID  --requester NAME ($USER)  --wait-s S (job timeout + 30)  --json\n"

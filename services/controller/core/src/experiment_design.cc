@@ -125,6 +125,12 @@ ExperimentPlan make_experiment_plan(const std::string& experiment_id, const Expe
     }
     plan.load_admittance_s = d.load_step_admittance_s;
   }
+  if (!std::isfinite(d.settle_s) || d.settle_s < 0.0 || d.settle_s > bounds.max_duration_s) {
+    std::ostringstream rule;
+    rule << "finite, >= 0 and at most the loop's max_duration_s " << bounds.max_duration_s;
+    fail("settle_s", rule.str(), d.settle_s);
+  }
+  plan.settle_steps = std::llround(d.settle_s / ts);
   return plan;
 }
 

@@ -52,6 +52,9 @@ void LoopCore::start_experiment(ExperimentPlan plan) {
   }
   if (plan.experiment_id.empty()) throw std::invalid_argument("experiment_id must be non-empty");
   if (!plan.signal) throw std::invalid_argument("signal must be given (got null)");
+  if (plan.settle_steps < 0) {
+    throw std::invalid_argument("settle_steps must be >= 0 (got " + std::to_string(plan.settle_steps) + ")");
+  }
   if (std::abs(plan.signal->ts_s() - spec_.ts_s) > 1e-12 * spec_.ts_s) {
     std::ostringstream os;
     os << "signal ts_s must equal the loop's ts_s " << spec_.ts_s << " (got " << plan.signal->ts_s() << ")";
@@ -71,6 +74,7 @@ void LoopCore::start_experiment(ExperimentPlan plan) {
   abort_requested_ = false;
   last_exp_saturated_ = false;
   exp_k_ = 0;
+  settle_left_ = plan_.settle_steps;
 }
 
 bool LoopCore::prepare_resume(double u0) noexcept {
@@ -119,7 +123,16 @@ LoopStep LoopCore::step(double r, double y, double p) noexcept {
   bool open_loop = false;
   double u_open = 0.0;
   bool finishing = false;
-  if (running_) {
+  if (running_ && settle_left_ > 0) {
+    // Settling: the loop runs as it is; only an operator abort (or a commit, above) ends it.
+    if (abort_requested_) {
+      report_.decision = supervisor_->abort(0, AbortReason::kOperator);
+      restore(ExperimentState::kAborted);
+      out.experiment = ExperimentState::kAborted;
+    } else {
+      --settle_left_;
+    }
+  } else if (running_) {
     const Decision d = abort_requested_ ? supervisor_->abort(exp_k_, AbortReason::kOperator)
                                         : supervisor_->observe(exp_k_, y, exp_k_ > 0 && last_exp_saturated_);
     if (d.verdict == Verdict::kAborted) {

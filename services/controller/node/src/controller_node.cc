@@ -324,14 +324,15 @@ void ControllerNode::record(Asset& a, Level& l, const LevelSignals& s, double sc
   if (running && l.last_experiment != ExperimentState::kRunning) {
     flush(a, l);
     l.batch.experiment_id = l.pending_experiment_id;
-    event(a, l, wire::ExperimentPhase::EXPERIMENT_STARTED, step, stamp_ns, "");
+    event(a, l, l.batch.experiment_id, wire::ExperimentPhase::EXPERIMENT_STARTED, step, stamp_ns, "");
     l.experiment_start.store(step, std::memory_order_release);
     l.experiment_serial.fetch_add(1, std::memory_order_acq_rel);
   } else if (s.experiment == ExperimentState::kFinished || s.experiment == ExperimentState::kAborted) {
     flush(a, l);
     std::string reason;
     l.host->experiment_report(&reason);
-    event(a, l,
+    // An experiment aborted while it was settling never started: its id is still the pending one.
+    event(a, l, l.last_experiment == ExperimentState::kRunning ? l.batch.experiment_id : l.pending_experiment_id,
           s.experiment == ExperimentState::kFinished ? wire::ExperimentPhase::EXPERIMENT_FINISHED
                                                      : wire::ExperimentPhase::EXPERIMENT_ABORTED,
           step, stamp_ns, reason);
@@ -375,12 +376,12 @@ void ControllerNode::flush(Asset&, Level& l) {
   l.batch.schedule.clear();
 }
 
-void ControllerNode::event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
-                           const std::string& reason) {
+void ControllerNode::event(Asset& a, Level& l, const std::string& experiment_id, wire::ExperimentPhase phase,
+                           std::int64_t step, std::int64_t stamp_ns, const std::string& reason) {
   wire::ExperimentEvent e;
   e.asset_id = a.config.asset_id;
   e.loop_id = l.config.loop_id;
-  e.experiment_id = l.batch.experiment_id;
+  e.experiment_id = experiment_id;
   e.phase = phase;
   e.step = step;
   e.stamp_ns = stamp_ns;
@@ -559,6 +560,7 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   c.design.load_step_at_s = d.load_step_at_s;
   c.design.load_step_duration_s = d.load_step_duration_s;
   c.design.load_step_admittance_s = d.load_step_admittance_s;
+  c.design.settle_s = d.settle_s;
   if (c.start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
     ack.rep.status = wire::ReplyStatus::STATUS_REJECTED;
     ack.rep.reason = "loop '" + cmd.loop_id + "' of asset '" + cmd.asset_id + "' is switched off in " +

@@ -45,7 +45,7 @@ std::string first_non_finite(const wire::TuningRequest& r) {
       {"experiment.duration_s", e.duration_s},       {"experiment.period_s", e.period_s},
       {"experiment.output_limit", e.output_limit},   {"experiment.max_saturation_s", e.max_saturation_s},
       {"experiment.load_step_at_s", e.load_step_at_s}, {"experiment.load_step_duration_s", e.load_step_duration_s},
-      {"experiment.load_step_admittance_s", e.load_step_admittance_s},
+      {"experiment.load_step_admittance_s", e.load_step_admittance_s}, {"experiment.settle_s", e.settle_s},
       {"experiment_timeout_s", r.experiment_timeout_s}, {"job_timeout_s", r.job_timeout_s}};
   for (const auto& [name, v] : scalars)
     if (!finite(v)) return std::string(name) + " must be finite (got " + num(v) + ")";

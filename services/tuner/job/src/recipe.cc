@@ -121,6 +121,11 @@ Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfi
   return r;
 }
 
+// The cascade's settle time when the request gives none. The slowest loop a trial follows, the
+// thesis's initial angle loop (kp 3), took up to 1.26 s to come within 1 % of a pulse's amplitude
+// in the demo's angle trial (trial_2.csv); 3 s leaves room for the slower old gains of a fleet.
+constexpr double kCascadeSettleS = 3.0;
+
 Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopConfig*>& loops) {
   if (loops.size() != 3)
     throw std::invalid_argument("loop_ids: quadcopter_cascade needs {rate, angle, velocity}, inner first (got " +
@@ -135,8 +140,11 @@ Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopCo
   Recipe r;
   r.name = req.recipe;
   wire::ExperimentDesign trial = req.experiment;
+  // The trials follow each other (and the commits) within a few samples: each lets the cascade
+  // settle first, or a trial that starts inside the last one's transient measures that transient.
+  if (trial.settle_s == 0.0) trial.settle_s = kCascadeSettleS;
   trial.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
-  wire::ExperimentDesign x5 = req.experiment;
+  wire::ExperimentDesign x5 = trial;
   x5.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN_X5;
 
   RecipeStep s1 = base_step("1 rate loop: flexible VRFT", 0, 1, trial);

@@ -86,6 +86,27 @@ TEST(QuadcopterCascadeRecipe, TunesRateAngleThenVelocityWithGuardedCommits) {
   }
 }
 
+TEST(QuadcopterCascadeRecipe, EveryTrialLetsTheCascadeSettleFirst) {
+  using controller::Structure;
+  using wire::ControllerClass;
+  const std::vector<LoopConfig> loops{
+      testing::quad_loop("rate", ControllerClass::CTRL_P, Structure::kP, {"kp"}, {{0.0, 1.0}}, {0.04}),
+      testing::quad_loop("angle", ControllerClass::CTRL_P, Structure::kP, {"kp"}, {{0.0, 20.0}}, {2.0}),
+      testing::quad_loop("velocity", ControllerClass::CTRL_PI, Structure::kPi, {"rho", "varrho"},
+                         {{-1.0, 1.0}, {-1.0, 1.0}}, {0.1809, 0.0})};
+  const std::vector<const LoopConfig*> ptrs{&loops[0], &loops[1], &loops[2]};
+  wire::TuningRequest req = quad_request(wire::FilterKind::FILTER_NONE);
+  for (const auto& [asked, want] : {std::pair{0.0, 3.0}, std::pair{0.5, 0.5}}) {
+    req.experiment.settle_s = asked;
+    const Recipe r = make_recipe(req, ptrs);
+    ASSERT_EQ(r.steps.size(), 4u);
+    for (const auto& s : r.steps) {
+      EXPECT_EQ(s.experiment.settle_s, want) << s.name;
+      EXPECT_EQ(s.guard_experiment.settle_s, want) << s.name;
+    }
+  }
+}
+
 TEST(QuadcopterCascadeRecipe, TdOneMinusTdOnTheVelocityLoopIsRefusedAndTheInnerLoopsRestored) {
   QuadFixture f;
   f.h->request(quad_request(wire::FilterKind::FILTER_TD_1_MINUS_TD));

@@ -58,6 +58,7 @@ controller::ExperimentDesign core_design(const wire::ExperimentDesign& d) {
   c.load_step_at_s = d.load_step_at_s;
   c.load_step_duration_s = d.load_step_duration_s;
   c.load_step_admittance_s = d.load_step_admittance_s;
+  c.settle_s = d.settle_s;
   return c;
 }
 

@@ -38,6 +38,9 @@ struct ExperimentDesign {
   double load_step_at_s = 0.0;
   double load_step_duration_s = 0.0;
   double load_step_admittance_s = 0.0;
+  // The loop runs as it is for round(settle_s/ts) samples before the first experiment sample
+  // (>= 0, at most bounds.max_duration_s).
+  double settle_s = 0.0;
 };
 
 // Builds the generator and the abort limits. The amplitude bound is `bounds.max_amplitude`

@@ -38,6 +38,9 @@ struct ExperimentPlan {
   std::int64_t load_from = 0;
   std::int64_t load_to = 0;
   double load_admittance_s = 0.0;
+  // Samples the loop runs as it is (own reference and controller, not reported as experiment
+  // samples) before experiment sample 0. An operator abort in that time ends the experiment.
+  std::int64_t settle_steps = 0;
 };
 
 enum class ExperimentState : std::uint8_t { kIdle, kRunning, kFinished, kAborted };
@@ -118,7 +121,7 @@ class LoopCore {
   // An open-loop experiment is running: this loop's controller is frozen and the levels above it
   // in a cascade drive nothing (the node holds them, see ControllerNode::on_output).
   bool open_loop_experiment_running() const noexcept {
-    return running_ && plan_.kind == ExperimentKind::kOpenLoop;
+    return running_ && settle_left_ == 0 && plan_.kind == ExperimentKind::kOpenLoop;
   }
   // The last experiment's report with reason_text (e.g. "output 1.2 outside envelope [-1, 1] at
   // step 37"). Allocates: call it off the real-time path.
@@ -149,6 +152,7 @@ class LoopCore {
   bool abort_requested_ = false;
   bool last_exp_saturated_ = false;
   std::int64_t exp_k_ = 0;
+  std::int64_t settle_left_ = 0;  // samples still to run as usual before experiment sample 0
   double start_value_ = 0.0;
 };
 

@@ -122,8 +122,8 @@ class ControllerNode {
   void on_output(const wire::PlantOutput& y);
   void record(Asset& a, Level& l, const LevelSignals& s, double schedule, std::int64_t step, std::int64_t stamp_ns);
   void flush(Asset& a, Level& l);
-  void event(Asset& a, Level& l, wire::ExperimentPhase phase, std::int64_t step, std::int64_t stamp_ns,
-             const std::string& reason);
+  void event(Asset& a, Level& l, const std::string& experiment_id, wire::ExperimentPhase phase, std::int64_t step,
+             std::int64_t stamp_ns, const std::string& reason);
   void publish_batches();
   void gains_worker();
   void experiments_worker();
