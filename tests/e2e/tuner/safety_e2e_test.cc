@@ -213,7 +213,8 @@ void abort_mid_experiment(const std::string& loop_vendor, const std::string& tun
   ASSERT_TRUE(st::wait_until([&] { return samples.samples("quad-t/rate") > 0; }, 30s));
 
   auto tune = sys.start_cli(generic_job("job-ab"));
-  ASSERT_TRUE(status.reaches("job-ab", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << tune->err();
+  ASSERT_TRUE(status.reaches("job-ab", wire::JobPhase::PHASE_EXPERIMENT, 60s))
+      << tune->err() << "\ntuner:\n" << sys.tuner->err() << "\nexit: " << sys.tuner->wait(0ms).value_or(-1);
   ASSERT_TRUE(events.wait_for(exp_id, wire::ExperimentPhase::EXPERIMENT_STARTED, 30s).has_value());
   // Excitation is on the loop: samples tagged with the experiment and a non-zero reference.
   ASSERT_TRUE(st::wait_until([&] {
@@ -272,13 +273,9 @@ TEST(TunerSafety, FastAbortMidExperimentStopsItAndKeepsThePreJobGains) { abort_m
 TEST(TunerSafety, CycloneAbortMidExperimentStopsItAndKeepsThePreJobGains) {
   abort_mid_experiment("cyclone", "cyclone", "cyclone");
 }
-// Disabled (shown as such by ctest): fails in about 4 of 5 runs, and not on the tuner's side. In a
-// failing run the CLI (Cyclone) follows the job into PHASE_EXPERIMENT, and this process's Cyclone
-// participant keeps receiving the controller's loop samples (about 5,000 after 20 s at 4.1 ms), but
-// neither the controller's EXPERIMENT_STARTED nor any JobStatus from the (Fast) tuner reaches it.
-// Not diagnosed yet: some endpoints of this participant seem never to match; to be found before
-// this is enabled again.
-TEST(TunerSafetyInterop, DISABLED_MixedVendorsAbortMidExperimentStopsItAndKeepsThePreJobGains) {
+// Two Cyclone readers of the Fast tuner's job status (the CLI's and this process's): with Cyclone's
+// data multicast on, this run aborted the tuner inside Fast DDS (see deploy/cyclonedds_loopback.xml).
+TEST(TunerSafetyInterop, MixedVendorsAbortMidExperimentStopsItAndKeepsThePreJobGains) {
   abort_mid_experiment("cyclone", "fast", "cyclone");
 }
 
