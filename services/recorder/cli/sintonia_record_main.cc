@@ -47,7 +47,8 @@ Commands:
   info     streams (topic, schema, message count, time span), chunks, compression, gaps and
            losses recorded in the file, close state. --json prints one JSON object per line.
   export   the samples of one loop as CSV with a header row (asset_id,loop_id,seq,step,stamp_ns,
-           ts_s,gain_version,experiment_id,reference,measurement,control,schedule), all of them or
+           ts_s,gain_version,experiment_id,reference,measurement,control,schedule,switched_off),
+           all of them or
            between an experiment's STARTED and FINISHED/ABORTED markers or over [--from, --to]
            (ns since the epoch). Loss figures go to stderr. --loop may be left out when the files
            hold one loop.

@@ -51,6 +51,7 @@ IoStatus LoopFile::write_sample(const SampleRow& r) {
   s.set_measurement(r.measurement);
   s.set_control(r.control);
   s.set_schedule(r.schedule);
+  s.set_switched_off(r.switched_off);
   s.SerializeToString(&scratch_);
   return writer_.write_message(samples_ch_, static_cast<std::uint32_t>(r.seq), log_time(r.stamp_ns),
                                log_time(r.stamp_ns), view(scratch_));

@@ -253,6 +253,7 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
   row.ts_s = b.ts_s;
   row.gain_version = b.gain_version;
   row.experiment_id = b.experiment_id;
+  row.switched_off = b.switched_off;
   bool ok = true;
   for (const auto& r : accepted_) {
     for (std::uint64_t seq = r.first_seq; ok && seq < r.first_seq + r.count; ++seq) {

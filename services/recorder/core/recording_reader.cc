@@ -266,7 +266,7 @@ class LoopsVisitor : public mcap::RecordVisitor {
       const auto s = parse_proto<recording::Sample>(m, ch.topic);
       lr.samples.push_back(SampleRow{s.seq(), s.step(), s.stamp_ns(), s.ts_s(), s.gain_version(),
                                      s.experiment_id(), s.reference(), s.measurement(), s.control(),
-                                     s.schedule()});
+                                     s.schedule(), s.switched_off()});
     } else if (ch.schema == "sintonia.recording.ExperimentEvent") {
       const auto e = parse_proto<recording::ExperimentEvent>(m, ch.topic);
       lr.experiments.push_back(ExperimentEvent{e.asset_id(), e.loop_id(), e.experiment_id(),
@@ -437,7 +437,7 @@ Dataset extract_dataset(const std::map<std::string, LoopRecording>& loops, const
 void write_samples_csv(const std::string& asset_id, const std::string& loop_id,
                        const std::vector<SampleRow>& rows, std::ostream& out) {
   out << "asset_id,loop_id,seq,step,stamp_ns,ts_s,gain_version,experiment_id,reference,measurement,"
-         "control,schedule\n";
+         "control,schedule,switched_off\n";
   char b[512];
   for (const auto& r : rows) {
     std::string exp = r.experiment_id;
@@ -449,8 +449,8 @@ void write_samples_csv(const std::string& asset_id, const std::string& loop_id,
     std::snprintf(b, sizeof b, "%" PRIu64 ",%" PRId64 ",%" PRId64 ",%.17g,%" PRIu64 ",", r.seq, r.step,
                   r.stamp_ns, r.ts_s, r.gain_version);
     out << asset_id << ',' << loop_id << ',' << b << exp;
-    std::snprintf(b, sizeof b, ",%.17g,%.17g,%.17g,%.17g\n", r.reference, r.measurement, r.control,
-                  r.schedule);
+    std::snprintf(b, sizeof b, ",%.17g,%.17g,%.17g,%.17g,%d\n", r.reference, r.measurement, r.control,
+                  r.schedule, r.switched_off ? 1 : 0);
     out << b;
   }
 }

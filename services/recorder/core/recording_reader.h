@@ -133,7 +133,8 @@ class DatasetError : public std::runtime_error {
 Dataset extract_dataset(const std::map<std::string, LoopRecording>& loops, const DatasetRequest& req);
 
 /// CSV with a header row: asset_id,loop_id,seq,step,stamp_ns,ts_s,gain_version,experiment_id,
-/// reference,measurement,control,schedule. Doubles printed with 17 significant digits (exact).
+/// reference,measurement,control,schedule,switched_off (0/1). Doubles printed with 17 significant
+/// digits (exact).
 void write_samples_csv(const std::string& asset_id, const std::string& loop_id,
                        const std::vector<SampleRow>& rows, std::ostream& out);
 

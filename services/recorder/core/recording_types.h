@@ -26,6 +26,7 @@ struct SampleBatch {
   std::vector<double> measurement;  // plant output y
   std::vector<double> control;      // plant input u
   std::vector<double> schedule;     // scheduling signal theta
+  bool switched_off = false;        // the level was switched off (flight mode) for the whole batch
 };
 
 enum class ExperimentPhase { kStarted = 1, kFinished = 2, kAborted = 3 };
@@ -62,6 +63,7 @@ struct SampleRow {
   double measurement = 0.0;
   double control = 0.0;
   double schedule = 0.0;
+  bool switched_off = false;
   bool operator==(const SampleRow&) const = default;
 };
 

@@ -22,7 +22,7 @@ std::int64_t wall_ns() {
 
 SampleBatch from_wire(const wire::SampleBatch& b) {
   return SampleBatch{b.asset_id, b.loop_id, b.first_seq, b.first_step, b.first_stamp_ns, b.ts_s, b.gain_version,
-                     b.experiment_id, b.reference, b.measurement, b.control, b.schedule};
+                     b.experiment_id, b.reference, b.measurement, b.control, b.schedule, b.switched_off};
 }
 
 ExperimentEvent from_wire(const wire::ExperimentEvent& e) {

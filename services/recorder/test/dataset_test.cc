@@ -144,16 +144,22 @@ TEST_F(DatasetTest, CsvHasAHeaderRowAndExactValues) {
   std::getline(in, first);
   EXPECT_EQ(header,
             "asset_id,loop_id,seq,step,stamp_ns,ts_s,gain_version,experiment_id,reference,measurement,control,"
-            "schedule");
+            "schedule,switched_off");
   const SampleRow& r = d.samples[0];
   char expect[512];
-  std::snprintf(expect, sizeof expect, "quad,roll,500,1500,%lld,0.001,2,,%.17g,%.17g,%.17g,%.17g",
-                static_cast<long long>(r.stamp_ns), r.reference, r.measurement, r.control, r.schedule);
+  std::snprintf(expect, sizeof expect, "quad,roll,500,1500,%lld,0.001,2,,%.17g,%.17g,%.17g,%.17g,%d",
+                static_cast<long long>(r.stamp_ns), r.reference, r.measurement, r.control, r.schedule,
+                r.switched_off ? 1 : 0);
   EXPECT_EQ(first, expect);
-  EXPECT_EQ(std::stod(first.substr(first.rfind(',') + 1)), r.schedule);  // exact round trip
-  std::size_t lines = 1;
-  for (std::string l; std::getline(in, l);) ++lines;
+  const std::string before_flag = first.substr(0, first.rfind(','));
+  EXPECT_EQ(std::stod(before_flag.substr(before_flag.rfind(',') + 1)), r.schedule);  // exact round trip
+  std::size_t lines = 1, off = 0;
+  for (std::string l; std::getline(in, l);) {
+    ++lines;
+    off += l.back() == '1';
+  }
   EXPECT_EQ(lines, 50U);
+  EXPECT_EQ(off, 10U);  // batch 52 (steps 1520..1529) was recorded switched off
 }
 
 TEST_F(DatasetTest, DatasetFileCarriesTheSamplesAndTheLossFigures) {

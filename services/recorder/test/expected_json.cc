@@ -31,7 +31,7 @@ ExpectedMessage expect_sample(const std::string& asset, const std::string& loop,
     << ",\"ts_s\":" << dbl(r.ts_s) << ",\"gain_version\":" << u64(r.gain_version)
     << ",\"experiment_id\":" << q(r.experiment_id) << ",\"reference\":" << dbl(r.reference)
     << ",\"measurement\":" << dbl(r.measurement) << ",\"control\":" << dbl(r.control)
-    << ",\"schedule\":" << dbl(r.schedule) << "}";
+    << ",\"schedule\":" << dbl(r.schedule) << ",\"switched_off\":" << (r.switched_off ? "true" : "false") << "}";
   return {samples_topic(asset, loop), static_cast<std::uint64_t>(r.stamp_ns), o.str()};
 }
 

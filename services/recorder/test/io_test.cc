@@ -249,7 +249,8 @@ TEST_F(CliTest, ExportWritesCsvOfAnExperimentAndRefusesGapsOnRequest) {
   std::ifstream csv(dir_ + "/e1.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "asset_id,loop_id,seq,step,stamp_ns,ts_s,gain_version,experiment_id,reference,measurement,control,schedule");
+  EXPECT_EQ(header, "asset_id,loop_id,seq,step,stamp_ns,ts_s,gain_version,experiment_id,reference,measurement,control,schedule,"
+                    "switched_off");
   std::size_t n = 0;
   for (std::string l; std::getline(csv, l);) ++n;
   EXPECT_EQ(n, 390U);

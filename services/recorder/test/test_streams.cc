@@ -26,6 +26,7 @@ SampleBatch StreamGenerator::batch(std::uint64_t index) const {
   b.ts_s = ts_s_;
   b.gain_version = 1 + index / 50;
   b.experiment_id = (index / 20) % 2 == 1 ? "exp-" + std::to_string(index / 20) : "";
+  b.switched_off = index % 7 == 3;
   for (std::size_t i = 0; i < batch_size_; ++i) {
     b.reference.push_back(u(rng));
     b.measurement.push_back(u(rng));
@@ -44,7 +45,7 @@ std::vector<SampleRow> StreamGenerator::rows(std::uint64_t index) const {
     out.push_back(SampleRow{seq, b.first_step + static_cast<std::int64_t>(i),
                             b.first_stamp_ns + std::llround(static_cast<double>(i) * b.ts_s * 1e9),
                             b.ts_s, b.gain_version, b.experiment_id, b.reference[i], b.measurement[i],
-                            b.control[i], b.schedule[i]});
+                            b.control[i], b.schedule[i], b.switched_off});
   }
   return out;
 }
