@@ -171,32 +171,6 @@ TEST(TunerSafetyInterop, MixedVendorsDangerousVelocityJobIsRefusedByVerification
 }
 
 // ------------------------------------------------------------------------------ abort
-// Every ExperimentEvent, as the test participant sees it.
-class ExperimentEvents {
- public:
-  explicit ExperimentEvents(st::Transport& t)
-      : sub_(t, st::topics::experiment_events(), [this](const wire::ExperimentEvent& e) {
-          std::lock_guard lock(mutex_);
-          events_.push_back(e);
-        }) {}
-  std::optional<wire::ExperimentEvent> wait_for(const std::string& experiment_id, wire::ExperimentPhase phase,
-                                                std::chrono::milliseconds timeout) {
-    std::optional<wire::ExperimentEvent> found;
-    st::wait_until([&] {
-      std::lock_guard lock(mutex_);
-      for (const auto& e : events_)
-        if (e.experiment_id == experiment_id && e.phase == phase) found = e;
-      return found.has_value();
-    }, timeout);
-    return found;
-  }
-
- private:
-  std::mutex mutex_;
-  std::vector<wire::ExperimentEvent> events_;
-  st::Subscription<wire::ExperimentEvent> sub_;
-};
-
 // The plant runs in real time, so that the pulse train (about 7 s) is still running when the
 // abort arrives; the abort stops it and the loop is back on r = 0 with the pre-job gains.
 void abort_mid_experiment(const std::string& loop_vendor, const std::string& tuner_vendor,

@@ -125,12 +125,19 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
   sys.stop_all();
 }
 
+// The plant runs in real time, so that the experiment (a pulse train of about 7 s) is still on the
+// loop when the tuner dies: the restarted tuner stops it from the journal.
 TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
-  System sys("cyclone", "cyclone", "cyclone");
+  SystemOptions o;
+  o.plantsim_args = {"--clock", "realtime"};
+  System sys("cyclone", "cyclone", "cyclone", o);
   StatusWatch status(*sys.me);
+  ExperimentEvents events(*sys.me);
   const wire::GainState before = *sys.states->get("quad-t/rate");
   auto tune = sys.start_cli(with_policy(generic_job("job-k"), "log"));
   ASSERT_TRUE(status.reaches("job-k", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << tune->err();
+  const std::string exp_id = "job-k-s0-1";  // the engine's id of step 0's first experiment
+  ASSERT_TRUE(events.wait_for(exp_id, wire::ExperimentPhase::EXPERIMENT_STARTED, 30s).has_value());
   sys.tuner->kill_hard();
   // The same state dir: the journal says job-k was in its experiment.
   std::vector<std::string> tun{TUNER_BIN, "--config", sys.fleet.config_path, "--state-dir", sys.dir.path() + "/state",
@@ -142,6 +149,12 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
   EXPECT_EQ(tune->wait(60s).value_or(-1), 1) << tune->out() << tune->err();
   EXPECT_NE(tune->err().find("job job-k PHASE_FAILED: tuner restarted during PHASE_"), std::string::npos)
       << tune->err();
+  // The experiment the dead tuner started is stopped before its end, not left running on the loop.
+  const auto stopped = events.wait_for(exp_id, wire::ExperimentPhase::EXPERIMENT_ABORTED, 30s);
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_FALSE(events.wait_for(exp_id, wire::ExperimentPhase::EXPERIMENT_FINISHED, 0ms).has_value());
+  std::printf("experiment %s stopped after the restart at step %lld: %s\n", exp_id.c_str(),
+              static_cast<long long>(stopped->step), stopped->reason.c_str());
   const auto watch = sys.sintonia({"watch", "job-k", "--json"}, 30s);
   EXPECT_EQ(watch.code, 1) << watch.err;
   EXPECT_NE(watch.out.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << watch.out;

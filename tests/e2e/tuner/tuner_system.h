@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -169,6 +170,32 @@ class StatusWatch {
   std::mutex mutex_;
   std::map<std::string, wire::JobPhase> latest_;
   st::Subscription<wire::JobStatus> sub_;
+};
+
+// The controllers' experiment markers, as this process sees them.
+class ExperimentEvents {
+ public:
+  explicit ExperimentEvents(st::Transport& t)
+      : sub_(t, st::topics::experiment_events(), [this](const wire::ExperimentEvent& e) {
+          std::lock_guard lock(mutex_);
+          events_.push_back(e);
+        }) {}
+  std::optional<wire::ExperimentEvent> wait_for(const std::string& experiment_id, wire::ExperimentPhase phase,
+                                                std::chrono::milliseconds timeout) {
+    std::optional<wire::ExperimentEvent> found;
+    st::wait_until([&] {
+      std::lock_guard lock(mutex_);
+      for (const auto& e : events_)
+        if (e.experiment_id == experiment_id && e.phase == phase) found = e;
+      return found.has_value();
+    }, timeout);
+    return found;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<wire::ExperimentEvent> events_;
+  st::Subscription<wire::ExperimentEvent> sub_;
 };
 
 }  // namespace sintonia::testing::loops
