@@ -1,10 +1,14 @@
 #include "daemon.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace sintonia::daemon {
@@ -62,6 +66,27 @@ Heartbeat::Heartbeat(transport::Transport& transport, const std::string& service
   sample_.service_kind = kind;
   sample_.vendor = vendor;
   sample_.started_ns = wall_ns();
+}
+
+CpuLatencyRequest::CpuLatencyRequest(std::int32_t microseconds, const std::string& device) {
+  if (microseconds < 0) throw std::runtime_error("cpu latency must be >= 0 us (got " + std::to_string(microseconds) + ")");
+  fd_ = ::open(device.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd_ < 0) throw std::runtime_error("cannot open " + device + ": " + std::strerror(errno));
+  // The device takes the bound as a binary 32-bit integer; it holds while the file is open.
+  if (::write(fd_, &microseconds, sizeof microseconds) != static_cast<ssize_t>(sizeof microseconds)) {
+    const std::string why = std::strerror(errno);
+    ::close(fd_);
+    throw std::runtime_error("cannot write the latency bound to " + device + ": " + why);
+  }
+}
+
+CpuLatencyRequest::~CpuLatencyRequest() { ::close(fd_); }
+
+std::int32_t parse_cpu_latency_us(const std::string& text) {
+  const double v = parse_number("--cpu-latency-us", text);
+  if (v < 0 || v > 1e6 || v != std::floor(v))
+    throw std::invalid_argument("--cpu-latency-us must be a whole number of microseconds 0..1000000 (got \"" + text + "\")");
+  return static_cast<std::int32_t>(v);
 }
 
 }  // namespace sintonia::daemon

@@ -25,6 +25,26 @@ std::optional<std::map<std::string, std::string>> parse_flags(const std::vector<
 // The whole text as a finite number; else std::invalid_argument "FLAG must be a number (got "TEXT")".
 double parse_number(const std::string& flag, const std::string& text);
 
+// Asks the kernel (PM QoS) to keep every CPU's wake-up latency at most `microseconds` while this
+// object lives; the kernel drops the request when the file closes, so a killed process leaves
+// nothing behind. With 0 an idle CPU polls instead of halting: on a VM whose idle vCPUs halt at
+// once, a lockstep loop's step then no longer pays a halted vCPU's wake-up (BENCHMARKS.md).
+// Throws std::runtime_error naming the device and the system error (it is root-only).
+// parse_cpu_latency_us reads the flag --cpu-latency-us: a whole number 0..1000000, else
+// std::invalid_argument naming the flag.
+class CpuLatencyRequest {
+ public:
+  explicit CpuLatencyRequest(std::int32_t microseconds, const std::string& device = "/dev/cpu_dma_latency");
+  ~CpuLatencyRequest();
+  CpuLatencyRequest(const CpuLatencyRequest&) = delete;
+  CpuLatencyRequest& operator=(const CpuLatencyRequest&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+std::int32_t parse_cpu_latency_us(const std::string& text);
+
 // The service's Heartbeat sample, published by tick() once a second.
 class Heartbeat {
  public:

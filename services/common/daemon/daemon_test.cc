@@ -2,6 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <cstring>
+#include <unistd.h>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
 #include "inproc/inproc_transport.h"
 
 namespace sintonia::daemon {
@@ -37,6 +44,42 @@ TEST(DaemonFlags, NumbersMustBeWholeAndFinite) {
       ADD_FAILURE() << bad;
     } catch (const std::invalid_argument& e) {
       EXPECT_EQ(std::string(e.what()), std::string("--steps must be a number (got \"") + bad + "\")");
+    }
+  }
+}
+
+// A regular file stands in for /dev/cpu_dma_latency: the request is the bound as a binary int32.
+TEST(DaemonCpuLatency, WritesTheBoundAsAnInt32AndNamesTheDeviceOnError) {
+  const auto path = std::filesystem::temp_directory_path() / ("cpu_latency_" + std::to_string(::getpid()));
+  std::ofstream(path).close();
+  {
+    CpuLatencyRequest r(7, path.string());
+    std::ifstream in(path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_EQ(bytes.size(), 4u);
+    std::int32_t v = 0;
+    std::memcpy(&v, bytes.data(), 4);
+    EXPECT_EQ(v, 7);
+  }
+  std::filesystem::remove(path);
+  const auto message = [](std::int32_t us, const std::string& device) {
+    try {
+      CpuLatencyRequest r(us, device);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no exception)");
+  };
+  EXPECT_EQ(message(0, "/nonexistent/cpu_dma_latency"), "cannot open /nonexistent/cpu_dma_latency: No such file or directory");
+  EXPECT_EQ(message(-1, "/dev/null"), "cpu latency must be >= 0 us (got -1)");
+  EXPECT_EQ(parse_cpu_latency_us("0"), 0);
+  EXPECT_EQ(parse_cpu_latency_us("50"), 50);
+  for (const char* bad : {"-1", "2.5", "soon", "1e7"}) {
+    try {
+      parse_cpu_latency_us(bad);
+      ADD_FAILURE() << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--cpu-latency-us must"), std::string::npos) << e.what();
     }
   }
 }

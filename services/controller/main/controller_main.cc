@@ -1,6 +1,6 @@
 // sintonia-controller: the controller daemon. Hosts every [asset]/[loop] of a fleet file.
 //   sintonia-controller --config FILE [--state-dir DIR] [--clock lockstep|realtime]
-//                       [--service-id ID] <transport flags>
+//                       [--service-id ID] [--cpu-latency-us US] <transport flags>
 // The loops are stepped by the plant's samples in both clocks (the plant owns time); --clock is
 // accepted so both daemons of a fleet take the same flags.
 // Exit codes: 0 stopped by SIGINT/SIGTERM; 2 bad flags, configuration or gain store (one line on
@@ -22,7 +22,9 @@ constexpr const char* kUsage =
     "  --state-dir DIR        durable gain store (committed history per loop); without it\n"
     "                         commits live in memory only\n"
     "  --clock lockstep|realtime  accepted for symmetry with plantsim (the plant owns time)\n"
-    "  --service-id ID        heartbeat and reply identity (default controller)\n";
+    "  --service-id ID        heartbeat and reply identity (default controller)\n"
+    "  --cpu-latency-us US    hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
+    "                         idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)\n";
 
 }  // namespace
 
@@ -35,9 +37,10 @@ int main(int argc, char** argv) {
   std::string config_path, state_dir, service_id = "controller", clock = "lockstep";
   std::vector<sc::AssetConfig> assets;
   std::optional<sc::GainStore> store;
+  std::optional<sd::CpuLatencyRequest> cpu_latency;
   try {
     tconfig = st::parse_transport_flags(args);
-    const auto flags = sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock"});
+    const auto flags = sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock", "--cpu-latency-us"});
     if (!flags) {
       std::cout << kUsage << st::kTransportFlagsHelp;
       return 0;
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
       if (a == "--config") config_path = v;
       else if (a == "--state-dir") state_dir = v;
       else if (a == "--service-id") service_id = v;
+      else if (a == "--cpu-latency-us") cpu_latency.emplace(sd::parse_cpu_latency_us(v));
       else clock = v;
     }
     if (clock != "lockstep" && clock != "realtime") {

@@ -1,10 +1,11 @@
 // sintonia-plantsim: the plant simulator daemon. Hosts every [plant <asset>] of a fleet file.
 //   sintonia-plantsim --config FILE [--clock lockstep|realtime] [--steps N] [--republish-ms MS]
-//                     [--duration-s S] [--service-id ID] <transport flags>
+//                     [--duration-s S] [--service-id ID] [--cpu-latency-us US] <transport flags>
 // Exit codes: 0 stopped by SIGINT/SIGTERM or run complete; 2 bad flags or configuration (one line
 // on stderr naming the flag, or the file, line and key); 1 transport failure.
 #include <chrono>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "daemon.h"
@@ -20,7 +21,9 @@ constexpr const char* kUsage =
     "  --steps N              lockstep: stop each plant after y(N) and exit when all are done\n"
     "  --republish-ms MS      lockstep: republish y(k) after MS without its actuation (default 100)\n"
     "  --duration-s S         realtime: run S seconds, then exit (default: until stopped)\n"
-    "  --service-id ID        heartbeat identity (default plantsim)\n";
+    "  --service-id ID        heartbeat identity (default plantsim)\n"
+    "  --cpu-latency-us US    hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
+    "                         idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)\n";
 
 }  // namespace
 
@@ -33,10 +36,11 @@ int main(int argc, char** argv) {
   ps::PlantNodeOptions options;
   std::string config_path, service_id = "plantsim";
   std::vector<ps::PlantSpec> specs;
+  std::optional<sd::CpuLatencyRequest> cpu_latency;
   try {
     tconfig = st::parse_transport_flags(args);
     const auto flags = sd::parse_flags(args, {"--config", "--clock", "--steps", "--republish-ms", "--duration-s",
-                                              "--service-id"});
+                                              "--service-id", "--cpu-latency-us"});
     if (!flags) {
       std::cout << kUsage << st::kTransportFlagsHelp;
       return 0;
@@ -47,6 +51,7 @@ int main(int argc, char** argv) {
       else if (a == "--steps") options.steps = static_cast<std::int64_t>(sd::parse_number(a, v));
       else if (a == "--republish-ms") options.republish_ms = static_cast<int>(sd::parse_number(a, v));
       else if (a == "--duration-s") options.duration_s = sd::parse_number(a, v);
+      else if (a == "--cpu-latency-us") cpu_latency.emplace(sd::parse_cpu_latency_us(v));
       else service_id = v;
     }
     if (config_path.empty()) throw std::invalid_argument("--config FILE is required");

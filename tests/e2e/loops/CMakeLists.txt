@@ -24,9 +24,9 @@ target_link_libraries(loops_e2e_test PRIVATE sintonia_test_support sintonia_tran
 target_compile_definitions(loops_e2e_test PRIVATE ${_loops_defs})
 add_dependencies(loops_e2e_test sintonia-plantsim sintonia-controller)
 
-# Not a test: bench_loops [--steps N] [--pings N] [--realtime-s S]
+# Not a test: bench_loops [--steps N] [--pings N] [--realtime-s S] [--cpu-latency-us US]
 add_executable(bench_loops bench_loops.cc)
-target_link_libraries(bench_loops PRIVATE sintonia_test_support sintonia_transport)
+target_link_libraries(bench_loops PRIVATE sintonia_test_support sintonia_transport sintonia_daemon)
 target_include_directories(bench_loops PRIVATE ${PROJECT_SOURCE_DIR}/services/common/transport/bench)
 target_compile_definitions(bench_loops PRIVATE ${_loops_defs} BENCH_TRANSPORT_BIN="$<TARGET_FILE:bench_transport>")
 add_dependencies(bench_loops sintonia-plantsim sintonia-controller bench_transport)

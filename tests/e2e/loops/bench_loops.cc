@@ -1,20 +1,24 @@
 // Loop benchmark (not a test): the lockstep closed loop across two processes (plantsim and
 // controller daemons) on every vendor pair, beside the raw reliable ping-pong of the same pair
 // measured in the same run (bench/pingpong.h, against bench_transport's pong peer).
-//   bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/fast,...]
+//   bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/fast,...] [--cpu-latency-us US]
 // Lockstep: one CSTR loop (cheap plant), plantsim --steps N; its "PLANT" line gives steps/s and
 // the per-step latency y(k) published → u(k) received (median, p99, over k ≥ 100).
 // Real time (--realtime-s S > 0): a 1 kHz quadcopter loop for S seconds on Cyclone; missed
 // deadlines and late actuations.
+// --cpu-latency-us US: the run (ping-pong included) holds a PM QoS wake-up latency bound, and both
+// daemons are given the same flag (see BENCHMARKS.md for why 0 matters on this VM).
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <regex>
 #include <thread>
 
+#include "daemon.h"
 #include "harness.h"
 #include "pingpong.h"
 
@@ -75,10 +79,16 @@ double field(const std::string& text, const std::string& name) {
   return std::stod(m[1]);
 }
 
-int run(long steps, int pings, double realtime_s, const std::string& pairs) {
+int run(long steps, int pings, double realtime_s, const std::string& pairs, const std::string& cpu_latency) {
   TempDir dir;
-  std::printf("Sintonia lockstep loop, plantsim and controller as two processes, loopback, %ld steps (CSTR PI loop)\n",
-              steps);
+  std::optional<daemon::CpuLatencyRequest> held;
+  std::vector<std::string> daemon_flags;
+  if (!cpu_latency.empty()) {
+    held.emplace(daemon::parse_cpu_latency_us(cpu_latency));
+    daemon_flags = {"--cpu-latency-us", cpu_latency};
+  }
+  std::printf("Sintonia lockstep loop, plantsim and controller as two processes, loopback, %ld steps (CSTR PI loop), %s\n",
+              steps, cpu_latency.empty() ? "no cpu latency request" : ("cpu wake-up latency <= " + cpu_latency + " us").c_str());
   std::printf("%-16s %12s %12s %12s | %12s %12s | %10s\n", "plant/ctrl", "steps/s", "step p50us", "step p99us",
               "rtt p50us", "rtt p99us", "step/rtt");
   const std::pair<const char*, const char*> all[] = {
@@ -90,12 +100,14 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs) {
     fleet.config_path = dir.write("lockstep.conf", kLockstepConf);
     std::string plant_line;
     {
-      auto controller = fleet.controller(b);
+      auto controller = fleet.controller(b, daemon_flags);
       if (!wait_for_output(*controller, "READY", 30s)) {
         std::printf("%-16s controller did not start: %s\n", name.c_str(), controller->err().c_str());
         continue;
       }
-      auto plantsim = fleet.plantsim(a, {"--steps", std::to_string(steps)});
+      std::vector<std::string> plant_flags = daemon_flags;
+      plant_flags.insert(plant_flags.end(), {"--steps", std::to_string(steps)});
+      auto plantsim = fleet.plantsim(a, plant_flags);
       if (!plantsim->wait(300s)) {
         std::printf("%-16s plantsim did not finish\n", name.c_str());
         continue;
@@ -125,9 +137,11 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs) {
   if (realtime_s > 0) {
     Fleet fleet;
     fleet.config_path = dir.write("realtime.conf", kRealtimeConf);
-    auto controller = fleet.controller("cyclone");
+    auto controller = fleet.controller("cyclone", daemon_flags);
     if (wait_for_output(*controller, "READY", 30s)) {
-      auto plantsim = fleet.plantsim("cyclone", {"--clock", "realtime", "--duration-s", std::to_string(realtime_s)});
+      std::vector<std::string> plant_flags = daemon_flags;
+      plant_flags.insert(plant_flags.end(), {"--clock", "realtime", "--duration-s", std::to_string(realtime_s)});
+      auto plantsim = fleet.plantsim("cyclone", plant_flags);
       plantsim->wait(std::chrono::milliseconds(static_cast<long>(realtime_s * 1000) + 60000));
       std::smatch m;
       const std::string out = plantsim->out();
@@ -147,17 +161,24 @@ int main(int argc, char** argv) {
   long steps = 100000;
   int pings = 20000;
   double realtime_s = 0;
-  std::string pairs = "all";
+  std::string pairs = "all", cpu_latency;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--steps") steps = std::stol(v);
     else if (a == "--pings") pings = std::stoi(v);
     else if (a == "--realtime-s") realtime_s = std::stod(v);
     else if (a == "--pairs") pairs = v;
+    else if (a == "--cpu-latency-us") cpu_latency = v;
     else {
-      std::cerr << "usage: bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/cyclone,...]\n";
+      std::cerr << "usage: bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/cyclone,...] "
+                   "[--cpu-latency-us US]\n";
       return 2;
     }
   }
-  return sintonia::testing::loops::run(steps, pings, realtime_s, pairs);
+  try {
+    return sintonia::testing::loops::run(steps, pings, realtime_s, pairs, cpu_latency);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_loops: " << e.what() << "\n";
+    return 2;
+  }
 }
