@@ -12,9 +12,10 @@ add_library(sintonia_controller_core STATIC
   core/src/experiment_supervisor.cc
   core/src/loop_core.cc
   core/src/cascade.cc
-  core/src/experiment_design.cc)
+  core/src/experiment_design.cc
+  core/src/wire_design.cc)
 target_include_directories(sintonia_controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal sintonia_control)
+target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal sintonia_control sintonia_wire)
 sintonia_strict(sintonia_controller_core)
 
 # The node's hand-over of committed sets to the loop thread (std::atomic; not part of the core).

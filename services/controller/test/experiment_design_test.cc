@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "sintonia/controller/gain_book.h"
+#include "sintonia/controller/wire_design.h"
 
 namespace sintonia::controller {
 namespace {
@@ -148,6 +149,44 @@ TEST(ExperimentDesign, SettleTimeIsCountedInSamplesAndBounded) {
     d.settle_s = bad;
     EXPECT_THAT(message_of(d), HasSubstr("settle_s must be finite, >= 0 and at most the loop's max_duration_s 30"))
         << bad;
+  }
+}
+
+TEST(ExperimentDesign, FromTheWireFieldForField) {
+  wire::ExperimentDesign w;
+  w.excitation = wire::ExcitationKind::EXC_PRBS;
+  w.amplitude = 1.5;
+  w.offset = -0.25;
+  w.duration_s = 3.0;
+  w.period_s = 0.02;
+  w.tones_hz = {10.0, 60.0};
+  w.seed = 7;
+  w.output_limit = 2.5;
+  w.max_saturation_s = 0.1;
+  w.load_step_at_s = 0.5;
+  w.load_step_duration_s = 1.0;
+  w.load_step_admittance_s = 0.2;
+  w.settle_s = 0.75;
+  const ExperimentDesign c = design_from_wire(w);
+  EXPECT_EQ(c.excitation, ExcitationKind::kPrbs);
+  EXPECT_EQ(c.amplitude, 1.5);
+  EXPECT_EQ(c.offset, -0.25);
+  EXPECT_EQ(c.duration_s, 3.0);
+  EXPECT_EQ(c.period_s, 0.02);
+  EXPECT_EQ(c.tones_hz, (std::vector<double>{10.0, 60.0}));
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_EQ(c.output_limit, 2.5);
+  EXPECT_EQ(c.max_saturation_s, 0.1);
+  EXPECT_EQ(c.load_step_at_s, 0.5);
+  EXPECT_EQ(c.load_step_duration_s, 1.0);
+  EXPECT_EQ(c.load_step_admittance_s, 0.2);
+  EXPECT_EQ(c.settle_s, 0.75);
+  w.excitation = static_cast<wire::ExcitationKind>(8);
+  try {
+    design_from_wire(w);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "design.excitation is not a known ExcitationKind (got 8)");
   }
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "sintonia/controller/wire_design.h"
 #include "topics.h"
 
 namespace sintonia::controller {
@@ -543,24 +544,13 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
     return ack;
   }
   const auto& d = cmd.design;
-  c.design.excitation = static_cast<ExcitationKind>(static_cast<int>(d.excitation));
-  if (static_cast<int>(d.excitation) < 0 || static_cast<int>(d.excitation) > 7) {
+  try {
+    c.design = design_from_wire(d);
+  } catch (const std::invalid_argument& e) {
     ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
-    ack.rep.reason = "design.excitation is not a known ExcitationKind";
+    ack.rep.reason = e.what();
     return ack;
   }
-  c.design.amplitude = d.amplitude;
-  c.design.offset = d.offset;
-  c.design.duration_s = d.duration_s;
-  c.design.period_s = d.period_s;
-  c.design.tones_hz = d.tones_hz;
-  c.design.seed = d.seed;
-  c.design.output_limit = d.output_limit;
-  c.design.max_saturation_s = d.max_saturation_s;
-  c.design.load_step_at_s = d.load_step_at_s;
-  c.design.load_step_duration_s = d.load_step_duration_s;
-  c.design.load_step_admittance_s = d.load_step_admittance_s;
-  c.design.settle_s = d.settle_s;
   if (c.start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
     ack.rep.status = wire::ReplyStatus::STATUS_REJECTED;
     ack.rep.reason = "loop '" + cmd.loop_id + "' of asset '" + cmd.asset_id + "' is switched off in " +

@@ -13,6 +13,7 @@
 
 #include "harness.h"
 #include "sintonia/controller/experiment_design.h"
+#include "sintonia/controller/wire_design.h"
 #include "sintonia/controller/loop_core.h"
 #include "sintonia/plantsim/ups_inverter.h"
 
@@ -42,24 +43,6 @@ LoopConfig ups_loop(const std::string& id, wire::ControllerClass c, controller::
   const controller::GainBook book(l.spec, initial);
   l.active = testing::wire_set("ups1", *book.active(), c);
   return l;
-}
-
-controller::ExperimentDesign core_design(const wire::ExperimentDesign& d) {
-  controller::ExperimentDesign c;
-  c.excitation = static_cast<controller::ExcitationKind>(static_cast<int>(d.excitation));
-  c.amplitude = d.amplitude;
-  c.offset = d.offset;
-  c.duration_s = d.duration_s;
-  c.period_s = d.period_s;
-  c.tones_hz = d.tones_hz;
-  c.seed = d.seed;
-  c.output_limit = d.output_limit;
-  c.max_saturation_s = d.max_saturation_s;
-  c.load_step_at_s = d.load_step_at_s;
-  c.load_step_duration_s = d.load_step_duration_s;
-  c.load_step_admittance_s = d.load_step_admittance_s;
-  c.settle_s = d.settle_s;
-  return c;
 }
 
 // The live asset: plant and loop cores persist across trials (as in the daemons); each trial runs
@@ -100,7 +83,7 @@ struct UpsWorld {
     bool started = false;
     for (;; ++k) {
       if (k == start) {
-        ex.start_experiment(controller::make_experiment_plan(id, core_design(d), ex.spec(), {200.0, 10.0}));
+        ex.start_experiment(controller::make_experiment_plan(id, controller::design_from_wire(d), ex.spec(), {200.0, 10.0}));
         started = true;
       }
       double y[2];
