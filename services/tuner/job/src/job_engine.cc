@@ -366,40 +366,66 @@ struct JobEngine::Impl {
     // Independent verification: ARX model from the same data, closed with candidate and current.
     Verification v;
     try {
-      if (st.method == wire::TuningMethod::METHOD_LPV_VRFT) {
-        // Frozen at the data's mean schedule: b_i = sum_j Theta_ij f_j(p_mean), C = sum b_i z^-i / Q.
-        double pm = 0.0;
-        for (double p : d.schedule) pm += p;
-        pm /= static_cast<double>(std::max<std::size_t>(1, d.schedule.size()));
-        auto frozen = [&](const std::vector<double>& theta) {
-          const std::size_t m = lpv.basis.size();
-          std::vector<double> b(lpv.n, 0.0);
-          for (std::size_t i = 0; i < lpv.n; ++i)
-            for (std::size_t jj = 0; jj < m; ++jj) b[i] += theta[i * m + jj] * lpv.basis.functions[jj](pm);
-          return TransferFunction::from_z_inverse(b, lpv.q);
-        };
-        c_cand = frozen(j.values);
-        c_cur = frozen(lc.active.values.size() == j.values.size() ? lc.active.values
-                                                                   : std::vector<double>(j.values.size(), 0.0));
-      } else if (feedback) {
-        c_cand = TransferFunction::gain(j.values[0]);
-        c_cur = TransferFunction::gain(lc.active.values.empty() ? 0.0 : lc.active.values[0]);
-      } else {
-        c_cand = vrft::controller_transfer_function(beta, res.rho);
-        Eigen::VectorXd cur = Eigen::VectorXd::Zero(res.rho.size());
-        for (std::size_t i = 0; i < lc.active.values.size() && i < static_cast<std::size_t>(cur.size()); ++i)
-          cur(static_cast<Eigen::Index>(i)) = lc.active.values[i];
-        c_cur = vrft::controller_transfer_function(beta, cur);
-      }
-      const ArxModel model = identify_arx_auto(u, y, st.verify_max_order);
-      rep.arx_order = model.na;
       // Open-loop trials carry no meaningful reference: the prediction then uses a unit step.
       std::vector<double> r = d.reference;
       if (!closed_loop_excitation(st.experiment.excitation) || r.size() != y.size()) r.assign(y.size(), 1.0);
       VerificationOptions vo;
       vo.feedback_path = feedback;
-      v = verify_candidate(model, c_cand, c_cur, td, r, vo);
-      j.t_pred = predicted_closed_loop(model.g, c_cand.minreal(1e-9), feedback).minreal(1e-10);
+      if (st.method == wire::TuningMethod::METHOD_LPV_VRFT) {
+        // Frozen at p: b_i = sum_j Theta_ij f_j(p), C = sum b_i z^-i / Q; verified at operating
+        // points across the data's schedule range, each on its local model.
+        auto frozen = [&](const std::vector<double>& theta) {
+          return [&lpv, theta](double p) {
+            const std::size_t m = lpv.basis.size();
+            std::vector<double> b(lpv.n, 0.0);
+            for (std::size_t i = 0; i < lpv.n; ++i)
+              for (std::size_t jj = 0; jj < m; ++jj) b[i] += theta[i * m + jj] * lpv.basis.functions[jj](p);
+            return TransferFunction::from_z_inverse(b, lpv.q);
+          };
+        };
+        const std::vector<double> cur = lc.active.values.size() == j.values.size()
+                                            ? lc.active.values
+                                            : std::vector<double>(j.values.size(), 0.0);
+        ScheduledVerificationOptions so;
+        so.max_order = st.verify_max_order;
+        so.verification = vo;
+        const ScheduledVerification sv =
+            verify_scheduled_candidate(u, y, d.schedule, frozen(j.values), frozen(cur), td, r, so);
+        v.ok = sv.ok;
+        v.reason = sv.reason;
+        v.max_pole_modulus = sv.max_pole_modulus;
+        v.jmr_predicted_candidate = sv.jmr_predicted_candidate;
+        v.jmr_predicted_current = sv.jmr_predicted_current;
+        for (std::size_t i = 0; i < sv.points.size(); ++i) {
+          const OperatingPointCheck& pc = sv.points[i];
+          const std::string n = "point_" + std::to_string(i) + "_";
+          rep.figures.push_back({n + "schedule", pc.p});
+          rep.figures.push_back({n + "arx_order", static_cast<double>(pc.model.na)});
+          rep.figures.push_back({n + "max_pole_modulus", pc.v.max_pole_modulus});
+          rep.figures.push_back({n + "jmr_predicted", pc.v.jmr_predicted_candidate});
+          rep.figures.push_back({n + "jmr_predicted_current", pc.v.jmr_predicted_current});
+        }
+        // The guard's predicted baseline (after an open-loop trial) is the middle point's loop.
+        const OperatingPointCheck& mid = sv.points[sv.points.size() / 2];
+        rep.arx_order = mid.model.na;
+        c_cand = frozen(j.values)(mid.p);
+        j.t_pred = predicted_closed_loop(mid.model.g, c_cand.minreal(1e-9), false).minreal(1e-10);
+      } else {
+        if (feedback) {
+          c_cand = TransferFunction::gain(j.values[0]);
+          c_cur = TransferFunction::gain(lc.active.values.empty() ? 0.0 : lc.active.values[0]);
+        } else {
+          c_cand = vrft::controller_transfer_function(beta, res.rho);
+          Eigen::VectorXd cur = Eigen::VectorXd::Zero(res.rho.size());
+          for (std::size_t i = 0; i < lc.active.values.size() && i < static_cast<std::size_t>(cur.size()); ++i)
+            cur(static_cast<Eigen::Index>(i)) = lc.active.values[i];
+          c_cur = vrft::controller_transfer_function(beta, cur);
+        }
+        const ArxModel model = identify_arx_auto(u, y, st.verify_max_order);
+        rep.arx_order = model.na;
+        v = verify_candidate(model, c_cand, c_cur, td, r, vo);
+        j.t_pred = predicted_closed_loop(model.g, c_cand.minreal(1e-9), feedback).minreal(1e-10);
+      }
     } catch (const std::exception& e) {
       v.ok = false;
       v.reason = std::string("verification could not run: ") + e.what();

@@ -4,6 +4,8 @@
 // and are measured on the same guarded trial (plantsim::cstr_test_reference). The loop works in
 // deviations from the initial equilibrium y = 0.1, u = 6.4; the schedule is the absolute y.
 #include <iostream>
+#include <limits>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -27,7 +29,8 @@ plantsim::Cstr cstr_at_rest() {
   return plantsim::Cstr(p);
 }
 
-LoopConfig cstr_loop(int degree) {
+// initial_scale: the initial gains are this times the thesis's LTI PID.
+LoopConfig cstr_loop(int degree, double initial_scale) {
   LoopConfig l;
   l.descriptor.asset_id = "cstr1";
   l.descriptor.loop_id = "y";
@@ -44,13 +47,13 @@ LoopConfig cstr_loop(int degree) {
   l.spec.bounds.assign(3 * m, {-500.0, 500.0});
   l.spec.u_min = -kU0;  // the flow stays >= 0
   l.spec.u_max = 100.0;
-  // Initial gains: a detuned LTI PID, half the thesis's b = {0.2721, -1.8803, 0.4939}, independent
-  // of y. (The designs do not depend on them, only the verification's "better than the current
-  // gains" gate does; see the test below.)
+  // Initial gains: an LTI PID, a multiple of the thesis's b = {0.2721, -1.8803, 0.4939},
+  // independent of y. (The designs do not depend on them, only the verification's "better than the
+  // current gains" gate does; see the tests below.)
   std::vector<double> g(3 * m, 0.0);
-  g[0] = 0.5 * 0.2721;
-  g[m] = 0.5 * -1.8803;
-  g[2 * m] = 0.5 * 0.4939;
+  g[0] = initial_scale * 0.2721;
+  g[m] = initial_scale * -1.8803;
+  g[2 * m] = initial_scale * 0.4939;
   const controller::GainBook book(l.spec, g);
   l.active = testing::wire_set("cstr1", *book.active(), wire::ControllerClass::CTRL_LPV_PID);
   return l;
@@ -61,12 +64,20 @@ struct JobFigures {
   std::string reason;
   double jmr_after = 0.0;
   std::vector<double> gains;
+  StepReport step;
 };
 
-JobFigures run_job(int degree) {
+double figure(const StepReport& s, const std::string& name) {
+  for (const auto& f : s.figures)
+    if (f.name == name) return f.value;
+  ADD_FAILURE() << "no figure " << name;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+JobFigures run_job(int degree, double initial_scale = 0.5) {
   std::unique_ptr<testing::Harness> h;
   h = std::make_unique<testing::Harness>(
-      std::vector<LoopConfig>{cstr_loop(degree)},
+      std::vector<LoopConfig>{cstr_loop(degree, initial_scale)},
       [&h](const std::string& loop, const std::string& id, const std::string&, const wire::ExperimentDesign& d) {
         plantsim::Cstr plant = cstr_at_rest();
         Dataset ds;
@@ -124,13 +135,11 @@ JobFigures run_job(int degree) {
   const auto rep = h->all<WriteReport>().at(0).report;
   f.jmr_after = rep.steps.at(0).jmr_after;
   f.gains = rep.steps.at(0).new_gains.values;
+  f.step = rep.steps.at(0);
   return f;
 }
 
-// Known gap: the engine verifies an LPV candidate on ONE ARX model of the whole trial with the
-// controller frozen at the trial's mean schedule. On the CSTR that model is poor, and starting from
-// the thesis's LTI PID itself the LPV job is refused ("predicted J_MR 0.00171638 is worse than the
-// current gains' 0.00151101") although it measures 25x better in closed loop.
+// From a detuned LTI PID (half the thesis's) both jobs commit.
 TEST(LpvRecipe, CstrLpvJobBeatsAnLtiPidJobOnTheSameLoopByFiveTimes) {
   const JobFigures lpv = run_job(2);
   const JobFigures lti = run_job(0);
@@ -143,6 +152,40 @@ TEST(LpvRecipe, CstrLpvJobBeatsAnLtiPidJobOnTheSameLoopByFiveTimes) {
   // The same figures as the core's LpvCstr.LpvPidScheduledOnOutputBeatsLtiPidByFiveTimes.
   EXPECT_NEAR(lpv.jmr_after, 4.805e-6, 0.001e-6);
   EXPECT_NEAR(lti.jmr_after, 1.190e-4, 0.001e-4);
+}
+
+// The loop already runs the thesis's LTI PID. One ARX model of the whole trial with the controller
+// frozen at the mean schedule refused the LPV design here ("predicted J_MR 0.00171638 is worse than
+// the current gains' 0.00151101") although it measures 25x better. Verified at three operating
+// points across y in [0.1, 0.4], each on its local model, it passes at every one and commits.
+TEST(LpvRecipe, CstrLpvJobFromTheThesisLtiPidPassesAtEveryOperatingPoint) {
+  const JobFigures lpv = run_job(2, 1.0);
+  ASSERT_EQ(lpv.phase, wire::JobPhase::PHASE_DONE) << lpv.reason;
+  EXPECT_NEAR(lpv.jmr_after, 4.805e-6, 0.001e-6);  // the design does not depend on the initial gains
+  // Per operating point (bin centre of y, local ARX order, max |pole| of the candidate loop,
+  // predicted J_MR of the LPV candidate and of the LTI PID in service, on a unit step): the LPV
+  // design is stable and better at every point.
+  struct Point {
+    double schedule, order, max_pole, jmr_lpv, jmr_lti;
+  };
+  const Point want[3] = {{0.149983, 3, 0.990741, 1.13784e-4, 3.36273e-3},
+                         {0.249949, 3, 0.996724, 1.73653e-5, 5.75343e-5},
+                         {0.349915, 3, 0.994060, 8.88701e-5, 7.67843e-4}};
+  for (int i = 0; i < 3; ++i) {
+    const std::string n = "point_" + std::to_string(i) + "_";
+    const Point got{figure(lpv.step, n + "schedule"), figure(lpv.step, n + "arx_order"),
+                    figure(lpv.step, n + "max_pole_modulus"), figure(lpv.step, n + "jmr_predicted"),
+                    figure(lpv.step, n + "jmr_predicted_current")};
+    std::cout << "schedule " << got.schedule << ": ARX order " << got.order << ", max |pole| " << got.max_pole
+              << ", predicted J_MR LPV " << got.jmr_lpv << " vs LTI PID " << got.jmr_lti << "\n";
+    EXPECT_NEAR(got.schedule, want[i].schedule, 1e-6);
+    EXPECT_EQ(got.order, want[i].order);
+    EXPECT_NEAR(got.max_pole, want[i].max_pole, 1e-6);
+    EXPECT_NEAR(got.jmr_lpv, want[i].jmr_lpv, 1e-5 * want[i].jmr_lpv);
+    EXPECT_NEAR(got.jmr_lti, want[i].jmr_lti, 1e-5 * want[i].jmr_lti);
+  }
+  EXPECT_NEAR(lpv.step.jmr_predicted, (1.13784e-4 + 1.73653e-5 + 8.88701e-5) / 3.0, 1e-9);
+  EXPECT_NEAR(lpv.step.jmr_predicted_current, (3.36273e-3 + 5.75343e-5 + 7.67843e-4) / 3.0, 1e-8);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "sintonia/tuner/verification.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -8,8 +9,9 @@
 
 namespace sintonia::tuner {
 
-ArxModel identify_arx(const std::vector<double>& u, const std::vector<double>& y, std::size_t na, std::size_t nb,
-                      std::size_t nk) {
+namespace {
+
+void check_signals(const std::vector<double>& u, const std::vector<double>& y, std::size_t nb, std::size_t nk) {
   if (nb == 0) throw std::invalid_argument("nb must be >= 1 (got 0)");
   if (nk == 0) throw std::invalid_argument("nk must be >= 1 (got 0)");
   if (u.size() != y.size())
@@ -19,28 +21,45 @@ ArxModel identify_arx(const std::vector<double>& u, const std::vector<double>& y
     if (!std::isfinite(u[k])) throw std::invalid_argument("u[" + std::to_string(k) + "] is not finite");
     if (!std::isfinite(y[k])) throw std::invalid_argument("y[" + std::to_string(k) + "] is not finite");
   }
+}
+
+// The least-squares fit over the rows t >= max(na, nk + nb - 1) with keep(t) (all when keep is
+// empty), with an intercept column when `intercept`. Inputs already checked.
+ArxModel fit_arx(const std::vector<double>& u, const std::vector<double>& y, std::size_t na, std::size_t nb,
+                 std::size_t nk, const std::vector<bool>& keep, bool intercept) {
   const std::size_t start = std::max(na, nk + nb - 1);
-  const std::size_t p = na + nb;
-  if (u.size() < start + 2 * p)
+  const std::size_t p = na + nb + (intercept ? 1 : 0);
+  std::vector<std::size_t> rows_t;
+  for (std::size_t t = start; t < u.size(); ++t)
+    if (keep.empty() || keep[t]) rows_t.push_back(t);
+  if (rows_t.size() < 2 * p) {
+    if (!keep.empty())
+      throw std::invalid_argument("p: " + std::to_string(rows_t.size()) + " regression rows lie in the schedule range, ARX(" +
+                                  std::to_string(na) + "," + std::to_string(nb) + ") with an intercept needs >= " +
+                                  std::to_string(2 * p));
     throw std::invalid_argument("u must have >= " + std::to_string(start + 2 * p) + " samples for ARX(" +
-                                std::to_string(na) + "," + std::to_string(nb) + ") (got " +
-                                std::to_string(u.size()) + ")");
-  const auto rows = static_cast<Eigen::Index>(u.size() - start);
+                                std::to_string(na) + "," + std::to_string(nb) + ") (got " + std::to_string(u.size()) +
+                                ")");
+  }
+  const auto rows = static_cast<Eigen::Index>(rows_t.size());
   Eigen::MatrixXd phi(rows, static_cast<Eigen::Index>(p));
   Eigen::VectorXd target(rows);
-  for (std::size_t t = start; t < u.size(); ++t) {
-    const auto row = static_cast<Eigen::Index>(t - start);
+  for (Eigen::Index row = 0; row < rows; ++row) {
+    const std::size_t t = rows_t[static_cast<std::size_t>(row)];
     for (std::size_t i = 0; i < na; ++i) phi(row, static_cast<Eigen::Index>(i)) = -y[t - 1 - i];
     for (std::size_t i = 0; i < nb; ++i) phi(row, static_cast<Eigen::Index>(na + i)) = u[t - nk - i];
+    if (intercept) phi(row, static_cast<Eigen::Index>(na + nb)) = 1.0;
     target(row) = y[t];
   }
   ArxModel m;
   m.na = na;
   m.nb = nb;
   m.nk = nk;
+  m.rows = rows_t.size();
   const Eigen::VectorXd theta = phi.colPivHouseholderQr().solve(target);
   m.a = theta.head(static_cast<Eigen::Index>(na));
-  m.b = theta.tail(static_cast<Eigen::Index>(nb));
+  m.b = theta.segment(static_cast<Eigen::Index>(na), static_cast<Eigen::Index>(nb));
+  if (intercept) m.intercept = theta(static_cast<Eigen::Index>(na + nb));
   m.residual_rms = std::sqrt((target - phi * theta).squaredNorm() / static_cast<double>(rows));
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(phi);
   const auto& s = svd.singularValues();
@@ -54,13 +73,15 @@ ArxModel identify_arx(const std::vector<double>& u, const std::vector<double>& y
   return m;
 }
 
-ArxModel identify_arx_auto(const std::vector<double>& u, const std::vector<double>& y, std::size_t max_order,
-                           std::size_t nk, double rel_tol, double abs_tol) {
+// The smallest order n in 1..max_order whose residual is adequate (identify_arx_auto's rule).
+template <class Fit>
+ArxModel smallest_adequate(const Fit& fit, const std::vector<double>& y, std::size_t max_order, double rel_tol,
+                           double abs_tol) {
   if (max_order == 0) throw std::invalid_argument("max_order must be >= 1 (got 0)");
   std::vector<ArxModel> fits;
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t n = 1; n <= max_order; ++n) {
-    fits.push_back(identify_arx(u, y, n, n, nk));
+    fits.push_back(fit(n));
     best = std::min(best, fits.back().residual_rms);
   }
   double y_rms = 0.0;
@@ -69,6 +90,58 @@ ArxModel identify_arx_auto(const std::vector<double>& u, const std::vector<doubl
   for (auto& f : fits)
     if (f.residual_rms <= best * (1.0 + rel_tol) + abs_tol * y_rms) return f;
   return fits.back();
+}
+
+// keep(t): every schedule sample of row t's window, p(t - i) for i = 0..window, lies in [lo, hi].
+std::vector<bool> rows_in_range(const std::vector<double>& p, double lo, double hi, std::size_t window) {
+  std::vector<bool> keep(p.size(), false);
+  std::size_t run = 0;  // consecutive samples in range ending at t
+  for (std::size_t t = 0; t < p.size(); ++t) {
+    run = (p[t] >= lo && p[t] <= hi) ? run + 1 : 0;
+    keep[t] = run > window;
+  }
+  return keep;
+}
+
+void check_schedule(const std::vector<double>& u, const std::vector<double>& p) {
+  if (p.size() != u.size())
+    throw std::invalid_argument("p must have as many samples as u (" + std::to_string(u.size()) + ", got " +
+                                std::to_string(p.size()) + ")");
+  for (std::size_t k = 0; k < p.size(); ++k)
+    if (!std::isfinite(p[k])) throw std::invalid_argument("p[" + std::to_string(k) + "] is not finite");
+}
+
+}  // namespace
+
+ArxModel identify_arx(const std::vector<double>& u, const std::vector<double>& y, std::size_t na, std::size_t nb,
+                      std::size_t nk) {
+  check_signals(u, y, nb, nk);
+  return fit_arx(u, y, na, nb, nk, {}, false);
+}
+
+ArxModel identify_arx_auto(const std::vector<double>& u, const std::vector<double>& y, std::size_t max_order,
+                           std::size_t nk, double rel_tol, double abs_tol) {
+  return smallest_adequate([&](std::size_t n) { return identify_arx(u, y, n, n, nk); }, y, max_order, rel_tol,
+                           abs_tol);
+}
+
+ArxModel identify_local_arx(const std::vector<double>& u, const std::vector<double>& y, const std::vector<double>& p,
+                            double p_lo, double p_hi, std::size_t na, std::size_t nb, std::size_t nk) {
+  check_signals(u, y, nb, nk);
+  check_schedule(u, p);
+  if (!(std::isfinite(p_lo) && std::isfinite(p_hi) && p_lo < p_hi)) {
+    std::ostringstream m;
+    m << "p_lo must be < p_hi, both finite (got " << p_lo << ", " << p_hi << ")";
+    throw std::invalid_argument(m.str());
+  }
+  return fit_arx(u, y, na, nb, nk, rows_in_range(p, p_lo, p_hi, std::max(na, nk + nb - 1)), true);
+}
+
+ArxModel identify_local_arx_auto(const std::vector<double>& u, const std::vector<double>& y,
+                                 const std::vector<double>& p, double p_lo, double p_hi, std::size_t max_order,
+                                 std::size_t nk, double rel_tol, double abs_tol) {
+  return smallest_adequate([&](std::size_t n) { return identify_local_arx(u, y, p, p_lo, p_hi, n, n, nk); }, y,
+                           max_order, rel_tol, abs_tol);
 }
 
 signal::TransferFunction predicted_closed_loop(const signal::TransferFunction& g, const signal::TransferFunction& c,
@@ -136,6 +209,61 @@ Verification verify_candidate(const ArxModel& model, const signal::TransferFunct
   }
   v.ok = true;
   return v;
+}
+
+ScheduledVerification verify_scheduled_candidate(const std::vector<double>& u, const std::vector<double>& y,
+                                                 const std::vector<double>& p, const FrozenController& candidate_at,
+                                                 const FrozenController& current_at,
+                                                 const signal::TransferFunction& td,
+                                                 const std::vector<double>& reference,
+                                                 const ScheduledVerificationOptions& opt) {
+  if (opt.points == 0) throw std::invalid_argument("points must be >= 1 (got 0)");
+  if (p.empty()) throw std::invalid_argument("p must be non-empty");
+  check_schedule(u, p);
+  const auto [lo_it, hi_it] = std::minmax_element(p.begin(), p.end());
+  const double lo = *lo_it, hi = *hi_it;
+  if (!(hi > lo)) {
+    std::ostringstream m;
+    m << "p must vary over the data to verify a scheduled controller at several operating points (constant " << lo
+      << ")";
+    throw std::invalid_argument(m.str());
+  }
+  ScheduledVerification sv;
+  sv.max_pole_modulus = 0.0;
+  sv.jmr_predicted_candidate = sv.jmr_predicted_current = 0.0;
+  const double width = (hi - lo) / static_cast<double>(opt.points);
+  // Each point checks stability only; J_MR is compared on the means below.
+  VerificationOptions at_point = opt.verification;
+  at_point.worse_tolerance = std::numeric_limits<double>::infinity();
+  bool current_stable = true;
+  for (std::size_t i = 0; i < opt.points; ++i) {
+    OperatingPointCheck pc;
+    pc.p_lo = lo + width * static_cast<double>(i);
+    pc.p_hi = i + 1 == opt.points ? hi : lo + width * static_cast<double>(i + 1);
+    pc.p = 0.5 * (pc.p_lo + pc.p_hi);
+    pc.model = identify_local_arx_auto(u, y, p, pc.p_lo, pc.p_hi, opt.max_order);
+    pc.v = verify_candidate(pc.model, candidate_at(pc.p), current_at(pc.p), td, reference, at_point);
+    current_stable = current_stable && pc.v.current_stable;
+    sv.max_pole_modulus = std::max(sv.max_pole_modulus, pc.v.max_pole_modulus);
+    sv.jmr_predicted_candidate += pc.v.jmr_predicted_candidate / static_cast<double>(opt.points);
+    sv.jmr_predicted_current += pc.v.jmr_predicted_current / static_cast<double>(opt.points);
+    if (!pc.v.ok && sv.reason.empty()) {
+      std::ostringstream m;
+      m << "at schedule " << pc.p << " (local ARX(" << pc.model.na << "," << pc.model.nb << ") on [" << pc.p_lo << ", "
+        << pc.p_hi << "], " << pc.model.rows << " rows): " << pc.v.reason;
+      sv.reason = m.str();
+    }
+    sv.points.push_back(std::move(pc));
+  }
+  if (sv.reason.empty() && current_stable &&
+      sv.jmr_predicted_candidate > sv.jmr_predicted_current * (1.0 + opt.verification.worse_tolerance)) {
+    std::ostringstream m;
+    m << "predicted J_MR " << sv.jmr_predicted_candidate << " (mean over " << opt.points
+      << " operating points) is worse than the current gains' " << sv.jmr_predicted_current;
+    sv.reason = m.str();
+  }
+  sv.ok = sv.reason.empty();
+  return sv;
 }
 
 }  // namespace sintonia::tuner

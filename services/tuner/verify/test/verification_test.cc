@@ -57,6 +57,178 @@ TEST(VerifyCandidate, AcceptsAStabilisingPAndRefusesAnUnstableOne) {
   EXPECT_EQ(worse.reason.rfind("predicted J_MR ", 0), 0u) << worse.reason;
 }
 
+// A scheduled plant with two operating points: p = 0.1 for t < 400, p = 0.4 after, and
+//   y(t) = 0.9 y(t-1) + 0.5 u(t-1) + 0.01  at p = 0.1 (G = 0.5/(z - 0.9)),
+//   y(t) = 0.9 y(t-1) + 0.2 u(t-1) - 0.03  at p = 0.4 (G = 0.2/(z - 0.9)),
+// each regime with its own equilibrium offset, driven by white noise (seed 5).
+struct TwoRegimes {
+  std::vector<double> u, y, p;
+};
+
+TwoRegimes two_regimes() {
+  std::mt19937 gen(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  TwoRegimes d;
+  d.u.resize(800);
+  d.y.assign(800, 0.0);
+  d.p.resize(800);
+  for (auto& x : d.u) x = n(gen);
+  for (std::size_t t = 0; t < 800; ++t) d.p[t] = t < 400 ? 0.1 : 0.4;
+  for (std::size_t t = 1; t < 800; ++t)
+    d.y[t] = d.p[t] < 0.25 ? 0.9 * d.y[t - 1] + 0.5 * d.u[t - 1] + 0.01 : 0.9 * d.y[t - 1] + 0.2 * d.u[t - 1] - 0.03;
+  return d;
+}
+
+TEST(IdentifyLocalArx, RecoversEachRegimeWithItsInterceptFromTheRowsInRange) {
+  const TwoRegimes d = two_regimes();
+  const ArxModel lo = identify_local_arx(d.u, d.y, d.p, 0.0, 0.2, 1, 1);
+  EXPECT_EQ(lo.rows, 399u);  // t = 1..399: row 400 has p(400) = 0.4
+  EXPECT_NEAR(lo.a(0), -0.9, 1e-12);
+  EXPECT_NEAR(lo.b(0), 0.5, 1e-12);
+  EXPECT_NEAR(lo.intercept, 0.01, 1e-12);
+  const ArxModel hi = identify_local_arx_auto(d.u, d.y, d.p, 0.3, 0.5, 6);
+  EXPECT_EQ(hi.rows, 399u);  // t = 401..799: row 400's window holds p(399) = 0.1
+  EXPECT_EQ(hi.na, 1u);
+  EXPECT_NEAR(hi.a(0), -0.9, 1e-12);
+  EXPECT_NEAR(hi.b(0), 0.2, 1e-12);
+  EXPECT_NEAR(hi.intercept, -0.03, 1e-12);
+  EXPECT_LT(hi.residual_rms, 1e-12);
+  // One global model mixes the regimes: its residual is not small.
+  EXPECT_GT(identify_arx(d.u, d.y, 1, 1).residual_rms, 1e-2);
+}
+
+TEST(IdentifyLocalArx, RejectsABadScheduleNamingIt) {
+  const TwoRegimes d = two_regimes();
+  auto message = [&](std::vector<double> p, double lo, double hi) {
+    try {
+      identify_local_arx(d.u, d.y, p, lo, hi, 1, 1);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  EXPECT_EQ(message(std::vector<double>(799, 0.1), 0.0, 1.0), "p must have as many samples as u (800, got 799)");
+  std::vector<double> nan = d.p;
+  nan[7] = std::nan("");
+  EXPECT_EQ(message(nan, 0.0, 1.0), "p[7] is not finite");
+  EXPECT_EQ(message(d.p, 0.3, 0.2), "p_lo must be < p_hi, both finite (got 0.3, 0.2)");
+  EXPECT_EQ(message(d.p, 0.5, 0.6),
+            "p: 0 regression rows lie in the schedule range, ARX(1,1) with an intercept needs >= 6");
+}
+
+// A P gain scheduled on p, k(p) = 0.8 + slope (p - 0.175), on two_regimes() with Td = 0.4/(z - 0.5).
+// The two operating points are the bins [0.1, 0.25] and [0.25, 0.4], frozen at 0.175 and 0.325.
+ScheduledVerificationOptions points(std::size_t n) {
+  ScheduledVerificationOptions o;
+  o.points = n;
+  return o;
+}
+
+FrozenController scheduled_p(double slope) {
+  return [slope](double p) { return TransferFunction::gain(0.8 + slope * (p - 0.175)); };
+}
+
+TEST(VerifyScheduledCandidate, AcceptsAGainThatMatchesTdAtEveryOperatingPoint) {
+  // At 0.175 the local G = 0.5/(z - 0.9) with k = 0.8, at 0.325 G = 0.2/(z - 0.9) with k = 2: both
+  // loops are exactly Td. The current gain 0.2 is stable and worse at both points.
+  const TwoRegimes d = two_regimes();
+  const TransferFunction td({0.4}, {1.0, -0.5});
+  const std::vector<double> r(200, 1.0);
+  const auto sv = verify_scheduled_candidate(d.u, d.y, d.p, scheduled_p(8.0),
+                                             [](double) { return TransferFunction::gain(0.2); }, td, r,
+                                             points(2));
+  ASSERT_TRUE(sv.ok) << sv.reason;
+  ASSERT_EQ(sv.points.size(), 2u);
+  EXPECT_NEAR(sv.points[0].p, 0.175, 1e-15);
+  EXPECT_NEAR(sv.points[0].p_lo, 0.1, 1e-15);
+  EXPECT_NEAR(sv.points[1].p, 0.325, 1e-15);
+  EXPECT_NEAR(sv.points[1].p_hi, 0.4, 1e-15);
+  EXPECT_EQ(sv.points[0].model.rows, 399u);
+  EXPECT_EQ(sv.points[1].model.rows, 399u);
+  EXPECT_NEAR(sv.points[0].v.max_pole_modulus, 0.5, 1e-10);
+  EXPECT_NEAR(sv.points[1].v.max_pole_modulus, 0.5, 1e-10);
+  EXPECT_NEAR(sv.max_pole_modulus, 0.5, 1e-10);
+  EXPECT_NEAR(sv.jmr_predicted_candidate, 0.0, 1e-18);
+  // Current loops: 0.1/(z - 0.8) (DC 0.5) and 0.04/(z - 0.86) (DC 0.2857) against Td's 0.8, over
+  // 200 samples of a unit step (the same recursion in Python: 0.0937722 and 0.268581).
+  EXPECT_NEAR(sv.points[0].v.jmr_predicted_current, 0.0937722222, 1e-9);
+  EXPECT_NEAR(sv.points[1].v.jmr_predicted_current, 0.2685809402, 1e-9);
+  EXPECT_NEAR(sv.jmr_predicted_current,
+              0.5 * (sv.points[0].v.jmr_predicted_current + sv.points[1].v.jmr_predicted_current), 1e-15);
+}
+
+TEST(VerifyScheduledCandidate, RefusesAGainUnstableAtOneOperatingPointNamingIt) {
+  // k(0.325) = 0.8 + 80 * 0.15 = 12.8: pole 0.9 - 0.2 * 12.8 = -1.66 on the upper model; the lower
+  // point (k = 0.8) is exact and is still reported.
+  const TwoRegimes d = two_regimes();
+  const TransferFunction td({0.4}, {1.0, -0.5});
+  const std::vector<double> r(200, 1.0);
+  const auto sv = verify_scheduled_candidate(d.u, d.y, d.p, scheduled_p(80.0),
+                                             [](double) { return TransferFunction::gain(0.2); }, td, r,
+                                             points(2));
+  EXPECT_FALSE(sv.ok);
+  ASSERT_EQ(sv.points.size(), 2u);
+  EXPECT_TRUE(sv.points[0].v.ok) << sv.points[0].v.reason;
+  EXPECT_NEAR(sv.points[0].v.jmr_predicted_candidate, 0.0, 1e-18);
+  EXPECT_FALSE(sv.points[1].v.ok);
+  EXPECT_NEAR(sv.points[1].v.max_pole_modulus, 1.66, 1e-10);
+  EXPECT_NEAR(sv.max_pole_modulus, 1.66, 1e-10);
+  EXPECT_EQ(sv.reason.rfind("at schedule 0.325 (local ARX(1,1) on [0.25, 0.4], 399 rows): predicted closed loop "
+                            "unstable: pole -1.66+0j with |z| = 1.66 > ",
+                            0),
+            0u)
+      << sv.reason;
+}
+
+TEST(VerifyScheduledCandidate, JudgesJmrOnTheMeanOverTheOperatingPoints) {
+  const TwoRegimes d = two_regimes();
+  const TransferFunction td({0.4}, {1.0, -0.5});
+  const std::vector<double> r(200, 1.0);
+  const FrozenController exact = scheduled_p(8.0);
+  // Candidate k(0.175) = 0.9, k(0.325) = 2: a little worse than the current constant 0.8 at the lower
+  // point (0.45/(z - 0.45): J_MR 3.68933e-4 against 0), exact at the upper one, where 0.8 gives
+  // 0.16/(z - 0.74): 0.0361363 (Python, the same recursion). Mean 1.84467e-4 < 0.0180681: accepted.
+  const auto better = verify_scheduled_candidate(d.u, d.y, d.p, [](double p) {
+    return TransferFunction::gain(0.9 + (2.0 - 0.9) / 0.15 * (p - 0.175));
+  }, [](double) { return TransferFunction::gain(0.8); }, td, r, points(2));
+  ASSERT_TRUE(better.ok) << better.reason;
+  EXPECT_NEAR(better.points[0].v.jmr_predicted_candidate, 3.6893306e-4, 1e-11);
+  EXPECT_NEAR(better.points[0].v.jmr_predicted_current, 0.0, 1e-18);
+  EXPECT_NEAR(better.points[1].v.jmr_predicted_current, 0.0361362836, 1e-9);
+  EXPECT_NEAR(better.jmr_predicted_candidate, 0.5 * 3.6893306e-4, 1e-11);
+  EXPECT_NEAR(better.jmr_predicted_current, 0.5 * 0.0361362836, 1e-9);
+  // The constant 0.2 against the exact schedule: mean 0.181177 against 0, refused.
+  const auto worse = verify_scheduled_candidate(d.u, d.y, d.p, [](double) { return TransferFunction::gain(0.2); },
+                                                exact, td, r, points(2));
+  EXPECT_FALSE(worse.ok);
+  EXPECT_TRUE(worse.points[0].v.ok && worse.points[1].v.ok);  // both stable
+  EXPECT_NEAR(worse.jmr_predicted_candidate, 0.1811765812, 1e-9);
+  EXPECT_EQ(worse.reason.rfind("predicted J_MR 0.181177 (mean over 2 operating points) is worse than the current gains' ",
+                               0),
+            0u)
+      << worse.reason;
+}
+
+TEST(VerifyScheduledCandidate, RejectsAConstantScheduleAndZeroPoints) {
+  const TwoRegimes d = two_regimes();
+  const TransferFunction td({0.4}, {1.0, -0.5});
+  const std::vector<double> r(200, 1.0);
+  const auto c = scheduled_p(8.0);
+  auto message = [&](const std::vector<double>& p, std::size_t n) {
+    try {
+      verify_scheduled_candidate(d.u, d.y, p, c, c, td, r, points(n));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  EXPECT_EQ(message(std::vector<double>(800, 0.2), 3),
+            "p must vary over the data to verify a scheduled controller at several operating points (constant 0.2)");
+  EXPECT_EQ(message(d.p, 0), "points must be >= 1 (got 0)");
+  // Three bins on {0.1, 0.4}: the middle one, [0.2, 0.3], holds no data.
+  EXPECT_EQ(message(d.p, 3), "p: 0 regression rows lie in the schedule range, ARX(1,1) with an intercept needs >= 6");
+}
+
 // The roll-axis cascade, outermost first: velocity (PI), angle (P), rate (P).
 struct VelocityTrial {
   vrft::Experiment velocity_loop;  // u: angle reference (C3's output), y: velocity
