@@ -65,21 +65,37 @@ std::string first_non_finite(const wire::TuningRequest& r) {
 }
 
 // mean[(y - Td r)^2] with Td from rest.
-double measured_jmr(const TransferFunction& td, const std::vector<double>& r, const std::vector<double>& y) {
-  if (r.size() != y.size() || r.empty()) return std::numeric_limits<double>::quiet_NaN();
+// Td's output for a trial whose loop starts at rest at `rest`: rest + Td (r - rest), the filter
+// from rest (see operating_point).
+std::vector<double> filtered(const TransferFunction& td, const std::vector<double>& r, double rest) {
   signal::Filter f(td);
+  std::vector<double> out(r.size());
+  for (std::size_t k = 0; k < r.size(); ++k) out[k] = rest + f.step(r[k] - rest);
+  return out;
+}
+
+double measured_jmr(const TransferFunction& td, const std::vector<double>& r, const std::vector<double>& y,
+                    double rest) {
+  if (r.size() != y.size() || r.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> ym = filtered(td, r, rest);
   double s = 0.0;
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    const double d = y[k] - f.step(r[k]);
-    s += d * d;
-  }
+  for (std::size_t k = 0; k < r.size(); ++k) s += (y[k] - ym[k]) * (y[k] - ym[k]);
   return s / static_cast<double>(r.size());
 }
 
-std::vector<double> filtered(const TransferFunction& td, const std::vector<double>& r) {
-  signal::Filter f(td);
-  std::vector<double> out(r.size());
-  for (std::size_t k = 0; k < r.size(); ++k) out[k] = f.step(r[k]);
+// Where a trial's loop rests when it starts. An LPV loop runs a nonlinear plant at an operating
+// point (the CSTR at y = 0.1, u = 6.4): its trials start at rest at their first sample, while the
+// VRFT, ARX and reference-model filters start from rest at 0, so they work in deviations from it.
+// Other loops' trials start at 0 or in a periodic steady state (the UPS sine), where a first
+// sample is no rest point: 0.
+bool at_operating_point(const RecipeStep& st) { return st.method == wire::TuningMethod::METHOD_LPV_VRFT; }
+double operating_point(const RecipeStep& st, const std::vector<double>& x) {
+  return at_operating_point(st) && !x.empty() ? x.front() : 0.0;
+}
+
+std::vector<double> minus(const std::vector<double>& x, double x0) {
+  std::vector<double> out(x);
+  for (double& v : out) v -= x0;
   return out;
 }
 
@@ -275,8 +291,10 @@ struct JobEngine::Impl {
     rep.loop_id = loop_id;
     rep.method = std::string(wire::EnumInfo<wire::TuningMethod>::kNames[static_cast<std::size_t>(st.method)]);
     rep.old_gains = lc.active;
-    const auto& u = d.control;
-    const auto& y = d.measurement;
+    // Regression data in deviations from the operating point (the schedule stays absolute).
+    const double y0 = operating_point(st, d.measurement);
+    const std::vector<double>& u = d.control;
+    const std::vector<double> y = minus(d.measurement, y0);
     rep.quality = check_data_quality(u, y, d.gap_count, d.expected_samples, d.received_samples, st.quality);
     if (!rep.quality.ok) {
       rep.outcome = "refused: data quality";
@@ -367,7 +385,7 @@ struct JobEngine::Impl {
     Verification v;
     try {
       // Open-loop trials carry no meaningful reference: the prediction then uses a unit step.
-      std::vector<double> r = d.reference;
+      std::vector<double> r = minus(d.reference, y0);
       if (!closed_loop_excitation(st.experiment.excitation) || r.size() != y.size()) r.assign(y.size(), 1.0);
       VerificationOptions vo;
       vo.feedback_path = feedback;
@@ -435,13 +453,15 @@ struct JobEngine::Impl {
     rep.max_pole_modulus = v.max_pole_modulus;
     rep.jmr_predicted = v.jmr_predicted_candidate;
     rep.jmr_predicted_current = v.jmr_predicted_current;
-    if (closed_loop_excitation(st.experiment.excitation)) rep.jmr_before = measured_jmr(td, d.reference, y);
+    const auto& y_abs = d.measurement;
+    if (closed_loop_excitation(st.experiment.excitation)) rep.jmr_before = measured_jmr(td, d.reference, y_abs, y0);
     else if (const auto b = j.validation_jmr.find(guard_loop(j)); st.guard_loop_index && b != j.validation_jmr.end())
       rep.jmr_before = b->second;  // the pre-step figure of the loop the guard judges
-    j.e_pre.resize(y.size());
-    for (std::size_t k = 0; k < y.size(); ++k) j.e_pre[k] = (k < d.reference.size() ? d.reference[k] : 0.0) - y[k];
-    j.trials.push_back({st.name + " (trial " + d.experiment_id + ")", loop_id, lc.descriptor.ts_s, d.reference, y,
-                        filtered(td, d.reference), u});
+    j.e_pre.resize(y_abs.size());
+    for (std::size_t k = 0; k < y_abs.size(); ++k)
+      j.e_pre[k] = (k < d.reference.size() ? d.reference[k] : 0.0) - y_abs[k];
+    j.trials.push_back({st.name + " (trial " + d.experiment_id + ")", loop_id, lc.descriptor.ts_s, d.reference, y_abs,
+                        filtered(td, d.reference, y0), d.control});
     if (!v.ok) {
       rep.outcome = "refused: verification";
       j.reports.push_back(rep);
@@ -498,11 +518,12 @@ struct JobEngine::Impl {
     rep.new_gains = lc.active;
     TransferFunction td = st.td;
     if (const auto it = j.step_td.find(st.validates_step); it != j.step_td.end()) td = it->second;
-    rep.jmr_after = measured_jmr(td, d.reference, d.measurement);
+    const double y0 = operating_point(st, d.measurement);
+    rep.jmr_after = measured_jmr(td, d.reference, d.measurement, y0);
     rep.quality = check_data_quality(d.control, d.measurement, d.gap_count, d.expected_samples, d.received_samples,
                                      st.quality);
     j.trials.push_back({st.name + " (trial " + d.experiment_id + ")", loop_id, lc.descriptor.ts_s, d.reference,
-                        d.measurement, filtered(td, d.reference), d.control});
+                        d.measurement, filtered(td, d.reference, y0), d.control});
     if (st.validates_step < j.reports.size() && std::isnan(j.reports[st.validates_step].jmr_after))
       j.reports[st.validates_step].jmr_after = rep.jmr_after;
     j.validation_jmr[loop_id] = rep.jmr_after;
@@ -936,11 +957,12 @@ std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
     const std::string loop_id = m.guard_loop(*j);
     const TransferFunction& td = m.guard_td(*j);
     auto& rep = j->reports.back();
-    rep.jmr_after = measured_jmr(td, d.reference, d.measurement);
+    const double y0 = operating_point(st, d.measurement);
+    rep.jmr_after = measured_jmr(td, d.reference, d.measurement, y0);
     rep.outcome = "committed (guarded trial passed)";
     j->trials.push_back({st.name + " (guarded trial " + d.experiment_id + ")", loop_id,
                          m.loop_of(*j, loop_id).descriptor.ts_s, d.reference, d.measurement,
-                         filtered(td, d.reference), d.control});
+                         filtered(td, d.reference, y0), d.control});
     m.status(*j, "guarded trial on " + loop_id + " passed: J_MR " + num(rep.jmr_after), out,
              {{"jmr_after", rep.jmr_after}, {"jmr_before", rep.jmr_before}});
     m.next_step(*j, now_s, out);
@@ -1048,6 +1070,7 @@ std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const 
     m.journal(j, "committed version " + std::to_string(active_version) + " on " + loop_id, false, out);
     if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL && m.step_of(j).guarded) {
       GuardOptions go = m.opt.guard;
+      go.rest_at_first_measurement = at_operating_point(m.step_of(j));
       const LoopConfig& gl = m.loop_of(j, m.guard_loop(j));
       go.ts_s = gl.descriptor.ts_s;
       go.u_min = gl.spec.u_min;

@@ -1,8 +1,10 @@
 // The LPV recipe on the CSTR of the LPV thesis (§4.2), scheduled on its output, against an LTI PID
 // job (the same recipe with a degree-0 basis: the LTI PID of the same velocity form) on the same
 // simulated loop: both identify from the same open-loop trial (plantsim::cstr_identification_input)
-// and are measured on the same guarded trial (plantsim::cstr_test_reference). The loop works in
-// deviations from the initial equilibrium y = 0.1, u = 6.4; the schedule is the absolute y.
+// and are measured on the same guarded trial (plantsim::cstr_test_reference). The datasets are
+// absolute, as the recorder gives them: the loop rests at the equilibrium y = 0.1, u = 6.4, and the
+// engine works in deviations from the trial's first output (the schedule is the absolute y).
+#include <iomanip>
 #include <iostream>
 #include <limits>
 #include <string>
@@ -86,24 +88,20 @@ JobFigures run_job(int degree, double initial_scale = 0.5) {
         if (d.excitation == wire::ExcitationKind::EXC_STEPS) {  // §4.2 data, open loop
           const auto u = plantsim::cstr_identification_input();
           const auto y = vrft::simulate_open_loop(plant, {u})[0];
-          for (std::size_t k = 0; k < u.size(); ++k) {
-            ds.control.push_back(u[k] - kU0);
-            ds.measurement.push_back(y[k] - kY0);
-          }
+          ds.control = u;
+          ds.measurement = y;
           ds.schedule = y;
           ds.reference.assign(u.size(), 0.0);
         } else {  // guarded trial: the §4.2 test reference in closed loop
-          std::vector<double> r = plantsim::cstr_test_reference();
-          for (auto& v : r) v -= kY0;
           auto c = controller::make_controller(h->book(loop).spec(), h->book(loop).active()->values);
-          // Absolute r and y, so the controller is scheduled on the absolute y; u is a deviation.
+          // The controller's u is a deviation from the equilibrium input its integrator holds.
           vrft::SimulationOptions opt;
           opt.input_offset = kU0;
           const std::vector<vrft::Loop> loops{{c.get(), 0, std::size_t{0}, {}, false}};
           const auto sim = vrft::simulate_closed_loop(plant, loops, plantsim::cstr_test_reference(), opt);
-          ds.reference = r;
-          for (double y : sim.loops[0].y) ds.measurement.push_back(y - kY0);
-          ds.control = sim.loops[0].u;
+          ds.reference = sim.loops[0].r;
+          ds.measurement = sim.loops[0].y;
+          for (double u : sim.loops[0].u) ds.control.push_back(u + kU0);
           ds.schedule = sim.loops[0].y;
         }
         ds.expected_samples = ds.received_samples = ds.measurement.size();
@@ -143,15 +141,17 @@ JobFigures run_job(int degree, double initial_scale = 0.5) {
 TEST(LpvRecipe, CstrLpvJobBeatsAnLtiPidJobOnTheSameLoopByFiveTimes) {
   const JobFigures lpv = run_job(2);
   const JobFigures lti = run_job(0);
-  std::cout << "CSTR jobs: LPV " << phase_name(lpv.phase) << " J_MR after " << lpv.jmr_after << "; LTI PID "
-            << phase_name(lti.phase) << " J_MR after " << lti.jmr_after << " (ratio " << lti.jmr_after / lpv.jmr_after
-            << ")\n";
+  std::cout << std::setprecision(7) << "CSTR jobs: LPV " << phase_name(lpv.phase) << " J_MR after " << lpv.jmr_after
+            << "; LTI PID " << phase_name(lti.phase) << " J_MR after " << lti.jmr_after << " (ratio "
+            << lti.jmr_after / lpv.jmr_after << ")\n";
   ASSERT_EQ(lpv.phase, wire::JobPhase::PHASE_DONE) << lpv.reason;
   ASSERT_EQ(lti.phase, wire::JobPhase::PHASE_DONE) << lti.reason;
   EXPECT_LE(5.0 * lpv.jmr_after, lti.jmr_after);
-  // The same figures as the core's LpvCstr.LpvPidScheduledOnOutputBeatsLtiPidByFiveTimes.
-  EXPECT_NEAR(lpv.jmr_after, 4.805e-6, 0.001e-6);
-  EXPECT_NEAR(lti.jmr_after, 1.190e-4, 0.001e-4);
+  // The core's LpvCstr.LpvPidScheduledOnOutputBeatsLtiPidByFiveTimes regresses on deviations of
+  // both u and y (4.805e-6, 1.190e-4); the engine has y(0) but not the input before the trial, and
+  // u's offset 6.4 passes L = Td(1 - Td) (zero at DC) only as a transient.
+  EXPECT_NEAR(lpv.jmr_after, 4.578e-6, 0.001e-6);
+  EXPECT_NEAR(lti.jmr_after, 1.211e-4, 0.001e-4);
 }
 
 // The loop already runs the thesis's LTI PID. One ARX model of the whole trial with the controller
@@ -161,31 +161,31 @@ TEST(LpvRecipe, CstrLpvJobBeatsAnLtiPidJobOnTheSameLoopByFiveTimes) {
 TEST(LpvRecipe, CstrLpvJobFromTheThesisLtiPidPassesAtEveryOperatingPoint) {
   const JobFigures lpv = run_job(2, 1.0);
   ASSERT_EQ(lpv.phase, wire::JobPhase::PHASE_DONE) << lpv.reason;
-  EXPECT_NEAR(lpv.jmr_after, 4.805e-6, 0.001e-6);  // the design does not depend on the initial gains
+  EXPECT_NEAR(lpv.jmr_after, 4.578e-6, 0.001e-6);  // the design does not depend on the initial gains
   // Per operating point (bin centre of y, local ARX order, max |pole| of the candidate loop,
   // predicted J_MR of the LPV candidate and of the LTI PID in service, on a unit step): the LPV
   // design is stable and better at every point.
   struct Point {
     double schedule, order, max_pole, jmr_lpv, jmr_lti;
   };
-  const Point want[3] = {{0.149983, 3, 0.990741, 1.13784e-4, 3.36273e-3},
-                         {0.249949, 3, 0.996724, 1.73653e-5, 5.75343e-5},
-                         {0.349915, 3, 0.994060, 8.88701e-5, 7.67843e-4}};
+  const Point want[3] = {{0.1499831, 3, 0.9907232, 1.342060e-4, 3.362734e-3},
+                         {0.2499492, 3, 0.9967235, 1.781172e-5, 5.753429e-5},
+                         {0.3499154, 3, 0.9940595, 9.430567e-5, 7.678428e-4}};
   for (int i = 0; i < 3; ++i) {
     const std::string n = "point_" + std::to_string(i) + "_";
     const Point got{figure(lpv.step, n + "schedule"), figure(lpv.step, n + "arx_order"),
                     figure(lpv.step, n + "max_pole_modulus"), figure(lpv.step, n + "jmr_predicted"),
                     figure(lpv.step, n + "jmr_predicted_current")};
-    std::cout << "schedule " << got.schedule << ": ARX order " << got.order << ", max |pole| " << got.max_pole
-              << ", predicted J_MR LPV " << got.jmr_lpv << " vs LTI PID " << got.jmr_lti << "\n";
-    EXPECT_NEAR(got.schedule, want[i].schedule, 1e-6);
+    std::cout << std::setprecision(7) << "schedule " << got.schedule << ": ARX order " << got.order << ", max |pole| "
+              << got.max_pole << ", predicted J_MR LPV " << got.jmr_lpv << " vs LTI PID " << got.jmr_lti << "\n";
+    EXPECT_NEAR(got.schedule, want[i].schedule, 1e-7);
     EXPECT_EQ(got.order, want[i].order);
-    EXPECT_NEAR(got.max_pole, want[i].max_pole, 1e-6);
-    EXPECT_NEAR(got.jmr_lpv, want[i].jmr_lpv, 1e-5 * want[i].jmr_lpv);
-    EXPECT_NEAR(got.jmr_lti, want[i].jmr_lti, 1e-5 * want[i].jmr_lti);
+    EXPECT_NEAR(got.max_pole, want[i].max_pole, 1e-7);
+    EXPECT_NEAR(got.jmr_lpv, want[i].jmr_lpv, 1e-6 * want[i].jmr_lpv);
+    EXPECT_NEAR(got.jmr_lti, want[i].jmr_lti, 1e-6 * want[i].jmr_lti);
   }
-  EXPECT_NEAR(lpv.step.jmr_predicted, (1.13784e-4 + 1.73653e-5 + 8.88701e-5) / 3.0, 1e-9);
-  EXPECT_NEAR(lpv.step.jmr_predicted_current, (3.36273e-3 + 5.75343e-5 + 7.67843e-4) / 3.0, 1e-8);
+  EXPECT_NEAR(lpv.step.jmr_predicted, (1.342060e-4 + 1.781172e-5 + 9.430567e-5) / 3.0, 1e-10);
+  EXPECT_NEAR(lpv.step.jmr_predicted_current, (3.362734e-3 + 5.753429e-5 + 7.678428e-4) / 3.0, 1e-9);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // The LPV recipe end to end on the LPV thesis's case 1 plant (plantsim LpvPlant, p measured):
 // open-loop square-wave trial with p sinusoidal, LPV VRFT of an LPV PID with f = {1, p}, the
-// independent verification at three operating points of p (local models), commit, and a guarded closed-loop trial of
-// reference steps (the open-loop trial has no tracking error, so the monitor's baseline is the
+// independent verification at three operating points of p (local models), commit, and a guarded
+// closed-loop trial of reference steps (the open-loop trial has no tracking error, so the monitor's baseline is the
 // candidate's predicted one).
 #include <cmath>
 #include <iostream>

@@ -41,7 +41,8 @@ GuardVerdict GuardedTrialMonitor::step(double r, double y, double u) noexcept {
   const double e = r - y;
   cum_e2_ += e * e;
   if (predicted_) {
-    const double e_pred = r - predicted_->step(r);
+    if (k == 0 && opt_.rest_at_first_measurement) rest_ = y;
+    const double e_pred = (r - rest_) - predicted_->step(r - rest_);
     cum_base_ += e_pred * e_pred;
   } else if (k < baseline_.size()) {
     cum_base_ += baseline_[k] * baseline_[k];

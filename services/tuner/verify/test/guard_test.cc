@@ -91,6 +91,25 @@ TEST(GuardedTrialMonitor, PredictedBaselineFollowsTheModel) {
   EXPECT_EQ(v.sample, 5u);
 }
 
+TEST(GuardedTrialMonitor, PredictedBaselineCanStartAtRestAtTheFirstMeasurement) {
+  // A loop resting at y = 0.1 (an operating point) with a unit step on top: r = 1.1, y(0) = 0.1.
+  // From rest at 0 the predicted error would start at 1.1, 0.55, ... (sum 1.1^2 * 4/3); from rest
+  // at y(0) it is the step's own 1, 0.5, 0.25, ... (sum 4/3).
+  const signal::TransferFunction t({0.5}, {1.0, -0.5});
+  GuardOptions o = opts();
+  o.rest_at_first_measurement = true;
+  GuardedTrialMonitor at_rest(o, t);
+  GuardedTrialMonitor from_zero(opts(), t);
+  double y = 0.1;
+  for (int k = 0; k < 100; ++k) {
+    EXPECT_EQ(at_rest.step(1.1, y, 0.0).decision, GuardDecision::kContinue) << k;
+    from_zero.step(1.1, y, 0.0);
+    y = 0.5 * y + 0.5 * 1.1;
+  }
+  EXPECT_NEAR(at_rest.cumulative_baseline_sq(), 4.0 / 3.0, 1e-12);
+  EXPECT_NEAR(from_zero.cumulative_baseline_sq(), 1.21 * 4.0 / 3.0, 1e-12);
+}
+
 TEST(SlidingRms, SineOverOneCycleIsAmplitudeOverSqrt2) {
   const std::size_t n = 360;  // 60 Hz at 21.6 kHz
   std::vector<double> v(3 * n);

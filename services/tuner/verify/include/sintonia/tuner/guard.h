@@ -26,6 +26,9 @@ struct GuardOptions {
   double max_saturation_s = 0.0;
   /// Hard limit on |y| (0 = none).
   double output_limit = 0.0;
+  /// The predicted baseline's loop starts at rest at the trial's first measurement y(0) (a loop at
+  /// an operating point of a nonlinear plant), not at 0.
+  bool rest_at_first_measurement = false;
 };
 
 enum class GuardDecision { kContinue, kRollback };
@@ -43,8 +46,9 @@ class GuardedTrialMonitor {
   /// "max_saturation_s", "u_min"/"u_max" (u_min < u_max) or "baseline_error" (non-finite).
   GuardedTrialMonitor(const GuardOptions& opt, std::vector<double> baseline_error);
   /// Baseline from a prediction instead of a trial (for tuning steps whose own experiment was
-  /// open loop, so no pre-job tracking error exists): e_pre(k) = r(k) - (T r)(k), with T the
-  /// predicted closed loop of the candidate (verify_candidate's model), filtered online from rest.
+  /// open loop, so no pre-job tracking error exists): e_pre(k) = (r(k) - y_rest) - (T (r - y_rest))(k),
+  /// with T the predicted closed loop of the candidate (verify_candidate's model), filtered online
+  /// from rest; y_rest = 0, or y(0) with rest_at_first_measurement.
   /// Throws std::invalid_argument as above, or naming "predicted_closed_loop" (improper).
   GuardedTrialMonitor(const GuardOptions& opt, const signal::TransferFunction& predicted_closed_loop);
   /// Once kRollback is returned, every later call returns the same verdict.
@@ -58,6 +62,7 @@ class GuardedTrialMonitor {
   GuardOptions opt_;
   std::vector<double> baseline_;
   std::optional<signal::Filter> predicted_;
+  double rest_ = 0.0;  // where the predicted loop starts at rest
   std::size_t k_ = 0;
   std::size_t saturated_run_ = 0;
   double cum_e2_ = 0.0;
