@@ -82,6 +82,52 @@ TEST(ExperimentDesign, ReferenceStepsAlternateAroundTheOffset) {
   for (int k = 0; k < 5; ++k) EXPECT_DOUBLE_EQ(p.signal->value(k), expected[static_cast<std::size_t>(k)]) << k;
 }
 
+TEST(ExperimentDesign, StepsFollowGivenLevelsInOrder) {
+  // offset + amplitude * levels[i], two samples each; duration 0 runs the whole sequence.
+  ExperimentDesign d;
+  d.excitation = ExcitationKind::kSteps;
+  d.amplitude = 2.0;
+  d.offset = 1.0;
+  d.period_s = 0.002;
+  d.levels = {0.5, 3.0, -1.0};
+  const ExperimentPlan p = make_experiment_plan("lv", d, loop(), kBounds);
+  EXPECT_EQ(p.kind, ExperimentKind::kOpenLoop);
+  const std::vector<double> expected = {2.0, 2.0, 7.0, 7.0, -1.0, -1.0};
+  ASSERT_EQ(p.signal->length(), 6);
+  for (int k = 0; k < 6; ++k) EXPECT_DOUBLE_EQ(p.signal->value(k), expected[static_cast<std::size_t>(k)]) << k;
+  // A duration cuts the sequence; closed loop drives the reference the same way.
+  d.excitation = ExcitationKind::kRefSteps;
+  d.duration_s = 0.003;
+  const ExperimentPlan cut = make_experiment_plan("lv", d, loop(), kBounds);
+  EXPECT_EQ(cut.kind, ExperimentKind::kClosedLoop);
+  ASSERT_EQ(cut.signal->length(), 3);
+  EXPECT_DOUBLE_EQ(cut.signal->value(2), 7.0);
+}
+
+TEST(ExperimentDesign, LevelRejectionsNameTheField) {
+  ExperimentDesign d;
+  d.excitation = ExcitationKind::kSteps;
+  d.amplitude = 1.0;
+  d.period_s = 0.002;
+  d.levels = {0.5, 3.0};
+  ExperimentDesign bad = d;
+  bad.duration_s = 0.005;
+  EXPECT_EQ(message_of(bad), "duration_s must be at most levels × period_s (4 samples) (got 0.005)");
+  bad = d;
+  bad.levels[1] = NAN;
+  EXPECT_EQ(message_of(bad), "levels[1] must be finite (got nan)");
+  bad = d;
+  bad.duration_s = -1.0;
+  EXPECT_EQ(message_of(bad), "duration_s must be finite and >= 0 (0: the whole sequence of levels) (got -1)");
+  bad = d;
+  bad.excitation = ExcitationKind::kSquare;
+  bad.duration_s = 1.0;
+  EXPECT_EQ(message_of(bad), "levels must be empty except for steps and ref_steps (got 2 levels)");
+  bad = d;
+  bad.levels = {0.5, 150.0};
+  EXPECT_THAT(message_of(bad), HasSubstr("max_amplitude = 100"));
+}
+
 TEST(ExperimentDesign, PulseTrainsAreClosedLoopAndNoLimitMeansNone) {
   ExperimentDesign d;
   d.excitation = ExcitationKind::kPulseTrainX5;

@@ -222,6 +222,20 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
       r.experiment.period_s = parse_positive(a, v);
     } else if (a == "--tones-hz") {
       r.experiment.tones_hz = parse_list(a, v);
+    } else if (a == "--levels") {
+      r.experiment.levels = parse_list(a, v);
+    } else if (a == "--trial-excitation") {
+      r.trial.excitation = parse_enum<wire::ExcitationKind>(a, v, "EXC_");
+    } else if (a == "--trial-amplitude") {
+      r.trial.amplitude = parse_number(a, v);
+    } else if (a == "--trial-offset") {
+      r.trial.offset = parse_number(a, v);
+    } else if (a == "--trial-duration-s") {
+      r.trial.duration_s = parse_positive(a, v);
+    } else if (a == "--trial-period-s") {
+      r.trial.period_s = parse_positive(a, v);
+    } else if (a == "--trial-levels") {
+      r.trial.levels = parse_list(a, v);
     } else if (a == "--seed") {
       const double s = parse_number(a, v);
       if (s < 0 || s > 4294967295.0 || s != std::floor(s)) {
@@ -262,6 +276,9 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
       (r.reference_model.model.num.empty() || r.reference_model.model.den.empty())) {
     throw std::invalid_argument("--reference explicit needs --num LIST and --den LIST");
   }
+  // The trial is judged by the same limits as the experiment.
+  r.trial.output_limit = r.experiment.output_limit;
+  r.trial.max_saturation_s = r.experiment.max_saturation_s;
   if (r.job_id.empty()) r.job_id = default_job_id;
   if (r.req.requester.empty()) r.req.requester = default_requester;
   if (!have_wait) t.wait_s = r.job_timeout_s + 30.0;

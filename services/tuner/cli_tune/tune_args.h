@@ -19,7 +19,12 @@ namespace sintonia::tuner::cli {
 ///   --filter td_1_minus_td|none|td2_normalised|user|spectral  --user-num LIST --user-den LIST
 ///   --excitation multisine|square|prbs|steps|pulse_train|pulse_train_x5|sine|ref_steps
 ///   --amplitude A --offset O --duration-s S --period-s S --tones-hz LIST --seed N
+///   --levels LIST (steps, ref_steps: offset + amplitude * each level, held period-s, in order)
 ///   --output-limit Y --max-saturation-s S
+///   --trial-excitation pulse_train|pulse_train_x5|sine|ref_steps --trial-amplitude A
+///   --trial-offset O --trial-duration-s S --trial-period-s S --trial-levels LIST
+///                (the guarded trial of the generic and lpv recipes; it keeps --output-limit and
+///                --max-saturation-s; without --trial-amplitude the trial follows the experiment)
 ///   --policy log|approve|guarded   --experiment-timeout-s S (60)  --job-timeout-s S (600)
 ///   --job-id ID  --requester NAME  --wait-s S (job_timeout_s + 30)  --json
 ///   --spec FILE: "flag = value" lines (flag without the dashes; '#' comments), read first, so

@@ -25,15 +25,24 @@ std::int64_t period_samples(double period_s, double ts_s) {
 }
 
 StepSequenceSpec alternating_steps(const ExperimentDesign& d, double ts_s) {
-  if (!std::isfinite(d.duration_s) || d.duration_s <= 0.0) fail("duration_s", "finite and > 0", d.duration_s);
   const std::int64_t per = period_samples(d.period_s, ts_s);
-  const auto total = static_cast<std::int64_t>(std::llround(d.duration_s / ts_s));
+  const auto own = static_cast<std::int64_t>(d.levels.size()) * per;
+  const bool whole = !d.levels.empty() && d.duration_s == 0.0;
+  if (!whole && (!std::isfinite(d.duration_s) || d.duration_s <= 0.0))
+    fail("duration_s", d.levels.empty() ? "finite and > 0" : "finite and >= 0 (0: the whole sequence of levels)",
+         d.duration_s);
+  const auto total = whole ? own : static_cast<std::int64_t>(std::llround(d.duration_s / ts_s));
+  if (!d.levels.empty() && total > own)
+    fail("duration_s", "at most levels × period_s (" + std::to_string(own) + " samples)", d.duration_s);
+  for (std::size_t i = 0; i < d.levels.size(); ++i)
+    if (!std::isfinite(d.levels[i])) fail("levels[" + std::to_string(i) + "]", "finite", d.levels[i]);
   StepSequenceSpec s;
   s.ts_s = ts_s;
   double sign = 1.0;
   for (std::int64_t done = 0; done < total; done += per) {
     const std::int64_t n = std::min(per, total - done);
-    s.levels.push_back(d.offset + sign * d.amplitude);
+    const double shape = d.levels.empty() ? sign : d.levels[s.levels.size()];
+    s.levels.push_back(d.offset + shape * d.amplitude);
     s.durations_s.push_back(static_cast<double>(n) * ts_s);
     sign = -sign;
     if (s.levels.size() > 1000000) fail("period_s", "long enough for at most 1e6 steps", d.period_s);
@@ -53,6 +62,9 @@ ExperimentPlan make_experiment_plan(const std::string& experiment_id, const Expe
   if (!std::isfinite(d.max_saturation_s) || d.max_saturation_s < 0.0) {
     fail("max_saturation_s", "finite and >= 0 (0 = none)", d.max_saturation_s);
   }
+  if (!d.levels.empty() && d.excitation != ExcitationKind::kSteps && d.excitation != ExcitationKind::kRefSteps)
+    throw std::invalid_argument("levels must be empty except for steps and ref_steps (got " +
+                                std::to_string(d.levels.size()) + " levels)");
   const double ts = loop.ts_s;
   ExperimentPlan plan;
   plan.experiment_id = experiment_id;

@@ -559,6 +559,7 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   c.design.load_step_at_s = d.load_step_at_s;
   c.design.load_step_duration_s = d.load_step_duration_s;
   c.design.load_step_admittance_s = d.load_step_admittance_s;
+  c.design.levels = d.levels;
   if (c.start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
     ack.rep.status = wire::ReplyStatus::STATUS_REJECTED;
     ack.rep.reason = "loop '" + cmd.loop_id + "' of asset '" + cmd.asset_id + "' is switched off in " +

@@ -44,6 +44,27 @@ TEST(TuneArgs, BuildsTheRequestFromFlags) {
   EXPECT_EQ(t.wait_s, 130.0);  // job timeout + 30
 }
 
+TEST(TuneArgs, LevelsAndAGuardedTrialOfItsOwn) {
+  const TuneArgs t = parse_tune_args(
+      V{"--asset", "cstr", "--loop", "y", "--recipe", "lpv", "--method", "lpv_vrft", "--class", "lpv_pid",
+        "--reference", "explicit", "--num", "0.0172,0.015136", "--den", "1,-1.64,0.6724", "--excitation", "steps",
+        "--levels", "6.4,4.5,6.4", "--period-s", "6", "--output-limit", "0.6", "--max-saturation-s", "2",
+        "--trial-excitation", "ref_steps", "--trial-amplitude", "1", "--trial-period-s", "10", "--trial-levels",
+        "0.1 0.16 0.1"},
+      "job-1", "alice");
+  const wire::TuningRequest& r = t.request;
+  EXPECT_EQ(r.experiment.excitation, wire::ExcitationKind::EXC_STEPS);
+  EXPECT_EQ(r.experiment.levels, (std::vector<double>{6.4, 4.5, 6.4}));
+  EXPECT_EQ(r.trial.excitation, wire::ExcitationKind::EXC_REF_STEPS);
+  EXPECT_EQ(r.trial.amplitude, 1.0);
+  EXPECT_EQ(r.trial.offset, 0.0);
+  EXPECT_EQ(r.trial.period_s, 10.0);
+  EXPECT_EQ(r.trial.duration_s, 0.0);
+  EXPECT_EQ(r.trial.levels, (std::vector<double>{0.1, 0.16, 0.1}));
+  EXPECT_EQ(r.trial.output_limit, 0.6);  // the experiment's limits
+  EXPECT_EQ(r.trial.max_saturation_s, 2.0);
+}
+
 TEST(TuneArgs, ExplicitModelAndSpecFileWithCommandLineOverride) {
   char path[] = "/tmp/tune-args-XXXXXX";
   const int fd = mkstemp(path);

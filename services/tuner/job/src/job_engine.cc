@@ -51,6 +51,17 @@ std::string first_non_finite(const wire::TuningRequest& r) {
     if (!finite(v)) return std::string(name) + " must be finite (got " + num(v) + ")";
   for (std::size_t i = 0; i < e.tones_hz.size(); ++i)
     if (!finite(e.tones_hz[i])) return "experiment.tones_hz[" + std::to_string(i) + "] must be finite";
+  for (std::size_t i = 0; i < e.levels.size(); ++i)
+    if (!finite(e.levels[i])) return "experiment.levels[" + std::to_string(i) + "] must be finite";
+  const auto& g = r.trial;
+  const std::pair<const char*, double> trial_scalars[] = {
+      {"trial.amplitude", g.amplitude},     {"trial.offset", g.offset},
+      {"trial.duration_s", g.duration_s},   {"trial.period_s", g.period_s},
+      {"trial.output_limit", g.output_limit}, {"trial.max_saturation_s", g.max_saturation_s}};
+  for (const auto& [name, v] : trial_scalars)
+    if (!finite(v)) return std::string(name) + " must be finite (got " + num(v) + ")";
+  for (std::size_t i = 0; i < g.levels.size(); ++i)
+    if (!finite(g.levels[i])) return "trial.levels[" + std::to_string(i) + "] must be finite";
   for (const auto& p : r.reference_model.params)
     if (!finite(p.value)) return "reference_model.params." + p.name + " must be finite (got " + num(p.value) + ")";
   auto tf = [](const wire::TransferFunction& t, const std::string& f) -> std::string {

@@ -114,6 +114,7 @@ Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfi
   Recipe r;
   r.name = req.recipe;
   RecipeStep s = base_step(loop.descriptor.loop_id + ": " + enum_name(req.method), 0, 0, req.experiment);
+  if (has_trial(req)) s.guard_experiment = req.trial;
   s.method = req.method;
   s.td = reference_model_from_spec(req.reference_model, loop.descriptor.ts_s);
   s.prefilter = prefilter_from_request(req.filter, req.user_filter);
@@ -247,11 +248,14 @@ bool is_closed_loop(wire::ExcitationKind k) {
          k == wire::ExcitationKind::EXC_SINE || k == wire::ExcitationKind::EXC_REF_STEPS;
 }
 
+bool has_trial(const wire::TuningRequest& request) { return request.trial.amplitude != 0.0; }
+
 wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d) {
   if (is_closed_loop(d.excitation)) return d;
   wire::ExperimentDesign g = d;
   g.excitation = wire::ExcitationKind::EXC_REF_STEPS;
   g.tones_hz.clear();
+  g.levels.clear();
   if (!(g.period_s > 0.0)) g.period_s = g.duration_s / 4.0;
   return g;
 }
@@ -322,6 +326,12 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 }
 
 Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops) {
+  const bool own_trial = request.recipe == "generic" || request.recipe == "lpv";
+  if (has_trial(request) && !own_trial)
+    throw std::invalid_argument("trial: the " + request.recipe + " recipe designs its own trials (trial.amplitude must be 0)");
+  if (has_trial(request) && !is_closed_loop(request.trial.excitation))
+    throw std::invalid_argument("trial.excitation: the guarded trial runs closed loop (pulse_train, pulse_train_x5, "
+                                "sine or ref_steps; got " + enum_name(request.trial.excitation) + ")");
   if (request.recipe == "generic") return generic(request, loops, false);
   if (request.recipe == "lpv") return generic(request, loops, true);
   if (request.recipe == "quadcopter_cascade") return quadcopter(request, loops);

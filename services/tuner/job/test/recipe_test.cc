@@ -200,5 +200,56 @@ TEST(UpsRecipe, RejectsAVoltageLoopOfTheWrongClass) {
   }
 }
 
+// The generic and lpv recipes run the request's own closed-loop trial after a commit (an open-loop
+// identification of a loop at an operating point has no reference to replay); without one the
+// trial follows the experiment, and open-loop levels (inputs) do not become references.
+TEST(GenericRecipe, GuardedTrialIsTheRequestsOwnWhenItNamesOne) {
+  const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
+  wire::TuningRequest r;
+  r.recipe = "generic";
+  r.loop_ids = {"y"};
+  r.controller_class = wire::ControllerClass::CTRL_PI;
+  r.reference_model.model = {{0.4}, {1.0, -0.6}};
+  r.experiment.excitation = wire::ExcitationKind::EXC_STEPS;
+  r.experiment.amplitude = 1.0;
+  r.experiment.period_s = 6.0;
+  r.experiment.levels = {6.4, 4.5};
+  const Recipe derived = make_recipe(r, {&loop});
+  EXPECT_EQ(derived.steps.at(0).guard_experiment.excitation, wire::ExcitationKind::EXC_REF_STEPS);
+  EXPECT_TRUE(derived.steps.at(0).guard_experiment.levels.empty());
+  r.trial.excitation = wire::ExcitationKind::EXC_REF_STEPS;
+  r.trial.amplitude = 1.0;
+  r.trial.period_s = 10.0;
+  r.trial.levels = {0.1, 0.16, 0.1};
+  const Recipe own = make_recipe(r, {&loop});
+  EXPECT_EQ(own.steps.at(0).guard_experiment.levels, r.trial.levels);
+  EXPECT_EQ(own.steps.at(0).guard_experiment.period_s, 10.0);
+  EXPECT_EQ(own.steps.at(0).experiment.levels, r.experiment.levels);
+}
+
+TEST(GenericRecipe, RejectsAnOpenLoopTrialAndATrialForARecipeWithItsOwn) {
+  const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
+  wire::TuningRequest r;
+  r.recipe = "generic";
+  r.loop_ids = {"y"};
+  r.controller_class = wire::ControllerClass::CTRL_PI;
+  r.reference_model.model = {{0.4}, {1.0, -0.6}};
+  r.trial.excitation = wire::ExcitationKind::EXC_STEPS;
+  r.trial.amplitude = 1.0;
+  auto message = [&]() {
+    try {
+      make_recipe(r, {&loop});
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  EXPECT_EQ(message(), "trial.excitation: the guarded trial runs closed loop (pulse_train, pulse_train_x5, sine or "
+                       "ref_steps; got EXC_STEPS)");
+  r.trial.excitation = wire::ExcitationKind::EXC_SINE;
+  r.recipe = "ups";
+  EXPECT_EQ(message(), "trial: the ups recipe designs its own trials (trial.amplitude must be 0)");
+}
+
 }  // namespace
 }  // namespace sintonia::tuner

@@ -15,7 +15,7 @@ enum class ExcitationKind : std::uint8_t {
   kMultiSine,     // open loop: u = amplitude·Σ sin(2π f_i t), f_i = tones_hz
   kSquare,        // open loop: offset ± amplitude, period period_s
   kPrbs,          // open loop: offset ± amplitude, each bit held period_s (≥ one sample)
-  kSteps,         // open loop: offset + amplitude·(+1, −1, +1, ...), each level held period_s
+  kSteps,         // open loop: offset + amplitude·(+1, −1, +1, ...) or ·levels[i], each held period_s
   kPulseTrain,    // closed loop: thesis 000 pulse train (default widths), amplitude, offset
   kPulseTrainX5,  // closed loop: the same with pulses five times longer
   kSine,          // closed loop: r = offset + amplitude·sin(2π t / period_s)
@@ -38,6 +38,9 @@ struct ExperimentDesign {
   double load_step_at_s = 0.0;
   double load_step_duration_s = 0.0;
   double load_step_admittance_s = 0.0;
+  // kSteps, kRefSteps: offset + amplitude·levels[i], each held period_s, in order; duration_s 0
+  // runs the whole sequence, else cuts it (duration_s <= levels × period_s). Empty: alternating ±1.
+  std::vector<double> levels;
 };
 
 // Builds the generator and the abort limits. The amplitude bound is `bounds.max_amplitude`

@@ -28,7 +28,8 @@ struct RecipeStep {
   std::size_t excite_loop_index = 0;   // the loop whose reference or input the experiment drives
   wire::ExperimentDesign experiment;
   /// The guarded trial after a commit (APPLY_GUARDED_TRIAL): always a closed-loop design (the
-  /// step's own one when it is closed loop, else reference steps of the same amplitude).
+  /// request's trial if it names one, else the step's own one when it is closed loop, else reference
+  /// steps of the same amplitude).
   wire::ExperimentDesign guard_experiment;
   wire::TuningMethod method = wire::TuningMethod::METHOD_VRFT;
   /// Td (METHOD_FLEXIBLE_VRFT: the shape, Td = k * td).
@@ -97,14 +98,19 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 ///                        sample of the bridge voltage at the bus limits;
 ///   "lpv"                one loop of class CTRL_LPV_PID, METHOD_LPV_VRFT, scheduled on the loop's
 ///                        schedule signal (CSTR: its output; LPV plant: p).
-/// Throws std::invalid_argument naming the field: "recipe" (unknown), "loop_ids" (count),
+/// Throws std::invalid_argument naming the field: "recipe" (unknown), "trial" (given to a recipe with
+/// its own trials), "trial.excitation" (open loop), "loop_ids" (count),
 /// "controller_class" (the loop hosts another class), "method", "reference_model...".
 Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops);
+
+/// The request names its own guarded trial (request.trial.amplitude != 0): the generic and lpv
+/// recipes run it instead of guard_design(experiment); the others refuse it ("trial").
+bool has_trial(const wire::TuningRequest& request);
 
 /// True for the excitations that drive a loop's reference (pulse trains, sine, reference steps).
 bool is_closed_loop(wire::ExcitationKind k);
 /// d itself when closed loop; else EXC_REF_STEPS with d's amplitude, offset, duration and period
-/// (period_s 0 -> duration_s / 4).
+/// (period_s 0 -> duration_s / 4), without d's levels.
 wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d);
 
 /// wire::ControllerClass <-> controller::Structure.
