@@ -20,3 +20,6 @@ sintonia_tuner_e2e(tuner_e2e_test)
 sintonia_tuner_e2e(safety_e2e_test)
 # The UPS recipe over DDS (each vendor): the half-bridge in lockstep at 21.6 kHz.
 sintonia_tuner_e2e(ups_job_test)
+# Issue 6's CSTR case over DDS (each vendor): the LPV job against the LTI PID job, two identical CSTRs.
+sintonia_tuner_e2e(cstr_job_test)
+target_link_libraries(cstr_job_test PRIVATE sintonia_plantsim_core)
