@@ -75,7 +75,6 @@ std::string first_non_finite(const wire::TuningRequest& r) {
   return tf(r.user_filter, "user_filter");
 }
 
-// mean[(y - Td r)^2] with Td from rest.
 // Td's output for a trial whose loop starts at rest at `rest`: rest + Td (r - rest), the filter
 // from rest (see operating_point).
 std::vector<double> filtered(const TransferFunction& td, const std::vector<double>& r, double rest) {
@@ -85,6 +84,7 @@ std::vector<double> filtered(const TransferFunction& td, const std::vector<doubl
   return out;
 }
 
+// mean[(y - Td r)^2], Td's output as above.
 double measured_jmr(const TransferFunction& td, const std::vector<double>& r, const std::vector<double>& y,
                     double rest) {
   if (r.size() != y.size() || r.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -95,10 +95,11 @@ double measured_jmr(const TransferFunction& td, const std::vector<double>& r, co
 }
 
 // Where a trial's loop rests when it starts. An LPV loop runs a nonlinear plant at an operating
-// point (the CSTR at y = 0.1, u = 6.4): its trials start at rest at their first sample, while the
-// VRFT, ARX and reference-model filters start from rest at 0, so they work in deviations from it.
-// Other loops' trials start at 0 or in a periodic steady state (the UPS sine), where a first
-// sample is no rest point: 0.
+// point (the CSTR at y = 0.1, u = 6.4): its trials start at rest at their first output y(0), which
+// precedes the trial's first input, while the VRFT, ARX and reference-model filters start from
+// rest at 0, so they work in deviations from y(0). (u is used as recorded: the input before the
+// trial is not in the dataset, and u(0) is already the excitation.) Other loops' trials start at 0
+// or in a periodic steady state (the UPS sine), where a first sample is no rest point: 0.
 bool at_operating_point(const RecipeStep& st) { return st.method == wire::TuningMethod::METHOD_LPV_VRFT; }
 double operating_point(const RecipeStep& st, const std::vector<double>& x) {
   return at_operating_point(st) && !x.empty() ? x.front() : 0.0;
