@@ -5,13 +5,14 @@
 // "The same loop": a loop's LPV degree fixes its gain vector, so one loop cannot host both
 // controllers. The fleet has two identical CSTR assets instead, each with one lpv_pid loop on its
 // concentration, scheduled on it: cstr-lpv with f = {1, y, y^2} and cstr-lti with f = {1}, which is
-// exactly the LTI PID of the same velocity form. Both start from the same controller (half the
-// thesis's LTI PID, b = {0.2721, -1.8803, 0.4939}) resting at y = 0.1 (u = 6.4), and both jobs get
-// the same request: the same open-loop identification trial (the thesis's steps every 6 s, the
-// zigzag of 0.025 steps between y = 0.1 and 0.4 of plantsim::cstr_identification_input, as input
-// levels, run on until back at rest), the same Td = 0.0172(z+0.88)/(z-0.82)^2 and L = Td(1-Td), verification, commit, and the
-// same guarded trial, the thesis's test reference 0.1 -> 0.4 -> 0.1 in 0.06 steps of 10 s
-// (plantsim::cstr_test_reference). J is each job's J_MR measured on that guarded trial.
+// exactly the LTI PID of the same velocity form. Both start from the same controller (a detuned
+// PID, half the thesis's b = {0.2721, -1.8803, 0.4939}) resting at y = 0.1 (u = 6.4), and both
+// jobs get the same request: the same open-loop identification trial (the thesis's steps every
+// 6 s, the zigzag of 0.025 steps between y = 0.1 and 0.4 of plantsim::cstr_identification_input,
+// as input levels, run on until back at rest), the same Td = 0.0172(z+0.88)/(z-0.82)^2 and
+// L = Td(1-Td), verification at three operating points, commit, and the same guarded trial, the
+// thesis's test reference 0.1 -> 0.4 -> 0.1 in 0.06 steps of 10 s (plantsim::cstr_test_reference).
+// J is each job's J_MR measured on that guarded trial.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -129,7 +130,8 @@ class RestWatch {
       : sub_(t, st::topics::loop_samples(), [this](const wire::SampleBatch& b) {
           if (b.measurement.empty()) return;
           std::lock_guard lock(mutex_);
-          last_[b.asset_id] = {b.first_step + static_cast<std::int64_t>(b.measurement.size()) - 1, b.measurement.back()};
+          const auto last = b.first_step + static_cast<std::int64_t>(b.measurement.size()) - 1;
+          last_[b.asset_id] = {last, b.measurement.back()};
         }) {}
   // The loop has run `steps` steps and rests within tol of y.
   bool at_rest(const std::string& asset, std::int64_t steps, double y, double tol) {

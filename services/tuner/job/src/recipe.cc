@@ -328,7 +328,8 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops) {
   const bool own_trial = request.recipe == "generic" || request.recipe == "lpv";
   if (has_trial(request) && !own_trial)
-    throw std::invalid_argument("trial: the " + request.recipe + " recipe designs its own trials (trial.amplitude must be 0)");
+    throw std::invalid_argument("trial: the " + request.recipe +
+                                " recipe designs its own trials (trial.amplitude must be 0)");
   if (has_trial(request) && !is_closed_loop(request.trial.excitation))
     throw std::invalid_argument("trial.excitation: the guarded trial runs closed loop (pulse_train, pulse_train_x5, "
                                 "sine or ref_steps; got " + enum_name(request.trial.excitation) + ")");

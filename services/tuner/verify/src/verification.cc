@@ -34,9 +34,9 @@ ArxModel fit_arx(const std::vector<double>& u, const std::vector<double>& y, std
     if (keep.empty() || keep[t]) rows_t.push_back(t);
   if (rows_t.size() < 2 * p) {
     if (!keep.empty())
-      throw std::invalid_argument("p: " + std::to_string(rows_t.size()) + " regression rows lie in the schedule range, ARX(" +
-                                  std::to_string(na) + "," + std::to_string(nb) + ") with an intercept needs >= " +
-                                  std::to_string(2 * p));
+      throw std::invalid_argument("p: " + std::to_string(rows_t.size()) +
+                                  " regression rows lie in the schedule range, ARX(" + std::to_string(na) + "," +
+                                  std::to_string(nb) + ") with an intercept needs >= " + std::to_string(2 * p));
     throw std::invalid_argument("u must have >= " + std::to_string(start + 2 * p) + " samples for ARX(" +
                                 std::to_string(na) + "," + std::to_string(nb) + ") (got " + std::to_string(u.size()) +
                                 ")");

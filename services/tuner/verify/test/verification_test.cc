@@ -203,8 +203,8 @@ TEST(VerifyScheduledCandidate, JudgesJmrOnTheMeanOverTheOperatingPoints) {
   EXPECT_FALSE(worse.ok);
   EXPECT_TRUE(worse.points[0].v.ok && worse.points[1].v.ok);  // both stable
   EXPECT_NEAR(worse.jmr_predicted_candidate, 0.1811765812, 1e-9);
-  EXPECT_EQ(worse.reason.rfind("predicted J_MR 0.181177 (mean over 2 operating points) is worse than the current gains' ",
-                               0),
+  EXPECT_EQ(worse.reason.rfind(
+                "predicted J_MR 0.181177 (mean over 2 operating points) is worse than the current gains' ", 0),
             0u)
       << worse.reason;
 }
