@@ -5,8 +5,9 @@
 // "The same loop": a loop's LPV degree fixes its gain vector, so one loop cannot host both
 // controllers. The fleet has two identical CSTR assets instead, each with one lpv_pid loop on its
 // concentration, scheduled on it: cstr-lpv with f = {1, y, y^2} and cstr-lti with f = {1}, which is
-// exactly the LTI PID of the same velocity form. Both start from the same controller (a detuned
-// PID, half the thesis's b = {0.2721, -1.8803, 0.4939}) resting at y = 0.1 (u = 6.4), and both
+// exactly the LTI PID of the same velocity form. Both start from the same controller, the thesis's
+// LTI PID b = {0.2721, -1.8803, 0.4939} (the case where one global ARX model with the controller
+// frozen at the mean schedule refused the LPV design), resting at y = 0.1 (u = 6.4), and both
 // jobs get the same request: the same open-loop identification trial (the thesis's steps every
 // 6 s, the zigzag of 0.025 steps between y = 0.1 and 0.4 of plantsim::cstr_identification_input,
 // as input levels, run on until back at rest), the same Td = 0.0172(z+0.88)/(z-0.82)^2 and
@@ -32,7 +33,7 @@ namespace {
 std::string cstr_asset(const std::string& asset, int degree) {
   const int m = degree + 1;
   std::ostringstream names, initial, lo, hi;
-  const double b[3] = {0.5 * 0.2721, 0.5 * -1.8803, 0.5 * 0.4939};
+  const double b[3] = {0.2721, -1.8803, 0.4939};
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < m; ++j) {
       names << " t" << i << j;
@@ -155,7 +156,7 @@ void cstr_jobs_end_to_end(const std::string& loop_vendor, const std::string& tun
   o.plantsim_args = {"--steps", "100000000"};
   System sys(loop_vendor, tuner_vendor, cli_vendor, o);
   // The controllers start with u = 0 in their history: wait until both loops rest at y = 0.1
-  // (about 2500 steps), so that each trial starts at rest at the operating point.
+  // (about 1000 steps), so that each trial starts at rest at the operating point.
   RestWatch rest(*sys.me);
   ASSERT_TRUE(st::wait_until([&] {
     return rest.at_rest("cstr-lpv", 3000, 0.1, 1e-7) && rest.at_rest("cstr-lti", 3000, 0.1, 1e-7);
