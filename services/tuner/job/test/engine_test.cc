@@ -141,6 +141,20 @@ TEST(JobEngineRequest, RejectsWithASpecificReasonAndNoStateChange) {
       {"NaN param",
        [](auto& r) { r.reference_model.params.push_back({"p0", std::numeric_limits<double>::quiet_NaN()}); },
        ReplyStatus::STATUS_INVALID, "reference_model.params.p0 must be finite (got nan)"},
+      {"NaN level", [](auto& r) { r.experiment.levels = {0.1, std::numeric_limits<double>::quiet_NaN()}; },
+       ReplyStatus::STATUS_INVALID, "experiment.levels[1] must be finite"},
+      {"NaN trial", [](auto& r) { r.trial.period_s = std::numeric_limits<double>::infinity(); },
+       ReplyStatus::STATUS_INVALID, "trial.period_s must be finite (got inf)"},
+      {"NaN trial level", [](auto& r) { r.trial.levels = {std::numeric_limits<double>::quiet_NaN()}; },
+       ReplyStatus::STATUS_INVALID, "trial.levels[0] must be finite"},
+      {"open-loop trial",
+       [](auto& r) {
+         r.trial.excitation = wire::ExcitationKind::EXC_PRBS;
+         r.trial.amplitude = 1.0;
+       },
+       ReplyStatus::STATUS_INVALID,
+       "trial.excitation: the guarded trial runs closed loop (pulse_train, pulse_train_x5, sine or ref_steps; got "
+       "EXC_PRBS)"},
       {"timeout", [](auto& r) { r.job_timeout_s = 0.0; }, ReplyStatus::STATUS_INVALID,
        "job_timeout_s must be > 0 (got 0)"},
       {"same-sample model", [](auto& r) { r.reference_model.model = {{0.5, 0.0}, {1.0, -0.5}}; },
