@@ -23,6 +23,7 @@ ExperimentDesign design_from_wire(const wire::ExperimentDesign& d) {
   c.load_step_duration_s = d.load_step_duration_s;
   c.load_step_admittance_s = d.load_step_admittance_s;
   c.settle_s = d.settle_s;
+  c.levels = d.levels;
   return c;
 }
 
