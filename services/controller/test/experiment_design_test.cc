@@ -104,6 +104,8 @@ TEST(ExperimentDesign, LoadStepIsPlacedInExperimentSamples) {
   d.duration_s = 1.0;
   const ExperimentPlan none = make_experiment_plan("x", d, loop(), kBounds);
   EXPECT_EQ(none.load_admittance_s, 0.0);
+  EXPECT_EQ(none.start_settle, 100);  // one 0.1 s period at 1 ms to settle, then in phase
+  EXPECT_EQ(none.start_wait_max, 100);
   d.load_step_at_s = 0.25;
   d.load_step_duration_s = 0.5;
   d.load_step_admittance_s = 0.2;

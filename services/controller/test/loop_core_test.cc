@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <memory>
+#include <numbers>
 #include <stdexcept>
 #include <vector>
 
@@ -228,6 +229,44 @@ TEST_F(LoopCoreTest, CommitDuringAnExperimentAbortsIt) {
   EXPECT_EQ(s.experiment, ExperimentState::kAborted);
   EXPECT_EQ(core_.experiment_report().decision.reason, AbortReason::kGainsCommitted);
   EXPECT_EQ(core_.experiment_report().restored_version, 2u);
+}
+
+// A sine trial on a loop that follows the same sine (period 0.2 s = 20 steps): after 20 steps of
+// settling it starts at the sample nearest the running reference's rising zero crossing, and the
+// reference it uses continues the running one without a jump.
+TEST_F(LoopCoreTest, SineTrialStartsInPhaseWithTheRunningSineAfterSettling) {
+  const double two_pi = 2.0 * std::numbers::pi;
+  auto running = [&](int k) { return 0.5 * std::sin(two_pi * (k - 3) / 20.0); };  // crosses at k = 3, 23, 43
+  ExperimentBounds b{2.0, 10.0};
+  ExperimentPlan plan{"sin", ExperimentKind::kClosedLoop,
+                      std::make_shared<Sinusoid>(SinusoidSpec{0.5, 5.0, 0.01, 0.2, 0.0, 0.0}, b),
+                      AbortLimits{-1.0, 1.0, 1.0, 10.0}, false};
+  plan.start_settle = 20;
+  plan.start_wait_max = 20;
+  core_.start_experiment(std::move(plan));
+  int first = -1;
+  for (int k = 0; k < 60 && first < 0; ++k) {
+    const LoopStep s = core_.step(running(k), 0.0);
+    if (s.experiment == ExperimentState::kRunning) first = k;
+    else EXPECT_DOUBLE_EQ(s.reference, running(k)) << k;  // the loop runs normally meanwhile
+  }
+  EXPECT_EQ(first, 23);  // not 3: that crossing falls inside the settling
+  EXPECT_EQ(core_.experiment_report().start_step, 23);
+  for (int k = 24; k < 30; ++k) EXPECT_NEAR(core_.step(running(k), 0.0).reference, running(k), 1e-12) << k;
+}
+
+TEST_F(LoopCoreTest, SineTrialStartsAfterItsLongestWaitWithoutACrossing) {
+  ExperimentBounds b{2.0, 10.0};
+  ExperimentPlan plan{"sin", ExperimentKind::kClosedLoop,
+                      std::make_shared<Sinusoid>(SinusoidSpec{0.5, 5.0, 0.01, 0.2, 0.0, 0.0}, b),
+                      AbortLimits{-1.0, 1.0, 1.0, 10.0}, false};
+  plan.start_settle = 20;
+  plan.start_wait_max = 20;
+  core_.start_experiment(std::move(plan));
+  int first = -1;
+  for (int k = 0; k < 60 && first < 0; ++k)
+    if (core_.step(1.0, 0.0).experiment == ExperimentState::kRunning) first = k;  // a constant reference
+  EXPECT_EQ(first, 40);
 }
 
 TEST_F(LoopCoreTest, OperatorAbortAndRelativeOpenLoop) {

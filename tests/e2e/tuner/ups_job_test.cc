@@ -1,10 +1,15 @@
 // The UPS recipe end to end over DDS: sintonia-plantsim (the half-bridge with its LC filter, no
-// load, in lockstep at 21.6 kHz), -controller (the resonant voltage loop with the inner K_iL
-// gain, deploy/fleet/fleet.conf's gains), -recorder and -tuner as processes on a leased domain and
-// a unique partition; the job is sent with `sintonia tune --recipe ups`. It runs the baseline trial,
-// the loaded open-loop multisine and K_iL (committed), the second trial, and refuses the resonant
-// candidate on its zeros; K_iL is rolled back. The successful path (commit, load-step validation
-// against the IEC 62040-3 / IEEE 944 envelopes and the DC bus) is not reached with these loops.
+// load, in lockstep at 21.6 kHz), -controller (the two-pole resonant voltage loop with the inner
+// K_iL gain, deploy/fleet/fleet.conf's gains), -recorder and -tuner as processes on a leased domain
+// and a unique partition; the job is sent with `sintonia tune --recipe ups` with p0 = 0.90 (inside
+// the thesis's range for second-trial designs, 0.88 to 0.96). It runs the baseline trial, the
+// loaded open-loop multisine and K_iL (printed T_diL, committed), the second trial and the
+// resonant VRFT (committed through its guarded trial), and the load-step validation. Asserted:
+// the three UPS properties of issue 6 from the job's report and `sintonia gains --json`: every
+// zero of the committed controller inside the unit circle with a positive real part, the bridge
+// voltage never at the +-260 V bus during the load steps, and the RMS voltage inside the IEC
+// 62040-3 and IEEE 944 envelopes after each step. (p0 = 0.60, the thesis's pick for K_iL, closes
+// an unstable loop with two poles and is refused by the verification: ups_recipe_test.cc.)
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -129,7 +134,7 @@ void ups_job_end_to_end(const std::string& vendor) {
     return r;
   };
   const Run tune = cli({"tune", "--asset", "ups-t", "--loop", "current,voltage", "--recipe", "ups", "--reference",
-                        "ups_resonant", "--param", "p0=0.6", "--filter", "td_1_minus_td", "--output-limit", "400",
+                        "ups_resonant", "--param", "p0=0.9", "--filter", "td_1_minus_td", "--output-limit", "400",
                         "--policy", "guarded", "--experiment-timeout-s", "600", "--job-timeout-s", "1700",
                         "--job-id", "job-ups", "--json"},
                        1800s);
@@ -137,41 +142,92 @@ void ups_job_end_to_end(const std::string& vendor) {
   std::stringstream ss;
   ss << summary.rdbuf();
   std::printf("%s\n", ss.str().c_str());
-  // The job ran its trials over DDS and refused: the fleet's two-pole resonant loop cannot follow
-  // the physical-T_diL K_iL (services/tuner/job/test/ups_recipe_test.cc shows the same in
-  // process). Exit 1 with the reason; both loops end on their pre-job values.
-  EXPECT_EQ(tune.code, 1) << tune.out << tune.err << "\ntuner:\n" << tuner.err();
   std::printf("sintonia tune --json:\n%s\n", tune.out.c_str());
-  EXPECT_NE(tune.out.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << tune.out;
-  EXPECT_NE(tune.out.find("candidate: bad_zero: controller of loop 'ups-t.voltage' has a zero at "), std::string::npos)
-      << tune.out;
+  EXPECT_EQ(tune.code, 0) << tune.out << tune.err << "\ntuner:\n" << tuner.err();
+  EXPECT_NE(tune.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out;
   const std::string json = [&] {
     std::ifstream f(dir.path() + "/reports/job-ups/report.json");
     std::stringstream s;
     s << f.rdbuf();
     return s.str();
   }();
-  // Steps 0 (baseline on the sine), 1-2 (multisine with the load step over it, K_iL) and 3-4 ran.
-  EXPECT_NE(json.find("\"outcome\": \"validated\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"outcome\": \"committed\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"outcome\": \"refused: candidate bad_zero\""), std::string::npos) << json;
-  const double max_zero = figure(tune.out, "voltage.max_zero_modulus");
-  std::printf("refused resonant candidate: max |zero| = %.6g, min Re zero = %.6g\n", max_zero,
-              figure(tune.out, "voltage.min_zero_real_part"));
-  EXPECT_TRUE(max_zero >= 1.0 || figure(tune.out, "voltage.min_zero_real_part") <= 0.0) << tune.out;
+  // The steps in order: baseline, K_iL, resonant, load-step validation.
+  const auto step_at = [&](const std::string& name) { return json.find("\"name\": \"" + name); };
+  const auto s_kil = step_at("1-2 "), s_res = step_at("3-4 "), s_val = step_at("5 ");
+  ASSERT_NE(s_kil, std::string::npos) << json;
+  ASSERT_NE(s_res, std::string::npos) << json;
+  ASSERT_NE(s_val, std::string::npos) << json;
+  const auto in_step = [&](std::size_t from, std::size_t to, const std::string& name) {
+    return figure(json.substr(from, to - from), name);
+  };
+  EXPECT_NE(json.substr(s_kil, s_res - s_kil).find("\"outcome\": \"committed\""), std::string::npos) << json;
+  EXPECT_NE(json.substr(s_res, s_val - s_res).find("\"outcome\": \"committed (guarded trial passed)\""),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.substr(s_val).find("\"outcome\": \"validated\""), std::string::npos) << json;
+
+  // 1. Every zero of the committed controller inside the unit circle with a positive real part.
+  const double max_zero = in_step(s_res, s_val, "max_zero_modulus");
+  const double min_re = in_step(s_res, s_val, "min_zero_real_part");
+  std::printf("resonant zeros: max |z| = %.6g, min Re z = %.6g; zero_0 = %.6g %+.6gj\n", max_zero, min_re,
+              in_step(s_res, s_val, "zero_0_re"), in_step(s_res, s_val, "zero_0_im"));
+  EXPECT_LT(max_zero, 1.0);
+  EXPECT_GT(min_re, 0.0);
+  // 2. The DC bus never saturates during the load-step validation: max |u_bridge| < Vcc/2.
+  const double max_u = in_step(s_val, json.size(), "bus.max_abs_u");
+  std::printf("load-step validation: max |u_bridge| = %.6g V (bus %.6g V), samples at the limit %.0f of %.0f\n", max_u,
+              in_step(s_val, json.size(), "bus.limit"), in_step(s_val, json.size(), "bus.samples_at_limit"),
+              in_step(s_val, json.size(), "bus.samples"));
+  EXPECT_LT(max_u, 260.0);
+  EXPECT_EQ(in_step(s_val, json.size(), "bus.samples_at_limit"), 0.0);
+  EXPECT_GT(in_step(s_val, json.size(), "bus.samples"), 100000.0);  // the whole 4.9 s trial
+  // 3. The RMS voltage on the load steps inside both envelopes.
+  for (const std::string step : {"load_on.", "load_off."}) {
+    const double first = in_step(s_val, json.size(), step + "rms_worst_deviation_first_100ms_pct");
+    const double after = in_step(s_val, json.size(), step + "rms_worst_deviation_after_100ms_pct");
+    const double lo = in_step(s_val, json.size(), step + "rms_min_pct_after_2s");
+    const double hi = in_step(s_val, json.size(), step + "rms_max_pct_after_2s");
+    std::printf("%s RMS deviation %.4g %% in the first 100 ms (IEC 62040-3: 30 %%), %.4g %% after (10 %%); "
+                "%.4f..%.4f %% of 127 V after 2 s (IEEE 944: 87..106 %%)\n",
+                step.c_str(), first, after, lo, hi);
+    EXPECT_LT(first, 30.0) << step;
+    EXPECT_LT(after, 10.0) << step;
+    EXPECT_GE(lo, 87.0) << step;
+    EXPECT_LE(hi, 106.0) << step;
+  }
+  std::printf("J_MR on the nominal sine: before %.6g V^2, after %.6g V^2 (guarded trial), %.6g V^2 (load-step trial)\n",
+              in_step(s_res, s_val, "jmr_before"), in_step(s_res, s_val, "jmr_after"),
+              in_step(s_val, json.size(), "jmr_after"));
 
   const Run gains = cli({"gains", "--asset", "ups-t", "--json"}, 30s);
   ASSERT_EQ(gains.code, 0) << gains.err;
   std::printf("sintonia gains --json: %s\n", gains.out.c_str());
-  ASSERT_TRUE(st::wait_until([&] { return states.get("ups-t/current")->active.version > v_cur + 1; }, 10s));
+  ASSERT_TRUE(st::wait_until([&] { return states.get("ups-t/voltage")->active.version > v_volt; }, 10s));
   const wire::GainState volt = *states.get("ups-t/voltage");
   const wire::GainState cur = *states.get("ups-t/current");
-  EXPECT_EQ(cur.active.version, v_cur + 2);  // committed, then rolled back as a new version
-  EXPECT_EQ(cur.active.values, (std::vector<double>{3.955}));
-  EXPECT_EQ(volt.active.version, v_volt);
-  EXPECT_EQ(volt.active.values, (std::vector<double>{0.5, -0.95, 0.45125}));
+  EXPECT_EQ(cur.active.version, v_cur + 1);  // committed, kept
+  EXPECT_EQ(volt.active.version, v_volt + 1);
+  ASSERT_EQ(cur.active.values.size(), 1u);
+  ASSERT_EQ(volt.active.values.size(), 3u);
+  std::printf("committed: K_iL = %.6g; C = (%.6g z^2 %+.6g z %+.6g)/(z^2 - 2 cos(W) z + 1)\n", cur.active.values[0],
+              volt.active.values[0], volt.active.values[1], volt.active.values[2]);
+  // K_iL(0.90) by the printed T_diL from the steady-state rows (2.448 from rest in the core test).
+  EXPECT_GT(cur.active.values[0], 2.3);
+  EXPECT_LT(cur.active.values[0], 2.6);
   EXPECT_EQ(json_values(gains.out, "voltage"), volt.active.values) << gains.out;
   EXPECT_EQ(json_values(gains.out, "current"), cur.active.values) << gains.out;
+  // The zeros of the controller `sintonia gains` reports, from its own coefficients.
+  const std::vector<double> c = json_values(gains.out, "voltage");
+  ASSERT_EQ(c.size(), 3u);
+  // c0 z^2 + c1 z + c2: a complex pair has |z|^2 = c2/c0 and Re z = -c1/(2 c0).
+  const double disc = c[1] * c[1] - 4.0 * c[0] * c[2];
+  const double re = -c[1] / (2.0 * c[0]);
+  const double half = disc < 0.0 ? 0.0 : std::sqrt(disc) / (2.0 * std::abs(c[0]));
+  const double modulus = disc < 0.0 ? std::sqrt(c[2] / c[0]) : std::abs(re) + half;
+  const double min_real = re - half;
+  std::printf("zeros of the live controller: max |z| = %.6g, min Re z = %.6g\n", modulus, min_real);
+  EXPECT_LT(modulus, 1.0);
+  EXPECT_GT(min_real, 0.0);
 
   plantsim->stop();
   EXPECT_EQ(tuner.stop(), 0) << tuner.err();
@@ -179,9 +235,9 @@ void ups_job_end_to_end(const std::string& vendor) {
   EXPECT_EQ(controller->stop(), 0);
 }
 
-TEST(UpsJob, FastRunsTheTrialsAndRefusesTheResonantCandidateRollingKilBack) { ups_job_end_to_end("fast"); }
+TEST(UpsJob, FastCommitsKilAndTheResonantInsideBothEnvelopes) { ups_job_end_to_end("fast"); }
 
-TEST(UpsJob, CycloneRunsTheTrialsAndRefusesTheResonantCandidateRollingKilBack) { ups_job_end_to_end("cyclone"); }
+TEST(UpsJob, CycloneCommitsKilAndTheResonantInsideBothEnvelopes) { ups_job_end_to_end("cyclone"); }
 
 }  // namespace
 }  // namespace sintonia::testing::loops

@@ -96,6 +96,9 @@ ExperimentPlan make_experiment_plan(const std::string& experiment_id, const Expe
       plan.kind = ExperimentKind::kClosedLoop;
       if (!std::isfinite(d.period_s) || d.period_s <= 0.0) fail("period_s", "finite and > 0", d.period_s);
       plan.signal = std::make_shared<Sinusoid>(SinusoidSpec{d.amplitude, 1.0 / d.period_s, ts, d.duration_s, 0.0, d.offset}, bounds);
+      // One period to settle, then in phase with a running sine of the same period.
+      plan.start_settle = std::llround(d.period_s / ts);
+      plan.start_wait_max = plan.start_settle;
       break;
     }
     default:

@@ -71,6 +71,7 @@ void LoopCore::start_experiment(ExperimentPlan plan) {
   abort_requested_ = false;
   last_exp_saturated_ = false;
   exp_k_ = 0;
+  start_waited_ = 0;
 }
 
 bool LoopCore::prepare_resume(double u0) noexcept {
@@ -119,7 +120,17 @@ LoopStep LoopCore::step(double r, double y, double p) noexcept {
   bool open_loop = false;
   double u_open = 0.0;
   bool finishing = false;
-  if (running_) {
+  const double r_before = last_r_;
+  last_r_ = r;
+  bool waiting = false;
+  if (running_ && exp_k_ == 0 && !abort_requested_ && start_waited_ < plan_.start_settle + plan_.start_wait_max) {
+    // Start at the sample nearest the rising crossing: the reference, extrapolated half a sample
+    // on, has reached the signal's first value (a sampled sine crosses between samples).
+    const double v0 = plan_.signal->value(0);
+    waiting = start_waited_ < plan_.start_settle || !(r_before < v0 && r + 0.5 * (r - r_before) >= v0);
+    if (waiting) ++start_waited_;
+  }
+  if (running_ && !waiting) {
     const Decision d = abort_requested_ ? supervisor_->abort(exp_k_, AbortReason::kOperator)
                                         : supervisor_->observe(exp_k_, y, exp_k_ > 0 && last_exp_saturated_);
     if (d.verdict == Verdict::kAborted) {

@@ -1,9 +1,11 @@
 // UPS (UPS thesis §4.2): K_iL by feedback-path VRFT from the open-loop multi-sine trial, then the
 // resonant voltage controller by standard VRFT from a second trial with the current loop closed,
 // on the plantsim LC inverter loaded with 5 ohm (Y0 = 0.2 S).
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -31,19 +33,28 @@ std::vector<double> multisine() {
   return u;
 }
 
-plantsim::UpsInverter loaded_inverter() {
+plantsim::UpsInverter loaded_inverter(double v0_v = 0.0, double i0_a = 0.0) {
   plantsim::UpsInverter::Params p;
   p.load = plantsim::LoadStepSchedule(0.2);
+  p.v0_v = v0_v;
+  p.i0_a = i0_a;
   return plantsim::UpsInverter(p);
 }
 
-double k_il(plantsim::UpsInverter& plant, const std::vector<double>& u, double p0) {
+// The UPS recipe's steady-state rows: the first 0.1 s of a trial are not solved.
+Options steady_state() {
+  Options o;
+  o.skip_initial_rows = 2160;
+  return o;
+}
+
+double k_il(plantsim::UpsInverter& plant, const std::vector<double>& u, double p0, const Options& opt = {}) {
   const auto out = simulate_open_loop(plant, {u, std::vector<double>(u.size(), 0.0)});
   Experiment e;
   e.u = u;
   e.y = out[kIl];
   const auto ti = ups_current_model_as_printed(ups_reference_model(p0, 60.0, kFs).td, 300e-6, 0.2);
-  const VrftResult r = design_feedback_path({e}, ti, control::FeedbackGain().basis());
+  const VrftResult r = design_feedback_path({e}, ti, control::FeedbackGain().basis(), std::nullopt, opt);
   EXPECT_TRUE(r.ok()) << r.reason;
   return r.rho(0);
 }
@@ -98,6 +109,74 @@ TEST(UpsInverter, ResonantFourPoleDesignWithCurrentLoopTracks60Hz) {
             << u_first << " V, last two cycles " << u_steady << " V\n";
   EXPECT_LT(j, 0.1);           // RMS deviation from Td r below 0.32 V on a 180 V peak
   EXPECT_LT(u_steady, 260.0);  // no DC-bus saturation in steady state (the start-up transient does clip)
+}
+
+// Trial 2 (voltage loop open, current loop closed with gain k) on the loaded inverter from the
+// state (v0_v, i0_a), and the resonant VRFT of num_poles poles with L = Td(1-Td).
+VrftResult resonant_design(double k, double p0, int num_poles, double v0_v, double i0_a, const Options& opt) {
+  auto plant = loaded_inverter(v0_v, i0_a);
+  const auto u = multisine();
+  control::FeedbackGain kg(k);
+  const auto trial = simulate_closed_loop(plant, {{&kg, kIl, {}, {}, true}}, u);
+  Experiment e;
+  e.u = u;
+  for (const auto& y : trial.plant_outputs) e.y.push_back(y[kVout]);
+  Options o = opt;
+  o.reject_bad_zeros = true;
+  const auto beta = control::ResonantController(num_poles, 60.0, kFs).basis();
+  return design_standard({e}, ups_reference_model(p0, 60.0, kFs).td, beta, Prefilter::td_one_minus_td(), o);
+}
+
+double min_real_zero(const VrftResult& r) {
+  double m = 1e300;
+  for (const auto& z : r.diagnostics.controller_zeros) m = std::min(m, z.real());
+  return m;
+}
+
+// Solved from its first sample, the design leans on the multisine's start-up from rest: 1 V left
+// on the capacitor (a live loop leaves a 127 V sine) turns the thesis's four-pole design from
+// zeros 0.58 +- 0.21j, 0.93 +- 0.06j into one with a zero at -0.280, which the thesis rejects.
+TEST(UpsInverter, ResonantDesignFromTheFirstSampleDependsOnTheInitialState) {
+  const VrftResult rest = resonant_design(3.94636, 0.60, 4, 0.0, 0.0, {});
+  ASSERT_TRUE(rest.ok()) << rest.reason;
+  EXPECT_NEAR(rest.rho(0), 134.658, 1e-3);
+  EXPECT_NEAR(min_real_zero(rest), 0.5758, 1e-4);
+  const VrftResult one_volt = resonant_design(3.94636, 0.60, 4, 1.0, 0.0, {});
+  EXPECT_EQ(one_volt.status, Status::kRejected);
+  EXPECT_NEAR(min_real_zero(one_volt), -0.2796, 1e-4);
+}
+
+// Without the first 0.1 s, K_iL and the resonant gains are the same from rest and from the state a
+// running loop leaves (150 V, 10 A): the free response has decayed, and the fit is the one the
+// multisine's six tones give. For p0 = 0.60 three poles keep every zero in the right half of the
+// disc, four do not (a zero at 1.498: six tones at or below 300 Hz do not pin five parameters at
+// 21.6 kHz); the recipe's two poles need p0 = 0.90 (the thesis's range for second-trial designs
+// is 0.88 to 0.96).
+TEST(UpsInverter, SteadyStateRowsMakeTheDesignIndependentOfTheInitialState) {
+  const auto u = multisine();
+  auto rest = loaded_inverter();
+  auto running = loaded_inverter(150.0, 10.0);
+  const double k60 = k_il(rest, u, 0.60, steady_state());
+  EXPECT_NEAR(k60, 3.94851, 1e-5);
+  EXPECT_NEAR(k_il(running, u, 0.60, steady_state()), k60, 1e-5);
+  const double k90 = k_il(rest, u, 0.90, steady_state());
+  EXPECT_NEAR(k90, 2.44755, 1e-5);
+  for (auto [v0, i0] : {std::pair{0.0, 0.0}, std::pair{150.0, 10.0}}) {
+    const VrftResult three = resonant_design(k60, 0.60, 3, v0, i0, steady_state());
+    ASSERT_TRUE(three.ok()) << three.reason;
+    EXPECT_NEAR(three.rho(0), 58.8092, 1e-3);
+    EXPECT_NEAR(three.rho(3), -21.4399, 1e-3);
+    EXPECT_NEAR(min_real_zero(three), 0.4107, 1e-4);
+    const VrftResult four = resonant_design(k60, 0.60, 4, v0, i0, steady_state());
+    EXPECT_EQ(four.status, Status::kRejected);
+    EXPECT_NEAR(four.diagnostics.controller_zeros.cwiseAbs().maxCoeff(), 1.4983, 1e-4);
+    const VrftResult two = resonant_design(k90, 0.90, 2, v0, i0, steady_state());
+    ASSERT_TRUE(two.ok()) << two.reason;
+    EXPECT_NEAR(two.rho(0), 3.68082, 1e-4);
+    EXPECT_NEAR(two.rho(1), -7.19789, 1e-4);
+    EXPECT_NEAR(two.rho(2), 3.52997, 1e-4);
+    EXPECT_NEAR(two.diagnostics.controller_zeros.cwiseAbs().maxCoeff(), 0.9793, 1e-4);
+  }
 }
 
 }  // namespace

@@ -302,25 +302,27 @@ struct JobEngine::Impl {
     bool feedback = false;
     vrft::LpvStructure lpv;
     try {
+      vrft::Options solver;
+      solver.skip_initial_rows = static_cast<std::size_t>(std::llround(st.skip_initial_s / lc.descriptor.ts_s));
       const std::vector<double> zeros(controller::structure_gain_count(lc.spec), 0.0);
       const auto ctrl = controller::make_controller(lc.spec, zeros);
       if (const auto* lin = dynamic_cast<const control::LinearController*>(ctrl.get())) beta = lin->basis();
       switch (st.method) {
         case wire::TuningMethod::METHOD_FLEXIBLE_VRFT:
-          res = vrft::design_flexible({ex}, st.td, beta, st.prefilter);
+          res = vrft::design_flexible({ex}, st.td, beta, st.prefilter, solver);
           if (res.ok()) td = res.k * st.td;
           break;
         case wire::TuningMethod::METHOD_FEEDBACK_VRFT:
           feedback = true;
           beta = {TransferFunction()};
-          res = vrft::design_feedback_path({ex}, st.td, beta);
+          res = vrft::design_feedback_path({ex}, st.td, beta, std::nullopt, solver);
           break;
         case wire::TuningMethod::METHOD_LPV_VRFT:
           lpv.basis = control::ScheduleBasis::monomials(lc.spec.lpv_degree);
-          res = vrft::design_lpv({ex}, st.td, lpv, st.prefilter);
+          res = vrft::design_lpv({ex}, st.td, lpv, st.prefilter, solver);
           break;
         default:
-          res = vrft::design_standard({ex}, st.td, beta, st.prefilter);
+          res = vrft::design_standard({ex}, st.td, beta, st.prefilter, solver);
           break;
       }
     } catch (const std::exception& e) {
@@ -1026,6 +1028,7 @@ std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const 
       go.ts_s = gl.descriptor.ts_s;
       go.u_min = gl.spec.u_min;
       go.u_max = gl.spec.u_max;
+      if (m.step_of(j).guard_error_floor > 0.0) go.error_floor = m.step_of(j).guard_error_floor;
       if (go.max_saturation_s == 0.0) go.max_saturation_s = m.step_of(j).guard_experiment.max_saturation_s;
       if (go.output_limit == 0.0) go.output_limit = m.step_of(j).guard_experiment.output_limit;
       // A closed-loop trial of the step gives the pre-job tracking error; after an open-loop

@@ -207,27 +207,44 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   RecipeStep s0 = base_step("0 baseline: the voltage loop on the nominal sine", 1, 1, sine);
   s0.kind = StepKind::kValidate;
   s0.td = model.td;
+  // Both identification trials start from the state the running loop leaves (a 127 V sine), not
+  // from rest as VRFT's filters assume. Their first 0.1 s are not solved: the loaded LC's free
+  // response (poles |z| = 0.985 open loop, 0.89 with K_iL = 3.95) and the filters' transients
+  // (poles p0 and Td's zeros) have decayed by more than 1e-14 after 2160 samples. Solved from
+  // rest instead, the fit leans on the multisine's start-up transient, which a live loop never
+  // gives: 1 V left on the capacitor moves the four-pole resonant design's zeros from
+  // 0.58 +- 0.21j to -0.28 (services/tuner/core/test/ups_test.cc).
+  const double skip_s = 0.1;
   RecipeStep s1 = base_step("1-2 open-loop multisine trial, K_iL by feedback-path VRFT", 0, 0, ms);
   s1.method = TuningMethod::METHOD_FEEDBACK_VRFT;
-  s1.td = vrft::ups_current_model(model.td, c_f, fs, y0);
+  // T_diL as the thesis prints it (eq. 41, without the f_s of the backward difference): only it
+  // reproduces the thesis's gains from our plant (K_iL(0.60) = 3.949 against 3.955, K_iL(0.85) =
+  // 3.09 against 3.37); the physical [C_f f_s (z-1)/z + Y0] Td gives 0.057 and 1.13. The thesis's
+  // gain is also the physically sensible one: u = r - K i_L damps the LC (290 Hz) with
+  // zeta = (L_f Y0 + K C_f) / (2 sqrt(L_f C_f)), 1.27 at K = 3.95 against 0.2 at K = 0.06.
+  s1.td = vrft::ups_current_model_as_printed(model.td, c_f, y0);
+  s1.skip_initial_s = skip_s;
   // The multisine is PE of order 12 in exact arithmetic, but at 21.6 kHz its tones (<= 300 Hz)
   // leave every lag direction beyond the third below the gate's rank tolerance: the gate asks
   // for the order the regressor needs (one gain here, the default 2), three for the resonant.
 
-  // K_iL changes the voltage loop's plant: the voltage controller in service was not designed for
-  // it (with the physical T_diL the gain drops from the thesis's ~4 to ~0.1, and the fleet's
-  // resonant gains go unstable with it), so K_iL is judged with the resonant controller tuned for
+  // K_iL changes the voltage loop's plant, so it is judged with the resonant controller tuned for
   // it: by step 4's guarded trial and step 5's validation, which roll both loops back.
   s1.guarded = false;
   RecipeStep s2 = base_step("3-4 second trial with the current loop closed, resonant VRFT", 1, 1, ms);
   s2.method = TuningMethod::METHOD_VRFT;
   s2.td = model.td;
   s2.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  s2.skip_initial_s = skip_s;
   s2.quality.required_pe_order = 3;  // what the tones give at 21.6 kHz (see above)
   s2.zeros_in_right_half_disc = true;
   s2.guard_experiment = sine;
   s2.guard_loop_index = 1;
   s2.guard_td = model.td;
+  // The baseline trial tracks the sine to 1e-11 V from its first sample, so the guard's default
+  // floor (1e-9) would trip on any residue of the commit at sample 0. An error inside the thesis's
+  // settling band (|e| < 1 % of the reference peak, eq. 49) for one cycle is not divergence.
+  s2.guard_error_floor = std::pow(0.01 * sine.amplitude, 2) * (fs / f0);
   RecipeStep s3 = base_step("5 load-step validation (IEC 62040-3, IEEE 944)", 1, 1, load);
   s3.kind = StepKind::kValidate;
   s3.validates_step = 2;

@@ -139,7 +139,8 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   EXPECT_EQ(s0.experiment.duration_s, 0.5);
   EXPECT_EQ(s0.experiment.load_step_admittance_s, 0.0);
   // 1-2: open-loop multisine 10*sum sin(2 pi f t), f in {10, 60, 100, 150, 200, 300} Hz, 1 s; K_iL by
-  // feedback-path VRFT against T_diL = [C_f f_s (z-1)/z + Y0] Td; guarded on the voltage loop.
+  // feedback-path VRFT against T_diL = [C_f (z-1)/z + Y0] Td as the thesis prints it (eq. 41);
+  // not guarded on its own. The first 0.1 s of both identification trials are not solved.
   const auto& s1 = rec.steps[1];
   EXPECT_EQ(s1.method, wire::TuningMethod::METHOD_FEEDBACK_VRFT);
   EXPECT_EQ(s1.experiment.excitation, wire::ExcitationKind::EXC_MULTISINE);
@@ -153,9 +154,10 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   EXPECT_EQ(s1.experiment.load_step_at_s, 0.0);
   EXPECT_EQ(s1.experiment.load_step_duration_s, 1.0);
   EXPECT_EQ(s1.experiment.load_step_admittance_s, 0.2);
-  // |T_diL(e^jw)| at 60 Hz = |C_f f_s (1 - e^-jw) + Y0| since Td = 1 there.
+  // |T_diL(e^jw)| at 60 Hz = |C_f (1 - e^-jw) + Y0| since Td = 1 there.
   const double w = 2.0 * std::numbers::pi * 60.0 / 21600.0;
-  EXPECT_NEAR(std::abs(s1.td.freq_response(w)), std::abs(300e-6 * 21600.0 * (1.0 - std::polar(1.0, -w)) + 0.2), 1e-9);
+  EXPECT_NEAR(std::abs(s1.td.freq_response(w)), std::abs(300e-6 * (1.0 - std::polar(1.0, -w)) + 0.2), 1e-9);
+  EXPECT_EQ(s1.skip_initial_s, 0.1);
   // 3-4: second trial with the current loop closed, resonant VRFT with Td = k z (z-z0)^2/(z-p0)^4.
   const auto& s2 = rec.steps[2];
   EXPECT_EQ(s2.method, wire::TuningMethod::METHOD_VRFT);
@@ -168,6 +170,9 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   ASSERT_TRUE(s2.guard_loop_index.has_value());
   EXPECT_EQ(*s2.guard_loop_index, 1u);
   EXPECT_EQ(s2.experiment.load_step_admittance_s, 0.2);
+  EXPECT_EQ(s2.skip_initial_s, 0.1);
+  // The guard's floor: (1 % of the 179.6 V peak)^2 over one 360-sample cycle, in V^2.
+  EXPECT_NEAR(s2.guard_error_floor, 0.0001 * 179.60512242 * 179.60512242 * 360.0, 1e-6);
   // 5: load step 0 -> 0.2 S at 0.5 s and back at 2.7 s, RMS over one 60 Hz cycle against the
   // envelopes, the bridge voltage (the current loop's control) against the bus limits.
   const auto& s3 = rec.steps[3];

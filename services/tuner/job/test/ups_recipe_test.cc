@@ -6,6 +6,7 @@
 // on the asset's nominal sine, as in the daemon.
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <numbers>
 
@@ -96,12 +97,12 @@ struct UpsWorld {
       out[l].experiment_id = id;
       out[l].loop_id = l;
     }
-    bool started = false;
+    // Recorded from the first experiment sample on, as the node's batches (a sine trial may wait
+    // up to a period for the running reference's phase).
+    bool recording = false;
     for (;; ++k) {
-      if (k == start) {
+      if (k == start)
         ex.start_experiment(controller::make_experiment_plan(id, core_design(d), ex.spec(), {200.0, 10.0}));
-        started = true;
-      }
       double y[2];
       plant.outputs(y);
       // As ControllerNode::on_output: the asset's reference, levels above an open-loop
@@ -115,14 +116,15 @@ struct UpsWorld {
         const controller::LoopStep s = levels[i]->step(i == 0 && held ? m : r, m);
         r = s.control;
         load += s.load_admittance_s * y[0];
-        if (started) {
+        if (levels[i] == &ex && s.experiment == controller::ExperimentState::kRunning) recording = true;
+        if (recording) {
           Dataset& ds = out[i == 0 ? "voltage" : "current"];
           ds.reference.push_back(s.reference);
           ds.measurement.push_back(s.measurement);
           ds.control.push_back(s.control);
           ds.schedule.push_back(0.0);
         }
-        if (levels[i] == &ex && started && s.experiment != controller::ExperimentState::kRunning) ended = true;
+        if (levels[i] == &ex && recording && s.experiment != controller::ExperimentState::kRunning) ended = true;
       }
       max_abs_bridge_v = std::max(max_abs_bridge_v, std::abs(r));
       const double u[2] = {r, load};
@@ -146,7 +148,7 @@ std::vector<std::string> names(std::size_t n) {
 struct UpsFixture {
   UpsWorld world;
   std::unique_ptr<testing::Harness> h;
-  explicit UpsFixture(std::vector<double> voltage_gains, double k_il) {
+  UpsFixture(std::vector<double> voltage_gains, double k_il, double gain_bound = 50.0) {
     using controller::Structure;
     using wire::ControllerClass;
     const std::size_t n = voltage_gains.size();
@@ -154,7 +156,7 @@ struct UpsFixture {
         ups_loop("current", ControllerClass::CTRL_FEEDBACK_GAIN, Structure::kFeedbackGain, {"k_il"}, {{0.0, 10.0}},
                  {k_il}),
         ups_loop("voltage", ControllerClass::CTRL_RESONANT, Structure::kResonant, names(n),
-                 std::vector<controller::GainBound>(n, {-50.0, 50.0}), std::move(voltage_gains))};
+                 std::vector<controller::GainBound>(n, {-gain_bound, gain_bound}), std::move(voltage_gains))};
     h = std::make_unique<testing::Harness>(
         std::move(loops), [this](const std::string& loop, const std::string& id, const std::string& excited,
                                  const wire::ExperimentDesign& d) { return world.trial(loop, id, excited, d); });
@@ -162,14 +164,14 @@ struct UpsFixture {
   }
 };
 
-wire::TuningRequest ups_request() {
+wire::TuningRequest ups_request(double p0) {
   wire::TuningRequest r;
   r.req.requester = "op";
   r.job_id = "u1";
   r.asset_id = "ups1";
   r.loop_ids = {"current", "voltage"};
   r.recipe = "ups";
-  r.reference_model.params = {{"p0", 0.6}};
+  r.reference_model.params = {{"p0", p0}};
   r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
   r.experiment.output_limit = 2000.0;
   r.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
@@ -178,52 +180,98 @@ wire::TuningRequest ups_request() {
   return r;
 }
 
-// The fleet's loop (K_iL = 3.955, C = 0.5 (z - 0.95)^2/den) and the thesis's p0 = 0.6 with the
-// physical T_diL: the feedback-path VRFT gives K_iL = 0.08 (the thesis's 3.955 comes from its
-// printed T_diL without f_s), committed unguarded; the two-pole resonant VRFT from the second
-// trial then has a zero outside the unit circle, the candidate check refuses it, and K_iL is
-// rolled back.
-TEST(UpsRecipe, RefusesTheTwoPoleResonantForThePhysicalKilAndRollsKilBack) {
-  UpsFixture f({0.5, -0.95, 0.45125}, 3.955);
-  const auto o = f.h->request(ups_request());
-  ASSERT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
-  const auto results = f.h->all<PublishResult>();
-  ASSERT_EQ(results.size(), 1u);
-  const auto reports = f.h->all<WriteReport>();
-  ASSERT_EQ(reports.size(), 1u);
-  for (const auto& s : reports[0].report.steps) {
+void print_steps(const JobReport& report) {
+  for (const auto& s : report.steps) {
     std::printf("%s [%s]: %s  jmr_before %g jmr_after %g gains", s.name.c_str(), s.loop_id.c_str(), s.outcome.c_str(),
                 s.jmr_before, s.jmr_after);
     for (double v : s.new_gains.values) std::printf(" %.6g", v);
     std::printf("\n");
     for (const auto& fig : s.figures) std::printf("    %s = %.6g\n", fig.name.c_str(), fig.value);
   }
+}
+
+double figure(const StepReport& s, const std::string& name) {
+  for (const auto& f : s.figures)
+    if (f.name == name) return f.value;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// The fleet's loop (K_iL = 3.955, C = 0.5 (z - 0.95)^2/den) and the thesis's p0 = 0.60 for both
+// models: K_iL = 3.931 (the thesis's 3.955), committed unguarded; the two-pole resonant VRFT from
+// the second trial has its zeros in the right half of the disc (0.944 +- 0.062j) but closes an
+// unstable loop (the verification's ARX model: |z| = 1.0085; the exact plant: 1.0079), as the
+// thesis's own second-trial designs below p0 = 0.88 (its Table 2). Refused; K_iL rolled back.
+TEST(UpsRecipe, RefusesTheFastTwoPoleResonantAsUnstableAndRollsKilBack) {
+  UpsFixture f({0.5, -0.95, 0.45125}, 3.955, 100.0);
+  const auto o = f.h->request(ups_request(0.60));
+  ASSERT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
+  const auto results = f.h->all<PublishResult>();
+  ASSERT_EQ(results.size(), 1u);
+  const auto reports = f.h->all<WriteReport>();
+  ASSERT_EQ(reports.size(), 1u);
+  print_steps(reports[0].report);
   const auto& r = results[0].result;
   EXPECT_EQ(r.final_phase, wire::JobPhase::PHASE_FAILED);
-  EXPECT_EQ(r.reason.rfind("candidate: bad_zero: controller of loop 'voltage' has a zero at ", 0), 0u) << r.reason;
+  EXPECT_EQ(r.reason.rfind("verification: predicted closed loop unstable: ", 0), 0u) << r.reason;
   const auto& steps = reports[0].report.steps;
   ASSERT_EQ(steps.size(), 3u);
-  // 0: the fleet's controller tracks the nominal sine (J_MR in V^2 against Td, from the settled loop).
   EXPECT_EQ(steps[0].outcome, "validated");
-  EXPECT_LT(steps[0].jmr_after, 1.0);
-  // 1-2: K_iL from the loaded multisine trial, committed without a guard of its own: an order of
-  // magnitude below the thesis's 3.955 (its exact value moves with the state the trial starts
-  // from: 0.083 to 0.127 here).
   EXPECT_EQ(steps[1].outcome, "committed");
   ASSERT_EQ(steps[1].new_gains.values.size(), 1u);
-  EXPECT_GT(steps[1].new_gains.values[0], 0.05);
-  EXPECT_LT(steps[1].new_gains.values[0], 0.2);
-  // 3-4: refused on its zeros, which the report lists.
-  EXPECT_EQ(steps[2].outcome, "refused: candidate bad_zero");
-  bool outside = false;
-  for (const auto& fig : steps[2].figures)
-    if (fig.name == "max_zero_modulus") outside = fig.value >= 1.0;
-  EXPECT_TRUE(outside);
+  EXPECT_NEAR(steps[1].new_gains.values[0], 3.9309, 1e-4);
+  EXPECT_EQ(steps[2].outcome, "refused: verification");
+  EXPECT_NEAR(figure(steps[2], "max_zero_modulus"), 0.946094, 1e-6);
+  EXPECT_NEAR(steps[2].max_pole_modulus, 1.0085, 1e-4);
   // Both loops end on their pre-job values: K_iL rolled back (a new version), C untouched.
   EXPECT_EQ(f.h->book("current").active()->values, (std::vector<double>{3.955}));
   EXPECT_EQ(f.h->book("current").active()->version, 3u);
   EXPECT_EQ(f.h->book("voltage").active()->version, 1u);
   EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 1u);
+}
+
+// p0 = 0.90, inside the thesis's range for the second-trial designs (0.88 <= p0 <= 0.96): K_iL =
+// 2.427, then C = (3.603 z^2 - 7.043 z + 3.453)/(z^2 - 2 cos(W) z + 1), zeros 0.9774 +- 0.0549j,
+// committed through its guarded trial; the load steps (0 -> 5 ohm -> 0) keep the RMS voltage
+// within 0.30 % of 127 V (IEC 62040-3: 30 %/10 %, IEEE 944: 87-106 %) and the bridge within
+// 176 V of the 260 V bus.
+TEST(UpsRecipe, CommitsKilAndTheTwoPoleResonantInsideBothEnvelopes) {
+  UpsFixture f({0.5, -0.95, 0.45125}, 3.955);
+  const auto o = f.h->request(ups_request(0.90));
+  ASSERT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
+  const auto results = f.h->all<PublishResult>();
+  ASSERT_EQ(results.size(), 1u);
+  const auto reports = f.h->all<WriteReport>();
+  ASSERT_EQ(reports.size(), 1u);
+  print_steps(reports[0].report);
+  const auto& r = results[0].result;
+  EXPECT_EQ(r.final_phase, wire::JobPhase::PHASE_DONE) << r.reason;
+  const auto& steps = reports[0].report.steps;
+  ASSERT_EQ(steps.size(), 4u);
+  EXPECT_EQ(steps[1].outcome, "committed");
+  ASSERT_EQ(steps[1].new_gains.values.size(), 1u);
+  EXPECT_NEAR(steps[1].new_gains.values[0], 2.42659, 1e-5);
+  EXPECT_EQ(steps[2].outcome, "committed (guarded trial passed)");
+  const std::vector<double> c = steps[2].new_gains.values;
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_NEAR(c[0], 3.60287, 1e-5);
+  EXPECT_NEAR(c[1], -7.04325, 1e-5);
+  EXPECT_NEAR(c[2], 3.45308, 1e-5);
+  // The thesis's acceptance: every zero inside the unit circle with a positive real part.
+  EXPECT_NEAR(figure(steps[2], "max_zero_modulus"), 0.978991, 1e-6);
+  EXPECT_NEAR(figure(steps[2], "min_zero_real_part"), 0.977449, 1e-6);
+  EXPECT_EQ(steps[3].outcome, "validated");
+  for (const char* step : {"load_on.", "load_off."}) {
+    const std::string p = step;
+    EXPECT_LT(figure(steps[3], p + "rms_worst_deviation_first_100ms_pct"), 0.31) << p;
+    EXPECT_LT(figure(steps[3], p + "rms_worst_deviation_after_100ms_pct"), 0.03) << p;
+    EXPECT_NEAR(figure(steps[3], p + "rms_min_pct_after_2s"), 100.0, 0.03) << p;
+    EXPECT_NEAR(figure(steps[3], p + "rms_max_pct_after_2s"), 100.0, 0.03) << p;
+  }
+  EXPECT_EQ(figure(steps[3], "bus.samples_at_limit"), 0.0);
+  EXPECT_NEAR(figure(steps[3], "bus.max_abs_u"), 175.854, 1e-3);
+  EXPECT_EQ(f.h->book("current").active()->values, (std::vector<double>{steps[1].new_gains.values[0]}));
+  EXPECT_EQ(f.h->book("voltage").active()->values, c);
+  EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 0u);
 }
 
 // Closed-loop poles of the UPS loops: the exact ZOH half-bridge (state [i_L, v_C]), u = u_c - K i_L,

@@ -18,7 +18,9 @@ enum class ExcitationKind : std::uint8_t {
   kSteps,         // open loop: offset + amplitude·(+1, −1, +1, ...), each level held period_s
   kPulseTrain,    // closed loop: thesis 000 pulse train (default widths), amplitude, offset
   kPulseTrainX5,  // closed loop: the same with pulses five times longer
-  kSine,          // closed loop: r = offset + amplitude·sin(2π t / period_s)
+  kSine,          // closed loop: r = offset + amplitude·sin(2π t / period_s), after one period
+                  // of normal running, from the step at which the running reference rises
+                  // through offset (at most one more period; ExperimentPlan::start_settle)
   kRefSteps       // closed loop: like kSteps on the reference
 };
 

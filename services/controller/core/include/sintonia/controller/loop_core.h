@@ -38,6 +38,14 @@ struct ExperimentPlan {
   std::int64_t load_from = 0;
   std::int64_t load_to = 0;
   double load_admittance_s = 0.0;
+  // Closed loop: the loop first runs normally for start_settle steps (a transient left by an
+  // earlier trial or a commit decays), then the first experiment sample waits, for at most
+  // start_wait_max more steps, for the sample nearest a rising crossing of the running reference
+  // through the signal's first value. A sine trial on a loop that already follows that sine (the
+  // UPS's 60 Hz) then continues it instead of jumping in phase, which a real inverter's reference
+  // never does. Both 0: start at once.
+  std::int64_t start_settle = 0;
+  std::int64_t start_wait_max = 0;
 };
 
 enum class ExperimentState : std::uint8_t { kIdle, kRunning, kFinished, kAborted };
@@ -149,7 +157,9 @@ class LoopCore {
   bool abort_requested_ = false;
   bool last_exp_saturated_ = false;
   std::int64_t exp_k_ = 0;
+  std::int64_t start_waited_ = 0;
   double start_value_ = 0.0;
+  double last_r_ = 0.0;  // the reference given to the previous step
 };
 
 }  // namespace sintonia::controller

@@ -52,8 +52,9 @@ TransferFunction ups_current_model(const TransferFunction& td, double c_f_f = 30
                                    double y0_s = 0.0);
 
 /// T_diL exactly as the UPS thesis prints it (§3.4): [C_f (z - 1)/z + Y0] Td, i.e. WITHOUT the f_s
-/// of the backward difference. With Y0 = 0.2 S this reproduces the thesis's K_iL numbers
-/// (K_iL(0.60) = 3.955); it is kept for that comparison, ups_current_model() is the physical one.
+/// of the backward difference. With Y0 = 0.2 S only this form reproduces the thesis's K_iL numbers
+/// from our plant (K_iL(0.60) = 3.946 against 3.955), so the UPS recipe uses it (why in
+/// services/tuner/README.md); ups_current_model() is the physical one.
 TransferFunction ups_current_model_as_printed(const TransferFunction& td, double c_f_f = 300e-6, double y0_s = 0.2);
 
 /// Generic second-order model with unit static gain: continuous poles with

@@ -45,6 +45,9 @@ struct RecipeStep {
   /// validation trial on that loop (the same design), if any.
   std::optional<std::size_t> guard_loop_index;
   signal::TransferFunction guard_td;
+  /// > 0: the guarded trial's GuardOptions::error_floor (squared units of the measurement) for
+  /// this step, in place of the engine's.
+  double guard_error_floor = 0.0;
   /// kValidate on the UPS: check the RMS envelopes (IEC 62040-3, IEEE 944) of the measurement
   /// after each load step (experiment.load_step_at_s, and its end, the step back).
   bool envelope = false;
@@ -57,6 +60,11 @@ struct RecipeStep {
   /// kTune, linear controllers: refuse a candidate with a zero outside the open unit disc or with
   /// a real part <= 0 (the UPS thesis's acceptance of a resonant design).
   bool zeros_in_right_half_disc = false;
+  /// kTune: the solver drops the regression rows of the trial's first skip_initial_s seconds
+  /// (vrft::Options::skip_initial_rows). A live loop's trial starts from the state the running
+  /// loop left, not from rest as VRFT's filters assume; that free response decays within the
+  /// plant's and the filters' time constants, and only the rows after it are the response to u.
+  double skip_initial_s = 0.0;
   /// Orders searched by the independent ARX verification.
   std::size_t verify_max_order = 6;
   DataQualityOptions quality;
@@ -90,10 +98,11 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 ///                        c_f_f (300e-6), load_admittance_s (0.2), y0_s (= load_admittance_s)]; 0
 ///                        baseline trial of the voltage loop (sine, the guards' baseline and J_MR
 ///                        before), 1 open-loop multisine, loaded, 2 K_iL by feedback-path VRFT against
-///                        T_diL with Y0 = y0_s (guarded on the voltage loop), 3 second trial with the
-///                        current loop closed, loaded, 4 resonant VRFT (zeros in the
-///                        right half of the unit disc), 5 load-step validation: 0 -> load_admittance_s
-///                        at 0.5 s and back 2.2 s later, both RMS envelopes after each step, no
+///                        the thesis's printed T_diL with Y0 = y0_s (judged by steps 4-5), 3 second
+///                        trial with the current loop closed, loaded, 4 resonant VRFT (zeros in the
+///                        right half of the unit disc; both trials solved without their first
+///                        0.1 s), 5 load-step validation: 0 -> load_admittance_s at 0.5 s and
+///                        back 2.2 s later, both RMS envelopes after each step, no
 ///                        sample of the bridge voltage at the bus limits;
 ///   "lpv"                one loop of class CTRL_LPV_PID, METHOD_LPV_VRFT, scheduled on the loop's
 ///                        schedule signal (CSTR: its output; LPV plant: p).
