@@ -12,6 +12,7 @@
 
 #include "sintonia/control/controller.h"
 #include "sintonia/plantsim/ups_inverter.h"
+#include "sintonia/signal/polynomial.h"
 #include "sintonia/vrft/closed_loop.h"
 #include "sintonia/vrft/reference_models.h"
 #include "sintonia/vrft/vrft.h"
@@ -177,6 +178,42 @@ TEST(UpsInverter, SteadyStateRowsMakeTheDesignIndependentOfTheInitialState) {
     EXPECT_NEAR(two.rho(2), 3.52997, 1e-4);
     EXPECT_NEAR(two.diagnostics.controller_zeros.cwiseAbs().maxCoeff(), 0.9793, 1e-4);
   }
+}
+
+// The ideal controller C* = Td / (G (1 - Td)) for the sampled plant with the current loop closed
+// (u = r - K i_L, K = 3.946, 5 ohm; G from the exact ZOH of the plantsim core), written as
+// Td_num G_den / (G_num (Td_den - Td_num)) so that (z - p0)^4 cancels exactly. Its zeros are the
+// plant's poles, Td's zeros z0 (double) and 0; its poles are the resonant pair (1 - Td vanishes
+// at 60 Hz), two more of 1 - Td, and G's ZOH sampling zero near -1: no resonant class of 2, 3 or 4
+// poles (poles only on the pair and at 0) contains it, so the fit depends on the excitation.
+TEST(UpsInverter, IdealControllerHasThePlantsSamplingZeroAsAPole) {
+  plantsim::UpsInverter::Params p;
+  const auto [ad, bd] = plantsim::UpsInverter::discretize(p, 0.2);
+  const double k = 3.94636;
+  Eigen::Matrix2d a = ad;  // state [i_L, v_C]
+  a.col(0) -= bd.col(0) * k;
+  const double b0 = bd(0, 0), b1 = bd(1, 0);
+  // G = [0 1] (zI - A)^-1 b = (b1 z + a10 b0 - a00 b1) / (z^2 - tr(A) z + det(A))
+  const signal::Poly g_num{b1, a(1, 0) * b0 - a(0, 0) * b1}, g_den{1.0, -a.trace(), a.determinant()};
+  const auto td = ups_reference_model(0.60, 60.0, kFs).td;
+  const TransferFunction c_star(signal::poly_mul(td.num(), g_den),
+                                signal::poly_mul(g_num, signal::poly_sub(td.den(), td.num())));
+  EXPECT_EQ(c_star.relative_degree(), 0);
+  EXPECT_EQ(c_star.den_degree(), 5);
+  const Eigen::VectorXcd zeros = c_star.zeros(), poles = c_star.poles();
+  auto has = [](const Eigen::VectorXcd& v, std::complex<double> want, double tol) {
+    for (const auto& x : v)
+      if (std::abs(x - want) < tol) return true;
+    return false;
+  };
+  EXPECT_TRUE(has(zeros, {0.8900, 0.0221}, 1e-4));   // the plant's poles (the LC with K_iL and 5 ohm)
+  EXPECT_TRUE(has(zeros, {0.7780, 0.0}, 1e-3));      // Td's double zero z0
+  EXPECT_TRUE(has(zeros, {0.0, 0.0}, 1e-9));
+  const double w = 2.0 * std::numbers::pi * 60.0 / kFs;
+  EXPECT_TRUE(has(poles, std::polar(1.0, w), 1e-6));  // the internal model
+  EXPECT_TRUE(has(poles, {-0.9898, 0.0}, 1e-4));     // the ZOH sampling zero of G
+  EXPECT_TRUE(has(poles, {0.7444, 0.0}, 1e-4));
+  EXPECT_TRUE(has(poles, {0.1741, 0.0}, 1e-4));
 }
 
 }  // namespace
