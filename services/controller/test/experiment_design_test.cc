@@ -151,6 +151,8 @@ TEST(ExperimentDesign, LoadStepIsPlacedInExperimentSamples) {
   d.duration_s = 1.0;
   const ExperimentPlan none = make_experiment_plan("x", d, loop(), kBounds);
   EXPECT_EQ(none.load_admittance_s, 0.0);
+  EXPECT_EQ(none.settle_steps, 100);  // one 0.1 s period at 1 ms to settle, then in phase
+  EXPECT_EQ(none.start_wait_max, 100);
   d.load_step_at_s = 0.25;
   d.load_step_duration_s = 0.5;
   d.load_step_admittance_s = 0.2;
@@ -184,13 +186,19 @@ TEST(ExperimentDesign, LoadStepRejectionsNameTheField) {
 
 TEST(ExperimentDesign, SettleTimeIsCountedInSamplesAndBounded) {
   ExperimentDesign d;
-  d.excitation = ExcitationKind::kSine;
+  d.excitation = ExcitationKind::kRefSteps;
   d.amplitude = 10.0;
   d.period_s = 0.1;
   d.duration_s = 1.0;
   EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).settle_steps, 0);
   d.settle_s = 0.0125;
   EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).settle_steps, 13);  // round(12.5) at ts 1 ms
+  EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).start_wait_max, 0);
+  // A sine settles at least one period (0.1 s), longer when asked.
+  d.excitation = ExcitationKind::kSine;
+  EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).settle_steps, 100);
+  d.settle_s = 0.25;
+  EXPECT_EQ(make_experiment_plan("x", d, loop(), kBounds).settle_steps, 250);
   for (double bad : {-0.001, 30.5, static_cast<double>(NAN)}) {
     d.settle_s = bad;
     EXPECT_THAT(message_of(d), HasSubstr("settle_s must be finite, >= 0 and at most the loop's max_duration_s 30"))

@@ -1,5 +1,6 @@
 #include "sintonia/controller/experiment_design.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -108,6 +109,9 @@ ExperimentPlan make_experiment_plan(const std::string& experiment_id, const Expe
       plan.kind = ExperimentKind::kClosedLoop;
       if (!std::isfinite(d.period_s) || d.period_s <= 0.0) fail("period_s", "finite and > 0", d.period_s);
       plan.signal = std::make_shared<Sinusoid>(SinusoidSpec{d.amplitude, 1.0 / d.period_s, ts, d.duration_s, 0.0, d.offset}, bounds);
+      // At least one period to settle, then in phase with a running sine of the same period.
+      plan.settle_steps = std::llround(d.period_s / ts);
+      plan.start_wait_max = plan.settle_steps;
       break;
     }
     default:
@@ -142,7 +146,7 @@ ExperimentPlan make_experiment_plan(const std::string& experiment_id, const Expe
     rule << "finite, >= 0 and at most the loop's max_duration_s " << bounds.max_duration_s;
     fail("settle_s", rule.str(), d.settle_s);
   }
-  plan.settle_steps = std::llround(d.settle_s / ts);
+  plan.settle_steps = std::max(plan.settle_steps, static_cast<std::int64_t>(std::llround(d.settle_s / ts)));
   return plan;
 }
 

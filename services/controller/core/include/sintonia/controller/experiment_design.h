@@ -18,7 +18,9 @@ enum class ExcitationKind : std::uint8_t {
   kSteps,         // open loop: offset + amplitude·(+1, −1, +1, ...) or ·levels[i], each held period_s
   kPulseTrain,    // closed loop: thesis 000 pulse train (default widths), amplitude, offset
   kPulseTrainX5,  // closed loop: the same with pulses five times longer
-  kSine,          // closed loop: r = offset + amplitude·sin(2π t / period_s)
+  kSine,          // closed loop: r = offset + amplitude·sin(2π t / period_s), after one period
+                  // of normal running, from the step at which the running reference rises
+                  // through offset (at most one more period; ExperimentPlan::settle_steps, start_wait_max)
   kRefSteps       // closed loop: like kSteps on the reference
 };
 
@@ -39,7 +41,7 @@ struct ExperimentDesign {
   double load_step_duration_s = 0.0;
   double load_step_admittance_s = 0.0;
   // The loop runs as it is for round(settle_s/ts) samples before the first experiment sample
-  // (>= 0, at most bounds.max_duration_s).
+  // (>= 0, at most bounds.max_duration_s; a sine settles at least one period).
   double settle_s = 0.0;
   // kSteps, kRefSteps: offset + amplitude·levels[i], each held period_s, in order; duration_s 0
   // runs the whole sequence, else cuts it (duration_s <= levels × period_s). Empty: alternating ±1.

@@ -39,8 +39,14 @@ struct ExperimentPlan {
   std::int64_t load_to = 0;
   double load_admittance_s = 0.0;
   // Samples the loop runs as it is (own reference and controller, not reported as experiment
-  // samples) before experiment sample 0. An operator abort in that time ends the experiment.
+  // samples) before experiment sample 0, so that a transient left by an earlier trial or a commit
+  // decays. Then, for at most start_wait_max more samples, experiment sample 0 waits for the
+  // sample nearest a rising crossing of the running reference through the signal's first value:
+  // a sine trial on a loop that already follows that sine (the UPS's 60 Hz) then continues it
+  // instead of jumping in phase, which a real inverter's reference never does. An operator abort
+  // in either time ends the experiment before its first sample. Both 0: start at once.
   std::int64_t settle_steps = 0;
+  std::int64_t start_wait_max = 0;
 };
 
 enum class ExperimentState : std::uint8_t { kIdle, kRunning, kFinished, kAborted };
@@ -152,8 +158,10 @@ class LoopCore {
   bool abort_requested_ = false;
   bool last_exp_saturated_ = false;
   std::int64_t exp_k_ = 0;
-  std::int64_t settle_left_ = 0;  // samples still to run as usual before experiment sample 0
+  std::int64_t settle_left_ = 0;   // samples still to run as usual before experiment sample 0
+  std::int64_t start_waited_ = 0;  // samples waited for the reference's crossing after settling
   double start_value_ = 0.0;
+  double last_r_ = 0.0;  // the reference given to the previous step
 };
 
 }  // namespace sintonia::controller
