@@ -169,9 +169,8 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
   sys.stop_all();
 }
 
-// The demo fleet's quadcopter cascade (deploy/fleet/fleet.conf: velocity PI -> angle P -> rate P),
-// detuned: the fleet's initial gains are the thesis's tuned ones already (a job on them finds
-// kp = 0.08967 for the rate loop against 0.0897 and the verification refuses it as no better).
+// The demo fleet's quadcopter cascade (deploy/fleet/fleet.conf: velocity PI -> angle P -> rate P) on
+// the thesis's initial gains (methods.md: C1i = 0.04, C2i = 2.0, C3i = 0.1809, P only).
 constexpr const char* kCascadeConf = R"(
 [plant quad-c]
 kind = quadcopter
@@ -188,7 +187,7 @@ batch = 100
 structure = pi
 ts_s = 0.0041
 gains = rho varrho
-initial = 0.15 0.0008
+initial = 0.1809 0
 min = 0 0
 max = 2 0.1
 u_min = -0.5
@@ -201,7 +200,7 @@ experiment_max_duration_s = 120
 structure = p
 ts_s = 0.0041
 gains = kp
-initial = 3
+initial = 2.0
 min = 0
 max = 20
 u_min = -10
@@ -214,7 +213,7 @@ experiment_max_duration_s = 120
 structure = p
 ts_s = 0.0041
 gains = kp
-initial = 0.05
+initial = 0.04
 min = 0
 max = 1
 u_min = -1
@@ -226,24 +225,26 @@ experiment_max_duration_s = 120
 
 // The thesis's methodology as one job: rate and angle by flexible VRFT on angle pulse trains, a
 // validation trial, velocity PI by VRFT on the x5 trial; guarded trials commit each step.
-TEST(TunerDaemon, QuadcopterCascadeRecipeRunsEveryStep) {
+// vendors: controller+plantsim, recorder+tuner, cli/test participant.
+void quadcopter_cascade_end_to_end(const std::string& loop_vendor, const std::string& tuner_vendor,
+                                   const std::string& cli_vendor) {
   TempDir dir;
   Fleet fleet;
   fleet.config_path = dir.write("fleet.conf", kCascadeConf);
-  auto me = fleet.participant("fast");
+  auto me = fleet.participant(cli_vendor);
   GainStateWatch states(*me);
-  auto controller = fleet.controller("fast");
+  auto controller = fleet.controller(loop_vendor);
   ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
   std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
-  for (auto& a : fleet.transport_args("fast")) rec.push_back(a);
+  for (auto& a : fleet.transport_args(tuner_vendor)) rec.push_back(a);
   ChildProcess recorder(rec);
   ASSERT_TRUE(wait_for_output(recorder, "recording into", 30s)) << recorder.err();
   std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--report-dir", dir.path() + "/reports",
                                "--wait-gains-s", "25"};
-  for (auto& a : fleet.transport_args("fast")) tun.push_back(a);
+  for (auto& a : fleet.transport_args(tuner_vendor)) tun.push_back(a);
   ChildProcess tuner(tun);
   ASSERT_TRUE(wait_for_output(tuner, "READY tuner loops=3 gain_states=3", 40s)) << tuner.out() << tuner.err();
-  auto plantsim = fleet.plantsim("fast", {"--steps", "100000000"});
+  auto plantsim = fleet.plantsim(loop_vendor, {"--steps", "100000000"});
   ASSERT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
 
   std::vector<std::string> argv{SINTONIA_CLI_BIN, "tune", "--asset", "quad-c", "--loop", "rate,angle,velocity",
@@ -251,26 +252,42 @@ TEST(TunerDaemon, QuadcopterCascadeRecipeRunsEveryStep) {
                                 "t_m_s=0.0136", "--amplitude", "0.2", "--filter", "td2_normalised", "--policy",
                                 "guarded", "--experiment-timeout-s", "240", "--job-timeout-s", "900", "--job-id",
                                 "job-c", "--json"};
-  for (auto& a : fleet.transport_args("fast")) argv.push_back(a);
+  for (auto& a : fleet.transport_args(cli_vendor)) argv.push_back(a);
   ChildProcess tune(argv);
   const auto code = tune.wait(900s);
-  const std::string report = [&] {
-    std::ifstream f(dir.path() + "/reports/job-c/report.md");
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-  }();
-  std::printf("%s", report.c_str());
+  std::printf("%s", slurp(dir.path() + "/reports/job-c/report.md").c_str());
   ASSERT_EQ(code.value_or(-1), 0) << tune.out() << tune.err() << "\ntuner:\n" << tuner.err();
   EXPECT_NE(tune.out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out();
   for (const char* loop : {"quad-c/rate", "quad-c/angle", "quad-c/velocity"}) {
     ASSERT_TRUE(states.get(loop).has_value()) << loop;
     EXPECT_GE(states.get(loop)->active.version, 2u) << loop << " committed";
   }
+  // Issue 6's figures from the report: the angle loop's J_MR measured before and after improves at
+  // least 10x, and the committed rate and angle gains land within 10 % of the thesis's simulated
+  // C1 = 0.0897 and C2 = 5.10 (methods.md).
+  const std::string json = slurp(dir.path() + "/reports/job-c/report.json");
+  const std::string angle = step_json(json, "2 angle loop");
+  ASSERT_FALSE(angle.empty()) << json;
+  const double before = json_figure(angle, "jmr_before"), after = json_figure(angle, "jmr_after");
+  std::printf("angle loop J_MR %.4g -> %.4g (%.1fx)\n", before, after, before / after);
+  EXPECT_GE(before / after, 10.0) << angle;
+  const double c1 = states.get("quad-c/rate")->active.values.at(0);
+  const double c2 = states.get("quad-c/angle")->active.values.at(0);
+  std::printf("committed C1 = %.5g (thesis 0.0897), C2 = %.5g (thesis 5.10)\n", c1, c2);
+  EXPECT_NEAR(c1, 0.0897, 0.1 * 0.0897);
+  EXPECT_NEAR(c2, 5.10, 0.1 * 5.10);
   plantsim->stop();
   EXPECT_EQ(tuner.stop(), 0) << tuner.err();
   EXPECT_EQ(recorder.stop(), 0);
   EXPECT_EQ(controller->stop(), 0);
+}
+
+TEST(TunerDaemon, FastQuadcopterCascadeRecipeRunsEveryStep) { quadcopter_cascade_end_to_end("fast", "fast", "fast"); }
+TEST(TunerDaemon, CycloneQuadcopterCascadeRecipeRunsEveryStep) {
+  quadcopter_cascade_end_to_end("cyclone", "cyclone", "cyclone");
+}
+TEST(TunerDaemonInterop, MixedVendorsQuadcopterCascadeRecipeRunsEveryStep) {
+  quadcopter_cascade_end_to_end("cyclone", "fast", "cyclone");
 }
 
 TEST(TunerDaemon, BadFlagsExitTwoWithOneLine) {

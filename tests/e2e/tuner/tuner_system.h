@@ -4,7 +4,9 @@
 // participant that watches GainState and JobStatus, and `sintonia ...` runs through the front end.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -47,6 +49,23 @@ inline std::string slurp(const std::string& path) {
   std::stringstream s;
   s << f.rdbuf();
   return s.str();
+}
+
+// The number after "name": in a job's JSON (result or report.json); NaN when absent.
+inline double json_figure(const std::string& json, const std::string& name) {
+  const std::string key = "\"" + name + "\": ";
+  const auto at = json.find(key);
+  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
+  return std::strtod(json.c_str() + at + key.size(), nullptr);
+}
+
+// The text of the report.json step whose name starts with `prefix`, up to the next step ("" when
+// there is none).
+inline std::string step_json(const std::string& json, const std::string& prefix) {
+  const auto at = json.find("\"name\": \"" + prefix);
+  if (at == std::string::npos) return "";
+  const auto next = json.find("\"name\": ", at + 1);
+  return json.substr(at, next == std::string::npos ? std::string::npos : next - at);
 }
 
 struct SystemOptions {

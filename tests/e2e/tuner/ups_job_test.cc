@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "harness.h"
+#include "tuner_system.h"
 
 namespace sintonia::testing::loops {
 namespace {
@@ -69,14 +70,6 @@ measure = 1
 experiment_max_amplitude = 60
 )";
 
-// The number after "name": in the job's JSON result (NaN when absent).
-double figure(const std::string& json, const std::string& name) {
-  const std::string key = "\"" + name + "\": ";
-  const auto at = json.find(key);
-  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  return std::strtod(json.c_str() + at + key.size(), nullptr);
-}
-
 // The "values" list of loop `loop` in `sintonia gains --json` output.
 std::vector<double> json_values(const std::string& json, const std::string& loop) {
   std::vector<double> v;
@@ -100,24 +93,26 @@ struct Run {
   std::string out, err;
 };
 
-void ups_job_end_to_end(const std::string& vendor) {
+// vendors: controller+plantsim, recorder+tuner, cli/test participant.
+void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner_vendor,
+                        const std::string& cli_vendor) {
   TempDir dir;
   Fleet fleet;
   fleet.config_path = dir.write("fleet.conf", kUpsConf);
-  auto me = fleet.participant(vendor);
+  auto me = fleet.participant(cli_vendor);
   GainStateWatch states(*me);
-  auto controller = fleet.controller(vendor);
+  auto controller = fleet.controller(loop_vendor);
   ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
   std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
-  for (auto& a : fleet.transport_args(vendor)) rec.push_back(a);
+  for (auto& a : fleet.transport_args(tuner_vendor)) rec.push_back(a);
   ChildProcess recorder(rec);
   ASSERT_TRUE(wait_for_output(recorder, "recording into", 30s)) << recorder.err();
   std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--report-dir", dir.path() + "/reports",
                                "--wait-gains-s", "25"};
-  for (auto& a : fleet.transport_args(vendor)) tun.push_back(a);
+  for (auto& a : fleet.transport_args(tuner_vendor)) tun.push_back(a);
   ChildProcess tuner(tun);
   ASSERT_TRUE(wait_for_output(tuner, "READY tuner loops=2 gain_states=2", 40s)) << tuner.out() << tuner.err();
-  auto plantsim = fleet.plantsim(vendor, {"--steps", "1000000000"});
+  auto plantsim = fleet.plantsim(loop_vendor, {"--steps", "1000000000"});
   ASSERT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
   const std::uint64_t v_volt = states.get("ups-t/voltage")->active.version;
   const std::uint64_t v_cur = states.get("ups-t/current")->active.version;
@@ -125,7 +120,7 @@ void ups_job_end_to_end(const std::string& vendor) {
   auto cli = [&](std::vector<std::string> args, std::chrono::milliseconds timeout) {
     std::vector<std::string> argv{SINTONIA_CLI_BIN};
     for (auto& a : args) argv.push_back(a);
-    for (auto& a : fleet.transport_args(vendor)) argv.push_back(a);
+    for (auto& a : fleet.transport_args(cli_vendor)) argv.push_back(a);
     ChildProcess p(argv);
     Run r;
     r.code = p.wait(timeout).value_or(-1);
@@ -158,7 +153,7 @@ void ups_job_end_to_end(const std::string& vendor) {
   ASSERT_NE(s_res, std::string::npos) << json;
   ASSERT_NE(s_val, std::string::npos) << json;
   const auto in_step = [&](std::size_t from, std::size_t to, const std::string& name) {
-    return figure(json.substr(from, to - from), name);
+    return json_figure(json.substr(from, to - from), name);
   };
   EXPECT_NE(json.substr(s_kil, s_res - s_kil).find("\"outcome\": \"committed\""), std::string::npos) << json;
   EXPECT_NE(json.substr(s_res, s_val - s_res).find("\"outcome\": \"committed (guarded trial passed)\""),
@@ -235,9 +230,15 @@ void ups_job_end_to_end(const std::string& vendor) {
   EXPECT_EQ(controller->stop(), 0);
 }
 
-TEST(UpsJob, FastCommitsKilAndTheResonantInsideBothEnvelopes) { ups_job_end_to_end("fast"); }
+TEST(UpsJob, FastCommitsKilAndTheResonantInsideBothEnvelopes) { ups_job_end_to_end("fast", "fast", "fast"); }
 
-TEST(UpsJob, CycloneCommitsKilAndTheResonantInsideBothEnvelopes) { ups_job_end_to_end("cyclone"); }
+TEST(UpsJob, CycloneCommitsKilAndTheResonantInsideBothEnvelopes) {
+  ups_job_end_to_end("cyclone", "cyclone", "cyclone");
+}
+
+TEST(UpsJobInterop, MixedVendorsCommitKilAndTheResonantInsideBothEnvelopes) {
+  ups_job_end_to_end("cyclone", "fast", "cyclone");
+}
 
 }  // namespace
 }  // namespace sintonia::testing::loops
