@@ -715,11 +715,15 @@ struct JobEngine::Impl {
       res.condition_number = it->condition_number;
       break;
     }
-    for (const auto& s : j.reports) {
-      res.figures.push_back({s.loop_id + ".jmr_before", s.jmr_before});
-      res.figures.push_back({s.loop_id + ".jmr_after", s.jmr_after});
-      res.figures.push_back({s.loop_id + ".jmr_predicted", s.jmr_predicted});
-      for (const auto& f : s.figures) res.figures.push_back({s.loop_id + "." + f.name, f.value});
+    // Named by the step's index in the report ("steps[2].voltage.jmr_after"): several steps of
+    // one loop have figures of the same name, and a name must say which step it is.
+    for (std::size_t i = 0; i < j.reports.size(); ++i) {
+      const auto& s = j.reports[i];
+      const std::string at = "steps[" + std::to_string(i) + "]." + s.loop_id + ".";
+      res.figures.push_back({at + "jmr_before", s.jmr_before});
+      res.figures.push_back({at + "jmr_after", s.jmr_after});
+      res.figures.push_back({at + "jmr_predicted", s.jmr_predicted});
+      for (const auto& f : s.figures) res.figures.push_back({at + f.name, f.value});
     }
     for (const auto& id : j.loop_ids) {
       const auto c = j.committed.find(id);

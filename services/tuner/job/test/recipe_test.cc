@@ -2,6 +2,7 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -62,6 +63,10 @@ TEST(QuadcopterCascadeRecipe, TunesRateAngleThenVelocityWithGuardedCommits) {
   ASSERT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
   const auto& res = f.h->engine().results().at("q1");
   ASSERT_EQ(res.final_phase, wire::JobPhase::PHASE_DONE) << res.reason;
+  // Each figure of the result names its step: no two share a name.
+  std::set<std::string> names;
+  for (const auto& fig : res.figures) EXPECT_TRUE(names.insert(fig.name).second) << fig.name;
+  ASSERT_TRUE(names.count("steps[1].angle.jmr_after"));
   const auto rep = f.h->all<WriteReport>().at(0).report;
   ASSERT_EQ(rep.steps.size(), 4u);
   for (const auto& s : rep.steps) {
