@@ -69,7 +69,8 @@ Heartbeat::Heartbeat(transport::Transport& transport, const std::string& service
 }
 
 CpuLatencyRequest::CpuLatencyRequest(std::int32_t microseconds, const std::string& device) {
-  if (microseconds < 0) throw std::runtime_error("cpu latency must be >= 0 us (got " + std::to_string(microseconds) + ")");
+  if (microseconds < 0)
+    throw std::runtime_error("cpu latency must be >= 0 us (got " + std::to_string(microseconds) + ")");
   fd_ = ::open(device.c_str(), O_WRONLY | O_CLOEXEC);
   if (fd_ < 0) throw std::runtime_error("cannot open " + device + ": " + std::strerror(errno));
   // The device takes the bound as a binary 32-bit integer; it holds while the file is open.
@@ -85,7 +86,8 @@ CpuLatencyRequest::~CpuLatencyRequest() { ::close(fd_); }
 std::int32_t parse_cpu_latency_us(const std::string& text) {
   const double v = parse_number("--cpu-latency-us", text);
   if (v < 0 || v > 1e6 || v != std::floor(v))
-    throw std::invalid_argument("--cpu-latency-us must be a whole number of microseconds 0..1000000 (got \"" + text + "\")");
+    throw std::invalid_argument("--cpu-latency-us must be a whole number of microseconds 0..1000000 (got \"" + text +
+                                "\")");
   return static_cast<std::int32_t>(v);
 }
 

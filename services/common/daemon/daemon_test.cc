@@ -70,7 +70,8 @@ TEST(DaemonCpuLatency, WritesTheBoundAsAnInt32AndNamesTheDeviceOnError) {
     }
     return std::string("(no exception)");
   };
-  EXPECT_EQ(message(0, "/nonexistent/cpu_dma_latency"), "cannot open /nonexistent/cpu_dma_latency: No such file or directory");
+  EXPECT_EQ(message(0, "/nonexistent/cpu_dma_latency"),
+            "cannot open /nonexistent/cpu_dma_latency: No such file or directory");
   EXPECT_EQ(message(-1, "/dev/null"), "cpu latency must be >= 0 us (got -1)");
   EXPECT_EQ(parse_cpu_latency_us("0"), 0);
   EXPECT_EQ(parse_cpu_latency_us("50"), 50);

@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   std::optional<sd::CpuLatencyRequest> cpu_latency;
   try {
     tconfig = st::parse_transport_flags(args);
-    const auto flags = sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock", "--cpu-latency-us"});
+    const auto flags =
+        sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock", "--cpu-latency-us"});
     if (!flags) {
       std::cout << kUsage << st::kTransportFlagsHelp;
       return 0;

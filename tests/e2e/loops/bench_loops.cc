@@ -1,7 +1,8 @@
 // Loop benchmark (not a test): the lockstep closed loop across two processes (plantsim and
 // controller daemons) on every vendor pair, beside the raw reliable ping-pong of the same pair
 // measured in the same run (bench/pingpong.h, against bench_transport's pong peer).
-//   bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/fast,...] [--cpu-latency-us US]
+//   bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/fast,...]
+//               [--cpu-latency-us US]
 // Lockstep: one CSTR loop (cheap plant), plantsim --steps N; its "PLANT" line gives steps/s and
 // the per-step latency y(k) published → u(k) received (median, p99, over k ≥ 100).
 // Real time (--realtime-s S > 0): a 1 kHz quadcopter loop for S seconds on Cyclone; missed
@@ -87,8 +88,11 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs, cons
     held.emplace(daemon::parse_cpu_latency_us(cpu_latency));
     daemon_flags = {"--cpu-latency-us", cpu_latency};
   }
-  std::printf("Sintonia lockstep loop, plantsim and controller as two processes, loopback, %ld steps (CSTR PI loop), %s\n",
-              steps, cpu_latency.empty() ? "no cpu latency request" : ("cpu wake-up latency <= " + cpu_latency + " us").c_str());
+  const std::string latency =
+      cpu_latency.empty() ? "no cpu latency request" : "cpu wake-up latency <= " + cpu_latency + " us";
+  std::printf("Sintonia lockstep loop, plantsim and controller as two processes, loopback, %ld steps (CSTR PI loop), "
+              "%s\n",
+              steps, latency.c_str());
   std::printf("%-16s %12s %12s %12s | %12s %12s | %10s\n", "plant/ctrl", "steps/s", "step p50us", "step p99us",
               "rtt p50us", "rtt p99us", "step/rtt");
   const std::pair<const char*, const char*> all[] = {
