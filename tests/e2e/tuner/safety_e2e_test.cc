@@ -170,6 +170,48 @@ TEST(TunerSafetyInterop, MixedVendorsDangerousVelocityJobIsRefusedByVerification
   dangerous_velocity_job_is_refused("cyclone", "fast", "cyclone");
 }
 
+// ------------------------------------------------------------------------------ guarded trial
+// A reference model far faster than the plant (T_m 0.005 s against the roll axis's 0.0136 s): VRFT
+// gives kp = 0.196 from the sluggish 0.03, which the verification accepts (stable, better J_MR
+// predicted), but on the guarded trial the rate overshoots the pulses by 5.6 % (the old gains
+// reached 0.99999 of them). With a 3 % output envelope the guarded trial trips and the commit is
+// rolled back: the loop ends on its old gains and the report says why.
+void guarded_trial_rolls_back_an_overshooting_commit(const std::string& loop_vendor, const std::string& tuner_vendor,
+                                                     const std::string& cli_vendor) {
+  SystemOptions o;
+  o.conf = kRateConf;
+  o.conf.replace(o.conf.find("initial = 0.0897"), 16, "initial = 0.03");
+  System sys(loop_vendor, tuner_vendor, cli_vendor, o);
+  const LiveGains before = live_gains(sys, "quad-t", "rate");
+  ASSERT_EQ(before.values, std::vector<double>{0.03});
+  auto job = with_flag(generic_job("job-g"), "--output-limit", "1.03");
+  for (auto& a : job)
+    if (a == "t_m_s=0.05") a = "t_m_s=0.005";
+  const auto run = sys.sintonia(job, 120s);
+  EXPECT_EQ(run.code, 1) << run.out << run.err << "\ntuner:\n" << sys.tuner->err();
+  EXPECT_NE(run.out.find("\"final_phase\": \"PHASE_ROLLED_BACK\""), std::string::npos) << run.out;
+  const std::string json = slurp(sys.dir.path() + "/reports/job-g/report.json");
+  const std::string step = step_json(json, "rate");
+  std::smatch outcome;
+  ASSERT_TRUE(std::regex_search(step, outcome, std::regex(R"re("outcome": "([^"]*)")re"))) << json;
+  std::printf("outcome: %s\n", outcome[1].str().c_str());
+  EXPECT_EQ(outcome[1].str().rfind("rolled back", 0), 0u) << outcome[1];
+  EXPECT_NE(step.find("outside envelope"), std::string::npos) << step;
+  const LiveGains after = live_gains(sys, "quad-t", "rate");
+  std::printf("gains: v%llu kp %g before, v%llu kp %g after\n", static_cast<unsigned long long>(before.version),
+              before.values.at(0), static_cast<unsigned long long>(after.version), after.values.at(0));
+  EXPECT_EQ(after.values, before.values);
+  EXPECT_EQ(after.version, before.version + 2);  // v2 committed, then v3 = v1's values restored
+  sys.stop_all();
+}
+
+TEST(TunerSafety, FastGuardedTrialRollsBackAnOvershootingCommit) {
+  guarded_trial_rolls_back_an_overshooting_commit("fast", "fast", "fast");
+}
+TEST(TunerSafetyInterop, MixedVendorsGuardedTrialRollsBackAnOvershootingCommit) {
+  guarded_trial_rolls_back_an_overshooting_commit("cyclone", "fast", "cyclone");
+}
+
 // ------------------------------------------------------------------------------ abort
 // The plant runs in real time, so that the pulse train (about 7 s) is still running when the
 // abort arrives; the abort stops it and the loop is back on r = 0 with the pre-job gains.
@@ -409,3 +451,4 @@ TEST(TunerSafety, CycloneBadRequestsAreRejectedWithTheReasonAndChangeNothing) {
 
 }  // namespace
 }  // namespace sintonia::testing::loops
+

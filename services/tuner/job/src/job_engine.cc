@@ -927,7 +927,7 @@ std::vector<Action> JobEngine::on_experiment_event(const std::string& experiment
   }
   if (phase_in == wire::ExperimentPhase::EXPERIMENT_ABORTED) {
     j->wait = Wait::kNone;  // the controller already stopped it
-    if (guard && !j->reports.empty()) j->reports.back().outcome = "rolled back: trial aborted";
+    if (guard && !j->reports.empty()) j->reports.back().outcome = "rolled back: guarded trial aborted: " + reason;
     m.end_job(*j, guard ? wire::JobPhase::PHASE_ROLLED_BACK : wire::JobPhase::PHASE_FAILED,
               "experiment " + experiment_id + " aborted by the controller: " + reason, now_s, out);
     return out;
