@@ -80,6 +80,22 @@ std::vector<double> parse_list(const std::string& flag, const std::string& v) {
   return out;
 }
 
+// The design fields that both the experiment (--NAME) and the guarded trial (--trial-NAME) take;
+// false when `name` is none of them. `flag` is the flag as given, for messages.
+bool design_flag(const std::string& flag, const std::string& name, const std::string& v, wire::ExperimentDesign& d) {
+  if (name == "excitation") d.excitation = parse_enum<wire::ExcitationKind>(flag, v, "EXC_");
+  else if (name == "amplitude") d.amplitude = parse_number(flag, v);
+  else if (name == "offset") d.offset = parse_number(flag, v);
+  else if (name == "duration-s") d.duration_s = parse_positive(flag, v);
+  else if (name == "period-s") d.period_s = parse_positive(flag, v);
+  else if (name == "levels") d.levels = parse_list(flag, v);
+  else if (name == "output-limit") d.output_limit = parse_number(flag, v);
+  else if (name == "max-saturation-s") d.max_saturation_s = parse_number(flag, v);
+  else if (name == "settle-s") d.settle_s = parse_number(flag, v);
+  else return false;
+  return true;
+}
+
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
@@ -210,44 +226,18 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
       r.user_filter.num = parse_list(a, v);
     } else if (a == "--user-den") {
       r.user_filter.den = parse_list(a, v);
-    } else if (a == "--excitation") {
-      r.experiment.excitation = parse_enum<wire::ExcitationKind>(a, v, "EXC_");
-    } else if (a == "--amplitude") {
-      r.experiment.amplitude = parse_number(a, v);
-    } else if (a == "--offset") {
-      r.experiment.offset = parse_number(a, v);
-    } else if (a == "--duration-s") {
-      r.experiment.duration_s = parse_positive(a, v);
-    } else if (a == "--period-s") {
-      r.experiment.period_s = parse_positive(a, v);
+    } else if (a.rfind("--trial-", 0) == 0 && design_flag(a, a.substr(8), v, r.trial)) {
+      // a field of the guarded trial
+    } else if (design_flag(a, a.substr(2), v, r.experiment)) {
+      // a field of the experiment
     } else if (a == "--tones-hz") {
       r.experiment.tones_hz = parse_list(a, v);
-    } else if (a == "--levels") {
-      r.experiment.levels = parse_list(a, v);
-    } else if (a == "--trial-excitation") {
-      r.trial.excitation = parse_enum<wire::ExcitationKind>(a, v, "EXC_");
-    } else if (a == "--trial-amplitude") {
-      r.trial.amplitude = parse_number(a, v);
-    } else if (a == "--trial-offset") {
-      r.trial.offset = parse_number(a, v);
-    } else if (a == "--trial-duration-s") {
-      r.trial.duration_s = parse_positive(a, v);
-    } else if (a == "--trial-period-s") {
-      r.trial.period_s = parse_positive(a, v);
-    } else if (a == "--trial-levels") {
-      r.trial.levels = parse_list(a, v);
     } else if (a == "--seed") {
       const double s = parse_number(a, v);
       if (s < 0 || s > 4294967295.0 || s != std::floor(s)) {
         throw std::invalid_argument("--seed must be an integer 0..4294967295 (got " + v + ")");
       }
       r.experiment.seed = static_cast<std::uint32_t>(s);
-    } else if (a == "--output-limit") {
-      r.experiment.output_limit = parse_number(a, v);
-    } else if (a == "--max-saturation-s") {
-      r.experiment.max_saturation_s = parse_number(a, v);
-    } else if (a == "--settle-s") {
-      r.experiment.settle_s = parse_number(a, v);
     } else if (a == "--policy") {
       if (v == "log") r.policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
       else if (v == "approve") r.policy = wire::ApplyPolicy::APPLY_ON_APPROVAL;
@@ -278,9 +268,6 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
       (r.reference_model.model.num.empty() || r.reference_model.model.den.empty())) {
     throw std::invalid_argument("--reference explicit needs --num LIST and --den LIST");
   }
-  // The trial is judged by the same limits as the experiment.
-  r.trial.output_limit = r.experiment.output_limit;
-  r.trial.max_saturation_s = r.experiment.max_saturation_s;
   if (r.job_id.empty()) r.job_id = default_job_id;
   if (r.req.requester.empty()) r.req.requester = default_requester;
   if (!have_wait) t.wait_s = r.job_timeout_s + 30.0;

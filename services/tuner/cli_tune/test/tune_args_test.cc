@@ -50,7 +50,7 @@ TEST(TuneArgs, LevelsAndAGuardedTrialOfItsOwn) {
         "--reference", "explicit", "--num", "0.0172,0.015136", "--den", "1,-1.64,0.6724", "--excitation", "steps",
         "--levels", "6.4,4.5,6.4", "--period-s", "6", "--output-limit", "0.6", "--max-saturation-s", "2",
         "--trial-excitation", "ref_steps", "--trial-amplitude", "1", "--trial-period-s", "10", "--trial-levels",
-        "0.1 0.16 0.1"},
+        "0.1 0.16 0.1", "--trial-output-limit", "0.3"},
       "job-1", "alice");
   const wire::TuningRequest& r = t.request;
   EXPECT_EQ(r.experiment.excitation, wire::ExcitationKind::EXC_STEPS);
@@ -61,8 +61,9 @@ TEST(TuneArgs, LevelsAndAGuardedTrialOfItsOwn) {
   EXPECT_EQ(r.trial.period_s, 10.0);
   EXPECT_EQ(r.trial.duration_s, 0.0);
   EXPECT_EQ(r.trial.levels, (std::vector<double>{0.1, 0.16, 0.1}));
-  EXPECT_EQ(r.trial.output_limit, 0.6);  // the experiment's limits
-  EXPECT_EQ(r.trial.max_saturation_s, 2.0);
+  EXPECT_EQ(r.experiment.output_limit, 0.6);
+  EXPECT_EQ(r.trial.output_limit, 0.3);
+  EXPECT_EQ(r.trial.max_saturation_s, 0.0);  // none given: the recipe uses the experiment's (own_trial)
 }
 
 TEST(TuneArgs, ExplicitModelAndSpecFileWithCommandLineOverride) {

@@ -114,7 +114,7 @@ Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfi
   Recipe r;
   r.name = req.recipe;
   RecipeStep s = base_step(loop.descriptor.loop_id + ": " + enum_name(req.method), 0, 0, req.experiment);
-  if (has_trial(req)) s.guard_experiment = req.trial;
+  if (has_trial(req)) s.guard_experiment = own_trial(req);
   s.method = req.method;
   s.td = reference_model_from_spec(req.reference_model, loop.descriptor.ts_s);
   s.prefilter = prefilter_from_request(req.filter, req.user_filter);
@@ -274,6 +274,16 @@ bool is_closed_loop(wire::ExcitationKind k) {
 }
 
 bool has_trial(const wire::TuningRequest& request) { return request.trial.amplitude != 0.0; }
+
+wire::ExperimentDesign own_trial(const wire::TuningRequest& request) {
+  // The trial runs with new gains on a live loop: without limits of its own it keeps the
+  // experiment's abort limits and settle time, never none.
+  wire::ExperimentDesign t = request.trial;
+  if (t.output_limit == 0.0) t.output_limit = request.experiment.output_limit;
+  if (t.max_saturation_s == 0.0) t.max_saturation_s = request.experiment.max_saturation_s;
+  if (t.settle_s == 0.0) t.settle_s = request.experiment.settle_s;
+  return t;
+}
 
 wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d) {
   if (is_closed_loop(d.excitation)) return d;

@@ -256,6 +256,16 @@ TEST(GenericRecipe, GuardedTrialIsTheRequestsOwnWhenItNamesOne) {
   EXPECT_EQ(own.steps.at(0).guard_experiment.levels, r.trial.levels);
   EXPECT_EQ(own.steps.at(0).guard_experiment.period_s, 10.0);
   EXPECT_EQ(own.steps.at(0).experiment.levels, r.experiment.levels);
+  // The trial keeps the experiment's abort limits and settle time unless it sets its own.
+  r.experiment.output_limit = 0.5;
+  r.experiment.max_saturation_s = 0.2;
+  r.experiment.settle_s = 3.0;
+  const wire::ExperimentDesign kept = make_recipe(r, {&loop}).steps.at(0).guard_experiment;
+  EXPECT_EQ(kept.output_limit, 0.5);
+  EXPECT_EQ(kept.max_saturation_s, 0.2);
+  EXPECT_EQ(kept.settle_s, 3.0);
+  r.trial.output_limit = 0.3;
+  EXPECT_EQ(make_recipe(r, {&loop}).steps.at(0).guard_experiment.output_limit, 0.3);
 }
 
 TEST(GenericRecipe, RejectsAnOpenLoopTrialAndATrialForARecipeWithItsOwn) {

@@ -115,6 +115,9 @@ Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const L
 /// The request names its own guarded trial (request.trial.amplitude != 0): the generic and lpv
 /// recipes run it instead of guard_design(experiment); the others refuse it ("trial").
 bool has_trial(const wire::TuningRequest& request);
+/// That trial, with the experiment's output_limit, max_saturation_s and settle_s wherever the
+/// trial leaves them 0.
+wire::ExperimentDesign own_trial(const wire::TuningRequest& request);
 
 /// True for the excitations that drive a loop's reference (pulse trains, sine, reference steps).
 bool is_closed_loop(wire::ExcitationKind k);
