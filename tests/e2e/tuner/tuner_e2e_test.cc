@@ -228,58 +228,39 @@ experiment_max_duration_s = 120
 // vendors: controller+plantsim, recorder+tuner, cli/test participant.
 void quadcopter_cascade_end_to_end(const std::string& loop_vendor, const std::string& tuner_vendor,
                                    const std::string& cli_vendor) {
-  TempDir dir;
-  Fleet fleet;
-  fleet.config_path = dir.write("fleet.conf", kCascadeConf);
-  auto me = fleet.participant(cli_vendor);
-  GainStateWatch states(*me);
-  auto controller = fleet.controller(loop_vendor);
-  ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
-  std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
-  for (auto& a : fleet.transport_args(tuner_vendor)) rec.push_back(a);
-  ChildProcess recorder(rec);
-  ASSERT_TRUE(wait_for_output(recorder, "recording into", 30s)) << recorder.err();
-  std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--report-dir", dir.path() + "/reports",
-                               "--wait-gains-s", "25"};
-  for (auto& a : fleet.transport_args(tuner_vendor)) tun.push_back(a);
-  ChildProcess tuner(tun);
-  ASSERT_TRUE(wait_for_output(tuner, "READY tuner loops=3 gain_states=3", 40s)) << tuner.out() << tuner.err();
-  auto plantsim = fleet.plantsim(loop_vendor, {"--steps", "100000000"});
-  ASSERT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
+  SystemOptions o;
+  o.conf = kCascadeConf;
+  o.loops = {"quad-c/rate", "quad-c/angle", "quad-c/velocity"};
+  System sys(loop_vendor, tuner_vendor, cli_vendor, o);
 
-  std::vector<std::string> argv{SINTONIA_CLI_BIN, "tune", "--asset", "quad-c", "--loop", "rate,angle,velocity",
-                                "--recipe", "quadcopter_cascade", "--reference", "quad_rate", "--param",
-                                "t_m_s=0.0136", "--amplitude", "0.2", "--filter", "td2_normalised", "--policy",
-                                "guarded", "--experiment-timeout-s", "240", "--job-timeout-s", "900", "--job-id",
-                                "job-c", "--json"};
-  for (auto& a : fleet.transport_args(cli_vendor)) argv.push_back(a);
-  ChildProcess tune(argv);
-  const auto code = tune.wait(900s);
-  std::printf("%s", slurp(dir.path() + "/reports/job-c/report.md").c_str());
-  ASSERT_EQ(code.value_or(-1), 0) << tune.out() << tune.err() << "\ntuner:\n" << tuner.err();
-  EXPECT_NE(tune.out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out();
+  const auto tune = sys.sintonia({"tune", "--asset", "quad-c", "--loop", "rate,angle,velocity", "--recipe",
+                                  "quadcopter_cascade", "--reference", "quad_rate", "--param", "t_m_s=0.0136",
+                                  "--amplitude", "0.2", "--filter", "td2_normalised", "--policy", "guarded",
+                                  "--experiment-timeout-s", "240", "--job-timeout-s", "900", "--job-id", "job-c",
+                                  "--json"},
+                                 900s);
+  std::printf("%s", slurp(sys.dir.path() + "/reports/job-c/report.md").c_str());
+  ASSERT_EQ(tune.code, 0) << tune.out << tune.err << "\ntuner:\n" << sys.tuner->err();
+  EXPECT_NE(tune.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out;
   for (const char* loop : {"quad-c/rate", "quad-c/angle", "quad-c/velocity"}) {
-    ASSERT_TRUE(states.get(loop).has_value()) << loop;
-    EXPECT_GE(states.get(loop)->active.version, 2u) << loop << " committed";
+    ASSERT_TRUE(sys.states->get(loop).has_value()) << loop;
+    EXPECT_GE(sys.states->get(loop)->active.version, 2u) << loop << " committed";
   }
   // Issue 6's figures from the report: the angle loop's J_MR measured before and after improves at
   // least 10x, and the committed rate and angle gains land within 10 % of the thesis's simulated
   // C1 = 0.0897 and C2 = 5.10 (methods.md).
-  const std::string json = slurp(dir.path() + "/reports/job-c/report.json");
+  const std::string json = slurp(sys.dir.path() + "/reports/job-c/report.json");
   const std::string angle = step_json(json, "2 angle loop");
   ASSERT_FALSE(angle.empty()) << json;
   const double before = json_figure(angle, "jmr_before"), after = json_figure(angle, "jmr_after");
   std::printf("angle loop J_MR %.4g -> %.4g (%.1fx)\n", before, after, before / after);
   EXPECT_GE(before / after, 10.0) << angle;
-  const double c1 = states.get("quad-c/rate")->active.values.at(0);
-  const double c2 = states.get("quad-c/angle")->active.values.at(0);
+  const double c1 = sys.states->get("quad-c/rate")->active.values.at(0);
+  const double c2 = sys.states->get("quad-c/angle")->active.values.at(0);
   std::printf("committed C1 = %.5g (thesis 0.0897), C2 = %.5g (thesis 5.10)\n", c1, c2);
   EXPECT_NEAR(c1, 0.0897, 0.1 * 0.0897);
   EXPECT_NEAR(c2, 5.10, 0.1 * 5.10);
-  plantsim->stop();
-  EXPECT_EQ(tuner.stop(), 0) << tuner.err();
-  EXPECT_EQ(recorder.stop(), 0);
-  EXPECT_EQ(controller->stop(), 0);
+  sys.stop_all();
 }
 
 TEST(TunerDaemon, FastQuadcopterCascadeRecipeRunsEveryStep) { quadcopter_cascade_end_to_end("fast", "fast", "fast"); }

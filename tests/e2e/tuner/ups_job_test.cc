@@ -16,8 +16,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "harness.h"
 #include "tuner_system.h"
@@ -88,64 +86,27 @@ std::vector<double> json_values(const std::string& json, const std::string& loop
   return v;
 }
 
-struct Run {
-  int code = -1;
-  std::string out, err;
-};
-
 // vendors: controller+plantsim, recorder+tuner, cli/test participant.
 void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner_vendor,
                         const std::string& cli_vendor) {
-  TempDir dir;
-  Fleet fleet;
-  fleet.config_path = dir.write("fleet.conf", kUpsConf);
-  auto me = fleet.participant(cli_vendor);
-  GainStateWatch states(*me);
-  auto controller = fleet.controller(loop_vendor);
-  ASSERT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
-  std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
-  for (auto& a : fleet.transport_args(tuner_vendor)) rec.push_back(a);
-  ChildProcess recorder(rec);
-  ASSERT_TRUE(wait_for_output(recorder, "recording into", 30s)) << recorder.err();
-  std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--report-dir", dir.path() + "/reports",
-                               "--wait-gains-s", "25"};
-  for (auto& a : fleet.transport_args(tuner_vendor)) tun.push_back(a);
-  ChildProcess tuner(tun);
-  ASSERT_TRUE(wait_for_output(tuner, "READY tuner loops=2 gain_states=2", 40s)) << tuner.out() << tuner.err();
-  auto plantsim = fleet.plantsim(loop_vendor, {"--steps", "1000000000"});
-  ASSERT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
-  const std::uint64_t v_volt = states.get("ups-t/voltage")->active.version;
-  const std::uint64_t v_cur = states.get("ups-t/current")->active.version;
+  SystemOptions o;
+  o.conf = kUpsConf;
+  o.loops = {"ups-t/voltage", "ups-t/current"};
+  o.plantsim_args = {"--steps", "1000000000"};
+  System sys(loop_vendor, tuner_vendor, cli_vendor, o);
+  const std::uint64_t v_volt = sys.states->get("ups-t/voltage")->active.version;
+  const std::uint64_t v_cur = sys.states->get("ups-t/current")->active.version;
 
-  auto cli = [&](std::vector<std::string> args, std::chrono::milliseconds timeout) {
-    std::vector<std::string> argv{SINTONIA_CLI_BIN};
-    for (auto& a : args) argv.push_back(a);
-    for (auto& a : fleet.transport_args(cli_vendor)) argv.push_back(a);
-    ChildProcess p(argv);
-    Run r;
-    r.code = p.wait(timeout).value_or(-1);
-    r.out = p.out();
-    r.err = p.err();
-    return r;
-  };
-  const Run tune = cli({"tune", "--asset", "ups-t", "--loop", "current,voltage", "--recipe", "ups", "--reference",
-                        "ups_resonant", "--param", "p0=0.9", "--filter", "td_1_minus_td", "--output-limit", "400",
-                        "--policy", "guarded", "--experiment-timeout-s", "600", "--job-timeout-s", "1700",
-                        "--job-id", "job-ups", "--json"},
-                       1800s);
-  std::ifstream summary(dir.path() + "/reports/job-ups/summary.txt");
-  std::stringstream ss;
-  ss << summary.rdbuf();
-  std::printf("%s\n", ss.str().c_str());
+  const auto tune = sys.sintonia({"tune", "--asset", "ups-t", "--loop", "current,voltage", "--recipe", "ups",
+                                  "--reference", "ups_resonant", "--param", "p0=0.9", "--filter", "td_1_minus_td",
+                                  "--output-limit", "400", "--policy", "guarded", "--experiment-timeout-s", "600",
+                                  "--job-timeout-s", "1700", "--job-id", "job-ups", "--json"},
+                                 1800s);
+  std::printf("%s\n", slurp(sys.dir.path() + "/reports/job-ups/summary.txt").c_str());
   std::printf("sintonia tune --json:\n%s\n", tune.out.c_str());
-  EXPECT_EQ(tune.code, 0) << tune.out << tune.err << "\ntuner:\n" << tuner.err();
+  EXPECT_EQ(tune.code, 0) << tune.out << tune.err << "\ntuner:\n" << sys.tuner->err();
   EXPECT_NE(tune.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out;
-  const std::string json = [&] {
-    std::ifstream f(dir.path() + "/reports/job-ups/report.json");
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-  }();
+  const std::string json = slurp(sys.dir.path() + "/reports/job-ups/report.json");
   // The steps in order: baseline, K_iL, resonant, load-step validation.
   const auto step_at = [&](const std::string& name) { return json.find("\"name\": \"" + name); };
   const auto s_kil = step_at("1-2 "), s_res = step_at("3-4 "), s_val = step_at("5 ");
@@ -194,12 +155,12 @@ void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner
               in_step(s_res, s_val, "jmr_before"), in_step(s_res, s_val, "jmr_after"),
               in_step(s_val, json.size(), "jmr_after"));
 
-  const Run gains = cli({"gains", "--asset", "ups-t", "--json"}, 30s);
+  const auto gains = sys.sintonia({"gains", "--asset", "ups-t", "--json"}, 30s);
   ASSERT_EQ(gains.code, 0) << gains.err;
   std::printf("sintonia gains --json: %s\n", gains.out.c_str());
-  ASSERT_TRUE(st::wait_until([&] { return states.get("ups-t/voltage")->active.version > v_volt; }, 10s));
-  const wire::GainState volt = *states.get("ups-t/voltage");
-  const wire::GainState cur = *states.get("ups-t/current");
+  ASSERT_TRUE(st::wait_until([&] { return sys.states->get("ups-t/voltage")->active.version > v_volt; }, 10s));
+  const wire::GainState volt = *sys.states->get("ups-t/voltage");
+  const wire::GainState cur = *sys.states->get("ups-t/current");
   EXPECT_EQ(cur.active.version, v_cur + 1);  // committed, kept
   EXPECT_EQ(volt.active.version, v_volt + 1);
   ASSERT_EQ(cur.active.values.size(), 1u);
@@ -224,10 +185,7 @@ void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner
   EXPECT_LT(modulus, 1.0);
   EXPECT_GT(min_real, 0.0);
 
-  plantsim->stop();
-  EXPECT_EQ(tuner.stop(), 0) << tuner.err();
-  EXPECT_EQ(recorder.stop(), 0);
-  EXPECT_EQ(controller->stop(), 0);
+  sys.stop_all();
 }
 
 TEST(UpsJob, FastCommitsKilAndTheResonantInsideBothEnvelopes) { ups_job_end_to_end("fast", "fast", "fast"); }
