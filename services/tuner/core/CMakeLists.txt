@@ -1,11 +1,32 @@
 # sintonia_vrft: pure VRFT methods, reference-model designers, diagnostics (std + Eigen only).
 add_library(sintonia_vrft STATIC
   src/streaming_least_squares.cc
+  src/kernels_select.cc
   src/vrft.cc
   src/reference_models.cc)
 target_include_directories(sintonia_vrft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sintonia_vrft PUBLIC sintonia_signal sintonia_control Eigen3::Eigen)
 sintonia_strict(sintonia_vrft)
+
+# The engine's SIMD kernels (src/kernels.h) are compiled once per instruction set, each into its
+# own namespace; kernels_select.cc picks one at run time, so the library runs on any CPU of the
+# architecture and uses AVX-512 where there is one.
+set(kernel_isas generic)
+set(kernel_flags_generic "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  list(APPEND kernel_isas avx2 avx512)
+  set(kernel_flags_avx2 -mavx2 -mfma)
+  set(kernel_flags_avx512 -mavx512f -mavx512dq -mfma)
+  target_compile_definitions(sintonia_vrft PRIVATE SINTONIA_KERNELS_X86)
+endif()
+foreach(isa IN LISTS kernel_isas)
+  add_library(sintonia_vrft_kernels_${isa} OBJECT src/kernels.cc)
+  target_compile_definitions(sintonia_vrft_kernels_${isa} PRIVATE SINTONIA_KERNEL_ISA=${isa})
+  # -Wno-psabi: vectors pass between internal functions only, never across an ABI boundary.
+  target_compile_options(sintonia_vrft_kernels_${isa} PRIVATE ${kernel_flags_${isa}} -Wno-psabi)
+  sintonia_strict(sintonia_vrft_kernels_${isa})
+  target_sources(sintonia_vrft PRIVATE $<TARGET_OBJECTS:sintonia_vrft_kernels_${isa}>)
+endforeach()
 
 # sintonia_vrft_sim: closed-loop simulation around the plantsim plants (still pure: no transport).
 add_library(sintonia_vrft_sim STATIC src/closed_loop.cc)

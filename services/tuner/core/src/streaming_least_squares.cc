@@ -1,19 +1,30 @@
 #include "sintonia/vrft/streaming_least_squares.h"
 
-#include <cmath>
-#include <cstring>
+#include <algorithm>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
+#include "kernels.h"
+
 namespace sintonia::vrft {
+
+namespace {
+std::size_t stride_for(std::size_t block_rows) { return (block_rows + 7) / 8 * 8 + 8; }
+}  // namespace
 
 StreamingLeastSquares::StreamingLeastSquares(std::size_t num_params, std::size_t block_rows)
     : p_(check_params(num_params, block_rows)),
       block_rows_(block_rows),
-      stack_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1 + block_rows),
-                                   static_cast<Eigen::Index>(num_params + 1))),
+      ld_(stride_for(block_rows)),
+      store_((num_params + 1) * ld_ + 8, 0.0),
+      buf_(store_.data() + (8 - reinterpret_cast<std::uintptr_t>(store_.data()) / sizeof(double) % 8) % 8),
       r_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1), static_cast<Eigen::Index>(num_params + 1))),
-      dots_(Eigen::VectorXd::Zero(static_cast<Eigen::Index>(num_params + 1))) {}
+      work_(2 * (num_params + 1)),
+      src_(num_params + 1),
+      dst_(num_params + 1) {
+  for (std::size_t j = 0; j <= p_; ++j) dst_[j] = buf_ + j * ld_;
+}
 
 std::size_t StreamingLeastSquares::check_params(std::size_t num_params, std::size_t block_rows) {
   if (num_params == 0) throw std::invalid_argument("num_params must be >= 1 (got 0)");
@@ -21,89 +32,33 @@ std::size_t StreamingLeastSquares::check_params(std::size_t num_params, std::siz
   return num_params;
 }
 
-namespace {
-
-// b <- b - c x, then returns z . b (z may be b itself: then ||b||^2). One pass over the rows instead
-// of an axpy and a dot product. Two-lane GNU vectors (SSE2 on x86-64, NEON on aarch64) with two
-// accumulators; memcpy loads/stores because columns need not be 16-byte aligned.
-using V2 = double __attribute__((vector_size(16)));
-double axpy_dot(double* b, const double* x, double c, const double* z, Eigen::Index m) noexcept {
-  const V2 cv = {c, c};
-  V2 acc0 = {0.0, 0.0}, acc1 = {0.0, 0.0};
-  Eigen::Index i = 0;
-  for (; i + 4 <= m; i += 4) {
-    V2 b0, b1, x0, x1, z0, z1;
-    std::memcpy(&b0, b + i, 16);
-    std::memcpy(&b1, b + i + 2, 16);
-    std::memcpy(&x0, x + i, 16);
-    std::memcpy(&x1, x + i + 2, 16);
-    b0 -= cv * x0;
-    b1 -= cv * x1;
-    std::memcpy(b + i, &b0, 16);
-    std::memcpy(b + i + 2, &b1, 16);
-    std::memcpy(&z0, z + i, 16);  // after the store: z may be b
-    std::memcpy(&z1, z + i + 2, 16);
-    acc0 += z0 * b0;
-    acc1 += z1 * b1;
-  }
-  double acc = (acc0[0] + acc1[0]) + (acc0[1] + acc1[1]);
-  for (; i < m; ++i) {
-    b[i] -= c * x[i];
-    acc += z[i] * b[i];
-  }
-  return acc;
+void StreamingLeastSquares::update(const double* const* src, std::size_t n) {
+  kernels::ops().qr_update(static_cast<int>(p_ + 1), r_.data(), r_.outerStride(), src, dst_.data(),
+                           static_cast<long>(n), work_.data());
 }
-
-}  // namespace
 
 void StreamingLeastSquares::flush() {
   if (filled_ == 0) return;
-  const auto c = static_cast<Eigen::Index>(p_ + 1);
-  const auto m = static_cast<Eigen::Index>(filled_);
-  // Only the m filled rows take part (zero rows would not change R), so no padding is needed.
-  const Eigen::Index ld = stack_.outerStride();
-  double* const base = stack_.data() + c;  // row c: first buffered row, column 0
-  auto col = [base, ld, m](Eigen::Index j) { return Eigen::Map<Eigen::VectorXd>(base + j * ld, m); };
-  // dots_(j) = x_k . b_j for j >= k, where x_k is the current column k of the block (dots_(k) =
-  // ||x_k||^2). The next step's dots are taken right after each column update, while it is hot.
-  {
-    const auto x0 = col(0);
-    for (Eigen::Index j = 0; j < c; ++j) dots_(j) = x0.dot(col(j));
-  }
-  for (Eigen::Index k = 0; k < c; ++k) {
-    const double sigma = dots_(k);
-    const auto xk = col(k);
-    if (!(sigma > 0.0)) {
-      // Column k of the block is already zero: the reflector is the identity.
-      if (k + 1 < c) {
-        const auto xn = col(k + 1);
-        for (Eigen::Index j = k + 1; j < c; ++j) dots_(j) = xn.dot(col(j));
-      }
-      continue;
-    }
-    // Householder reflector H = I - tau v v^T on [R(k, :); B] with v = [1; x_k / (a - beta)] mapping
-    // (a, x_k) to (beta, 0); beta has the sign opposite to a, so a - beta never cancels.
-    const double a = r_(k, k);
-    const double beta = -std::copysign(std::sqrt(a * a + sigma), a);
-    const double inv = 1.0 / (a - beta);
-    const double tau = (beta - a) / beta;
-    r_(k, k) = beta;
-    for (Eigen::Index j = k + 1; j < c; ++j) {
-      const double w = r_(k, j) + inv * dots_(j);  // v^T [R(k, j); b_j]
-      r_(k, j) -= tau * w;
-      double* const bj = base + j * ld;
-      dots_(j) = axpy_dot(bj, xk.data(), tau * w * inv, j == k + 1 ? bj : base + (k + 1) * ld, m);
-    }
-  }
+  update(dst_.data(), filled_);
   filled_ = 0;
 }
 
 void StreamingLeastSquares::commit(std::size_t n) {
   if (n > block_rows_ || filled_ != 0)
     throw std::invalid_argument("n must be <= block_rows with no pending rows (got " + std::to_string(n) + ")");
-  filled_ = n;
   rows_ += n;
-  flush();
+  update(dst_.data(), n);
+}
+
+void StreamingLeastSquares::commit_columns(std::span<const double* const> cols, std::size_t n) {
+  if (cols.size() != p_ + 1)
+    throw std::invalid_argument("cols must hold p+1 = " + std::to_string(p_ + 1) + " columns (got " +
+                                std::to_string(cols.size()) + ")");
+  if (n > block_rows_ || filled_ != 0)
+    throw std::invalid_argument("n must be <= block_rows with no pending rows (got " + std::to_string(n) + ")");
+  rows_ += n;
+  std::copy(cols.begin(), cols.end(), src_.begin());
+  update(src_.data(), n);
 }
 
 const Eigen::MatrixXd& StreamingLeastSquares::r_augmented() {

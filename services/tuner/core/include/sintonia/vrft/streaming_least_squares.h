@@ -5,9 +5,11 @@
 // The block update is a structured Householder QR of [R; B] with R upper triangular (LAPACK's
 // dtpqrt idea): reflector k touches only row k of R and the rows of B, costing 2 m (p+1)^2 flops per
 // m-row block instead of also sweeping R's zero rows, and it runs on the buffer in place (no copy).
+// The update itself is the SIMD kernel of src/kernels.h.
 #include <cstddef>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -15,9 +17,12 @@ namespace sintonia::vrft {
 
 class StreamingLeastSquares {
  public:
+  /// A view of the row buffer: block_rows x (p+1), column-major, column p = target.
+  using Buffer = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
+
   /// Throws std::invalid_argument naming "num_params" (0) or "block_rows" (< 1).
   explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512);
-  // buffer() views stack_'s heap storage: moving keeps such a view valid, copying would not.
+  // buffer() views store_'s heap storage: moving keeps such a view valid, copying would not.
   StreamingLeastSquares(StreamingLeastSquares&&) = default;
   StreamingLeastSquares(const StreamingLeastSquares&) = delete;
   StreamingLeastSquares& operator=(const StreamingLeastSquares&) = delete;
@@ -25,22 +30,26 @@ class StreamingLeastSquares {
 
   /// Appends one row phi (length num_params) with target b. No allocation.
   void add_row(std::span<const double> phi, double b) noexcept {
-    const auto row = static_cast<Eigen::Index>(p_ + 1 + filled_);
-    for (std::size_t j = 0; j < p_; ++j) stack_(row, static_cast<Eigen::Index>(j)) = phi[j];
-    stack_(row, static_cast<Eigen::Index>(p_)) = b;
+    for (std::size_t j = 0; j < p_; ++j) buf_[filled_ + j * ld_] = phi[j];
+    buf_[filled_ + p_ * ld_] = b;
     ++rows_;
     if (++filled_ == block_rows_) flush();
   }
   /// Folds the buffered rows into R.
   void flush();
-  /// Block interface (no per-row call): fill rows [0, n) of buffer() (block_rows x (p+1), column
-  /// p = target), then commit(n). Requires no rows pending from add_row().
-  Eigen::Block<Eigen::MatrixXd> buffer() {
-    return stack_.bottomRows(static_cast<Eigen::Index>(block_rows_));
+  /// Block interface (no per-row call): fill rows [0, n) of buffer() (column p = target), then
+  /// commit(n). Requires no rows pending from add_row().
+  Buffer buffer() {
+    return Buffer(buf_, static_cast<Eigen::Index>(block_rows_), static_cast<Eigen::Index>(p_ + 1),
+                  Eigen::OuterStride<>(static_cast<Eigen::Index>(ld_)));
   }
   std::size_t block_rows() const { return block_rows_; }
   /// Throws std::invalid_argument naming "n" if n > block_rows or rows are pending from add_row().
   void commit(std::size_t n);
+  /// Like commit(n), with column j of the block read from cols[j][0, n) instead of the buffer
+  /// (cols[j] may point into buffer()); nothing is copied before the first reflector. Throws
+  /// std::invalid_argument naming "cols" unless there is one per column (p+1), and as commit().
+  void commit_columns(std::span<const double* const> cols, std::size_t n);
 
   std::size_t rows() const { return rows_; }
   std::size_t num_params() const { return p_; }
@@ -58,15 +67,18 @@ class StreamingLeastSquares {
 
  private:
   static std::size_t check_params(std::size_t num_params, std::size_t block_rows);
+  void update(const double* const* src, std::size_t n);
   std::size_t p_;
   std::size_t block_rows_;
+  std::size_t ld_;  // buffer column stride: block_rows rounded up to 8, plus 8 (no 4 KiB aliasing)
   std::size_t filled_ = 0;
   std::size_t rows_ = 0;
-  // (p+1 + block_rows) x (p+1); rows are written straight into the bottom block_rows rows and the
-  // QR update runs there in place, so a block is never copied (the top p+1 rows are unused).
-  Eigen::MatrixXd stack_;
-  Eigen::MatrixXd r_;          // (p+1) x (p+1), upper triangular
-  Eigen::VectorXd dots_;       // (p+1): work space of flush()
+  std::vector<double> store_;  // the buffer, (p+1) columns of ld_, from a 64-byte boundary
+  double* buf_;
+  Eigen::MatrixXd r_;           // (p+1) x (p+1), upper triangular
+  std::vector<double> work_;    // 2 (p+1): work space of the kernel
+  std::vector<const double*> src_;
+  std::vector<double*> dst_;
 };
 
 }  // namespace sintonia::vrft

@@ -1,0 +1,52 @@
+#pragma once
+// The two hot loops of the VRFT engine, on raw arrays, in 8-lane SIMD:
+//  - qr_update: the structured Householder update R <- qr([R; B]).R of StreamingLeastSquares;
+//  - filter_pair: two DF2T filters over one block each, 8 chunks of the block at a time.
+// kernels.cc is compiled once per instruction set (generic x86-64 or aarch64, AVX2, AVX-512) into
+// its own namespace; ops() picks the best one this CPU runs. Only plain data crosses this header,
+// so no inline function is compiled with two instruction sets.
+#include <string_view>
+
+namespace sintonia::vrft::kernels {
+
+inline constexpr int kLanes = 8;
+inline constexpr int kMaxOrder = 4;
+
+/// A DF2T filter of order 1..kMaxOrder (see signal/filter.h for the recursion), prepared for blocks
+/// of kLanes * lane_len samples (lane_len a multiple of kLanes). Lane c filters samples
+/// [c lane_len, (c+1) lane_len) from rest; the exact response to its true initial state is added
+/// afterwards, so the result equals the sequential filter up to rounding.
+struct LaneFilter {
+  int n = 0;
+  long lane_len = 0;
+  double b[kMaxOrder + 1] = {}, a[kMaxOrder + 1] = {};  // z^-1 coefficients, a[0] = 1
+  double s[kMaxOrder] = {};                            // state, carried from block to block
+  const double* g = nullptr;         // lane_len x n: g[t n + i] = output at step t from unit state i
+  double lane_transition[kMaxOrder * kMaxOrder] = {};  // A^lane_len, row-major n x n
+};
+
+struct Ops {
+  const char* isa;
+  /// R (c x c, upper triangular, column-major with leading dimension ldr) <- R of [R; B], where
+  /// column j of the m-row block B is read from src[j] and written, updated, to dst[j] (src[j] may
+  /// equal dst[j]; dst[0] is not written: column 0 is final after its own reflector). work: 2 c doubles.
+  void (*qr_update)(int c, double* r, long ldr, const double* const* src, double* const* dst, long m,
+                    double* work);
+  /// y1 = f x1 and y2 = h x2 over kLanes * lane_len samples each (y may alias x), advancing f.s
+  /// and h.s. Returns false, with y unspecified, if any input sample is NaN or infinite.
+  bool (*filter_pair)(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, const double* x2, double* y2,
+                      double* scratch);  // scratch: 2 kLanes lane_len doubles
+};
+
+/// Fills f for the DF2T coefficients b, a (z^-1 powers, a[0] = 1, order n in 1..kMaxOrder) and
+/// blocks of kLanes lane_len samples, state at rest; g (lane_len n doubles) receives the table f.g
+/// points to.
+void prepare(LaneFilter& f, const double* b, const double* a, int n, long lane_len, double* g);
+
+/// The fastest set this CPU supports.
+const Ops& ops();
+/// The set for one instruction set ("generic", "avx2", "avx512"), or nullptr if it was not built
+/// or this CPU lacks it (for tests that compare them).
+const Ops* ops_for(std::string_view isa);
+
+}  // namespace sintonia::vrft::kernels
