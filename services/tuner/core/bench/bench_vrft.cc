@@ -18,6 +18,7 @@
 
 #include "sintonia/control/controller.h"
 #include "sintonia/signal/filter.h"
+#include "sintonia/vrft/streaming_least_squares.h"
 #include "sintonia/vrft/vrft.h"
 
 namespace {
@@ -114,6 +115,27 @@ void BM_NormalEquations(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
+// The QR block update alone (StreamingLeastSquares::commit_columns) on one block of 512 rows, with
+// the columns the engine hands it for the velocity-form basis: one signal w delayed by 0..c-2 (views,
+// nothing copied) and a target. All of it stays in L1: the kernel's own speed, without filtering or
+// memory traffic.
+void BM_QrBlock(benchmark::State& st) {
+  const auto c = static_cast<std::size_t>(st.range(0));
+  const std::size_t m = 512;
+  std::mt19937 gen(3);
+  std::normal_distribution<double> d;
+  std::vector<double> w(m + c), t(m);
+  for (double& v : w) v = d(gen);
+  for (double& v : t) v = d(gen);
+  std::vector<const double*> src;
+  for (std::size_t j = 0; j + 1 < c; ++j) src.push_back(w.data() + c - j);
+  src.push_back(t.data());
+  vrft::StreamingLeastSquares ls(c - 1, m);
+  for (auto _ : st) ls.commit_columns(src, m);
+  benchmark::DoNotOptimize(ls.r_augmented().data());
+  st.SetItemsProcessed(st.iterations() * static_cast<long>(m));
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   for (long n : {100000L, 1000000L, 10000000L})
     for (long p : {3L, 6L, 12L}) b->Args({n, p});
@@ -128,6 +150,7 @@ void dense_sizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_StreamingFloor)->Arg(100000)->Arg(1000000)->Arg(10000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Vrft)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NormalEquations)->Apply(dense_sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_QrBlock)->Arg(4)->Arg(7)->Arg(13)->Unit(benchmark::kMicrosecond);
 
 long max_rss_kb() {
   rusage ru{};

@@ -14,14 +14,16 @@ namespace {
 using V = double __attribute__((vector_size(64)));
 using Idx = long long __attribute__((vector_size(64)));
 
-inline V load(const double* p) {
+#define SINTONIA_INLINE inline __attribute__((always_inline))
+
+SINTONIA_INLINE V load(const double* p) {
   V v;
   __builtin_memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store(double* p, V v) { __builtin_memcpy(p, &v, sizeof v); }
-inline V splat(double x) { return V{} + x; }
-inline double hsum(V v) {
+SINTONIA_INLINE void store(double* p, V v) { __builtin_memcpy(p, &v, sizeof v); }
+SINTONIA_INLINE V splat(double x) { return V{} + x; }
+SINTONIA_INLINE double hsum(V v) {
   return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]));
 }
 
@@ -50,45 +52,74 @@ inline void reflector(int k, int c, double* r, long ldr, const double* dots, dou
   }
 }
 
+// Reflector K's update of the trailing columns, and the dots reflector K+1 needs.
 template <int C, int K>
-inline void qr_pass(double* r, long ldr, const double* const* src, double* const* dst, long m, double* dots) {
+SINTONIA_INLINE void qr_rows(const double* const* src, double* const* dst, long m, const double* coef,
+                             double* dots) {
+  constexpr int J = C - K - 1;
+  const double* const x = K == 0 ? src[0] : dst[K];
+  const double* in[J];
+  double* out[J];
+  V cv[J], acc[J], acc2[J];
+  for (int j = 0; j < J; ++j) {
+    in[j] = K == 0 ? src[K + 1 + j] : dst[K + 1 + j];
+    out[j] = dst[K + 1 + j];
+    cv[j] = splat(coef[K + 1 + j]);
+    acc[j] = V{};
+    acc2[j] = V{};
+  }
+  long i = 0;
+  // Short passes (the last reflectors) take two rows of vectors per iteration with two sets of
+  // accumulators: their dot products are latency-bound chains otherwise. Long ones have enough
+  // independent work, and twice the registers would spill.
+  if constexpr (J <= 3)
+    for (; i + 2 * kLanes <= m; i += 2 * kLanes) {
+      const V xv = load(x + i), xw = load(x + i + kLanes);
+      V b[J], e[J];
+#pragma GCC unroll 16
+      for (int j = 0; j < J; ++j) {
+        b[j] = load(in[j] + i) - cv[j] * xv;
+        e[j] = load(in[j] + i + kLanes) - cv[j] * xw;
+        store(out[j] + i, b[j]);
+        store(out[j] + i + kLanes, e[j]);
+      }
+#pragma GCC unroll 16
+      for (int j = 0; j < J; ++j) {
+        acc[j] += b[0] * b[j];
+        acc2[j] += e[0] * e[j];
+      }
+    }
+  for (; i + kLanes <= m; i += kLanes) {
+    const V xv = load(x + i);
+    V b[J];
+#pragma GCC unroll 16
+    for (int j = 0; j < J; ++j) {
+      b[j] = load(in[j] + i) - cv[j] * xv;
+      store(out[j] + i, b[j]);
+    }
+#pragma GCC unroll 16
+    for (int j = 0; j < J; ++j) acc[j] += b[0] * b[j];
+  }
+  double tail[J] = {};
+  for (; i < m; ++i) {
+    double b[J];
+    for (int j = 0; j < J; ++j) {
+      b[j] = in[j][i] - coef[K + 1 + j] * x[i];
+      out[j][i] = b[j];
+    }
+    for (int j = 0; j < J; ++j) tail[j] += b[0] * b[j];
+  }
+  for (int j = 0; j < J; ++j) dots[K + 1 + j] = hsum(acc[j] + acc2[j]) + tail[j];
+}
+
+template <int C, int K>
+SINTONIA_INLINE void qr_pass(double* r, long ldr, const double* const* src, double* const* dst, long m,
+                             double* dots) {
   if constexpr (K < C) {
     double coef[C];
     reflector(K, C, r, ldr, dots, coef);
     if constexpr (K + 1 < C) {
-      constexpr int J = C - K - 1;
-      const double* const x = K == 0 ? src[0] : dst[K];
-      const double* in[J];
-      double* out[J];
-      V cv[J], acc[J];
-      for (int j = 0; j < J; ++j) {
-        in[j] = K == 0 ? src[K + 1 + j] : dst[K + 1 + j];
-        out[j] = dst[K + 1 + j];
-        cv[j] = splat(coef[K + 1 + j]);
-        acc[j] = V{};
-      }
-      long i = 0;
-      for (; i + kLanes <= m; i += kLanes) {
-        const V xv = load(x + i);
-        V b[J];
-#pragma GCC unroll 16
-        for (int j = 0; j < J; ++j) {
-          b[j] = load(in[j] + i) - cv[j] * xv;
-          store(out[j] + i, b[j]);
-        }
-#pragma GCC unroll 16
-        for (int j = 0; j < J; ++j) acc[j] += b[0] * b[j];
-      }
-      double tail[J] = {};
-      for (; i < m; ++i) {
-        double b[J];
-        for (int j = 0; j < J; ++j) {
-          b[j] = in[j][i] - coef[K + 1 + j] * x[i];
-          out[j][i] = b[j];
-        }
-        for (int j = 0; j < J; ++j) tail[j] += b[0] * b[j];
-      }
-      for (int j = 0; j < J; ++j) dots[K + 1 + j] = hsum(acc[j]) + tail[j];
+      qr_rows<C, K>(src, dst, m, coef, dots);
       qr_pass<C, K + 1>(r, ldr, src, dst, m, dots);
     }
   }
@@ -96,9 +127,16 @@ inline void qr_pass(double* r, long ldr, const double* const* src, double* const
 
 template <int C>
 void qr_fixed(double* r, long ldr, const double* const* src, double* const* dst, long m) {
-  double dots[C];
-  V acc[C] = {};
+  V acc[C] = {}, acc2[C] = {};
   long i = 0;
+  for (; i + 2 * kLanes <= m; i += 2 * kLanes) {
+    const V x0 = load(src[0] + i), x1 = load(src[0] + i + kLanes);
+#pragma GCC unroll 16
+    for (int j = 0; j < C; ++j) {
+      acc[j] += x0 * load(src[j] + i);
+      acc2[j] += x1 * load(src[j] + i + kLanes);
+    }
+  }
   for (; i + kLanes <= m; i += kLanes) {
     const V x0 = load(src[0] + i);
 #pragma GCC unroll 16
@@ -107,7 +145,8 @@ void qr_fixed(double* r, long ldr, const double* const* src, double* const* dst,
   double tail[C] = {};
   for (; i < m; ++i)
     for (int j = 0; j < C; ++j) tail[j] += src[0][i] * src[j][i];
-  for (int j = 0; j < C; ++j) dots[j] = hsum(acc[j]) + tail[j];
+  double dots[C];
+  for (int j = 0; j < C; ++j) dots[j] = hsum(acc[j] + acc2[j]) + tail[j];
   qr_pass<C, 0>(r, ldr, src, dst, m, dots);
 }
 
@@ -161,7 +200,7 @@ void qr_update(int c, double* r, long ldr, const double* const* src, double* con
 // Lane-parallel filtering. A tile is kLanes x kLanes: row c holds kLanes consecutive samples of
 // lane c; transposed, row t holds step t of every lane, so one vector step advances all lanes.
 
-inline void transpose(V m[kLanes]) {
+SINTONIA_INLINE void transpose(V m[kLanes]) {
   V t[kLanes], u[kLanes];
   for (int i = 0; i < 4; ++i) {
     t[2 * i] = __builtin_shuffle(m[2 * i], m[2 * i + 1], Idx{0, 8, 2, 10, 4, 12, 6, 14});
@@ -191,7 +230,7 @@ struct Lanes {
       s[i][0] = f.s[i];  // lane 0 starts from the true state, the others from rest
     }
   }
-  V step(V x) {
+  SINTONIA_INLINE V step(V x) {
     const V y = b[0] * x + s[0];
     for (int i = 0; i + 1 < N; ++i) s[i] = s[i + 1] + b[i + 1] * x - a[i + 1] * y;
     s[N - 1] = b[N] * x - a[N] * y;
@@ -230,16 +269,19 @@ bool pair_fixed(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, cons
   V finite[2] = {};
   for (long t = 0; t < len; t += kLanes) {
     V a[kLanes], b[kLanes];
+#pragma GCC unroll 8
     for (int c = 0; c < kLanes; ++c) {
       a[c] = load(x1 + c * len + t);
       b[c] = load(x2 + c * len + t);
     }
+#pragma GCC unroll 8
     for (int c = 0; c < kLanes; c += 2) {
       finite[0] += (a[c] + a[c + 1]) * 0.0;  // NaN in some lane iff some sample is NaN or Inf
       finite[1] += (b[c] + b[c + 1]) * 0.0;
     }
     transpose(a);
     transpose(b);
+#pragma GCC unroll 8
     for (int s = 0; s < kLanes; ++s) {
       store(t1 + (t + s) * kLanes, lf.step(a[s]));
       store(t2 + (t + s) * kLanes, lh.step(b[s]));
@@ -253,6 +295,7 @@ bool pair_fixed(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, cons
   lh.chain(h, i2);
   for (long t = 0; t < len; t += kLanes) {
     V a[kLanes], b[kLanes];
+#pragma GCC unroll 8
     for (int s = 0; s < kLanes; ++s) {
       a[s] = load(t1 + (t + s) * kLanes);
       b[s] = load(t2 + (t + s) * kLanes);
@@ -263,6 +306,7 @@ bool pair_fixed(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, cons
     }
     transpose(a);
     transpose(b);
+#pragma GCC unroll 8
     for (int c = 0; c < kLanes; ++c) {
       store(y1 + c * len + t, a[c]);
       store(y2 + c * len + t, b[c]);
@@ -292,10 +336,21 @@ bool filter_pair(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, con
   }
 }
 
+bool all_finite(const double* x, long n) {
+  V acc[4] = {};  // x * 0 is NaN exactly when x is NaN or infinite
+  long i = 0;
+  for (; i + 4 * kLanes <= n; i += 4 * kLanes)
+    for (int j = 0; j < 4; ++j) acc[j] += load(x + i + j * kLanes) * 0.0;
+  double tail = 0.0;
+  for (; i < n; ++i) tail += x[i] * 0.0;
+  const V sum = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+  return hsum(sum) + tail == 0.0;
+}
+
 }  // namespace
 
 #define SINTONIA_STR2(x) #x
 #define SINTONIA_STR(x) SINTONIA_STR2(x)
-extern const Ops kOps{SINTONIA_STR(SINTONIA_KERNEL_ISA), qr_update, filter_pair};
+extern const Ops kOps{SINTONIA_STR(SINTONIA_KERNEL_ISA), qr_update, filter_pair, all_finite};
 
 }  // namespace sintonia::vrft::kernels::SINTONIA_KERNEL_ISA

@@ -36,6 +36,8 @@ struct Ops {
   /// and h.s. Returns false, with y unspecified, if any input sample is NaN or infinite.
   bool (*filter_pair)(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, const double* x2, double* y2,
                       double* scratch);  // scratch: 2 kLanes lane_len doubles
+  /// True if no x[0, n) is NaN or infinite.
+  bool (*all_finite)(const double* x, long n);
 };
 
 /// Fills f for the DF2T coefficients b, a (z^-1 powers, a[0] = 1, order n in 1..kMaxOrder) and

@@ -7,6 +7,7 @@
 
 #include "sintonia/signal/filter.h"
 #include "sintonia/vrft/streaming_least_squares.h"
+#include "kernels.h"
 
 namespace sintonia::vrft {
 
@@ -46,14 +47,23 @@ std::string exp_name(const Experiment& e, std::size_t i) {
   return e.name.empty() ? "experiment " + std::to_string(i) : e.name;
 }
 
-void check_signal(const std::vector<double>& s, const std::string& who, const char* field, std::size_t n) {
+void check_length(const std::vector<double>& s, const std::string& who, const char* field, std::size_t n) {
   if (s.size() != n)
     throw std::invalid_argument(who + ": " + field + " has " + std::to_string(s.size()) + " samples but u has " +
                                 std::to_string(n) + " (length mismatch)");
+}
+
+void check_values(const std::vector<double>& s, const std::string& who, const char* field) {
+  if (kernels::ops().all_finite(s.data(), static_cast<long>(s.size()))) return;
   for (std::size_t k = 0; k < s.size(); ++k)
     if (!std::isfinite(s[k]))
       throw std::invalid_argument(who + ": " + field + "[" + std::to_string(k) + "] is " +
                                   (std::isnan(s[k]) ? "NaN" : "Inf") + " (samples must be finite)");
+}
+
+void check_signal(const std::vector<double>& s, const std::string& who, const char* field, std::size_t n) {
+  check_length(s, who, field, n);
+  check_values(s, who, field);
 }
 
 // kW0/kW1: shared derived signals (one IIR filter of y or y2 per block), see Shared.
@@ -132,27 +142,68 @@ Poly shift_den(Poly den, std::size_t d) {
   return den;
 }
 
+// A shared filter and the target filter run as a pair over whole blocks, 8 chunks at a time
+// (kernels.h), when both have order 1..kMaxOrder and the block splits into 8 lanes of 8k samples.
+struct LanePair {
+  kernels::LaneFilter w, t;
+  std::vector<double> gw, gt, scratch;
+  static std::optional<LanePair> make(const TransferFunction& w, const TransferFunction& t, std::size_t block) {
+    if (block % (kernels::kLanes * kernels::kLanes) != 0) return std::nullopt;
+    std::vector<double> bw, aw, bt, at;
+    w.z_inverse_coefficients(bw, aw);
+    t.z_inverse_coefficients(bt, at);
+    const auto order_ok = [](const std::vector<double>& bb, const std::vector<double>& aa) {
+      return aa.size() >= 2 && aa.size() <= kernels::kMaxOrder + 1 && bb.size() == aa.size();
+    };
+    if (!order_ok(bw, aw) || !order_ok(bt, at)) return std::nullopt;
+    const auto lane = static_cast<long>(block / kernels::kLanes);
+    const int nw = static_cast<int>(aw.size()) - 1, nt = static_cast<int>(at.size()) - 1;
+    LanePair lp;
+    lp.gw.resize(static_cast<std::size_t>(lane * nw));
+    lp.gt.resize(static_cast<std::size_t>(lane * nt));
+    lp.scratch.resize(2 * block);
+    kernels::prepare(lp.w, bw.data(), aw.data(), nw, lane, lp.gw.data());
+    kernels::prepare(lp.t, bt.data(), at.data(), nt, lane, lp.gt.data());
+    return lp;
+  }
+  LanePair() = default;
+  LanePair(LanePair&& o) noexcept
+      : w(o.w), t(o.t), gw(std::move(o.gw)), gt(std::move(o.gt)), scratch(std::move(o.scratch)) {
+    w.g = gw.data();
+    t.g = gt.data();
+  }
+};
+
 // Streams every experiment through the column filters (each experiment from rest) and accumulates
-// the QR of [Phi | target] (and Z^T Phi, Z^T target when instruments are given).
+// the QR of [Phi | target] (and Z^T Phi, Z^T target when instruments are given). Every sample of
+// every signal it reads is checked to be finite on the way (the message names the first bad one).
 EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<Column>& columns, const Column& target,
                         const std::vector<Column>* instruments, const Options& opt,
                         const std::vector<Shared>& shared = {}) {
   int adv = 0;
-  auto scan = [&adv, &shared](const Column& c) {
+  std::vector<Sig> read;  // the data signals the engine reads, in the order validation names them
+  auto note = [&read](Sig sg) {
+    if (sg != Sig::kW0 && sg != Sig::kW1 && std::find(read.begin(), read.end(), sg) == read.end()) read.push_back(sg);
+  };
+  auto scan = [&adv, &shared, &note](const Column& c) {
     for (const auto& t : c) {
       int rd = t.f.relative_degree();
       if (t.sig == Sig::kW0 || t.sig == Sig::kW1) rd += shared.at(t.sig == Sig::kW0 ? 0 : 1).w.relative_degree();
       adv = std::max(adv, -rd);
+      note(t.sig);
     }
   };
   for (const auto& c : columns) scan(c);
   scan(target);
   if (instruments)
     for (const auto& c : *instruments) scan(c);
+  for (const auto& sh : shared) note(sh.src);
+  std::sort(read.begin(), read.end());  // u and y first, as validate_experiments names them
   const auto d = static_cast<std::size_t>(adv);
 
   struct Fl {
     Sig sig;
+    TransferFunction tf;      // delayed by d
     Filter f;
     std::vector<double> fir;  // shared terms: b_j of z^-j
   };
@@ -164,9 +215,10 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
         t.f.z_inverse_coefficients(b, a);
         for (std::size_t i = 1; i < a.size(); ++i)
           if (a[i] != 0.0) throw std::logic_error("run_engine: shared-signal terms must be FIR");
-        v.push_back({t.sig, Filter(TransferFunction()), b});
+        v.push_back({t.sig, TransferFunction(), Filter(TransferFunction()), b});
       } else {
-        v.push_back({t.sig, Filter(TransferFunction(t.f.num(), shift_den(t.f.den(), d))), {}});
+        const TransferFunction tf(t.f.num(), shift_den(t.f.den(), d));
+        v.push_back({t.sig, tf, Filter(tf), {}});
       }
     }
     return v;
@@ -184,9 +236,11 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
   for (const auto& c : cf) scan_fir(c);
   for (const auto& c : zf) scan_fir(c);
   std::vector<Filter> sf;
+  std::vector<TransferFunction> stf;
   for (const auto& sh : shared) {
     if (sh.w.relative_degree() + adv < 0) throw std::logic_error("run_engine: shared filter is not causal after the shift");
-    sf.emplace_back(TransferFunction(sh.w.num(), shift_den(sh.w.den(), d)));
+    stf.emplace_back(sh.w.num(), shift_den(sh.w.den(), d));
+    sf.emplace_back(stf.back());
   }
   const std::size_t hist = fir_len - 1;
 
@@ -195,12 +249,36 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
                    Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(p)),
                    Eigen::VectorXd::Zero(static_cast<Eigen::Index>(p)), 0, d};
   const std::size_t bsz = out.ls.block_rows();
-  auto buf = out.ls.buffer();  // a view of the QR stack: columns are contiguous
+  auto buf = out.ls.buffer();  // a view of the QR buffer: columns are contiguous
   Eigen::MatrixXd zbuf(instruments ? static_cast<Eigen::Index>(bsz) : 0, static_cast<Eigen::Index>(p));
   std::vector<double> tmp(bsz);
   // Shared signals with `hist` samples of history in front of each block.
   std::vector<std::vector<double>> wext(shared.size(), std::vector<double>(hist + bsz, 0.0));
-  for (const auto& e : exps) {
+  // The target is usually one IIR filter of u: it then runs paired with the shared filter of y
+  // (two independent latency-bound recursions in one loop).
+  auto single_iir = [](const std::vector<Fl>& c) {
+    return c.size() == 1 && c[0].fir.empty() && c[0].sig != Sig::kW0 && c[0].sig != Sig::kW1;
+  };
+  const bool pair_target = !shared.empty() && single_iir(cf[p]);
+  std::optional<LanePair> lanes = pair_target ? LanePair::make(stf[0], cf[p][0].tf, bsz) : std::nullopt;
+  // A column that is the shared signal delayed by j (one unit tap, as every column of a basis of
+  // monomials over a common denominator) is handed to the QR as a view of it, without a copy.
+  std::vector<long> view_delay(p, -1);
+  if (!instruments)
+    for (std::size_t j = 0; j < p; ++j) {
+      const auto& c = cf[j];
+      if (c.size() != 1 || c[0].sig != Sig::kW0) continue;
+      long tap = -1, taps = 0;
+      for (std::size_t i = 0; i < c[0].fir.size(); ++i)
+        if (c[0].fir[i] != 0.0) {
+          ++taps;
+          tap = c[0].fir[i] == 1.0 ? static_cast<long>(i) : -1;
+        }
+      if (taps == 1) view_delay[j] = tap;
+    }
+  std::vector<const double*> views(p + 1);
+  for (std::size_t ei = 0; ei < exps.size(); ++ei) {
+    const auto& e = exps[ei];
     for (auto& c : cf)
       for (auto& f : c) f.f.reset();
     for (auto& c : zf)
@@ -217,6 +295,14 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
         case Sig::kW1: break;
       }
       return e.u;
+    };
+    const auto field = [](Sig s) {
+      return s == Sig::kU ? "u" : s == Sig::kY ? "y" : s == Sig::kY2 ? "y2" : "p";
+    };
+    // Throws the validation message of the first sample that is not finite (there is one).
+    auto reject_values = [&]() {
+      for (Sig sg : read) check_values(source(sg), exp_name(e, ei), field(sg));
+      throw std::logic_error("run_engine: a block was not finite but no sample is");
     };
     // Filters one column over [start, start+len) into dst (a contiguous column of length len).
     auto fill = [&](std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst) {
@@ -252,22 +338,29 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
     };
     const std::size_t n = e.u.size();
     const std::size_t first = d + opt.skip_initial_rows;  // first row kept (stream index)
-    // The target column is usually one IIR filter of u: it then runs interleaved with the shared
-    // filter of y (two independent latency-bound recursions in one loop).
-    auto single_iir = [](const std::vector<Fl>& c) {
-      return c.size() == 1 && c[0].fir.empty() && c[0].sig != Sig::kW0 && c[0].sig != Sig::kW1;
-    };
-    const bool pair_target = !shared.empty() && single_iir(cf[p]);
     for (std::size_t start = 0; start < n; start += bsz) {
       const std::size_t len = std::min(bsz, n - start);
       double* const target_col = buf.col(static_cast<Eigen::Index>(p)).data();
+      bool lane_checked = false;  // the lane pair checks its two inputs itself
       for (std::size_t s_i = 0; s_i < shared.size(); ++s_i) {
         auto& w = wext[s_i];
         // Keep the last `hist` samples of the previous block as history.
         if (hist > 0 && start > 0) std::copy(w.begin() + static_cast<std::ptrdiff_t>(bsz), w.begin() + static_cast<std::ptrdiff_t>(bsz + hist), w.begin());
         const double* src = source(shared[s_i].src).data() + start;
-        std::copy(src, src + len, w.begin() + static_cast<std::ptrdiff_t>(hist));
         const std::span<double> ws(w.data() + hist, len);
+        if (s_i == 0 && lanes && len == bsz) {
+          Filter& ft = cf[p][0].f;
+          std::copy(sf[0].state().begin(), sf[0].state().end(), lanes->w.s);
+          std::copy(ft.state().begin(), ft.state().end(), lanes->t.s);
+          if (!kernels::ops().filter_pair(lanes->w, src, ws.data(), lanes->t, source(cf[p][0].sig).data() + start,
+                                          target_col, lanes->scratch.data()))
+            reject_values();
+          sf[0].set_state(std::span<const double>(lanes->w.s, sf[0].order()));
+          ft.set_state(std::span<const double>(lanes->t.s, ft.order()));
+          lane_checked = true;
+          continue;
+        }
+        std::copy(src, src + len, ws.begin());
         if (s_i == 0 && pair_target) {
           const double* usrc = source(cf[p][0].sig).data() + start;
           std::copy(usrc, usrc + len, target_col);
@@ -276,12 +369,18 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
           sf[s_i].process(ws);
         }
       }
+      for (Sig sg : read)
+        if (!(lane_checked && (sg == shared[0].src || sg == cf[p][0].sig)) &&
+            !kernels::ops().all_finite(source(sg).data() + start, static_cast<long>(len)))
+          reject_values();
       // Columns that are single IIR filters of a data signal (no shared denominator) are filtered
       // two at a time, interleaved: p independent latency-bound recursions.
       const std::size_t ncols = pair_target ? p : p + 1;
       for (std::size_t j = 0; j < ncols;) {
         double* const dj = buf.col(static_cast<Eigen::Index>(j)).data();
-        if (j + 1 < ncols && single_iir(cf[j]) && single_iir(cf[j + 1])) {
+        if (j < p && view_delay[j] >= 0) {
+          ++j;  // a view, see below
+        } else if (j + 1 < ncols && single_iir(cf[j]) && single_iir(cf[j + 1])) {
           double* const dn = buf.col(static_cast<Eigen::Index>(j + 1)).data();
           const double* sj = source(cf[j][0].sig).data() + start;
           const double* sn = source(cf[j + 1][0].sig).data() + start;
@@ -299,8 +398,12 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
       const std::size_t kept = len - off;
       if (kept == 0) continue;
       const auto ko = static_cast<Eigen::Index>(off), kk = static_cast<Eigen::Index>(kept);
+      for (std::size_t j = 0; j < p; ++j) views[j] = view_delay[j] >= 0 ? wext[0].data() + hist - view_delay[j] : buf.col(static_cast<Eigen::Index>(j)).data();
+      views[p] = target_col;
       if (off > 0) {
-        // Only the first block of an experiment: move the kept rows to the top.
+        // Only the first block of an experiment: materialize the views, move the kept rows to the top.
+        for (std::size_t j = 0; j < p; ++j)
+          if (view_delay[j] >= 0) std::copy(views[j], views[j] + len, buf.col(static_cast<Eigen::Index>(j)).data());
         Eigen::MatrixXd keep = buf.middleRows(ko, kk);
         buf.topRows(kk) = keep;
         if (instruments) {
@@ -312,22 +415,35 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
         out.ztphi.noalias() += zbuf.topRows(kk).transpose() * buf.topLeftCorner(kk, static_cast<Eigen::Index>(p));
         out.ztb.noalias() += zbuf.topRows(kk).transpose() * buf.col(static_cast<Eigen::Index>(p)).head(kk);
       }
-      out.ls.commit(kept);
+      // The next block's data come from memory while the QR computes on this one.
+      if (start + bsz < n)
+        for (Sig sg : read) {
+          const double* next = source(sg).data() + start + bsz;
+          for (std::size_t k = 0; k < std::min(bsz, n - start - bsz); k += 8) __builtin_prefetch(next + k);
+        }
+      if (off > 0) out.ls.commit(kept);
+      else out.ls.commit_columns(views, kept);
       out.rows += kept;
     }
   }
   return out;
 }
 
+// values = false: the samples of u, y and y2 are left to run_engine, which checks each block as it
+// reads it (one pass over the data instead of two); lengths and every other signal are checked here.
 void validate_experiments(const std::vector<Experiment>& exps, std::size_t min_samples, bool need_p, bool need_y2,
-                          std::size_t num_params) {
+                          std::size_t num_params, bool values = true) {
   if (exps.empty()) throw std::invalid_argument("experiments must not be empty");
   for (std::size_t i = 0; i < exps.size(); ++i) {
     const auto& e = exps[i];
     const std::string who = exp_name(e, i);
     const std::size_t n = e.u.size();
-    check_signal(e.u, who, "u", n);
-    check_signal(e.y, who, "y", n);
+    auto engine_read = [&](const std::vector<double>& s, const char* field) {
+      check_length(s, who, field, n);
+      if (values) check_values(s, who, field);
+    };
+    engine_read(e.u, "u");
+    engine_read(e.y, "y");
     if (need_p) {
       if (e.p.empty()) throw std::invalid_argument(who + ": p (scheduling signal) is required by this method");
       check_signal(e.p, who, "p", n);
@@ -336,7 +452,7 @@ void validate_experiments(const std::vector<Experiment>& exps, std::size_t min_s
     }
     if (need_y2) {
       if (e.y2.empty()) throw std::invalid_argument(who + ": y2 (instrument run) is required by IV");
-      check_signal(e.y2, who, "y2", n);
+      engine_read(e.y2, "y2");
     }
     if (!e.r.empty()) check_signal(e.r, who, "r", n);
     if (n < min_samples)
@@ -563,7 +679,8 @@ VrftResult design_standard(const std::vector<Experiment>& experiments, const Tra
     if (!beta[i].is_proper()) throw std::invalid_argument("beta[" + std::to_string(i) + "] must be proper");
   const std::size_t p = beta.size();
   const auto r = static_cast<std::size_t>(td.relative_degree());
-  validate_experiments(experiments, p + r + 2, false, iv, p);
+  // The spectral prefilter reads u before the engine does.
+  validate_experiments(experiments, p + r + 2, false, iv, p, l.kind == Prefilter::Kind::kSpectral);
   const TransferFunction lf = resolve_prefilter(l, td, experiments);
   const TransferFunction ebar_filter(signal::poly_sub(td.den(), td.num()), td.num());  // (1-Td)/Td
   const auto cand = candidates_for(td, lf, beta);
@@ -623,7 +740,7 @@ VrftResult design_flexible(const std::vector<Experiment>& experiments, const Tra
   if (beta.empty()) throw std::invalid_argument("beta (controller basis) must not be empty");
   const std::size_t p = beta.size();
   const auto r = static_cast<std::size_t>(td_shape.relative_degree());
-  validate_experiments(experiments, 2 * p + r + 2, false, false, 2 * p);
+  validate_experiments(experiments, 2 * p + r + 2, false, false, 2 * p, false);
   const TransferFunction lf = resolve_prefilter(l, td_shape, experiments);
   const auto cand = candidates_for(td_shape, lf, beta);
   std::vector<Column> cols;
@@ -658,7 +775,7 @@ VrftResult design_feedback_path(const std::vector<Experiment>& experiments, cons
   if (beta.empty()) throw std::invalid_argument("beta (controller basis) must not be empty");
   const std::size_t p = beta.size();
   const auto r = static_cast<std::size_t>(td.relative_degree());
-  validate_experiments(experiments, p + r + 2, false, false, p);
+  validate_experiments(experiments, p + r + 2, false, false, p, false);
   const TransferFunction lf = l ? *l : td * td;
   if (!lf.is_proper() || !lf.is_stable()) throw std::invalid_argument("prefilter: L must be proper and stable");
   const auto cand = candidates_for(td, lf, beta);
@@ -680,7 +797,7 @@ VrftResult design_joint_voltage_current(const std::vector<Experiment>& experimen
   if (beta_v.empty()) throw std::invalid_argument("beta_v (voltage controller basis) must not be empty");
   const std::size_t p = beta_v.size() + 1;
   const auto r = static_cast<std::size_t>(td.relative_degree());
-  validate_experiments(experiments, p + r + 2, true, false, p);
+  validate_experiments(experiments, p + r + 2, true, false, p, l.kind == Prefilter::Kind::kSpectral);
   const TransferFunction lf = resolve_prefilter(l, td, experiments);
   const TransferFunction ebar_filter(signal::poly_sub(td.den(), td.num()), td.num());
   const auto cand = candidates_for(td, lf, beta_v);
