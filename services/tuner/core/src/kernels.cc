@@ -3,28 +3,33 @@
 // function compiled for AVX-512 can be linked in place of the generic one.
 #include "kernels.h"
 
-#ifndef SINTONIA_KERNEL_ISA
-#error "SINTONIA_KERNEL_ISA must name the instruction set"
+#if !defined(SINTONIA_KERNEL_ISA) || !defined(SINTONIA_KERNEL_LANES)
+#error "SINTONIA_KERNEL_ISA must name the instruction set and SINTONIA_KERNEL_LANES its doubles per vector"
 #endif
 
 namespace sintonia::vrft::kernels::SINTONIA_KERNEL_ISA {
 namespace {
 
-// Eight doubles: one zmm register with AVX-512, two ymm with AVX2, four xmm otherwise.
-using V = double __attribute__((vector_size(64)));
-using Idx = long long __attribute__((vector_size(64)));
+// One register of the instruction set: 8 doubles (AVX-512), 4 (AVX2) or 2 (SSE2, NEON), for the QR.
+// The lane filters use at most 4 lanes: an 8 x 8 transpose does not fit the registers with the rest.
+constexpr int kLanes = SINTONIA_KERNEL_LANES;
+using V = double __attribute__((vector_size(8 * kLanes)));
 
 #define SINTONIA_INLINE inline __attribute__((always_inline))
 
-SINTONIA_INLINE V load(const double* p) {
-  V v;
+template <class T = V>
+SINTONIA_INLINE T load(const double* p) {
+  T v;
   __builtin_memcpy(&v, p, sizeof v);
   return v;
 }
-SINTONIA_INLINE void store(double* p, V v) { __builtin_memcpy(p, &v, sizeof v); }
+template <class T>
+SINTONIA_INLINE void store(double* p, T v) { __builtin_memcpy(p, &v, sizeof v); }
 SINTONIA_INLINE V splat(double x) { return V{} + x; }
 SINTONIA_INLINE double hsum(V v) {
-  return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]));
+  double s = 0.0;
+  for (int i = 0; i < kLanes; ++i) s += v[i];
+  return s;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -197,54 +202,60 @@ void qr_update(int c, double* r, long ldr, const double* const* src, double* con
 }
 
 // ---------------------------------------------------------------------------------------------
-// Lane-parallel filtering. A tile is kLanes x kLanes: row c holds kLanes consecutive samples of
+#define SINTONIA_FILTER_LANES (SINTONIA_KERNEL_LANES < 4 ? SINTONIA_KERNEL_LANES : 4)
+constexpr int kFl = SINTONIA_FILTER_LANES;
+using F = double __attribute__((vector_size(8 * kFl)));
+using FI = long long __attribute__((vector_size(8 * kFl)));
+SINTONIA_INLINE F fsplat(double x) { return F{} + x; }
+
+// Lane-parallel filtering. A tile is kFl x kFl: row c holds kFl consecutive samples of
 // lane c; transposed, row t holds step t of every lane, so one vector step advances all lanes.
 
-SINTONIA_INLINE void transpose(V m[kLanes]) {
-  V t[kLanes], u[kLanes];
-  for (int i = 0; i < 4; ++i) {
-    t[2 * i] = __builtin_shuffle(m[2 * i], m[2 * i + 1], Idx{0, 8, 2, 10, 4, 12, 6, 14});
-    t[2 * i + 1] = __builtin_shuffle(m[2 * i], m[2 * i + 1], Idx{1, 9, 3, 11, 5, 13, 7, 15});
-  }
-  for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j) {
-      u[4 * i + j] = __builtin_shuffle(t[4 * i + j], t[4 * i + j + 2], Idx{0, 1, 8, 9, 4, 5, 12, 13});
-      u[4 * i + j + 2] = __builtin_shuffle(t[4 * i + j], t[4 * i + j + 2], Idx{2, 3, 10, 11, 6, 7, 14, 15});
-    }
-  for (int j = 0; j < 4; ++j) {
-    m[j] = __builtin_shuffle(u[j], u[j + 4], Idx{0, 1, 2, 3, 8, 9, 10, 11});
-    m[j + 4] = __builtin_shuffle(u[j], u[j + 4], Idx{4, 5, 6, 7, 12, 13, 14, 15});
-  }
+SINTONIA_INLINE void transpose(F m[kFl]) {
+#if SINTONIA_FILTER_LANES == 4
+  const F t0 = __builtin_shuffle(m[0], m[1], FI{0, 4, 2, 6}), t1 = __builtin_shuffle(m[0], m[1], FI{1, 5, 3, 7});
+  const F t2 = __builtin_shuffle(m[2], m[3], FI{0, 4, 2, 6}), t3 = __builtin_shuffle(m[2], m[3], FI{1, 5, 3, 7});
+  m[0] = __builtin_shuffle(t0, t2, FI{0, 1, 4, 5});
+  m[1] = __builtin_shuffle(t1, t3, FI{0, 1, 4, 5});
+  m[2] = __builtin_shuffle(t0, t2, FI{2, 3, 6, 7});
+  m[3] = __builtin_shuffle(t1, t3, FI{2, 3, 6, 7});
+#elif SINTONIA_FILTER_LANES == 2
+  const F t0 = __builtin_shuffle(m[0], m[1], FI{0, 2});
+  m[1] = __builtin_shuffle(m[0], m[1], FI{1, 3});
+  m[0] = t0;
+#else
+#error "the filter lanes must be 2 or 4"
+#endif
 }
 
 template <int N>
 struct Lanes {
-  V b[N + 1], a[N + 1], s[N];
+  F b[N + 1], a[N + 1], s[N];
   explicit Lanes(const LaneFilter& f) {
     for (int i = 0; i <= N; ++i) {
-      b[i] = splat(f.b[i]);
-      a[i] = splat(f.a[i]);
+      b[i] = fsplat(f.b[i]);
+      a[i] = fsplat(f.a[i]);
     }
     for (int i = 0; i < N; ++i) {
-      s[i] = V{};
+      s[i] = F{};
       s[i][0] = f.s[i];  // lane 0 starts from the true state, the others from rest
     }
   }
-  SINTONIA_INLINE V step(V x) {
-    const V y = b[0] * x + s[0];
+  SINTONIA_INLINE F step(F x) {
+    const F y = b[0] * x + s[0];
     for (int i = 0; i + 1 < N; ++i) s[i] = s[i + 1] + b[i + 1] * x - a[i + 1] * y;
     s[N - 1] = b[N] * x - a[N] * y;
     return y;
   }
   // Chains the lanes: lane c's true initial state is lane c-1's true final state. Sets init[i]
   // (lane c: lane c's initial state i, lane 0: zero, already included) and f.s (lane 7's final).
-  void chain(LaneFilter& f, V init[N]) const {
+  void chain(LaneFilter& f, F init[N]) const {
     double state[N];
     for (int i = 0; i < N; ++i) {
       state[i] = s[i][0];
-      init[i] = V{};
+      init[i] = F{};
     }
-    for (int c = 1; c < kLanes; ++c) {
+    for (int c = 1; c < kFl; ++c) {
       double next[N];
       for (int i = 0; i < N; ++i) {
         init[i][c] = state[i];
@@ -258,59 +269,61 @@ struct Lanes {
   }
 };
 
+// Pass 1 on one tile of one filter: steps t .. t+7 of every lane from x into the lane-major
+// scratch, each lane from its own state. fin turns NaN if a sample is NaN or infinite.
+template <int N>
+SINTONIA_INLINE void lanes_forward(Lanes<N>& f, const double* x, double* tmp, long len, long t, F& fin) {
+  F a[kFl];
+#pragma GCC unroll 8
+  for (int c = 0; c < kFl; ++c) a[c] = load<F>(x + c * len + t);
+  F sum = a[0];
+  for (int c = 1; c < kFl; ++c) sum += a[c];
+  fin += sum * 0.0;
+  transpose(a);
+#pragma GCC unroll 8
+  for (int s = 0; s < kFl; ++s) store(tmp + (t + s) * kFl, f.step(a[s]));
+}
+
+// Pass 2 on one tile: adds each lane's initial-state response and writes y in sample order.
+template <int N>
+SINTONIA_INLINE void lanes_correct(const LaneFilter& f, const F* init, const double* tmp, double* y, long len,
+                                   long t) {
+  F a[kFl];
+#pragma GCC unroll 8
+  for (int s = 0; s < kFl; ++s) {
+    a[s] = load<F>(tmp + (t + s) * kFl);
+    const double* g = f.g + (t + s) * N;
+#pragma GCC unroll 4
+    for (int i = 0; i < N; ++i) a[s] += g[i] * init[i];
+  }
+  transpose(a);
+#pragma GCC unroll 8
+  for (int c = 0; c < kFl; ++c) store(y + c * len + t, a[c]);
+}
+
 template <int N1, int N2>
 bool pair_fixed(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, const double* x2, double* y2,
                 double* scratch) {
   const long len = f.lane_len;
   double* const t1 = scratch;
-  double* const t2 = scratch + kLanes * len;
+  double* const t2 = scratch + kFl * len;
   Lanes<N1> lf(f);
   Lanes<N2> lh(h);
-  V finite[2] = {};
-  for (long t = 0; t < len; t += kLanes) {
-    V a[kLanes], b[kLanes];
-#pragma GCC unroll 8
-    for (int c = 0; c < kLanes; ++c) {
-      a[c] = load(x1 + c * len + t);
-      b[c] = load(x2 + c * len + t);
-    }
-#pragma GCC unroll 8
-    for (int c = 0; c < kLanes; c += 2) {
-      finite[0] += (a[c] + a[c + 1]) * 0.0;  // NaN in some lane iff some sample is NaN or Inf
-      finite[1] += (b[c] + b[c + 1]) * 0.0;
-    }
-    transpose(a);
-    transpose(b);
-#pragma GCC unroll 8
-    for (int s = 0; s < kLanes; ++s) {
-      store(t1 + (t + s) * kLanes, lf.step(a[s]));
-      store(t2 + (t + s) * kLanes, lh.step(b[s]));
-    }
+  F fin1 = F{}, fin2 = F{};
+  // The two filters' tiles alternate: independent recursions, which the CPU overlaps.
+  for (long t = 0; t < len; t += kFl) {
+    lanes_forward<N1>(lf, x1, t1, len, t, fin1);
+    lanes_forward<N2>(lh, x2, t2, len, t, fin2);
   }
-  const V bad = finite[0] + finite[1];
-  for (int c = 0; c < kLanes; ++c)
+  const F bad = fin1 + fin2;
+  for (int c = 0; c < kFl; ++c)
     if (bad[c] != 0.0) return false;
-  V i1[N1], i2[N2];
+  F i1[N1], i2[N2];
   lf.chain(f, i1);
   lh.chain(h, i2);
-  for (long t = 0; t < len; t += kLanes) {
-    V a[kLanes], b[kLanes];
-#pragma GCC unroll 8
-    for (int s = 0; s < kLanes; ++s) {
-      a[s] = load(t1 + (t + s) * kLanes);
-      b[s] = load(t2 + (t + s) * kLanes);
-      const double* g1 = f.g + (t + s) * N1;
-      const double* g2 = h.g + (t + s) * N2;
-      for (int i = 0; i < N1; ++i) a[s] += g1[i] * i1[i];
-      for (int i = 0; i < N2; ++i) b[s] += g2[i] * i2[i];
-    }
-    transpose(a);
-    transpose(b);
-#pragma GCC unroll 8
-    for (int c = 0; c < kLanes; ++c) {
-      store(y1 + c * len + t, a[c]);
-      store(y2 + c * len + t, b[c]);
-    }
+  for (long t = 0; t < len; t += kFl) {
+    lanes_correct<N1>(f, i1, t1, y1, len, t);
+    lanes_correct<N2>(h, i2, t2, y2, len, t);
   }
   return true;
 }
@@ -351,6 +364,6 @@ bool all_finite(const double* x, long n) {
 
 #define SINTONIA_STR2(x) #x
 #define SINTONIA_STR(x) SINTONIA_STR2(x)
-extern const Ops kOps{SINTONIA_STR(SINTONIA_KERNEL_ISA), qr_update, filter_pair, all_finite};
+extern const Ops kOps{SINTONIA_STR(SINTONIA_KERNEL_ISA), kFl, qr_update, filter_pair, all_finite};
 
 }  // namespace sintonia::vrft::kernels::SINTONIA_KERNEL_ISA

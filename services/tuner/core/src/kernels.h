@@ -1,7 +1,8 @@
 #pragma once
-// The two hot loops of the VRFT engine, on raw arrays, in 8-lane SIMD:
+// The hot loops of the VRFT engine, on raw arrays, in SIMD:
 //  - qr_update: the structured Householder update R <- qr([R; B]).R of StreamingLeastSquares;
-//  - filter_pair: two DF2T filters over one block each, 8 chunks of the block at a time.
+//  - filter_pair: two DF2T filters over one block each, one chunk of the block per vector lane;
+//  - all_finite: the NaN/Inf check of the data.
 // kernels.cc is compiled once per instruction set (generic x86-64 or aarch64, AVX2, AVX-512) into
 // its own namespace; ops() picks the best one this CPU runs. Only plain data crosses this header,
 // so no inline function is compiled with two instruction sets.
@@ -9,11 +10,10 @@
 
 namespace sintonia::vrft::kernels {
 
-inline constexpr int kLanes = 8;
 inline constexpr int kMaxOrder = 4;
 
 /// A DF2T filter of order 1..kMaxOrder (see signal/filter.h for the recursion), prepared for blocks
-/// of kLanes * lane_len samples (lane_len a multiple of kLanes). Lane c filters samples
+/// of lanes * lane_len samples (lane_len a multiple of lanes, see Ops). Lane c filters samples
 /// [c lane_len, (c+1) lane_len) from rest; the exact response to its true initial state is added
 /// afterwards, so the result equals the sequential filter up to rounding.
 struct LaneFilter {
@@ -27,21 +27,22 @@ struct LaneFilter {
 
 struct Ops {
   const char* isa;
+  int lanes;  // filter_pair's lanes: 4 (AVX2, AVX-512), 2 (baseline x86-64, aarch64)
   /// R (c x c, upper triangular, column-major with leading dimension ldr) <- R of [R; B], where
   /// column j of the m-row block B is read from src[j] and written, updated, to dst[j] (src[j] may
   /// equal dst[j]; dst[0] is not written: column 0 is final after its own reflector). work: 2 c doubles.
   void (*qr_update)(int c, double* r, long ldr, const double* const* src, double* const* dst, long m,
                     double* work);
-  /// y1 = f x1 and y2 = h x2 over kLanes * lane_len samples each (y may alias x), advancing f.s
+  /// y1 = f x1 and y2 = h x2 over lanes * lane_len samples each (y may alias x), advancing f.s
   /// and h.s. Returns false, with y unspecified, if any input sample is NaN or infinite.
   bool (*filter_pair)(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, const double* x2, double* y2,
-                      double* scratch);  // scratch: 2 kLanes lane_len doubles
+                      double* scratch);  // scratch: 2 lanes lane_len doubles
   /// True if no x[0, n) is NaN or infinite.
   bool (*all_finite)(const double* x, long n);
 };
 
 /// Fills f for the DF2T coefficients b, a (z^-1 powers, a[0] = 1, order n in 1..kMaxOrder) and
-/// blocks of kLanes lane_len samples, state at rest; g (lane_len n doubles) receives the table f.g
+/// blocks of lanes * lane_len samples, state at rest; g (lane_len n doubles) receives the table f.g
 /// points to.
 void prepare(LaneFilter& f, const double* b, const double* a, int n, long lane_len, double* g);
 

@@ -142,13 +142,14 @@ Poly shift_den(Poly den, std::size_t d) {
   return den;
 }
 
-// A shared filter and the target filter run as a pair over whole blocks, 8 chunks at a time
-// (kernels.h), when both have order 1..kMaxOrder and the block splits into 8 lanes of 8k samples.
+// A shared filter and the target filter run as a pair over whole blocks, one chunk per vector lane
+// (kernels.h), when both have order 1..kMaxOrder and the block splits into L lanes of L k samples.
 struct LanePair {
   kernels::LaneFilter w, t;
   std::vector<double> gw, gt, scratch;
   static std::optional<LanePair> make(const TransferFunction& w, const TransferFunction& t, std::size_t block) {
-    if (block % (kernels::kLanes * kernels::kLanes) != 0) return std::nullopt;
+    const auto lanes = static_cast<std::size_t>(kernels::ops().lanes);
+    if (block % (lanes * lanes) != 0) return std::nullopt;
     std::vector<double> bw, aw, bt, at;
     w.z_inverse_coefficients(bw, aw);
     t.z_inverse_coefficients(bt, at);
@@ -156,7 +157,7 @@ struct LanePair {
       return aa.size() >= 2 && aa.size() <= kernels::kMaxOrder + 1 && bb.size() == aa.size();
     };
     if (!order_ok(bw, aw) || !order_ok(bt, at)) return std::nullopt;
-    const auto lane = static_cast<long>(block / kernels::kLanes);
+    const auto lane = static_cast<long>(block / lanes);
     const int nw = static_cast<int>(aw.size()) - 1, nt = static_cast<int>(at.size()) - 1;
     LanePair lp;
     lp.gw.resize(static_cast<std::size_t>(lane * nw));
@@ -415,12 +416,6 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
         out.ztphi.noalias() += zbuf.topRows(kk).transpose() * buf.topLeftCorner(kk, static_cast<Eigen::Index>(p));
         out.ztb.noalias() += zbuf.topRows(kk).transpose() * buf.col(static_cast<Eigen::Index>(p)).head(kk);
       }
-      // The next block's data come from memory while the QR computes on this one.
-      if (start + bsz < n)
-        for (Sig sg : read) {
-          const double* next = source(sg).data() + start + bsz;
-          for (std::size_t k = 0; k < std::min(bsz, n - start - bsz); k += 8) __builtin_prefetch(next + k);
-        }
       if (off > 0) out.ls.commit(kept);
       else out.ls.commit_columns(views, kept);
       out.rows += kept;
