@@ -43,8 +43,10 @@ sintonia_gtest(vrft_test unit
   test/reference_models_test.cc
   test/methods_test.cc
   test/bad_input_test.cc
-  test/streaming_least_squares_test.cc)
+  test/streaming_least_squares_test.cc
+  test/kernels_test.cc)
 target_link_libraries(vrft_test PRIVATE sintonia_vrft)
+target_include_directories(vrft_test PRIVATE src)  # kernels.h, private to the library
 
 sintonia_gtest(vrft_closed_loop_test unit
   test/quadcopter_test.cc

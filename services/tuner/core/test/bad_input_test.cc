@@ -46,6 +46,34 @@ TEST(BadInput, InfInInputNamesField) {
               HasSubstr("u[3] is Inf"));
 }
 
+TEST(BadInput, NanOrInfAnywhereInALongRecordNamesTheFirstOne) {
+  // The engine checks u and y block by block as it filters them (whole blocks in the lane kernels,
+  // the last partial block and the instrument run elsewhere): each position still gets its message.
+  const Experiment base = testing::lti_experiment(kG, testing::random_steps(100000 + 77, 4));
+  const auto basis = control::PidController().basis();
+  struct Case {
+    const char* field;
+    std::size_t at;
+    double v;
+    const char* message;
+  } cases[] = {{"y", 70003, std::nan(""), "y[70003] is NaN"},
+               {"u", 512, std::numeric_limits<double>::infinity(), "u[512] is Inf"},
+               {"u", 100000 + 76, -std::numeric_limits<double>::infinity(), "u[100076] is Inf"},
+               {"y", 100000 + 5, std::nan(""), "y[100005] is NaN"}};
+  for (const auto& c : cases) {
+    Experiment e = base;
+    (std::string(c.field) == "u" ? e.u : e.y)[c.at] = c.v;
+    Experiment later = e;
+    if (c.at + 1 < later.y.size()) later.y[c.at + 1] = std::nan("");  // the first bad one is named
+    EXPECT_THAT(message_of([&] { design_standard({base, later}, kTd, basis); }),
+                HasSubstr(std::string("experiment 1: ") + c.message));
+  }
+  Experiment iv = base;
+  iv.y2 = base.y;
+  iv.y2[99999] = std::nan("");
+  EXPECT_THAT(message_of([&] { design_iv(iv, iv.y2, kTd, basis); }), HasSubstr("y2[99999] is NaN"));
+}
+
 TEST(BadInput, LengthMismatchNamesField) {
   Experiment e = good();
   e.y.pop_back();

@@ -1,4 +1,6 @@
 #include <cmath>
+#include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -11,6 +13,7 @@
 namespace sintonia::vrft {
 namespace {
 
+using signal::Poly;
 using signal::TransferFunction;
 using testing::lti_experiment;
 using testing::random_steps;
@@ -144,6 +147,42 @@ TEST(StandardVrft, SharedFilterFastPathEqualsPerColumnFilters) {
     EXPECT_EQ(fast.diagnostics.samples_used, slow.diagnostics.samples_used);
     EXPECT_NEAR(slow.rho(0), 0.72, 1e-9);
   }
+}
+
+TEST(StandardVrft, DelayedColumnViewsAndLaneFiltersEqualThePerColumnPath) {
+  // The velocity-form basis sum rho_i z^(p-i) / (z^(p-1) (z-1)) has columns that are the shared
+  // signal delayed (handed to the QR as views) and a target filtered in lanes; written with
+  // element 0 reduced to z/(z-1), the same class takes the per-column path. Noisy data, two
+  // experiments with partial last blocks, and skipped initial rows.
+  const int p = 6;
+  std::vector<TransferFunction> fast, slow;
+  Poly den{1.0, -1.0};
+  for (int i = 1; i < p; ++i) den.push_back(0.0);
+  for (int i = 0; i < p; ++i) {
+    Poly num(static_cast<std::size_t>(p - i) + 1, 0.0);
+    num[0] = 1.0;
+    fast.emplace_back(num, den);
+  }
+  slow = fast;
+  slow[0] = TransferFunction({1.0, 0.0}, {1.0, -1.0});
+  std::vector<Experiment> exps;
+  for (auto [n, seed] : {std::pair<std::size_t, unsigned>{3000, 5}, {1537, 6}}) {
+    Experiment e = lti_experiment(kG, random_steps(n, seed, 3));
+    std::mt19937 gen(seed + 100);
+    std::normal_distribution<double> noise(0.0, 0.01);
+    for (double& v : e.y) v += noise(gen);
+    exps.push_back(e);
+  }
+  Options opt;
+  opt.skip_initial_rows = 5;
+  const VrftResult a = design_standard(exps, kTd, fast, Prefilter::td_one_minus_td(), opt);
+  const VrftResult b = design_standard(exps, kTd, slow, Prefilter::td_one_minus_td(), opt);
+  ASSERT_TRUE(a.ok() && b.ok()) << a.reason << " / " << b.reason;
+  EXPECT_EQ(a.diagnostics.samples_used, 3000u + 1537u - 2 * 5u);
+  EXPECT_EQ(a.diagnostics.samples_used, b.diagnostics.samples_used);
+  EXPECT_LT((a.rho - b.rho).norm(), 1e-9 * b.rho.norm());
+  EXPECT_NEAR(a.diagnostics.j_vr, b.diagnostics.j_vr, 1e-9 * b.diagnostics.j_vr);
+  EXPECT_NEAR(a.diagnostics.condition_number, b.diagnostics.condition_number, 1e-6 * b.diagnostics.condition_number);
 }
 
 }  // namespace
