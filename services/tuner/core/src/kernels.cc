@@ -57,19 +57,23 @@ inline void reflector(int k, int c, double* r, long ldr, const double* dots, dou
   }
 }
 
-// Reflector K's update of the trailing columns, and the dots reflector K+1 needs.
-template <int C, int K>
+// Reflector K's update of the trailing columns K+1+G0 .. K+G0+GN, and the dots reflector K+1
+// needs (x_{K+1} . b_j, where x_{K+1} is the updated column K+1: computed here when G0 = 0, read
+// back after the first group otherwise).
+template <int C, int K, int G0, int GN>
 SINTONIA_INLINE void qr_rows(const double* const* src, double* const* dst, long m, const double* coef,
                              double* dots) {
-  constexpr int J = C - K - 1;
+  constexpr int J = GN;
+  constexpr int J0 = K + 1 + G0;  // first column of the group
   const double* const x = K == 0 ? src[0] : dst[K];
+  const double* const next = dst[K + 1];
   const double* in[J];
   double* out[J];
   V cv[J], acc[J], acc2[J];
   for (int j = 0; j < J; ++j) {
-    in[j] = K == 0 ? src[K + 1 + j] : dst[K + 1 + j];
-    out[j] = dst[K + 1 + j];
-    cv[j] = splat(coef[K + 1 + j]);
+    in[j] = K == 0 ? src[J0 + j] : dst[J0 + j];
+    out[j] = dst[J0 + j];
+    cv[j] = splat(coef[J0 + j]);
     acc[j] = V{};
     acc2[j] = V{};
   }
@@ -77,7 +81,7 @@ SINTONIA_INLINE void qr_rows(const double* const* src, double* const* dst, long 
   // Short passes (the last reflectors) take two rows of vectors per iteration with two sets of
   // accumulators: their dot products are latency-bound chains otherwise. Long ones have enough
   // independent work, and twice the registers would spill.
-  if constexpr (J <= 3)
+  if constexpr (G0 == 0 && J <= 3)
     for (; i + 2 * kLanes <= m; i += 2 * kLanes) {
       const V xv = load(x + i), xw = load(x + i + kLanes);
       V b[J], e[J];
@@ -102,19 +106,32 @@ SINTONIA_INLINE void qr_rows(const double* const* src, double* const* dst, long 
       b[j] = load(in[j] + i) - cv[j] * xv;
       store(out[j] + i, b[j]);
     }
+    const V nv = G0 == 0 ? b[0] : load(next + i);
 #pragma GCC unroll 16
-    for (int j = 0; j < J; ++j) acc[j] += b[0] * b[j];
+    for (int j = 0; j < J; ++j) acc[j] += nv * b[j];
   }
   double tail[J] = {};
   for (; i < m; ++i) {
     double b[J];
     for (int j = 0; j < J; ++j) {
-      b[j] = in[j][i] - coef[K + 1 + j] * x[i];
+      b[j] = in[j][i] - coef[J0 + j] * x[i];
       out[j][i] = b[j];
     }
-    for (int j = 0; j < J; ++j) tail[j] += b[0] * b[j];
+    for (int j = 0; j < J; ++j) tail[j] += next[i] * b[j];
   }
-  for (int j = 0; j < J; ++j) dots[K + 1 + j] = hsum(acc[j] + acc2[j]) + tail[j];
+  for (int j = 0; j < J; ++j) dots[J0 + j] = hsum(acc[j] + acc2[j]) + tail[j];
+}
+
+// Groups of at most 6 trailing columns per pass over the rows: more would not fit the registers.
+template <int C, int K, int G0>
+SINTONIA_INLINE void qr_groups(const double* const* src, double* const* dst, long m, const double* coef,
+                               double* dots) {
+  constexpr int left = C - K - 1 - G0;
+  if constexpr (left > 0) {
+    constexpr int GN = left < 6 ? left : 6;
+    qr_rows<C, K, G0, GN>(src, dst, m, coef, dots);
+    qr_groups<C, K, G0 + GN>(src, dst, m, coef, dots);
+  }
 }
 
 template <int C, int K>
@@ -124,7 +141,7 @@ SINTONIA_INLINE void qr_pass(double* r, long ldr, const double* const* src, doub
     double coef[C];
     reflector(K, C, r, ldr, dots, coef);
     if constexpr (K + 1 < C) {
-      qr_rows<C, K>(src, dst, m, coef, dots);
+      qr_groups<C, K, 0>(src, dst, m, coef, dots);
       qr_pass<C, K + 1>(r, ldr, src, dst, m, dots);
     }
   }
