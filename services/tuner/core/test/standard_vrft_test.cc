@@ -175,14 +175,21 @@ TEST(StandardVrft, DelayedColumnViewsAndLaneFiltersEqualThePerColumnPath) {
   }
   Options opt;
   opt.skip_initial_rows = 5;
-  const VrftResult a = design_standard(exps, kTd, fast, Prefilter::td_one_minus_td(), opt);
   const VrftResult b = design_standard(exps, kTd, slow, Prefilter::td_one_minus_td(), opt);
-  ASSERT_TRUE(a.ok() && b.ok()) << a.reason << " / " << b.reason;
-  EXPECT_EQ(a.diagnostics.samples_used, 3000u + 1537u - 2 * 5u);
-  EXPECT_EQ(a.diagnostics.samples_used, b.diagnostics.samples_used);
-  EXPECT_LT((a.rho - b.rho).norm(), 1e-9 * b.rho.norm());
-  EXPECT_NEAR(a.diagnostics.j_vr, b.diagnostics.j_vr, 1e-9 * b.diagnostics.j_vr);
-  EXPECT_NEAR(a.diagnostics.condition_number, b.diagnostics.condition_number, 1e-6 * b.diagnostics.condition_number);
+  ASSERT_TRUE(b.ok()) << b.reason;
+  // 512 rows: lane filters and views; 100 and 7 (not whole tiles, odd): sequential filters, views
+  // with a tail.
+  for (std::size_t block : {512u, 100u, 7u}) {
+    opt.block_rows = block;
+    const VrftResult a = design_standard(exps, kTd, fast, Prefilter::td_one_minus_td(), opt);
+    ASSERT_TRUE(a.ok()) << a.reason;
+    EXPECT_EQ(a.diagnostics.samples_used, 3000u + 1537u - 2 * 5u);
+    EXPECT_EQ(a.diagnostics.samples_used, b.diagnostics.samples_used);
+    EXPECT_LT((a.rho - b.rho).norm(), 1e-9 * b.rho.norm()) << "block " << block;
+    EXPECT_NEAR(a.diagnostics.j_vr, b.diagnostics.j_vr, 1e-9 * b.diagnostics.j_vr) << "block " << block;
+    EXPECT_NEAR(a.diagnostics.condition_number, b.diagnostics.condition_number,
+                1e-6 * b.diagnostics.condition_number);
+  }
 }
 
 }  // namespace
