@@ -64,11 +64,32 @@ std::vector<TransferFunction> basis(int p) {
 
 const TransferFunction kTd({0.4}, {1.0, -0.6});
 
+// Eight independent sums per signal (four vectors of two), so that the loop waits on memory, not on
+// one chain of adds: with one sum each it ran 30-40 % slower than the bandwidth, and the floor was
+// too high.
 void BM_StreamingFloor(benchmark::State& st) {
+  using V2 = double __attribute__((vector_size(16)));
   const auto& e = data(static_cast<std::size_t>(st.range(0)));
+  const std::size_t n = e.u.size();
   for (auto _ : st) {
-    double su = 0.0, sy = 0.0;
-    for (std::size_t k = 0; k < e.u.size(); ++k) {
+    V2 su0{}, su1{}, su2{}, su3{}, sy0{}, sy1{}, sy2{}, sy3{};
+    std::size_t k = 0;
+    for (; k + 8 <= n; k += 8) {
+      V2 u[4], y[4];
+      std::memcpy(u, &e.u[k], sizeof u);
+      std::memcpy(y, &e.y[k], sizeof y);
+      su0 += u[0];
+      su1 += u[1];
+      su2 += u[2];
+      su3 += u[3];
+      sy0 += y[0] * y[0];
+      sy1 += y[1] * y[1];
+      sy2 += y[2] * y[2];
+      sy3 += y[3] * y[3];
+    }
+    double su = (su0[0] + su1[0]) + (su2[0] + su3[0]) + (su0[1] + su1[1]) + (su2[1] + su3[1]);
+    double sy = (sy0[0] + sy1[0]) + (sy2[0] + sy3[0]) + (sy0[1] + sy1[1]) + (sy2[1] + sy3[1]);
+    for (; k < n; ++k) {
       su += e.u[k];
       sy += e.y[k] * e.y[k];
     }
