@@ -45,16 +45,13 @@ void prepare(LaneFilter& f, const double* b, const double* a, int n, long lane_l
   // the output at step t from the initial state is row 0 of A^t. M holds A^t, row-major.
   double m[kMaxOrder * kMaxOrder] = {}, next[kMaxOrder * kMaxOrder];
   for (int i = 0; i < n; ++i) m[i * n + i] = 1.0;
-  for (long t = 0; t <= lane_len; ++t) {
-    if (t == lane_len) {
-      std::memcpy(f.lane_transition, m, sizeof(double) * static_cast<std::size_t>(n * n));
-      break;
-    }
+  for (long t = 0; t < lane_len; ++t) {
     for (int i = 0; i < n; ++i) g[t * n + i] = m[i];
     for (int i = 0; i < n; ++i)  // next = A m
       for (int j = 0; j < n; ++j) next[i * n + j] = -a[i + 1] * m[j] + (i + 1 < n ? m[(i + 1) * n + j] : 0.0);
     std::memcpy(m, next, sizeof(double) * static_cast<std::size_t>(n * n));
   }
+  std::memcpy(f.lane_transition, m, sizeof(double) * static_cast<std::size_t>(n * n));  // A^lane_len
   f.g = g;
 }
 
