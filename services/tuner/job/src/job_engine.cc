@@ -37,31 +37,30 @@ std::string num(double v) {
 
 bool finite(double v) { return std::isfinite(v); }
 
+// First non-finite number of an experiment design, named by its field under `prefix`, or "".
+std::string first_non_finite(const wire::ExperimentDesign& e, const std::string& prefix) {
+  const std::pair<const char*, double> scalars[] = {
+      {"amplitude", e.amplitude},           {"offset", e.offset},
+      {"duration_s", e.duration_s},         {"period_s", e.period_s},
+      {"output_limit", e.output_limit},     {"max_saturation_s", e.max_saturation_s},
+      {"load_step_at_s", e.load_step_at_s}, {"load_step_duration_s", e.load_step_duration_s},
+      {"load_step_admittance_s", e.load_step_admittance_s}, {"settle_s", e.settle_s}};
+  for (const auto& [name, v] : scalars)
+    if (!finite(v)) return prefix + "." + name + " must be finite (got " + num(v) + ")";
+  for (std::size_t i = 0; i < e.tones_hz.size(); ++i)
+    if (!finite(e.tones_hz[i])) return prefix + ".tones_hz[" + std::to_string(i) + "] must be finite";
+  for (std::size_t i = 0; i < e.levels.size(); ++i)
+    if (!finite(e.levels[i])) return prefix + ".levels[" + std::to_string(i) + "] must be finite";
+  return "";
+}
+
 // First non-finite number of the request, named by its field, or "".
 std::string first_non_finite(const wire::TuningRequest& r) {
-  const auto& e = r.experiment;
-  const std::pair<const char*, double> scalars[] = {
-      {"experiment.amplitude", e.amplitude},         {"experiment.offset", e.offset},
-      {"experiment.duration_s", e.duration_s},       {"experiment.period_s", e.period_s},
-      {"experiment.output_limit", e.output_limit},   {"experiment.max_saturation_s", e.max_saturation_s},
-      {"experiment.load_step_at_s", e.load_step_at_s}, {"experiment.load_step_duration_s", e.load_step_duration_s},
-      {"experiment.load_step_admittance_s", e.load_step_admittance_s}, {"experiment.settle_s", e.settle_s},
-      {"experiment_timeout_s", r.experiment_timeout_s}, {"job_timeout_s", r.job_timeout_s}};
-  for (const auto& [name, v] : scalars)
+  if (auto m = first_non_finite(r.experiment, "experiment"); !m.empty()) return m;
+  for (const auto& [name, v] : {std::pair<const char*, double>{"experiment_timeout_s", r.experiment_timeout_s},
+                                {"job_timeout_s", r.job_timeout_s}})
     if (!finite(v)) return std::string(name) + " must be finite (got " + num(v) + ")";
-  for (std::size_t i = 0; i < e.tones_hz.size(); ++i)
-    if (!finite(e.tones_hz[i])) return "experiment.tones_hz[" + std::to_string(i) + "] must be finite";
-  for (std::size_t i = 0; i < e.levels.size(); ++i)
-    if (!finite(e.levels[i])) return "experiment.levels[" + std::to_string(i) + "] must be finite";
-  const auto& g = r.trial;
-  const std::pair<const char*, double> trial_scalars[] = {
-      {"trial.amplitude", g.amplitude},     {"trial.offset", g.offset},
-      {"trial.duration_s", g.duration_s},   {"trial.period_s", g.period_s},
-      {"trial.output_limit", g.output_limit}, {"trial.max_saturation_s", g.max_saturation_s}};
-  for (const auto& [name, v] : trial_scalars)
-    if (!finite(v)) return std::string(name) + " must be finite (got " + num(v) + ")";
-  for (std::size_t i = 0; i < g.levels.size(); ++i)
-    if (!finite(g.levels[i])) return "trial.levels[" + std::to_string(i) + "] must be finite";
+  if (auto m = first_non_finite(r.trial, "trial"); !m.empty()) return m;
   for (const auto& p : r.reference_model.params)
     if (!finite(p.value)) return "reference_model.params." + p.name + " must be finite (got " + num(p.value) + ")";
   auto tf = [](const wire::TransferFunction& t, const std::string& f) -> std::string {

@@ -147,6 +147,8 @@ TEST(JobEngineRequest, RejectsWithASpecificReasonAndNoStateChange) {
        ReplyStatus::STATUS_INVALID, "trial.period_s must be finite (got inf)"},
       {"NaN trial level", [](auto& r) { r.trial.levels = {std::numeric_limits<double>::quiet_NaN()}; },
        ReplyStatus::STATUS_INVALID, "trial.levels[0] must be finite"},
+      {"NaN trial settle", [](auto& r) { r.trial.settle_s = std::numeric_limits<double>::quiet_NaN(); },
+       ReplyStatus::STATUS_INVALID, "trial.settle_s must be finite (got nan)"},
       {"open-loop trial",
        [](auto& r) {
          r.trial.excitation = wire::ExcitationKind::EXC_PRBS;
