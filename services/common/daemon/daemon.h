@@ -44,6 +44,10 @@ class CpuLatencyRequest {
 };
 
 std::int32_t parse_cpu_latency_us(const std::string& text);
+// The --help lines of --cpu-latency-us, for every daemon that takes it.
+inline constexpr const char* kCpuLatencyFlagHelp =
+    "  --cpu-latency-us US    hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
+    "                         idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)\n";
 
 // The service's Heartbeat sample, published by tick() once a second.
 class Heartbeat {

@@ -22,9 +22,7 @@ constexpr const char* kUsage =
     "  --state-dir DIR        durable gain store (committed history per loop); without it\n"
     "                         commits live in memory only\n"
     "  --clock lockstep|realtime  accepted for symmetry with plantsim (the plant owns time)\n"
-    "  --service-id ID        heartbeat and reply identity (default controller)\n"
-    "  --cpu-latency-us US    hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
-    "                         idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)\n";
+    "  --service-id ID        heartbeat and reply identity (default controller)\n";
 
 }  // namespace
 
@@ -43,7 +41,7 @@ int main(int argc, char** argv) {
     const auto flags =
         sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock", "--cpu-latency-us"});
     if (!flags) {
-      std::cout << kUsage << st::kTransportFlagsHelp;
+      std::cout << kUsage << sd::kCpuLatencyFlagHelp << st::kTransportFlagsHelp;
       return 0;
     }
     for (const auto& [a, v] : *flags) {

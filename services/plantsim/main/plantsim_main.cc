@@ -21,9 +21,7 @@ constexpr const char* kUsage =
     "  --steps N              lockstep: stop each plant after y(N) and exit when all are done\n"
     "  --republish-ms MS      lockstep: republish y(k) after MS without its actuation (default 100)\n"
     "  --duration-s S         realtime: run S seconds, then exit (default: until stopped)\n"
-    "  --service-id ID        heartbeat identity (default plantsim)\n"
-    "  --cpu-latency-us US    hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
-    "                         idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)\n";
+    "  --service-id ID        heartbeat identity (default plantsim)\n";
 
 }  // namespace
 
@@ -42,7 +40,7 @@ int main(int argc, char** argv) {
     const auto flags = sd::parse_flags(args, {"--config", "--clock", "--steps", "--republish-ms", "--duration-s",
                                               "--service-id", "--cpu-latency-us"});
     if (!flags) {
-      std::cout << kUsage << st::kTransportFlagsHelp;
+      std::cout << kUsage << sd::kCpuLatencyFlagHelp << st::kTransportFlagsHelp;
       return 0;
     }
     for (const auto& [a, v] : *flags) {
