@@ -3,10 +3,13 @@
 //   - BM_StreamingFloor: one pass that reads u and y once (the memory-bandwidth floor);
 //   - BM_NormalEquations: the straightforward way: build the full N x p regressor with the same
 //     filters, then solve (Phi^T Phi) rho = Phi^T u_L by Cholesky (not numerically sound; baseline).
+//   - BM_QrArithmeticFloor: the multiply-adds of a Householder QR of the N x (p+1) augmented
+//     regressor, alone, at this CPU's peak rate (the compute floor of any QR-based solve).
 // Peak memory: `bench_vrft --peak-memory N P` runs one design in this process and prints the peak
 // RSS growth (getrusage) against the dataset size (u and y: 16 N bytes).
 #include <sys/resource.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -15,6 +18,9 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "sintonia/control/controller.h"
 #include "sintonia/signal/filter.h"
@@ -157,6 +163,61 @@ void BM_QrBlock(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<long>(m));
 }
 
+// n double-precision multiply-adds in 16 independent chains (no memory traffic, enough chains to
+// cover the FMA latency), at the widest width this CPU runs: its peak multiply-add rate. The
+// intrinsics make each one a fused multiply-add (ISO C++ mode does not contract a * m + c).
+#if defined(__x86_64__)
+__attribute__((target("avx512f"))) double fma_avx512(long n) {
+  const __m512d m = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-9);
+  __m512d a[16];
+  for (int i = 0; i < 16; ++i) a[i] = _mm512_set1_pd(i);
+  for (long k = 0; k < n; k += 16 * 8)
+#pragma GCC unroll 16
+    for (int i = 0; i < 16; ++i) a[i] = _mm512_fmadd_pd(a[i], m, c);
+  double s[8];
+  for (int i = 1; i < 16; ++i) a[0] = _mm512_add_pd(a[0], a[i]);
+  _mm512_storeu_pd(s, a[0]);
+  return s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7];
+}
+__attribute__((target("avx2,fma"))) double fma_avx2(long n) {
+  const __m256d m = _mm256_set1_pd(0.999999), c = _mm256_set1_pd(1e-9);
+  __m256d a[16];
+  for (int i = 0; i < 16; ++i) a[i] = _mm256_set1_pd(i);
+  for (long k = 0; k < n; k += 16 * 4)
+#pragma GCC unroll 16
+    for (int i = 0; i < 16; ++i) a[i] = _mm256_fmadd_pd(a[i], m, c);
+  double s[4];
+  for (int i = 1; i < 16; ++i) a[0] = _mm256_add_pd(a[0], a[i]);
+  _mm256_storeu_pd(s, a[0]);
+  return s[0] + s[1] + s[2] + s[3];
+}
+#endif
+
+double peak_multiply_adds(long n) {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx512f")) return fma_avx512(n);
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return fma_avx2(n);
+#endif
+  double a[16];
+  for (int i = 0; i < 16; ++i) a[i] = i;
+  for (long k = 0; k < n; k += 16)
+#pragma GCC unroll 16
+    for (double& v : a) v = std::fma(v, 0.999999, 1e-9);
+  double s = 0.0;
+  for (double v : a) s += v;
+  return s;
+}
+
+// A Householder QR of an N x c matrix costs 2 N c^2 flops, N c^2 multiply-adds (per row, reflector
+// k takes one for the norm of column k and two for each later column: sum of 1 + 2 (c-1-k) = c^2).
+// Any QR-based solve of VRFT with p parameters factors the N x (p+1) regressor augmented with the
+// target (Givens and Gram-Schmidt cost as much or more), so its time is at least this.
+void BM_QrArithmeticFloor(benchmark::State& st) {
+  const long c = st.range(1) + 1;
+  for (auto _ : st) benchmark::DoNotOptimize(peak_multiply_adds(st.range(0) * c * c));
+  st.SetItemsProcessed(st.iterations() * st.range(0));
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   for (long n : {100000L, 1000000L, 10000000L})
     for (long p : {3L, 6L, 12L}) b->Args({n, p});
@@ -171,6 +232,7 @@ void dense_sizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_StreamingFloor)->Arg(100000)->Arg(1000000)->Arg(10000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Vrft)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NormalEquations)->Apply(dense_sizes)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_QrArithmeticFloor)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QrBlock)->Arg(4)->Arg(7)->Arg(13)->Unit(benchmark::kMicrosecond);
 
 long max_rss_kb() {
