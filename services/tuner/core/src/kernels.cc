@@ -245,40 +245,55 @@ SINTONIA_INLINE void transpose(F m[kFl]) {
 #endif
 }
 
+// Each lane runs from rest as a direct-form recursion of the DF2T state s_0: with
+// c_i = b_i - a_i b_0, s_0(t+1) = sum_k c_{k+1} x(t-k) - sum_k a_{k+1} s_0(t-k), and y(t) = b_0 x(t)
+// + s_0(t). The newest s_0 enters last, so the loop-carried chain is one multiply-add per step (the
+// DF2T update, evaluated as written, is two). Every lane's response to its true initial state,
+// lane 0's included, is added in pass 2.
 template <int N>
 struct Lanes {
-  F b[N + 1], a[N + 1], s[N];
-  explicit Lanes(const LaneFilter& f) {
+  F b0, a[N + 1], c[N + 1];
+  F hx[N] = {}, hs[N] = {};  // x(t-k) and s_0(t+1-k), k = 0..N-1, of the last step t (rest before)
+  explicit Lanes(const LaneFilter& f) : b0(fsplat(f.b[0])) {
     for (int i = 0; i <= N; ++i) {
-      b[i] = fsplat(f.b[i]);
       a[i] = fsplat(f.a[i]);
-    }
-    for (int i = 0; i < N; ++i) {
-      s[i] = F{};
-      s[i][0] = f.s[i];  // lane 0 starts from the true state, the others from rest
+      c[i] = fsplat(f.b[i] - f.a[i] * f.b[0]);
     }
   }
   SINTONIA_INLINE F step(F x) {
-    const F y = b[0] * x + s[0];
-    for (int i = 0; i + 1 < N; ++i) s[i] = s[i + 1] + b[i + 1] * x - a[i + 1] * y;
-    s[N - 1] = b[N] * x - a[N] * y;
+    const F y = b0 * x + hs[0];
+    F u = c[1] * x;
+    for (int k = 1; k < N; ++k) u += c[k + 1] * hx[k - 1];
+    for (int k = N - 1; k >= 0; --k) u -= a[k + 1] * hs[k];
+    for (int k = N - 1; k > 0; --k) {
+      hx[k] = hx[k - 1];
+      hs[k] = hs[k - 1];
+    }
+    hx[0] = x;
+    hs[0] = u;
     return y;
   }
-  // Chains the lanes: lane c's true initial state is lane c-1's true final state. Sets init[i]
-  // (lane c: lane c's initial state i, lane 0: zero, already included) and f.s (lane 7's final).
+  // The DF2T state after the last step, from rest, of lane l.
+  void rest_final(int l, double* s) const {
+    s[0] = hs[0][l];
+    for (int i = 1; i < N; ++i) {
+      double v = 0.0;
+      for (int k = 0; k + i < N; ++k) v += c[i + 1 + k][l] * hx[k][l] - a[i + 1 + k][l] * hs[1 + k][l];
+      s[i] = v;
+    }
+  }
+  // Chains the lanes: lane 0's initial state is f.s, lane c's is lane c-1's true final state (its
+  // final state from rest plus A^lane_len times its initial state). Sets init[i] (lane c's initial
+  // state i) and f.s (the last lane's final state).
   void chain(LaneFilter& f, F init[N]) const {
     double state[N];
-    for (int i = 0; i < N; ++i) {
-      state[i] = s[i][0];
-      init[i] = F{};
-    }
-    for (int c = 1; c < kFl; ++c) {
+    for (int i = 0; i < N; ++i) state[i] = f.s[i];
+    for (int l = 0; l < kFl; ++l) {
       double next[N];
+      rest_final(l, next);
       for (int i = 0; i < N; ++i) {
-        init[i][c] = state[i];
-        double v = s[i][c];
-        for (int j = 0; j < N; ++j) v += f.lane_transition[i * N + j] * state[j];
-        next[i] = v;
+        init[i][l] = state[i];
+        for (int j = 0; j < N; ++j) next[i] += f.lane_transition[i * N + j] * state[j];
       }
       for (int i = 0; i < N; ++i) state[i] = next[i];
     }

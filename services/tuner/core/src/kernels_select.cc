@@ -21,7 +21,9 @@ const Ops* ops_for(std::string_view isa) {
   if (isa == "generic") return &generic::kOps;
 #ifdef SINTONIA_KERNELS_X86
   if (isa == "avx2" && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return &avx2::kOps;
-  if (isa == "avx512" && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) return &avx512::kOps;
+  if (isa == "avx512" && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512vl"))
+    return &avx512::kOps;
 #endif
   return nullptr;
 }
