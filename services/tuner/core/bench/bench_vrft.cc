@@ -165,7 +165,7 @@ void BM_QrBlock(benchmark::State& st) {
 
 // n double-precision multiply-adds in 16 independent chains (no memory traffic, enough chains to
 // cover the FMA latency), at the widest width this CPU runs: its peak multiply-add rate. The
-// intrinsics make each one a fused multiply-add (ISO C++ mode does not contract a * m + c).
+// intrinsics make each one a fused multiply-add whatever the compiler's contraction setting.
 #if defined(__x86_64__)
 __attribute__((target("avx512f"))) double fma_avx512(long n) {
   const __m512d m = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-9);
