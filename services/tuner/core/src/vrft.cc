@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -143,7 +144,8 @@ Poly shift_den(Poly den, std::size_t d) {
 }
 
 // A shared filter and the target filter run as a pair over whole blocks, one chunk per vector lane
-// (kernels.h), when both have order 1..kMaxOrder and the block splits into L lanes of L k samples.
+// (kernels.h), when both have order 1..kMaxOrder, the block splits into L lanes of L k samples, and
+// the lanes agree with the sequential filter on a probe (lanes_agree).
 struct LanePair {
   kernels::LaneFilter w, t;
   std::vector<double> gw, gt, scratch;
@@ -165,7 +167,31 @@ struct LanePair {
     lp.scratch.resize(2 * block);
     kernels::prepare(lp.w, bw.data(), aw.data(), nw, lane, lp.gw.data());
     kernels::prepare(lp.t, bt.data(), at.data(), nt, lane, lp.gt.data());
+    if (!lp.lanes_agree(w, t, block)) return std::nullopt;
     return lp;
+  }
+  // Each lane's output is its response from rest plus its response to its initial state. When poles
+  // repeat near 1 the DF2T state is far larger than the output and that sum cancels: with poles
+  // 0.99117 and 0.9566 twice each, lanes are off by about 1e-6 relative and the sequential filter by
+  // 1e-10. So the lanes are used only if, on two blocks of white noise, both filters agree with
+  // the sequential filter to 1e-12 of the output's peak (well-placed poles give 1e-13 or less).
+  bool lanes_agree(const TransferFunction& wtf, const TransferFunction& ttf, std::size_t block) {
+    std::mt19937 gen(1);
+    std::uniform_real_distribution<double> d(-1.0, 1.0);
+    std::vector<double> x(2 * block), yw(x.size()), yt(x.size());
+    for (double& v : x) v = d(gen);
+    kernels::LaneFilter fw = w, ft = t;  // the probe leaves the pair's states at rest
+    for (std::size_t s = 0; s < x.size(); s += block)
+      kernels::ops().filter_pair(fw, x.data() + s, yw.data() + s, ft, x.data() + s, yt.data() + s, scratch.data());
+    const auto close = [](const std::vector<double>& got, const std::vector<double>& want) {
+      double err = 0.0, peak = 0.0;
+      for (std::size_t k = 0; k < want.size(); ++k) {
+        err = std::max(err, std::abs(got[k] - want[k]));
+        peak = std::max(peak, std::abs(want[k]));
+      }
+      return err <= 1e-12 * peak;
+    };
+    return close(yw, signal::filter(wtf, x)) && close(yt, signal::filter(ttf, x));
   }
   LanePair() = default;
   LanePair(LanePair&& o) noexcept

@@ -149,13 +149,11 @@ TEST(StandardVrft, SharedFilterFastPathEqualsPerColumnFilters) {
   }
 }
 
-TEST(StandardVrft, DelayedColumnViewsAndLaneFiltersEqualThePerColumnPath) {
-  // The velocity-form basis sum rho_i z^(p-i) / (z^(p-1) (z-1)) has columns that are the shared
-  // signal delayed (handed to the QR as views) and a target filtered in lanes; written with
-  // element 0 reduced to z/(z-1), the same class takes the per-column path. Noisy data, two
-  // experiments with partial last blocks, and skipped initial rows.
-  const int p = 6;
-  std::vector<TransferFunction> fast, slow;
+// The velocity-form basis sum rho_i z^(p-i) / (z^(p-1) (z-1)) (first) has columns that are the
+// shared signal delayed (handed to the QR as views) and a target filtered in lanes; written with
+// element 0 reduced to z/(z-1) (second), the same class takes the per-column path.
+std::pair<std::vector<TransferFunction>, std::vector<TransferFunction>> velocity_bases(int p) {
+  std::vector<TransferFunction> fast;
   Poly den{1.0, -1.0};
   for (int i = 1; i < p; ++i) den.push_back(0.0);
   for (int i = 0; i < p; ++i) {
@@ -163,8 +161,14 @@ TEST(StandardVrft, DelayedColumnViewsAndLaneFiltersEqualThePerColumnPath) {
     num[0] = 1.0;
     fast.emplace_back(num, den);
   }
-  slow = fast;
+  std::vector<TransferFunction> slow = fast;
   slow[0] = TransferFunction({1.0, 0.0}, {1.0, -1.0});
+  return {fast, slow};
+}
+
+TEST(StandardVrft, DelayedColumnViewsAndLaneFiltersEqualThePerColumnPath) {
+  // Noisy data, two experiments with partial last blocks, and skipped initial rows.
+  const auto [fast, slow] = velocity_bases(6);
   std::vector<Experiment> exps;
   for (auto [n, seed] : {std::pair<std::size_t, unsigned>{3000, 5}, {1537, 6}}) {
     Experiment e = lti_experiment(kG, random_steps(n, seed, 3));
@@ -190,6 +194,61 @@ TEST(StandardVrft, DelayedColumnViewsAndLaneFiltersEqualThePerColumnPath) {
     EXPECT_NEAR(a.diagnostics.condition_number, b.diagnostics.condition_number,
                 1e-6 * b.diagnostics.condition_number);
   }
+}
+
+// y filtered by b/a (z^-1 coefficients, a[0] = 1, equal lengths) in long double: a reference.
+std::vector<long double> filter_long_double(const std::vector<long double>& b, const std::vector<long double>& a,
+                                            const std::vector<double>& x) {
+  const std::size_t n = a.size() - 1;
+  std::vector<long double> s(n, 0.0L), y(x.size());
+  for (std::size_t t = 0; t < x.size(); ++t) {
+    y[t] = b[0] * x[t] + s[0];
+    for (std::size_t i = 0; i + 1 < n; ++i) s[i] = s[i + 1] + b[i + 1] * x[t] - a[i + 1] * y[t];
+    s[n - 1] = b[n] * x[t] - a[n] * y[t];
+  }
+  return y;
+}
+
+TEST(StandardVrft, RepeatedSlowPolesKeepTheSharedPathAccurate) {
+  // Td = k/((z-p1)(z-p2)), p1 = 0.99117, p2 = 0.9566, unit DC gain: L = Td(1-Td) and the shared
+  // filter of y, w = (1-Td)^2 z/(z-1), have each pole twice. Lane filters lose about 1e-6 relative
+  // on them (each chunk's response to its initial state cancels a DF2T state far larger than the
+  // output), so the engine must filter them sequentially: blocks of 512 rows (lane-sized) must give
+  // what blocks of 100 (never lanes) give, and both the long-double least-squares solution.
+  const double p1 = 0.99117, p2 = 0.9566;
+  const TransferFunction td({(1.0 - p1) * (1.0 - p2)}, signal::poly_from_roots({p1, p2}));
+  const auto fast = velocity_bases(4).first;
+  Experiment e = lti_experiment(kG, random_steps(8192, 9, 40));
+  std::mt19937 gen(10);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  for (double& v : e.y) v += noise(gen);
+  Options opt;
+  opt.block_rows = 512;
+  const VrftResult a = design_standard({e}, td, fast, Prefilter::td_one_minus_td(), opt);
+  opt.block_rows = 100;
+  const VrftResult b = design_standard({e}, td, fast, Prefilter::td_one_minus_td(), opt);
+  ASSERT_TRUE(a.ok()) << a.reason;
+  ASSERT_TRUE(b.ok()) << b.reason;
+  EXPECT_LT((a.rho - b.rho).norm(), 1e-9 * b.rho.norm()) << a.rho.transpose() << " vs " << b.rho.transpose();
+  // Reference: with q = z^-1, d = (1 - p1 q)(1 - p2 q) and r = p1 + p2 - 1 (so 1-Td = (1-q)(1-r q)/d),
+  // w = (1-q)(1-r q)^2 / d^2, L = k q^2 (1-q)(1-r q) / d^2, columns w delayed by 0..3.
+  using LD = long double;
+  const LD r = static_cast<LD>(p1) + p2 - 1, k = (1.0L - p1) * (1.0L - p2);
+  const LD d1 = -(static_cast<LD>(p1) + p2), d2 = static_cast<LD>(p1) * p2;
+  const std::vector<LD> den{1, 2 * d1, d1 * d1 + 2 * d2, 2 * d1 * d2, d2 * d2};  // d^2
+  const std::vector<LD> wn{1, -(1 + 2 * r), r * (2 + r), -r * r, 0};          // (1-q)(1-r q)^2
+  const std::vector<LD> ln{0, 0, k, -k * (1 + r), k * r};                      // k q^2 (1-q)(1-r q)
+  const auto w = filter_long_double(wn, den, e.y), ul = filter_long_double(ln, den, e.u);
+  const auto n = static_cast<Eigen::Index>(e.u.size());
+  Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic> phi(n, 4);
+  Eigen::Matrix<LD, Eigen::Dynamic, 1> target(n);
+  for (Eigen::Index t = 0; t < n; ++t) {
+    for (Eigen::Index i = 0; i < 4; ++i) phi(t, i) = t >= i ? w[static_cast<std::size_t>(t - i)] : 0.0L;
+    target(t) = ul[static_cast<std::size_t>(t)];
+  }
+  const Eigen::VectorXd ref = phi.householderQr().solve(target).cast<double>();
+  // The condition number is about 1.4e4; the shared path is 7e-9 off, lanes were 6e-7 off.
+  EXPECT_LT((a.rho - ref).norm(), 5e-8 * ref.norm()) << a.rho.transpose() << " vs " << ref.transpose();
 }
 
 }  // namespace
