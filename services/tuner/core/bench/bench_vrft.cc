@@ -9,7 +9,6 @@
 // RSS growth (getrusage) against the dataset size (u and y: 16 N bytes).
 #include <sys/resource.h>
 
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -18,9 +17,6 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 
 #include "sintonia/control/controller.h"
 #include "sintonia/signal/filter.h"
@@ -163,49 +159,38 @@ void BM_QrBlock(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<long>(m));
 }
 
-// n double-precision multiply-adds in 16 independent chains (no memory traffic, enough chains to
-// cover the FMA latency), at the widest width this CPU runs: its peak multiply-add rate. The
-// intrinsics make each one a fused multiply-add whatever the compiler's contraction setting.
+// n double-precision multiply-adds in 16 independent chains of vectors V (no memory traffic, enough
+// chains to cover the FMA latency). Inlined into a caller built for an instruction set, a * m + c
+// compiles to one fused multiply-add, as it does in kernels.cc.
+typedef double V2 __attribute__((vector_size(16)));
+typedef double V4 __attribute__((vector_size(32)));
+typedef double V8 __attribute__((vector_size(64)));
+template <class V>
+inline __attribute__((always_inline)) double fma_chains(long n) {
+  constexpr int w = sizeof(V) / sizeof(double);
+  const V m = V{} + 0.999999, c = V{} + 1e-9;
+  V a[16];
+  for (int i = 0; i < 16; ++i) a[i] = V{} + static_cast<double>(i);
+  for (long k = 0; k < n; k += 16 * w)
+#pragma GCC unroll 16
+    for (int i = 0; i < 16; ++i) a[i] = a[i] * m + c;
+  for (int i = 1; i < 16; ++i) a[0] += a[i];
+  double s = 0.0;
+  for (int l = 0; l < w; ++l) s += a[0][l];
+  return s;
+}
 #if defined(__x86_64__)
-__attribute__((target("avx512f"))) double fma_avx512(long n) {
-  const __m512d m = _mm512_set1_pd(0.999999), c = _mm512_set1_pd(1e-9);
-  __m512d a[16];
-  for (int i = 0; i < 16; ++i) a[i] = _mm512_set1_pd(i);
-  for (long k = 0; k < n; k += 16 * 8)
-#pragma GCC unroll 16
-    for (int i = 0; i < 16; ++i) a[i] = _mm512_fmadd_pd(a[i], m, c);
-  double s[8];
-  for (int i = 1; i < 16; ++i) a[0] = _mm512_add_pd(a[0], a[i]);
-  _mm512_storeu_pd(s, a[0]);
-  return s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7];
-}
-__attribute__((target("avx2,fma"))) double fma_avx2(long n) {
-  const __m256d m = _mm256_set1_pd(0.999999), c = _mm256_set1_pd(1e-9);
-  __m256d a[16];
-  for (int i = 0; i < 16; ++i) a[i] = _mm256_set1_pd(i);
-  for (long k = 0; k < n; k += 16 * 4)
-#pragma GCC unroll 16
-    for (int i = 0; i < 16; ++i) a[i] = _mm256_fmadd_pd(a[i], m, c);
-  double s[4];
-  for (int i = 1; i < 16; ++i) a[0] = _mm256_add_pd(a[0], a[i]);
-  _mm256_storeu_pd(s, a[0]);
-  return s[0] + s[1] + s[2] + s[3];
-}
+__attribute__((target("avx512f"))) double fma_avx512(long n) { return fma_chains<V8>(n); }
+__attribute__((target("avx2,fma"))) double fma_avx2(long n) { return fma_chains<V4>(n); }
 #endif
 
+// n multiply-adds at the widest width this CPU runs: its peak multiply-add rate.
 double peak_multiply_adds(long n) {
 #if defined(__x86_64__)
   if (__builtin_cpu_supports("avx512f")) return fma_avx512(n);
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return fma_avx2(n);
 #endif
-  double a[16];
-  for (int i = 0; i < 16; ++i) a[i] = i;
-  for (long k = 0; k < n; k += 16)
-#pragma GCC unroll 16
-    for (double& v : a) v = std::fma(v, 0.999999, 1e-9);
-  double s = 0.0;
-  for (double v : a) s += v;
-  return s;
+  return fma_chains<V2>(n);
 }
 
 // A Householder QR of an N x c matrix costs 2 N c^2 flops, N c^2 multiply-adds (per row, reflector
