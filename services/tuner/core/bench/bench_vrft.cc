@@ -138,10 +138,11 @@ void BM_NormalEquations(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * st.range(0));
 }
 
-// The QR block update alone (StreamingLeastSquares::commit_columns) on one block of 512 rows, with
-// the columns the engine hands it for the velocity-form basis: one signal w delayed by 0..c-2 (views,
+// The block update alone (StreamingLeastSquares::commit_columns) on one block of 512 rows, with the
+// columns the engine hands it for the velocity-form basis: one signal w delayed by 0..c-2 (views,
 // nothing copied) and a target. All of it stays in L1: the kernel's own speed, without filtering or
-// memory traffic.
+// memory traffic. Second argument: 0 = Householder only, 1 = the preconditioned Gram update (what
+// the engine runs once R holds enough rows).
 void BM_QrBlock(benchmark::State& st) {
   const auto c = static_cast<std::size_t>(st.range(0));
   const std::size_t m = 512;
@@ -153,9 +154,12 @@ void BM_QrBlock(benchmark::State& st) {
   std::vector<const double*> src;
   for (std::size_t j = 0; j + 1 < c; ++j) src.push_back(w.data() + c - j);
   src.push_back(t.data());
-  vrft::StreamingLeastSquares ls(c - 1, m);
+  using U = vrft::StreamingLeastSquares::Update;
+  vrft::StreamingLeastSquares ls(c - 1, m, st.range(1) == 0 ? U::kHouseholder : U::kPreconditioned);
+  for (std::size_t i = 0; i < 2 * c; ++i) ls.commit_columns(src, m);  // past the first blocks
   for (auto _ : st) ls.commit_columns(src, m);
   benchmark::DoNotOptimize(ls.r_augmented().data());
+  if ((ls.gram_rows() > 0) != (st.range(1) == 1)) st.SkipWithError("the update was not the one asked for");
   st.SetItemsProcessed(st.iterations() * static_cast<long>(m));
 }
 
@@ -218,7 +222,7 @@ BENCHMARK(BM_StreamingFloor)->Arg(100000)->Arg(1000000)->Arg(10000000)->Unit(ben
 BENCHMARK(BM_Vrft)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NormalEquations)->Apply(dense_sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QrArithmeticFloor)->Apply(sizes)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_QrBlock)->Arg(4)->Arg(7)->Arg(13)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_QrBlock)->ArgsProduct({{4, 7, 13}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 long max_rss_kb() {
   rusage ru{};

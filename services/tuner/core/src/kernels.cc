@@ -3,6 +3,8 @@
 // function compiled for AVX-512 can be linked in place of the generic one.
 #include "kernels.h"
 
+#include <vector>
+
 #if !defined(SINTONIA_KERNEL_ISA) || !defined(SINTONIA_KERNEL_LANES)
 #error "SINTONIA_KERNEL_ISA must name the instruction set and SINTONIA_KERNEL_LANES its doubles per vector"
 #endif
@@ -219,6 +221,155 @@ void qr_update(int c, double* r, long ldr, const double* const* src, double* con
 }
 
 // ---------------------------------------------------------------------------------------------
+// Preconditioned Gram update. Pass 1 solves A = B R^-1 row by row by forward substitution into
+// the scratch columns; then the upper triangle of
+// A^T A is summed over the rows, a group of columns per pass, as many as keep the group's
+// accumulators in registers.
+
+constexpr int kRegs = kLanes == 8 ? 32 : 16;  // vector registers: AVX-512 has 32, the others 16
+
+// Entry (i, j), i <= j, of a packed upper triangle, column by column.
+constexpr int tri(int i, int j) { return j * (j + 1) / 2 + i; }
+
+// The end of the column group that starts at j0: column j adds j + 1 accumulators and a register
+// of its own; two registers stay free for the loads of the earlier columns.
+constexpr int group_end(int j0, int c) {
+  int j1 = j0 + 1, acc = j0 + 1;
+  while (j1 < c && acc + (j1 + 1) + (j1 + 1 - j0) + 2 <= kRegs) {
+    acc += j1 + 1;
+    ++j1;
+  }
+  return j1;
+}
+
+template <int C>
+SINTONIA_INLINE void gram_solve(const double* r, long ldr, const double* rinv, const double* const* src, double* a,
+                                long lda, long m) {
+  // With R's columns scaled by their diagonal, a_j = b_j / R(j,j) - sum_{k<j} a_k R(k,j) / R(j,j):
+  // one multiply-add per step of the chain a_0 -> a_1 -> ... Local copies: stores to a could alias
+  // r and src as far as the compiler knows.
+  double rc[tri(0, C)], ri[C];
+  const double* in[C];
+  for (int j = 0; j < C; ++j) {
+    ri[j] = rinv[j];
+    in[j] = src[j];
+    for (int k = 0; k < j; ++k) rc[tri(k, j)] = r[k + j * ldr] * rinv[j];
+  }
+  long i = 0;
+  for (; i + kLanes <= m; i += kLanes) {
+    V v[C];
+#pragma GCC unroll 16
+    for (int j = 0; j < C; ++j) {
+      V s = load(in[j] + i) * ri[j];
+#pragma GCC unroll 16
+      for (int k = 0; k < j; ++k) s -= v[k] * rc[tri(k, j)];
+      v[j] = s;
+      store(a + j * lda + i, v[j]);
+    }
+  }
+  for (; i < m; ++i)
+    for (int j = 0; j < C; ++j) {
+      double s = in[j][i] * ri[j];
+      for (int k = 0; k < j; ++k) s -= a[k * lda + i] * rc[tri(k, j)];
+      a[j * lda + i] = s;
+    }
+}
+
+// The entries of columns J0 .. J1-1 of A^T A: vector sums into blk, the rows after the last full
+// vector into tail.
+template <int C, int J0, int J1>
+SINTONIA_INLINE void gram_group(const double* a, long lda, long m, V* blk, double* tail) {
+  constexpr int P0 = tri(0, J0), NP = tri(0, J1) - P0;
+  V acc[NP];
+  for (int q = 0; q < NP; ++q) acc[q] = V{};
+  long i = 0;
+  for (; i + kLanes <= m; i += kLanes) {
+    V col[J1];
+#pragma GCC unroll 16
+    for (int j = 0; j < J1; ++j) col[j] = load(a + j * lda + i);
+#pragma GCC unroll 16
+    for (int j = J0; j < J1; ++j)
+#pragma GCC unroll 16
+      for (int k = 0; k <= j; ++k) acc[tri(k, j) - P0] += col[k] * col[j];
+  }
+  for (int q = 0; q < NP; ++q) blk[P0 + q] = acc[q];
+  for (; i < m; ++i)
+    for (int j = J0; j < J1; ++j)
+      for (int k = 0; k <= j; ++k) tail[tri(k, j)] += a[k * lda + i] * a[j * lda + i];
+}
+
+template <int C, int J0>
+SINTONIA_INLINE void gram_groups(const double* a, long lda, long m, V* blk, double* tail) {
+  if constexpr (J0 < C) {
+    constexpr int J1 = group_end(J0, C);
+    gram_group<C, J0, J1>(a, lda, m, blk, tail);
+    gram_groups<C, J1>(a, lda, m, blk, tail);
+  }
+}
+
+template <int C>
+double gram_fixed(const double* r, long ldr, const double* rinv, const double* const* src, long m, double* a,
+                  long lda, double* acc, double budget) {
+  constexpr int NP = tri(0, C);
+  gram_solve<C>(r, ldr, rinv, src, a, lda, m);
+  V blk[NP];
+  double tail[NP] = {};
+  gram_groups<C, 0>(a, lda, m, blk, tail);
+  V diag = V{};
+  double trace = 0.0;
+  for (int j = 0; j < C; ++j) {
+    diag += blk[tri(j, j)];
+    trace += tail[tri(j, j)];
+  }
+  trace += hsum(diag);
+  if (trace <= budget)
+    for (int q = 0; q < NP; ++q) {
+      V s = load(acc + q * kLanes) + blk[q];
+      s[0] += tail[q];
+      store(acc + q * kLanes, s);
+    }
+  return trace;
+}
+
+// Any width: the same arithmetic, one row at a time, into lane 0 of acc.
+double gram_any(int c, const double* r, long ldr, const double* rinv, const double* const* src, long m, double* a,
+                long lda, double* acc, double budget) {
+  std::vector<double> sum(static_cast<std::size_t>(tri(0, c)), 0.0);
+  for (long i = 0; i < m; ++i)
+    for (int j = 0; j < c; ++j) {
+      double s = src[j][i] * rinv[j];
+      for (int k = 0; k < j; ++k) s -= a[k * lda + i] * (r[k + j * ldr] * rinv[j]);
+      a[j * lda + i] = s;
+      for (int k = 0; k <= j; ++k) sum[static_cast<std::size_t>(tri(k, j))] += a[k * lda + i] * a[j * lda + i];
+    }
+  double trace = 0.0;
+  for (int j = 0; j < c; ++j) trace += sum[static_cast<std::size_t>(tri(j, j))];
+  if (trace <= budget)
+    for (int q = 0; q < tri(0, c); ++q) acc[q * kLanes] += sum[static_cast<std::size_t>(q)];
+  return trace;
+}
+
+double gram_update(int c, const double* r, long ldr, const double* rinv, const double* const* src, long m,
+                   double* a, long lda, double* acc, double budget) {
+  switch (c) {
+    case 1: return gram_fixed<1>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 2: return gram_fixed<2>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 3: return gram_fixed<3>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 4: return gram_fixed<4>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 5: return gram_fixed<5>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 6: return gram_fixed<6>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 7: return gram_fixed<7>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 8: return gram_fixed<8>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 9: return gram_fixed<9>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 10: return gram_fixed<10>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 11: return gram_fixed<11>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 12: return gram_fixed<12>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    case 13: return gram_fixed<13>(r, ldr, rinv, src, m, a, lda, acc, budget);
+    default: return gram_any(c, r, ldr, rinv, src, m, a, lda, acc, budget);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 #define SINTONIA_FILTER_LANES (SINTONIA_KERNEL_LANES < 4 ? SINTONIA_KERNEL_LANES : 4)
 constexpr int kFl = SINTONIA_FILTER_LANES;
 using F = double __attribute__((vector_size(8 * kFl)));
@@ -396,6 +547,6 @@ bool all_finite(const double* x, long n) {
 
 #define SINTONIA_STR2(x) #x
 #define SINTONIA_STR(x) SINTONIA_STR2(x)
-extern const Ops kOps{SINTONIA_STR(SINTONIA_KERNEL_ISA), kFl, qr_update, filter_pair, all_finite};
+extern const Ops kOps{SINTONIA_STR(SINTONIA_KERNEL_ISA), kFl, kLanes, qr_update, gram_update, filter_pair, all_finite};
 
 }  // namespace sintonia::vrft::kernels::SINTONIA_KERNEL_ISA

@@ -1,6 +1,7 @@
 #pragma once
 // The hot loops of the VRFT engine, on raw arrays, in SIMD:
 //  - qr_update: the structured Householder update R <- qr([R; B]).R of StreamingLeastSquares;
+//  - gram_update: its preconditioned Gram update, the sums of (B R^-1)^T (B R^-1);
 //  - filter_pair: two DF2T filters over one block each, one chunk of the block per vector lane;
 //  - all_finite: the NaN/Inf check of the data.
 // kernels.cc is compiled once per instruction set (generic x86-64 or aarch64, AVX2, AVX-512) into
@@ -29,11 +30,19 @@ struct LaneFilter {
 struct Ops {
   const char* isa;
   int lanes;  // filter_pair's lanes: 4 (AVX2, AVX-512), 2 (baseline x86-64, aarch64)
+  int width;  // doubles per vector register: 8 (AVX-512), 4 (AVX2), 2 (baseline)
   /// R (c x c, upper triangular, column-major with leading dimension ldr) <- R of [R; B], where
   /// column j of the m-row block B is read from src[j] and written, updated, to dst[j] (src[j] may
   /// equal dst[j]; dst[0] is not written: column 0 is final after its own reflector). work: 2 c doubles.
   void (*qr_update)(int c, double* r, long ldr, const double* const* src, double* const* dst, long m,
                     double* work);
+  /// Forms A = B R^-1 (R c x c upper triangular as in qr_update, rinv[j] = 1 / R(j,j); column j of
+  /// the m-row block B read from src[j]) into a (column j at a + j lda), and returns trace(A^T A).
+  /// If that is <= budget (false for NaN), adds the upper triangle of A^T A to acc: entry (i, j),
+  /// i <= j, is the sum of the `width` doubles at acc + (j (j+1) / 2 + i) width. acc is otherwise
+  /// unchanged.
+  double (*gram_update)(int c, const double* r, long ldr, const double* rinv, const double* const* src, long m,
+                        double* a, long lda, double* acc, double budget);
   /// y1 = f x1 and y2 = h x2 over lanes * lane_len samples each (y may alias x), advancing f.s
   /// and h.s. Returns false, with y unspecified, if any input sample is NaN or infinite.
   bool (*filter_pair)(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, const double* x2, double* y2,

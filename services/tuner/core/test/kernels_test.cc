@@ -1,5 +1,6 @@
 // The SIMD kernels (src/kernels.h) of every instruction set this CPU runs, against plain references:
-// Eigen's dense Householder QR, the sequential DF2T filter, std::isfinite.
+// Eigen's dense Householder QR, a long-double forward substitution, the sequential DF2T filter,
+// std::isfinite.
 #include "kernels.h"
 
 #include <cmath>
@@ -93,6 +94,66 @@ TEST_P(Kernels, QrUpdateInPlaceEqualsFromViewsAndAZeroColumnLeavesItsRowZero) {
   EXPECT_EQ((r1 - r2).norm(), 0.0);
   EXPECT_EQ(r1.row(2).norm(), 0.0);
   EXPECT_GT(std::abs(r1(3, 3)), 1.0);
+}
+
+TEST_P(Kernels, GramUpdateSumsTheGramMatrixOfBTimesRInverse) {
+  // Widths 1..16 (every unrolled width and the general one) and blocks with and without a partial
+  // vector, against a long-double forward substitution and sum; over budget, acc is untouched.
+  using LMat = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+  for (int c = 1; c <= 16; ++c)
+    for (long m : {1L, 7L, 8L, 17L, 64L, 513L}) {
+      const std::string at = "c " + std::to_string(c) + ", m " + std::to_string(m);
+      const std::vector<double> b = gaussian(static_cast<std::size_t>(m * c), 200u + static_cast<unsigned>(c));
+      const std::vector<double> g = gaussian(static_cast<std::size_t>(c * c), 300u + static_cast<unsigned>(c));
+      Eigen::MatrixXd r = Eigen::MatrixXd::Zero(c, c);
+      std::vector<double> rinv(static_cast<std::size_t>(c));
+      for (int j = 0; j < c; ++j) {
+        for (int i = 0; i < j; ++i) r(i, j) = g[static_cast<std::size_t>(i * c + j)];
+        r(j, j) = (j % 2 == 0 ? 3.0 : -2.0) + 0.1 * g[static_cast<std::size_t>(j * c + j)];
+        rinv[static_cast<std::size_t>(j)] = 1.0 / r(j, j);
+      }
+      LMat a(m, c);  // a R = b, row by row
+      for (long i = 0; i < m; ++i)
+        for (int j = 0; j < c; ++j) {
+          long double s = b[static_cast<std::size_t>(j * m + i)];
+          for (int k = 0; k < j; ++k) s -= a(i, k) * r(k, j);
+          a(i, j) = s / r(j, j);
+        }
+      const LMat want = a.transpose() * a;
+      std::vector<const double*> src(static_cast<std::size_t>(c));
+      for (int j = 0; j < c; ++j) src[static_cast<std::size_t>(j)] = b.data() + j * m;
+      const long lda = m + 3;
+      std::vector<double> out(static_cast<std::size_t>(c * lda));
+      const auto w = static_cast<std::size_t>(ops_->width);
+      const std::size_t pairs = static_cast<std::size_t>(c * (c + 1) / 2);
+      std::vector<double> acc(pairs * w, 0.5);  // sums add to what is there
+      const double trace = static_cast<double>(want.trace());
+      const std::vector<double> before = acc;
+      EXPECT_NEAR(ops_->gram_update(c, r.data(), c, rinv.data(), src.data(), m, out.data(), lda, acc.data(),
+                                    0.5 * trace),
+                  trace, 1e-13 * trace) << at;
+      EXPECT_EQ(acc, before) << at;
+      EXPECT_NEAR(ops_->gram_update(c, r.data(), c, rinv.data(), src.data(), m, out.data(), lda, acc.data(), trace * 2),
+                  trace, 1e-13 * trace) << at;
+      for (int j = 0; j < c; ++j) {
+        for (int i = 0; i <= j; ++i) {
+          double sum = 0.0;
+          for (std::size_t l = 0; l < w; ++l) sum += acc[static_cast<std::size_t>(j * (j + 1) / 2 + i) * w + l];
+          EXPECT_NEAR(sum - 0.5 * static_cast<double>(w), static_cast<double>(want(i, j)), 1e-13 * trace)
+              << at << ", entry " << i << "," << j;
+        }
+        for (long i = 0; i < m; ++i)
+          EXPECT_NEAR(out[static_cast<std::size_t>(j * lda + i)], static_cast<double>(a(i, j)), 1e-14 * trace)
+              << at << ", a(" << i << "," << j << ")";
+      }
+      // A zero pivot (rinv infinite) makes the trace NaN or infinite: never within a budget.
+      rinv[0] = std::numeric_limits<double>::infinity();
+      const std::vector<double> kept = acc;
+      const double bad = ops_->gram_update(c, r.data(), c, rinv.data(), src.data(), m, out.data(), lda, acc.data(),
+                                           std::numeric_limits<double>::max());
+      EXPECT_FALSE(bad <= std::numeric_limits<double>::max()) << at;
+      EXPECT_EQ(acc, kept) << at;
+    }
 }
 
 TEST_P(Kernels, FilterPairEqualsTheSequentialFilterBlockAfterBlock) {

@@ -1,11 +1,17 @@
 #pragma once
-// Least squares min ||b - A x|| by a streaming, blocked Householder QR (the R factor of [A | b] is
-// updated block by block: R <- qr([R; A_block | b_block]).R). Memory O(block_rows * (p+1)), never the
-// full N x p matrix; numerically this is the QR of [A | b], not the normal equations.
-// The block update is a structured Householder QR of [R; B] with R upper triangular (LAPACK's
-// dtpqrt idea): reflector k touches only row k of R and the rows of B, costing 2 m (p+1)^2 flops per
-// m-row block instead of also sweeping R's zero rows, and it runs on the buffer in place (no copy).
-// The update itself is the SIMD kernel of src/kernels.h.
+// Least squares min ||b - A x|| by a streaming QR: the R factor of [A | b] is updated block by block,
+// R <- R of [R; A_block | b_block]. Memory O(block_rows * (p+1)), never the full N x p matrix;
+// numerically this is a QR of [A | b], not the normal equations. Two block updates (kernels.h):
+//  - Householder: a structured Householder QR of [R; B] with R upper triangular (LAPACK's dtpqrt
+//    idea): reflector k touches only row k of R and the rows of B, 2 m (p+1)^2 flops per m-row block.
+//  - Preconditioned Cholesky QR, once R holds enough rows: [R; B] R^-1 = [I; B R^-1] is nearly
+//    orthonormal, so the R factor of [R; B] is U R with U^T U = I + G, G = (B R^-1)^T (B R^-1), and
+//    Cholesky QR of that well-conditioned matrix is as stable as Householder (its loss of
+//    orthogonality is of order kappa^2 eps with kappa^2 <= 1 + trace(G)). B R^-1 is solved row by
+//    row (backward stable), G is summed over up to kWindowBlocks blocks with one R, and a block is
+//    accepted only while the window's trace(G) stays <= kWindowTrace; any other block (the first
+//    ones, one far larger than the rows so far, a rank-deficient R) takes the Householder update.
+//    It reads each row once and writes B R^-1 once, where Householder sweeps the block p+1 times.
 #include <cstddef>
 #include <memory>
 #include <span>
@@ -20,8 +26,13 @@ class StreamingLeastSquares {
   /// A view of the row buffer: block_rows x (p+1), column-major, column p = target.
   using Buffer = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
 
+  enum class Update { kPreconditioned, kHouseholder };  // kHouseholder: never the Gram update
+  static constexpr double kWindowTrace = 1.0;
+  static constexpr int kWindowBlocks = 8;
+
   /// Throws std::invalid_argument naming "num_params" (0) or "block_rows" (< 1).
-  explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512);
+  explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512,
+                                 Update update = Update::kPreconditioned);
   // buffer() views store_'s heap storage: moving keeps such a view valid, copying would not.
   StreamingLeastSquares(StreamingLeastSquares&&) = default;
   StreamingLeastSquares(const StreamingLeastSquares&) = delete;
@@ -33,9 +44,9 @@ class StreamingLeastSquares {
     for (std::size_t j = 0; j < p_; ++j) buf_[filled_ + j * ld_] = phi[j];
     buf_[filled_ + p_ * ld_] = b;
     ++rows_;
-    if (++filled_ == block_rows_) flush();
+    if (++filled_ == block_rows_) flush_rows();
   }
-  /// Folds the buffered rows into R.
+  /// Folds the buffered rows, and any Gram window, into R.
   void flush();
   /// Block interface (no per-row call): fill rows [0, n) of buffer() (column p = target), then
   /// commit(n). Requires no rows pending from add_row().
@@ -52,6 +63,8 @@ class StreamingLeastSquares {
   void commit_columns(std::span<const double* const> cols, std::size_t n);
 
   std::size_t rows() const { return rows_; }
+  /// Rows that took the preconditioned Gram update (the rest took Householder).
+  std::size_t gram_rows() const { return gram_rows_; }
   std::size_t num_params() const { return p_; }
   /// Upper-triangular (p+1) x (p+1) R of [A | b] (flushes first).
   const Eigen::MatrixXd& r_augmented();
@@ -67,7 +80,10 @@ class StreamingLeastSquares {
 
  private:
   static std::size_t check_params(std::size_t num_params, std::size_t block_rows);
+  void flush_rows();  // the buffered rows into R or the Gram window
   void update(const double* const* src, std::size_t n);
+  void fold();          // R <- U R for the Gram window, then a fresh preconditioner
+  void precondition();  // rinv_ from R; the Gram update is tried only while R's diagonal is nonzero
   std::size_t p_;
   std::size_t block_rows_;
   std::size_t ld_;  // buffer column stride: block_rows rounded up to 8, plus 8 (no 4 KiB aliasing)
@@ -79,6 +95,16 @@ class StreamingLeastSquares {
   std::vector<double> work_;    // 2 (p+1): work space of the kernel
   std::vector<const double*> src_;
   std::vector<double*> dst_;
+  Update method_;
+  std::vector<double> solved_store_;
+  double* solved_;              // B R^-1 of the Gram update, (p+1) columns of ld_, aligned as buf_
+  std::vector<double> acc_;     // the window's Gram sums, in the kernel's layout
+  std::vector<double> rinv_;    // 1 / R(j,j)
+  std::vector<double> gram_;    // (p+1) x (p+1) work space of fold()
+  double window_trace_ = 0.0;
+  int window_blocks_ = 0;
+  bool preconditioned_ = false;
+  std::size_t gram_rows_ = 0;
 };
 
 }  // namespace sintonia::vrft
