@@ -484,6 +484,21 @@ SINTONIA_INLINE void lanes_correct(const LaneFilter& f, const F* init, const dou
   for (int c = 0; c < kFl; ++c) store(y + c * len + t, a[c]);
 }
 
+// Each lane reads its own kFl-th of the block, too short a stream for the hardware prefetcher to
+// follow (profiled: the first use of each input line stalled pass 1). So pass 1 asks for the cache
+// line of the next block that each lane will read at this step, one block ahead, into L2. Past the
+// last block the addresses are only hints: a prefetch never faults.
+SINTONIA_INLINE void prefetch_next_block(const double* x1, const double* x2, long len, long t) {
+  const auto ahead = [len, t](const double* x, int c) {
+    return reinterpret_cast<const void*>(reinterpret_cast<__UINTPTR_TYPE__>(x) +
+                                         sizeof(double) * static_cast<unsigned long>((kFl + c) * len + t));
+  };
+  for (int c = 0; c < kFl; ++c) {
+    __builtin_prefetch(ahead(x1, c), 0, 2);
+    __builtin_prefetch(ahead(x2, c), 0, 2);
+  }
+}
+
 template <int N1, int N2>
 bool pair_fixed(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, const double* x2, double* y2,
                 double* scratch) {
@@ -495,6 +510,7 @@ bool pair_fixed(LaneFilter& f, const double* x1, double* y1, LaneFilter& h, cons
   F fin1 = F{}, fin2 = F{};
   // The two filters' tiles alternate: independent recursions, which the CPU overlaps.
   for (long t = 0; t < len; t += kFl) {
+    if (t % 8 == 0) prefetch_next_block(x1, x2, len, t);
     lanes_forward<N1>(lf, x1, t1, len, t, fin1);
     lanes_forward<N2>(lh, x2, t2, len, t, fin2);
   }

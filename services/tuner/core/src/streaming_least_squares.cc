@@ -27,7 +27,6 @@ StreamingLeastSquares::StreamingLeastSquares(std::size_t num_params, std::size_t
       buf_(align64(store_)),
       r_(Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_params + 1), static_cast<Eigen::Index>(num_params + 1))),
       work_(2 * (num_params + 1)),
-      src_(num_params + 1),
       dst_(num_params + 1),
       method_(update),
       solved_store_((num_params + 1) * ld_ + 8),
@@ -134,8 +133,7 @@ void StreamingLeastSquares::commit_columns(std::span<const double* const> cols, 
   if (n > block_rows_ || filled_ != 0)
     throw std::invalid_argument("n must be <= block_rows with no pending rows (got " + std::to_string(n) + ")");
   rows_ += n;
-  std::copy(cols.begin(), cols.end(), src_.begin());
-  update(src_.data(), n);
+  update(cols.data(), n);
 }
 
 const Eigen::MatrixXd& StreamingLeastSquares::r_augmented() {

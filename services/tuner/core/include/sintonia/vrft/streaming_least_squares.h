@@ -93,7 +93,6 @@ class StreamingLeastSquares {
   double* buf_;
   Eigen::MatrixXd r_;           // (p+1) x (p+1), upper triangular
   std::vector<double> work_;    // 2 (p+1): work space of the kernel
-  std::vector<const double*> src_;
   std::vector<double*> dst_;
   Update method_;
   std::vector<double> solved_store_;
