@@ -76,8 +76,9 @@ struct Options {
   double rank_tolerance = 1e-10;
   /// Above this condition number a warning is added.
   double warn_condition_number = 1e8;
-  /// Rows per QR block.
-  std::size_t block_rows = 512;
+  /// Rows per QR block. 256 keeps a block's filter and QR buffers in L1 together: with the Gram
+  /// update, 10^6 x 6 ran 5-10 % faster than with 512 (and p = 12 2 % slower); BENCHMARKS.md.
+  std::size_t block_rows = 256;
   /// Rows skipped at the START of each experiment (e.g. to discard an initial transient of a plant
   /// that was not at rest); 0 = all rows (consistent with the zero initial conditions).
   std::size_t skip_initial_rows = 0;
