@@ -55,7 +55,8 @@ void StreamingLeastSquares::update(const double* const* src, std::size_t n) {
     if (trace <= budget) {
       gram_rows_ += n;
       window_trace_ += trace;
-      if (++window_blocks_ == kWindowBlocks || window_trace_ >= kWindowTrace / 2) fold();
+      window_rows_ += n;
+      if (window_rows_ >= kWindowRows || window_trace_ >= kWindowTrace / 2) fold();
       return;
     }
     fold();
@@ -74,7 +75,7 @@ void StreamingLeastSquares::precondition() {
 }
 
 void StreamingLeastSquares::fold() {
-  if (window_blocks_ == 0) return;
+  if (window_rows_ == 0) return;
   const auto c = static_cast<Eigen::Index>(p_ + 1);
   const auto w = static_cast<std::size_t>(kernels::ops().width);
   // gram_ (column-major, upper triangle) <- I + G, then its Cholesky factor U in place.
@@ -104,7 +105,7 @@ void StreamingLeastSquares::fold() {
       r_(i, j) = s;
     }
   window_trace_ = 0.0;
-  window_blocks_ = 0;
+  window_rows_ = 0;
   precondition();
 }
 

@@ -8,7 +8,7 @@
 //    orthonormal, so the R factor of [R; B] is U R with U^T U = I + G, G = (B R^-1)^T (B R^-1), and
 //    Cholesky QR of that well-conditioned matrix is as stable as Householder (its loss of
 //    orthogonality is of order kappa^2 eps with kappa^2 <= 1 + trace(G)). B R^-1 is solved row by
-//    row (backward stable), G is summed over up to kWindowBlocks blocks with one R, and a block is
+//    row (backward stable), G is summed over up to kWindowRows rows with one R, and a block is
 //    accepted only while the window's trace(G) stays <= kWindowTrace; any other block (the first
 //    ones, one far larger than the rows so far, a rank-deficient R) takes the Householder update.
 //    It reads each row once and writes B R^-1 once, where Householder sweeps the block p+1 times.
@@ -28,7 +28,7 @@ class StreamingLeastSquares {
 
   enum class Update { kPreconditioned, kHouseholder };  // kHouseholder: never the Gram update
   static constexpr double kWindowTrace = 1.0;
-  static constexpr int kWindowBlocks = 8;
+  static constexpr std::size_t kWindowRows = 4096;
 
   /// Throws std::invalid_argument naming "num_params" (0) or "block_rows" (< 1).
   explicit StreamingLeastSquares(std::size_t num_params, std::size_t block_rows = 512,
@@ -101,7 +101,7 @@ class StreamingLeastSquares {
   std::vector<double> rinv_;    // 1 / R(j,j)
   std::vector<double> gram_;    // (p+1) x (p+1) work space of fold()
   double window_trace_ = 0.0;
-  int window_blocks_ = 0;
+  std::size_t window_rows_ = 0;
   bool preconditioned_ = false;
   std::size_t gram_rows_ = 0;
 };
