@@ -222,11 +222,11 @@ void qr_update(int c, double* r, long ldr, const double* const* src, double* con
 
 // ---------------------------------------------------------------------------------------------
 // Preconditioned Gram update. Pass 1 solves A = B R^-1 row by row by forward substitution into
-// the scratch columns; then the upper triangle of
-// A^T A is summed over the rows, a group of columns per pass, as many as keep the group's
-// accumulators in registers.
+// the scratch columns; then the upper triangle of A^T A is summed over the rows, a group of
+// columns per pass, as many as keep the group's accumulators in registers.
 
-constexpr int kRegs = kLanes == 8 ? 32 : 16;  // vector registers: AVX-512 has 32, the others 16
+// Vector registers: AVX-512 has 32, SSE2 and AVX2 16 (aarch64's 32 are left partly unused).
+constexpr int kRegs = kLanes == 8 ? 32 : 16;
 
 // Entry (i, j), i <= j, of a packed upper triangle, column by column.
 constexpr int tri(int i, int j) { return j * (j + 1) / 2 + i; }
