@@ -18,7 +18,9 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   list(APPEND kernel_isas avx2 avx512)
   set(kernel_flags_avx2 -mavx2 -mfma)
   set(kernel_lanes_avx2 4)
-  set(kernel_flags_avx512 -mavx512f -mavx512dq -mavx512vl -mfma)
+  # -mtune only orders and picks instructions (every AVX-512 CPU runs the result): 2-8 % faster
+  # designs than the generic tuning, BENCHMARKS.md.
+  set(kernel_flags_avx512 -mavx512f -mavx512dq -mavx512vl -mfma -mtune=icelake-server)
   set(kernel_lanes_avx512 8)
   target_compile_definitions(sintonia_vrft PRIVATE SINTONIA_KERNELS_X86)
 endif()
