@@ -3,6 +3,7 @@
 // function compiled for AVX-512 can be linked in place of the generic one.
 #include "kernels.h"
 
+#include <type_traits>
 #include <vector>
 
 #if !defined(SINTONIA_KERNEL_ISA) || !defined(SINTONIA_KERNEL_LANES)
@@ -32,6 +33,19 @@ SINTONIA_INLINE double hsum(V v) {
   double s = 0.0;
   for (int i = 0; i < kLanes; ++i) s += v[i];
   return s;
+}
+
+// The block updates are unrolled for c = 1..kUnrolled columns: fixed(std::integral_constant<int, c>)
+// runs for those, any() for wider blocks.
+constexpr int kUnrolled = 13;
+template <int C = 1, class Fixed, class Any>
+SINTONIA_INLINE auto by_width(int c, Fixed fixed, Any any) {
+  if constexpr (C > kUnrolled) {
+    return any();
+  } else {
+    if (c == C) return fixed(std::integral_constant<int, C>{});
+    return by_width<C + 1>(c, fixed, any);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -202,22 +216,8 @@ void qr_any(int c, double* r, long ldr, const double* const* src, double* const*
 }
 
 void qr_update(int c, double* r, long ldr, const double* const* src, double* const* dst, long m, double* work) {
-  switch (c) {
-    case 1: qr_fixed<1>(r, ldr, src, dst, m); return;
-    case 2: qr_fixed<2>(r, ldr, src, dst, m); return;
-    case 3: qr_fixed<3>(r, ldr, src, dst, m); return;
-    case 4: qr_fixed<4>(r, ldr, src, dst, m); return;
-    case 5: qr_fixed<5>(r, ldr, src, dst, m); return;
-    case 6: qr_fixed<6>(r, ldr, src, dst, m); return;
-    case 7: qr_fixed<7>(r, ldr, src, dst, m); return;
-    case 8: qr_fixed<8>(r, ldr, src, dst, m); return;
-    case 9: qr_fixed<9>(r, ldr, src, dst, m); return;
-    case 10: qr_fixed<10>(r, ldr, src, dst, m); return;
-    case 11: qr_fixed<11>(r, ldr, src, dst, m); return;
-    case 12: qr_fixed<12>(r, ldr, src, dst, m); return;
-    case 13: qr_fixed<13>(r, ldr, src, dst, m); return;
-    default: qr_any(c, r, ldr, src, dst, m, work);
-  }
+  by_width(
+      c, [&](auto w) { qr_fixed<w()>(r, ldr, src, dst, m); }, [&] { qr_any(c, r, ldr, src, dst, m, work); });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -351,22 +351,9 @@ double gram_any(int c, const double* r, long ldr, const double* rinv, const doub
 
 double gram_update(int c, const double* r, long ldr, const double* rinv, const double* const* src, long m,
                    double* a, long lda, double* acc, double budget) {
-  switch (c) {
-    case 1: return gram_fixed<1>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 2: return gram_fixed<2>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 3: return gram_fixed<3>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 4: return gram_fixed<4>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 5: return gram_fixed<5>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 6: return gram_fixed<6>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 7: return gram_fixed<7>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 8: return gram_fixed<8>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 9: return gram_fixed<9>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 10: return gram_fixed<10>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 11: return gram_fixed<11>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 12: return gram_fixed<12>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    case 13: return gram_fixed<13>(r, ldr, rinv, src, m, a, lda, acc, budget);
-    default: return gram_any(c, r, ldr, rinv, src, m, a, lda, acc, budget);
-  }
+  return by_width(
+      c, [&](auto w) { return gram_fixed<w()>(r, ldr, rinv, src, m, a, lda, acc, budget); },
+      [&] { return gram_any(c, r, ldr, rinv, src, m, a, lda, acc, budget); });
 }
 
 // ---------------------------------------------------------------------------------------------
