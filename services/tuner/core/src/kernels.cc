@@ -245,40 +245,40 @@ constexpr int group_end(int j0, int c) {
 template <int C>
 SINTONIA_INLINE void gram_solve(const double* r, long ldr, const double* rinv, const double* const* src, double* a,
                                 long lda, long m) {
-  // With R's columns scaled by their diagonal, a_j = b_j / R(j,j) - sum_{k<j} a_k R(k,j) / R(j,j):
-  // one multiply-add per step of the chain a_0 -> a_1 -> ... Local copies: stores to a could alias
-  // r and src as far as the compiler knows.
-  double rc[tri(0, C)], ri[C];
+  // With R = D U, D its diagonal and U(k,j) = R(k,j) / R(k,k) unit upper triangular, the scaled
+  // row s = a D solves s U = b: s_j = b_j - sum_{k<j} s_k U(k,j), one multiply-add per step of the
+  // chain s_0 -> s_1 -> ... and none for the diagonal (gram_fixed scales the sums by D^-1 instead).
+  // Local copies: stores to a could alias r and src as far as the compiler knows.
+  double u[tri(0, C)];
   const double* in[C];
   for (int j = 0; j < C; ++j) {
-    ri[j] = rinv[j];
     in[j] = src[j];
-    for (int k = 0; k < j; ++k) rc[tri(k, j)] = r[k + j * ldr] * rinv[j];
+    for (int k = 0; k < j; ++k) u[tri(k, j)] = r[k + j * ldr] * rinv[k];
   }
   long i = 0;
   for (; i + kLanes <= m; i += kLanes) {
     V v[C];
 #pragma GCC unroll 16
     for (int j = 0; j < C; ++j) {
-      V s = load(in[j] + i) * ri[j];
+      V s = load(in[j] + i);
 #pragma GCC unroll 16
-      for (int k = 0; k < j; ++k) s -= v[k] * rc[tri(k, j)];
+      for (int k = 0; k < j; ++k) s -= v[k] * u[tri(k, j)];
       v[j] = s;
       store(a + j * lda + i, v[j]);
     }
   }
   for (; i < m; ++i)
     for (int j = 0; j < C; ++j) {
-      double s = in[j][i] * ri[j];
-      for (int k = 0; k < j; ++k) s -= a[k * lda + i] * rc[tri(k, j)];
+      double s = in[j][i];
+      for (int k = 0; k < j; ++k) s -= a[k * lda + i] * u[tri(k, j)];
       a[j * lda + i] = s;
     }
 }
 
 // The entries of columns J0 .. J1-1 of A^T A: vector sums into blk, the rows after the last full
-// vector into tail.
+// vector into lane 0 (no zeroed array of their own: its memset call cost 2 % of a design).
 template <int C, int J0, int J1>
-SINTONIA_INLINE void gram_group(const double* a, long lda, long m, V* blk, double* tail) {
+SINTONIA_INLINE void gram_group(const double* a, long lda, long m, V* blk) {
   constexpr int P0 = tri(0, J0), NP = tri(0, J1) - P0;
   V acc[NP];
   for (int q = 0; q < NP; ++q) acc[q] = V{};
@@ -292,18 +292,18 @@ SINTONIA_INLINE void gram_group(const double* a, long lda, long m, V* blk, doubl
 #pragma GCC unroll 16
       for (int k = 0; k <= j; ++k) acc[tri(k, j) - P0] += col[k] * col[j];
   }
-  for (int q = 0; q < NP; ++q) blk[P0 + q] = acc[q];
   for (; i < m; ++i)
     for (int j = J0; j < J1; ++j)
-      for (int k = 0; k <= j; ++k) tail[tri(k, j)] += a[k * lda + i] * a[j * lda + i];
+      for (int k = 0; k <= j; ++k) acc[tri(k, j) - P0][0] += a[k * lda + i] * a[j * lda + i];
+  for (int q = 0; q < NP; ++q) blk[P0 + q] = acc[q];
 }
 
 template <int C, int J0>
-SINTONIA_INLINE void gram_groups(const double* a, long lda, long m, V* blk, double* tail) {
+SINTONIA_INLINE void gram_groups(const double* a, long lda, long m, V* blk) {
   if constexpr (J0 < C) {
     constexpr int J1 = group_end(J0, C);
-    gram_group<C, J0, J1>(a, lda, m, blk, tail);
-    gram_groups<C, J1>(a, lda, m, blk, tail);
+    gram_group<C, J0, J1>(a, lda, m, blk);
+    gram_groups<C, J1>(a, lda, m, blk);
   }
 }
 
@@ -313,21 +313,16 @@ double gram_fixed(const double* r, long ldr, const double* rinv, const double* c
   constexpr int NP = tri(0, C);
   gram_solve<C>(r, ldr, rinv, src, a, lda, m);
   V blk[NP];
-  double tail[NP] = {};
-  gram_groups<C, 0>(a, lda, m, blk, tail);
+  gram_groups<C, 0>(a, lda, m, blk);  // the sums of S^T S, S = A D
   V diag = V{};
-  double trace = 0.0;
-  for (int j = 0; j < C; ++j) {
-    diag += blk[tri(j, j)];
-    trace += tail[tri(j, j)];
-  }
-  trace += hsum(diag);
-  if (trace <= budget)
-    for (int q = 0; q < NP; ++q) {
-      V s = load(acc + q * kLanes) + blk[q];
-      s[0] += tail[q];
-      store(acc + q * kLanes, s);
+  for (int j = 0; j < C; ++j)
+    for (int k = 0; k <= j; ++k) {
+      blk[tri(k, j)] *= rinv[k] * rinv[j];  // D^-1 S^T S D^-1 = A^T A
+      if (k == j) diag += blk[tri(j, j)];
     }
+  const double trace = hsum(diag);
+  if (trace <= budget)
+    for (int q = 0; q < NP; ++q) store(acc + q * kLanes, load(acc + q * kLanes) + blk[q]);
   return trace;
 }
 
@@ -337,13 +332,17 @@ double gram_any(int c, const double* r, long ldr, const double* rinv, const doub
   std::vector<double> sum(static_cast<std::size_t>(tri(0, c)), 0.0);
   for (long i = 0; i < m; ++i)
     for (int j = 0; j < c; ++j) {
-      double s = src[j][i] * rinv[j];
-      for (int k = 0; k < j; ++k) s -= a[k * lda + i] * (r[k + j * ldr] * rinv[j]);
+      double s = src[j][i];
+      for (int k = 0; k < j; ++k) s -= a[k * lda + i] * (r[k + j * ldr] * rinv[k]);
       a[j * lda + i] = s;
       for (int k = 0; k <= j; ++k) sum[static_cast<std::size_t>(tri(k, j))] += a[k * lda + i] * a[j * lda + i];
     }
   double trace = 0.0;
-  for (int j = 0; j < c; ++j) trace += sum[static_cast<std::size_t>(tri(j, j))];
+  for (int j = 0; j < c; ++j)
+    for (int k = 0; k <= j; ++k) {
+      sum[static_cast<std::size_t>(tri(k, j))] *= rinv[k] * rinv[j];
+      if (k == j) trace += sum[static_cast<std::size_t>(tri(j, j))];
+    }
   if (trace <= budget)
     for (int q = 0; q < tri(0, c); ++q) acc[q * kLanes] += sum[static_cast<std::size_t>(q)];
   return trace;

@@ -37,7 +37,8 @@ struct Ops {
   void (*qr_update)(int c, double* r, long ldr, const double* const* src, double* const* dst, long m,
                     double* work);
   /// Forms A = B R^-1 (R c x c upper triangular as in qr_update, rinv[j] = 1 / R(j,j); column j of
-  /// the m-row block B read from src[j]) into a (column j at a + j lda), and returns trace(A^T A).
+  /// the m-row block B read from src[j]), scaled by R's diagonal into the scratch a (column j at
+  /// a + j lda: column j of A times R(j,j)), and returns trace(A^T A).
   /// If that is <= budget (false for NaN), adds the upper triangle of A^T A to acc: entry (i, j),
   /// i <= j, is the sum of the `width` doubles at acc + (j (j+1) / 2 + i) width. acc is otherwise
   /// unchanged.

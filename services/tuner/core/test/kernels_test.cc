@@ -142,8 +142,8 @@ TEST_P(Kernels, GramUpdateSumsTheGramMatrixOfBTimesRInverse) {
           EXPECT_NEAR(sum - 0.5 * static_cast<double>(w), static_cast<double>(want(i, j)), 1e-13 * trace)
               << at << ", entry " << i << "," << j;
         }
-        for (long i = 0; i < m; ++i)
-          EXPECT_NEAR(out[static_cast<std::size_t>(j * lda + i)], static_cast<double>(a(i, j)), 1e-14 * trace)
+        for (long i = 0; i < m; ++i)  // the scratch holds A scaled by R's diagonal
+          EXPECT_NEAR(out[static_cast<std::size_t>(j * lda + i)] / r(j, j), static_cast<double>(a(i, j)), 1e-14 * trace)
               << at << ", a(" << i << "," << j << ")";
       }
       // A zero pivot (rinv infinite) makes the trace NaN or infinite: never within a budget.
