@@ -59,4 +59,5 @@ target_link_libraries(vrft_closed_loop_test PRIVATE sintonia_vrft_sim)
 # Benchmark (not a test): bench_vrft, see bench/bench_vrft.cc.
 add_executable(bench_vrft bench/bench_vrft.cc)
 target_link_libraries(bench_vrft PRIVATE sintonia_vrft benchmark::benchmark)
+target_include_directories(bench_vrft PRIVATE src)  # kernels.h, for the filter kernel's benchmark
 sintonia_strict(bench_vrft)

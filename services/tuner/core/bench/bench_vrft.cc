@@ -20,8 +20,10 @@
 
 #include "sintonia/control/controller.h"
 #include "sintonia/signal/filter.h"
+#include "sintonia/signal/polynomial.h"
 #include "sintonia/vrft/streaming_least_squares.h"
 #include "sintonia/vrft/vrft.h"
+#include "kernels.h"
 
 namespace {
 
@@ -163,6 +165,33 @@ void BM_QrBlock(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * static_cast<long>(m));
 }
 
+// The lane filters alone (kernels::Ops::filter_pair) on one block of 256 samples per filter, in
+// L1, as the engine runs them on the velocity-form basis: both filters of order n (the argument),
+// 0.4 (z - 1) / (z - 0.6)^n (n = 2: the engine's pair for Td = 0.4 / (z - 0.6)).
+void BM_FilterPair(benchmark::State& st) {
+  namespace k = sintonia::vrft::kernels;
+  const int n = static_cast<int>(st.range(0));
+  const long block = 256, lanes = k::ops().lanes;
+  std::vector<double> b, a;
+  TransferFunction({0.4, -0.4}, sintonia::signal::poly_pow({1.0, -0.6}, n)).z_inverse_coefficients(b, a);
+  std::vector<double> g1(static_cast<std::size_t>(block / lanes * n)), g2(g1.size());
+  k::LaneFilter f, h;
+  k::prepare(f, b.data(), a.data(), n, block / lanes, g1.data());
+  k::prepare(h, b.data(), a.data(), n, block / lanes, g2.data());
+  std::mt19937 gen(4);
+  std::normal_distribution<double> d;
+  std::vector<double> x1(block), x2(block), y1(block), y2(block), scratch(2 * block);
+  for (double& v : x1) v = d(gen);
+  for (double& v : x2) v = d(gen);
+  for (auto _ : st) {
+    if (!k::ops().filter_pair(f, x1.data(), y1.data(), h, x2.data(), y2.data(), scratch.data()))
+      st.SkipWithError("a sample was not finite");
+    benchmark::DoNotOptimize(y1.data());
+    benchmark::DoNotOptimize(y2.data());
+  }
+  st.SetItemsProcessed(st.iterations() * block);
+}
+
 // n double-precision multiply-adds in 16 independent chains of vectors V (no memory traffic, enough
 // chains to cover the FMA latency). Inlined into a caller built for an instruction set, a * m + c
 // compiles to one fused multiply-add, as it does in kernels.cc.
@@ -223,6 +252,7 @@ BENCHMARK(BM_Vrft)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NormalEquations)->Apply(dense_sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QrArithmeticFloor)->Apply(sizes)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_QrBlock)->ArgsProduct({{4, 7, 13}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FilterPair)->DenseRange(1, 4)->Unit(benchmark::kMicrosecond);
 
 long max_rss_kb() {
   rusage ru{};
