@@ -11,3 +11,4 @@ sintonia_strict(sintonia)
 
 sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
 target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli)
+target_include_directories(tuner_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/services/tuner/core/test)  # test_util.h

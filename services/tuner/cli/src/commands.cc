@@ -219,7 +219,8 @@ const char* kEvaluateHelp =
     "  --k K              static gain k of Td(k, z) for flexible designs (default: designed k, else 1)\n"
     "  --loop rate|angle  quad_roll: the loop the controller closes (default rate);\n"
     "  --rate-gain G      quad_roll, loop angle: the P gain of the inner rate loop (required)\n"
-    "  --k-il K           ups: inductor-current feedback gain (u = C(r - v) - K i_L), default 0\n"
+    "  --k-il K           ups: inductor-current feedback gain (u = C(r - v) - K i_L), default 0;\n"
+    "                     method joint takes K from its last gain instead (ups only)\n"
     "  --load-s Y         ups: resistive load admittance in S (default 0)\n"
     "  --amplitude A      reference amplitude (defaults: quad rate 1 rad/s, angle 0.2 rad, lpv 1,\n"
     "                     ups 127*sqrt(2) V)\n"
@@ -304,11 +305,21 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     } else {
       throw UsageError("give --gains LIST or --data FILE");
     }
-    if (d.method == "joint") throw UsageError("evaluate does not support method joint yet; evaluate with --plant ups --k-il");
+    const std::string plant_name = args.one("--plant");
+    double k_il = args.number("--k-il", 0.0);
+    if (d.method == "joint") {  // the gains are the voltage controller's, then K_iL
+      if (plant_name != "ups")
+        throw UsageError("method joint designs a UPS voltage controller and K_iL: evaluate it with --plant ups");
+      if (!args.one("--k-il").empty()) throw UsageError("method joint designs K_iL (its last gain): drop --k-il");
+      if (gains.size() != d.param_names.size())
+        throw UsageError("gains must have " + std::to_string(d.param_names.size()) + " values for method joint (controller " +
+                         d.controller_kind + ", then k_il) (got " + std::to_string(gains.size()) + ")");
+      k_il = gains.back();
+      gains.pop_back();
+    }
     k = args.number("--k", k);
     auto controller = make_controller(d, gains, range);
     const signal::TransferFunction td = k * d.td;
-    const std::string plant_name = args.one("--plant");
     std::unique_ptr<plantsim::Plant> plant;
     std::vector<vrft::Loop> loops;
     vrft::SimulationOptions opt;
@@ -369,7 +380,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       for (std::size_t i = 0; i < n; ++i)
         r.push_back(a * std::sin(2.0 * std::numbers::pi * 60.0 * static_cast<double>(i) * plant->ts_s()));
       loops.push_back({controller.get(), 0, {}, {}, false});
-      inner = std::make_unique<control::FeedbackGain>(args.number("--k-il", 0.0));
+      inner = std::make_unique<control::FeedbackGain>(k_il);
       loops.push_back({inner.get(), 1, {}, {}, true});
     } else {
       throw UsageError("--plant must be quad_roll, lpv, cstr or ups (got '" + plant_name + "')");
@@ -389,11 +400,15 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       out << "{\n  \"plant\": " << json::quote(plant_name) << ",\n  \"j_mr\": " << json::number(jmr)
           << ",\n  \"samples\": " << tr.y.size() << ",\n  \"diverged\": " << (sim.diverged ? "true" : "false")
           << ",\n  \"max_abs_u\": " << json::number(umax) << ",\n  \"schedule_out_of_range\": " << sim.schedule_out_of_range
-          << ",\n  \"k\": " << json::number(k) << "\n}\n";
+          << ",\n  \"k\": " << json::number(k);
+      if (plant_name == "ups") out << ",\n  \"k_il\": " << json::number(k_il);
+      out << "\n}\n";
     } else {
       out << std::setprecision(6) << "plant:       " << plant_name << "\ncontroller:  " << d.controller_kind << " [";
       for (std::size_t i = 0; i < gains.size(); ++i) out << (i ? ", " : "") << gains[i];
-      out << "]\nJ_MR:        " << jmr << "\nsamples:     " << tr.y.size() << "\nmax |u|:     " << umax
+      out << "]\n";
+      if (plant_name == "ups") out << "K_iL:        " << k_il << "\n";
+      out << "J_MR:        " << jmr << "\nsamples:     " << tr.y.size() << "\nmax |u|:     " << umax
           << "\ndiverged:    " << (sim.diverged ? "yes" : "no") << "\n";
       if (sim.schedule_out_of_range > 0)
         out << "warning: the schedule left the design data's range in " << sim.schedule_out_of_range

@@ -11,13 +11,19 @@
 
 #include "commands.h"
 #include "csv.h"
+#include "sintonia/control/controller.h"
+#include "sintonia/control/lpv_controller.h"
 #include "sintonia/signal/filter.h"
+#include "sintonia/vrft/vrft.h"
 #include "spec.h"
+#include "test_util.h"
 
 namespace sintonia::tuner {
 namespace {
 
 using ::testing::HasSubstr;
+using signal::TransferFunction;
+using vrft::testing::random_steps;
 
 class CliTest : public ::testing::Test {
  protected:
@@ -54,6 +60,37 @@ class CliTest : public ::testing::Test {
       os << "\n";
     }
     return write("data.csv", os.str());
+  }
+  // A CSV with a t column and the named columns, at full precision.
+  std::string csv(const std::string& name, const std::vector<std::pair<std::string, std::vector<double>>>& cols) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "t";
+    for (const auto& c : cols) os << "," << c.first;
+    os << "\n";
+    for (std::size_t k = 0; k < cols.front().second.size(); ++k) {
+      os << 0.01 * static_cast<double>(k);
+      for (const auto& c : cols) os << "," << c.second[k];
+      os << "\n";
+    }
+    return write(name, os.str());
+  }
+  // The numbers of a JSON array field ("key": [a, b, ...]) and of a number field, from out_.
+  std::vector<double> json_array(const std::string& key) const {
+    const std::string j = out_.str();
+    const auto at = j.find("\"" + key + "\": [");
+    EXPECT_NE(at, std::string::npos) << key << " in " << j;
+    std::vector<double> v;
+    if (at == std::string::npos) return v;
+    std::istringstream is(j.substr(at + key.size() + 5, j.find(']', at) - at - key.size() - 5));
+    for (std::string item; std::getline(is, item, ',');) v.push_back(std::stod(item));
+    return v;
+  }
+  double json_number(const std::string& key) const {
+    const std::string j = out_.str();
+    const auto at = j.find("\"" + key + "\": ");
+    EXPECT_NE(at, std::string::npos) << key << " in " << j;
+    return at == std::string::npos ? 0.0 : std::stod(j.substr(at + key.size() + 4));
   }
   int run(const std::vector<std::string>& args, bool evaluate = false) {
     out_.str("");
@@ -151,6 +188,149 @@ TEST_F(CliTest, EvaluateCstrRunsTheThesisTestOnTheThesisGains) {
             kExitOk)
       << err_.str();
   EXPECT_THAT(out_.str(), HasSubstr("J_MR:        0.000158805"));
+}
+
+// Every method from a CSV: noise-free data whose ideal controller is in the class (the cases of
+// the core's methods_test), so each design must return the known gains.
+TEST_F(CliTest, FlexibleRecoversGainAndStaticGainFromCsv) {
+  const double a = 0.8699, k0 = 1.0269, rho0 = 0.0897;
+  const TransferFunction tbar({(1 - a) * (1 - a)}, {1.0, -2 * a, a * a});
+  const TransferFunction g = (1.0 / rho0) * (k0 * tbar) * (TransferFunction() - k0 * tbar).inverse();
+  const auto u = signal::filter(TransferFunction::feedback(TransferFunction::gain(0.05), g), random_steps(3000, 21, 40));
+  const auto data = csv("flex.csv", {{"u", u}, {"y", signal::filter(g, u)}});
+  std::ostringstream spec;
+  spec.precision(17);
+  spec << "method = flexible\ncontroller = p\nreference = explicit\ntd.num = " << (1 - a) * (1 - a)
+       << "\ntd.den = 1 " << -2 * a << " " << a * a << "\n";
+  ASSERT_EQ(run({"--spec", write("flex.spec", spec.str()), "--data", data, "--json"}), kExitOk) << err_.str();
+  const auto rho = json_array("gain_vector");
+  ASSERT_EQ(rho.size(), 1u);
+  EXPECT_NEAR(rho[0], rho0, 1e-9);
+  EXPECT_NEAR(json_number("k"), k0, 1e-9);
+}
+
+TEST_F(CliTest, LpvRecoversThetaFromCsvWithTheScheduleColumn) {
+  Eigen::MatrixXd theta0(3, 2);
+  theta0 << 4.391, -0.3075, -8.600, 1.487, 4.384, -1.178;
+  const TransferFunction td({0.0615, 0.0615 * 0.77}, {1.0, -1.34, 0.4489});
+  const std::size_t n = 1350;
+  std::vector<double> p(n), u;
+  for (std::size_t k = 0; k < n; ++k) p[k] = 1.0 + 0.6 * std::sin(2 * 3.141592653589793 * 0.2 * static_cast<double>(k) / 90.0);
+  const auto ebar = random_steps(n, 4, 50);
+  auto c0 = control::LpvController::pid(control::ScheduleBasis::monomials(1), theta0);
+  for (std::size_t k = 0; k < n; ++k) u.push_back(c0.step(ebar[k], p[k]));
+  const auto y = signal::filter(TransferFunction(td.num(), signal::poly_sub(td.den(), td.num())), ebar);
+  const auto data = csv("lpv.csv", {{"u", u}, {"y", y}, {"sched", p}});
+  const auto spec = write("lpv.spec",
+                          "method = lpv\ncontroller = lpv_pid\nlpv.basis_degree = 1\nreference = explicit\n"
+                          "td.num = 0.0615 0.047355\ntd.den = 1 -1.34 0.4489\ncolumns.p = sched\n");
+  ASSERT_EQ(run({"--spec", spec, "--data", data, "--json"}), kExitOk) << err_.str();
+  const auto theta = json_array("gain_vector");  // Theta row by row
+  ASSERT_EQ(theta.size(), 6u);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 2; ++j) EXPECT_NEAR(theta[static_cast<std::size_t>(2 * i + j)], theta0(i, j), 1e-8) << i << "," << j;
+}
+
+TEST_F(CliTest, FeedbackRecoversTheFeedbackGainFromCsv) {
+  // u = r - K y around G = 0.5/(z - 0.9) with K = 0.3: Td = G/(1 + K G) = 0.5/(z - 0.75).
+  const auto u = random_steps(1500, 8);
+  const auto data = csv("fb.csv", {{"u", u}, {"y", signal::filter(TransferFunction({0.5}, {1.0, -0.9}), u)}});
+  const auto spec = write("fb.spec", "method = feedback\nreference = explicit\ntd.num = 0.5\ntd.den = 1 -0.75\n");
+  ASSERT_EQ(run({"--spec", spec, "--data", data, "--json"}), kExitOk) << err_.str();
+  const auto k = json_array("gain_vector");
+  ASSERT_EQ(k.size(), 1u);
+  EXPECT_NEAR(k[0], 0.3, 1e-9);
+}
+
+// u = C_v (r - v) - K i_L with C_v = PI(0.5, 0.05) and K = 0.4; v and i_L from one open-loop run.
+struct JointCase {
+  TransferFunction gv{{0.1}, signal::poly_mul({1.0, -0.9}, {1.0, -0.8})};
+  TransferFunction gi{{0.2, -0.19}, signal::poly_mul({1.0, -0.9}, {1.0, -0.8})};
+  TransferFunction td() const {
+    const TransferFunction loop = control::PiController(0.5, 0.05).transfer_function() * gv;
+    return (loop * (TransferFunction() + loop + 0.4 * gi).inverse()).minreal(1e-9);
+  }
+  std::string spec() const {
+    const TransferFunction t = td();
+    std::ostringstream os;
+    os.precision(17);
+    os << "method = joint\ncontroller = pi\nprefilter = unity\nreference = explicit\ntd.num =";
+    for (double c : t.num()) os << " " << c;
+    os << "\ntd.den =";
+    for (double c : t.den()) os << " " << c;
+    os << "\n";
+    return os.str();
+  }
+};
+
+TEST_F(CliTest, JointRecoversTheVoltageControllerAndTheCurrentGainFromOneCsv) {
+  const JointCase jc;
+  const auto u = random_steps(3000, 6);
+  const auto data = csv("joint.csv", {{"u", u}, {"y", signal::filter(jc.gv, u)}, {"i_l", signal::filter(jc.gi, u)}});
+  ASSERT_EQ(run({"--spec", write("joint.spec", jc.spec()), "--data", data, "--json"}), kExitOk) << err_.str();
+  const auto g = json_array("gain_vector");
+  ASSERT_EQ(g.size(), 3u);
+  EXPECT_NEAR(g[0], 0.5, 1e-8);
+  EXPECT_NEAR(g[1], 0.05, 1e-8);
+  EXPECT_NEAR(g[2], 0.4, 1e-8);  // k_il
+  EXPECT_THAT(out_.str(), HasSubstr("\"k_il\": "));
+}
+
+TEST_F(CliTest, IvUsesTheSecondTrialAsTheInstrument) {
+  // Two noisy trials of the same input: the CLI must give the library's IV estimate for (trial 1,
+  // instrument 2), which differs from the one for the trials swapped and from least squares.
+  const auto u = random_steps(2000, 11);
+  const auto y = signal::filter(TransferFunction({0.5}, {1.0, -0.9}), u);
+  std::mt19937 gen(12);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  std::vector<double> y1 = y, y2 = y;
+  for (auto& v : y1) v += noise(gen);
+  for (auto& v : y2) v += noise(gen);
+  const auto a = csv("a.csv", {{"u", u}, {"y", y1}}), b = csv("b.csv", {{"u", u}, {"y", y2}});
+  const auto spec = write("iv.spec", "method = iv\ncontroller = pi\nreference = explicit\ntd.num = 0.4\ntd.den = 1 -0.6\n");
+  ASSERT_EQ(run({"--spec", spec, "--data", a, "--iv-data", b, "--json"}), kExitOk) << err_.str();
+  const auto got = json_array("gain_vector");
+  ASSERT_EQ(got.size(), 2u);
+  const TransferFunction td({0.4}, {1.0, -0.6});
+  const auto beta = control::PiController().basis();
+  vrft::Experiment e1, e2;
+  e1.u = e2.u = u;
+  e1.y = y1;
+  e2.y = y2;
+  const vrft::VrftResult want = vrft::design_iv(e1, y2, td, beta), swapped = vrft::design_iv(e2, y1, td, beta);
+  const vrft::VrftResult ls = vrft::design_standard({e1}, td, beta);
+  ASSERT_TRUE(want.ok() && swapped.ok() && ls.ok());
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_NEAR(got[static_cast<std::size_t>(i)], want.rho(i), 1e-12 * std::abs(want.rho(i))) << i;
+    EXPECT_GT(std::abs(want.rho(i) - swapped.rho(i)), 1e-6) << i;  // the test can tell the files apart
+  }
+  EXPECT_GT(std::abs(want.rho(0) - ls.rho(0)), 1e-3);
+  EXPECT_EQ(run({"--spec", spec, "--data", a}), kExitUsage);  // iv without its second trial
+  EXPECT_THAT(err_.str(), HasSubstr("--iv-data"));
+}
+
+TEST_F(CliTest, EvaluateJointTakesTheCurrentGainFromItsLastGain) {
+  // The same loop two ways: method joint with gains (0.5, 0.05, 0.4), and a PI with --k-il 0.4.
+  const JointCase jc;
+  const auto joint = write("joint.spec", jc.spec());
+  ASSERT_EQ(run({"--spec", joint, "--plant", "ups", "--gains", "0.5,0.05,0.4", "--json"}, true), kExitOk) << err_.str();
+  const double j_joint = json_number("j_mr");
+  EXPECT_EQ(json_number("k_il"), 0.4);
+  std::string pi = jc.spec();
+  pi.replace(pi.find("joint"), 5, "standard");
+  ASSERT_EQ(run({"--spec", write("pi.spec", pi), "--plant", "ups", "--gains", "0.5,0.05", "--k-il", "0.4", "--json"}, true),
+            kExitOk)
+      << err_.str();
+  EXPECT_EQ(json_number("j_mr"), j_joint);
+  EXPECT_EQ(run({"--spec", write("pi0.spec", pi), "--plant", "ups", "--gains", "0.5,0.05", "--json"}, true), kExitOk);
+  EXPECT_NE(json_number("j_mr"), j_joint);  // K_iL does change the loop
+  // Clear errors: another plant, a second K_iL, a gain short.
+  EXPECT_EQ(run({"--spec", joint, "--plant", "cstr", "--gains", "0.5,0.05,0.4"}, true), kExitUsage);
+  EXPECT_THAT(err_.str(), HasSubstr("--plant ups"));
+  EXPECT_EQ(run({"--spec", joint, "--plant", "ups", "--gains", "0.5,0.05,0.4", "--k-il", "1"}, true), kExitUsage);
+  EXPECT_THAT(err_.str(), HasSubstr("drop --k-il"));
+  EXPECT_EQ(run({"--spec", joint, "--plant", "ups", "--gains", "0.5,0.05"}, true), kExitUsage);
+  EXPECT_THAT(err_.str(), HasSubstr("3 values for method joint"));
 }
 
 TEST_F(CliTest, HelpAndBadFlags) {
