@@ -276,7 +276,7 @@ SINTONIA_INLINE void gram_solve(const double* r, long ldr, const double* rinv, c
 }
 
 // The entries of columns J0 .. J1-1 of A^T A: vector sums into blk, the rows after the last full
-// vector into lane 0 (no zeroed array of their own: its memset call cost 2 % of a design).
+// vector into lane 0.
 template <int C, int J0, int J1>
 SINTONIA_INLINE void gram_group(const double* a, long lda, long m, V* blk) {
   constexpr int P0 = tri(0, J0), NP = tri(0, J1) - P0;
