@@ -167,7 +167,7 @@ void BM_QrBlock(benchmark::State& st) {
 
 // The lane filters alone (kernels::Ops::filter_pair) on one block of 256 samples per filter, in
 // L1, as the engine runs them on the velocity-form basis: both filters of order n (the argument),
-// 0.4 (z - 1) / (z - 0.6)^n (n = 2: the engine's pair for Td = 0.4 / (z - 0.6)).
+// 0.4 (z - 1) / (z - 0.6)^n (n = 2: the orders and poles of the engine's pair for Td = 0.4 / (z - 0.6)).
 void BM_FilterPair(benchmark::State& st) {
   namespace k = sintonia::vrft::kernels;
   const int n = static_cast<int>(st.range(0));
