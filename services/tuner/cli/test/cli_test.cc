@@ -125,9 +125,7 @@ TEST_F(CliTest, JsonOutputCarriesGainsAndDiagnostics) {
   EXPECT_THAT(j, HasSubstr("\"status\": \"ok\""));
   // 0.72 to rounding: JSON numbers read back exactly, and their last digits depend on the kernels'
   // summation order.
-  const auto at = j.find("\"rho\": ");
-  ASSERT_NE(at, std::string::npos) << j;
-  EXPECT_NEAR(std::stod(j.substr(at + 7)), 0.72, 1e-12) << j;
+  EXPECT_NEAR(json_number("rho"), 0.72, 1e-12) << j;
   EXPECT_THAT(j, HasSubstr("\"samples_used\": 1000"));
   EXPECT_THAT(j, HasSubstr("\"rank\": 2"));
 }

@@ -221,9 +221,10 @@ void qr_update(int c, double* r, long ldr, const double* const* src, double* con
 }
 
 // ---------------------------------------------------------------------------------------------
-// Preconditioned Gram update. Pass 1 solves A = B R^-1 row by row by forward substitution into
-// the scratch columns; then the upper triangle of A^T A is summed over the rows, a group of
-// columns per pass, as many as keep the group's accumulators in registers.
+// Preconditioned Gram update. Pass 1 solves S = B R^-1 D (A = B R^-1 scaled by R's diagonal D)
+// row by row by forward substitution into the scratch columns; then the upper triangle of S^T S is
+// summed over the rows, a group of columns per pass, as many as keep the group's accumulators in
+// registers, and scaled by D^-1 on both sides.
 
 // Vector registers: AVX-512 has 32, SSE2 and AVX2 16 (aarch64's 32 are left partly unused).
 constexpr int kRegs = kLanes == 8 ? 32 : 16;

@@ -96,7 +96,7 @@ class StreamingLeastSquares {
   std::vector<double*> dst_;
   Update method_;
   std::vector<double> solved_store_;
-  double* solved_;              // B R^-1 of the Gram update, (p+1) columns of ld_, aligned as buf_
+  double* solved_;              // B R^-1 D of the Gram update (D = diag R), (p+1) columns of ld_, aligned as buf_
   std::vector<double> acc_;     // the window's Gram sums, in the kernel's layout
   std::vector<double> rinv_;    // 1 / R(j,j)
   std::vector<double> gram_;    // (p+1) x (p+1) work space of fold()
