@@ -1,6 +1,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <string>
@@ -39,27 +41,12 @@ class CliTest : public ::testing::Test {
     std::ofstream(p) << text;
     return p;
   }
-  // G = 0.5/(z - 0.9) driven by random steps: noise-free data.
+  // G = 0.5/(z - 0.9) driven by random steps (or a constant input): noise-free data.
   std::string pi_data(bool constant = false, bool nan = false) {
-    std::mt19937 gen(3);
-    std::uniform_real_distribution<double> d(-1, 1);
-    std::vector<double> u(1000);
-    double lv = 0;
-    for (std::size_t k = 0; k < u.size(); ++k) {
-      if (k % 5 == 0) lv = constant ? 1.0 : d(gen);
-      u[k] = lv;
-    }
-    const auto y = signal::filter(signal::TransferFunction({0.5}, {1.0, -0.9}), u);
-    std::ostringstream os;
-    os.precision(17);
-    os << "t,u,y\n";
-    for (std::size_t k = 0; k < u.size(); ++k) {
-      os << 0.01 * static_cast<double>(k) << "," << u[k] << ",";
-      if (nan && k == 42) os << "nan";
-      else os << y[k];
-      os << "\n";
-    }
-    return write("data.csv", os.str());
+    const std::vector<double> u = constant ? std::vector<double>(1000, 1.0) : random_steps(1000, 3);
+    auto y = signal::filter(TransferFunction({0.5}, {1.0, -0.9}), u);
+    if (nan) y[42] = std::numeric_limits<double>::quiet_NaN();
+    return csv("data.csv", {{"u", u}, {"y", y}});
   }
   // A CSV with a t column and the named columns, at full precision.
   std::string csv(const std::string& name, const std::vector<std::pair<std::string, std::vector<double>>>& cols) {
@@ -213,7 +200,7 @@ TEST_F(CliTest, LpvRecoversThetaFromCsvWithTheScheduleColumn) {
   const TransferFunction td({0.0615, 0.0615 * 0.77}, {1.0, -1.34, 0.4489});
   const std::size_t n = 1350;
   std::vector<double> p(n), u;
-  for (std::size_t k = 0; k < n; ++k) p[k] = 1.0 + 0.6 * std::sin(2 * 3.141592653589793 * 0.2 * static_cast<double>(k) / 90.0);
+  for (std::size_t k = 0; k < n; ++k) p[k] = 1.0 + 0.6 * std::sin(2 * std::numbers::pi * 0.2 * static_cast<double>(k) / 90.0);
   const auto ebar = random_steps(n, 4, 50);
   auto c0 = control::LpvController::pid(control::ScheduleBasis::monomials(1), theta0);
   for (std::size_t k = 0; k < n; ++k) u.push_back(c0.step(ebar[k], p[k]));
