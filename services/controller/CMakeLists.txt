@@ -79,4 +79,8 @@ target_compile_options(controller_realtime_test PRIVATE -Wno-mismatched-new-dele
 add_executable(controller_bench bench/loop_core_bench.cc)
 target_link_libraries(controller_bench PRIVATE sintonia_controller_core benchmark::benchmark)
 sintonia_strict(controller_bench)
+# A durable commit with and without its request record (not a test): controller_commit_bench
+add_executable(controller_commit_bench bench/commit_bench.cc)
+target_link_libraries(controller_commit_bench PRIVATE sintonia_controller_host benchmark::benchmark)
+sintonia_strict(controller_commit_bench)
 add_subdirectory(node)

@@ -27,7 +27,7 @@ void expect_correlated(Backend service_vendor, Backend client_vendor) {
   const std::string partition = "rr-" + std::to_string(getpid());
   auto server = start(service_vendor, lease.id(), partition);
   auto client = start(client_vendor, lease.id(), partition);
-  Replier<wire::GainRequest, wire::GainReply> service(*server, "test/gains", [](const wire::GainRequest& r) {
+  Replier<wire::GainRequest, wire::GainReply> service(*server, "test/gains", "svc", [](const wire::GainRequest& r) {
     wire::GainReply rep;
     rep.asset_id = r.asset_id;
     rep.active_version = r.expected_version * 10;
@@ -67,7 +67,7 @@ void expect_first_call_answered(Backend service_vendor, Backend client_vendor) {
   auto server = start(service_vendor, lease.id(), partition);
   std::mutex mutex;
   std::map<std::string, int> handled;
-  Replier<wire::GainRequest, wire::GainReply> service(*server, "test/gains", [&](const wire::GainRequest& r) {
+  Replier<wire::GainRequest, wire::GainReply> service(*server, "test/gains", "svc", [&](const wire::GainRequest& r) {
     std::lock_guard lock(mutex);
     ++handled[r.req.request_id];
     wire::GainReply rep;

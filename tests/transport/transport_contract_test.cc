@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <map>
+#include <mutex>
 
 #include "inproc/inproc_transport.h"
 #include "request_reply.h"
@@ -120,7 +122,7 @@ wire::GainReply answer(const wire::GainRequest& req) {
 
 TEST(TransportContract, RequestReplyIsCorrelatedById) {
   auto t = bus("rr");
-  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", answer);
+  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", "svc", answer);
   Requester<wire::GainRequest, wire::GainReply> a(*t, "gains"), b(*t, "gains");
   ASSERT_TRUE(a.wait_for_service(100ms));
   wire::GainRequest req;
@@ -142,30 +144,111 @@ TEST(TransportContract, RequestReplyIsCorrelatedById) {
 TEST(TransportContract, AResentRequestIdIsAnsweredAgainWithoutBeingCarriedOutTwice) {
   auto t = bus("rr-dup");
   std::atomic<int> handled{0};
-  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", [&](const wire::GainRequest& r) {
+  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", "svc", [&](const wire::GainRequest& r) {
     ++handled;
     return answer(r);
   });
+  std::mutex mutex;
   std::vector<wire::GainReply> replies;
-  Subscription<wire::GainReply> watch(*t, reply_topic<wire::GainReply>("gains"),
-                                      [&](const wire::GainReply& r) { replies.push_back(r); });
+  Subscription<wire::GainReply> watch(*t, reply_topic<wire::GainReply>("gains"), [&](const wire::GainReply& r) {
+    std::lock_guard lock(mutex);
+    replies.push_back(r);
+  });
+  const auto count = [&] {
+    std::lock_guard lock(mutex);
+    return replies.size();
+  };
   Writer<wire::GainRequest> raw(*t, request_topic<wire::GainRequest>("gains"));
   wire::GainRequest req;
   req.req.request_id = "commit-1";
   req.expected_version = 3;
   ASSERT_TRUE(raw.write(req));
+  ASSERT_TRUE(wait_until([&] { return count() == 1; }, 1s));
   req.expected_version = 8;  // same id: the service must not look at it again
   ASSERT_TRUE(raw.write(req));
+  ASSERT_TRUE(wait_until([&] { return count() == 2; }, 1s));
   EXPECT_EQ(handled.load(), 1);
-  ASSERT_EQ(replies.size(), 2u);
   for (const auto& r : replies) {
     EXPECT_EQ(r.rep.request_id, "commit-1");
     EXPECT_EQ(r.active_version, 4u);
   }
   req.req.request_id = "commit-2";
   ASSERT_TRUE(raw.write(req));
+  ASSERT_TRUE(wait_until([&] { return count() == 3; }, 1s));
   EXPECT_EQ(handled.load(), 2);
   EXPECT_EQ(replies.back().active_version, 9u);
+}
+
+// A burst larger than the admission queue: every request gets an answer at once, either its own
+// (in arrival order) or OVERLOADED with nothing done; a resend of a request still waiting is not
+// queued twice, and an OVERLOADED request resent later is served.
+TEST(TransportContract, ABurstPastTheAdmissionQueueIsAnsweredOverloadedNotDropped) {
+  auto t = bus("rr-burst");
+  std::mutex gate;
+  std::unique_lock hold(gate);  // the service is stuck on its first request until released
+  std::atomic<int> handled{0}, entered{0};
+  Replier<wire::GainRequest, wire::GainReply> service(*t, "gains", "svc", [&](const wire::GainRequest& r) {
+    ++entered;
+    std::lock_guard wait(gate);
+    ++handled;
+    return answer(r);
+  }, 4);
+  std::mutex mutex;
+  std::map<std::string, std::vector<wire::ReplyStatus>> replies;
+  Subscription<wire::GainReply> watch(*t, reply_topic<wire::GainReply>("gains"), [&](const wire::GainReply& r) {
+    std::lock_guard lock(mutex);
+    replies[r.rep.request_id].push_back(r.rep.status);
+  });
+  Writer<wire::GainRequest> raw(*t, request_topic<wire::GainRequest>("gains"));
+  wire::GainRequest req;
+  for (int i = 0; i < 20; ++i) {
+    req.req.request_id = "r" + std::to_string(i);
+    ASSERT_TRUE(raw.write(req));
+    if (i == 0) {
+      ASSERT_TRUE(wait_until([&] { return entered == 1; }, 1s));  // r0 is being handled
+    }
+  }
+  req.req.request_id = "r2";  // waiting: not queued twice
+  ASSERT_TRUE(raw.write(req));
+  // r0 is being handled, r1..r4 wait (capacity 4), r5..r19 are refused at once.
+  ASSERT_TRUE(wait_until([&] { return service.overloaded() >= 15; }, 1s));
+  {
+    std::lock_guard lock(mutex);
+    for (int i = 5; i < 20; ++i)
+      EXPECT_EQ(replies["r" + std::to_string(i)], std::vector<wire::ReplyStatus>{wire::ReplyStatus::STATUS_OVERLOADED}) << i;
+  }
+  EXPECT_EQ(service.overloaded(), 15u);
+  hold.unlock();
+  ASSERT_TRUE(wait_until([&] { return handled == 5; }, 1s));
+  req.req.request_id = "r7";  // resent after its OVERLOADED: now there is room
+  ASSERT_TRUE(raw.write(req));
+  ASSERT_TRUE(wait_until([&] { return handled == 6; }, 1s));
+  std::lock_guard lock(mutex);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_EQ(replies["r" + std::to_string(i)], std::vector<wire::ReplyStatus>{wire::ReplyStatus::STATUS_OK}) << i;
+  EXPECT_EQ(replies["r7"].back(), wire::ReplyStatus::STATUS_OK);
+  EXPECT_EQ(handled.load(), 6);
+}
+
+// A requester resends after OVERLOADED until it is served.
+TEST(TransportContract, ARequesterResendsAfterOverloadedUntilServed) {
+  auto t = bus("rr-overload");
+  std::atomic<int> refusals{0};
+  Writer<wire::GainReply> replies(*t, reply_topic<wire::GainReply>("gains"));
+  Subscription<wire::GainRequest> service(*t, request_topic<wire::GainRequest>("gains"), [&](const wire::GainRequest& r) {
+    wire::GainReply rep = answer(r);
+    rep.rep.request_id = r.req.request_id;
+    if (refusals++ < 2) rep.rep.status = wire::ReplyStatus::STATUS_OVERLOADED;
+    replies.write(rep);
+  });
+  Requester<wire::GainRequest, wire::GainReply> a(*t, "gains", 10ms);
+  wire::GainRequest req;
+  req.req.request_id = "busy-1";
+  req.expected_version = 1;
+  const auto reply = a.call(req, 2s);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->rep.status, wire::ReplyStatus::STATUS_OK);
+  EXPECT_EQ(refusals.load(), 3);
 }
 
 TEST(TransportContract, ARequestWithoutReplyIsResentWithTheSameIdUntilAnswered) {

@@ -1,37 +1,47 @@
 #pragma once
-// Request/reply correlated by id over two topics, `<service>/request` (kCommand) and `<service>/reply`
-// (kReply). Requests carry a RequestHeader `req`; replies a ReplyHeader `rep` whose request_id answers
-// it. Every requester sees every reply on the topic and keeps only its own.
+// Request/reply correlated by id over two topics, `<service>/request` and `<service>/reply`.
+// Requests carry a RequestHeader `req`; replies a ReplyHeader `rep` whose request_id answers it.
+// Every requester sees every reply on the topic and keeps only its own.
 //
-// Delivery: a requester resends a request that got no reply, with the same request id, every
-// `resend_every` until its timeout (a request written just after discovery can be dropped by a reader
-// that has not matched the writer yet). Services answer a request id they have answered before with
-// the same reply instead of carrying it out again (ReplyCache), so a resent commit is applied once.
-// Replies are transient-local, so a reply written before the service matched the requester's reader
-// still arrives. Request ids must be unique per request (requester name, pid, time, counter).
+// Delivery: no request is dropped silently. Request topics are reliable keep-all (a full history
+// makes the requester's write fail, and it resends); a service admits requests into a bounded
+// queue and answers STATUS_OVERLOADED at once, without doing anything, when the queue is full. A
+// requester resends a request that got no reply, with the same request id, every `resend_every`
+// until its timeout (a request written just after discovery can be dropped by a reader that has not
+// matched the writer yet). Services answer a request id they have answered before with the same
+// reply instead of carrying it out again (ReplyCache), and ignore a resend of one still waiting,
+// so a resent commit is applied once. Replies are transient-local, so a reply written before the
+// service matched the requester's reader still arrives. Request ids must be unique per request
+// (requester name, pid, time, counter).
 #include <atomic>
 #include <deque>
 #include <map>
+#include <set>
 #include <unordered_map>
 
 #include "typed.h"
 
 namespace sintonia::transport {
 
+inline constexpr int kRequestDepth = 4096;           // unacknowledged requests a topic holds
+inline constexpr int kReplyDepth = 1024;             // replies kept for late-matching requesters
+inline constexpr std::size_t kAdmissionCapacity = 256;  // requests waiting per service
+inline constexpr std::size_t kRepliesRemembered = 4096;
+
 template <class Req>
 TopicSpec request_topic(const std::string& service) {
-  return topic<Req>(service + "/request", QosClass::kCommand);
+  return topic<Req>(service + "/request", QosClass::kStreamReliable, kRequestDepth);
 }
 template <class Rep>
 TopicSpec reply_topic(const std::string& service) {
-  return topic<Rep>(service + "/reply", QosClass::kReply, 32);
+  return topic<Rep>(service + "/reply", QosClass::kReply, kReplyDepth);
 }
 
 // The replies to the last `capacity` request ids. Not thread-safe: its owner serialises requests.
 template <class Rep>
 class ReplyCache {
  public:
-  explicit ReplyCache(std::size_t capacity = 256) : capacity_(capacity) {}
+  explicit ReplyCache(std::size_t capacity = kRepliesRemembered) : capacity_(capacity) {}
   const Rep* find(const std::string& request_id) const {
     auto it = replies_.find(request_id);
     return it == replies_.end() ? nullptr : &it->second;
@@ -51,21 +61,6 @@ class ReplyCache {
   std::deque<std::string> order_;
 };
 
-// Answers `request`: a request id seen before gets its cached reply again; a new one is handled,
-// its reply stamped with the request id, cached and written.
-template <class Req, class Rep, class Handle>
-void answer_once(ReplyCache<Rep>& cache, Writer<Rep>& writer, const Req& request, Handle&& handle) {
-  const std::string& id = request.req.request_id;
-  if (const Rep* done = cache.find(id)) {
-    writer.write(*done);
-    return;
-  }
-  Rep reply = handle(request);
-  reply.rep.request_id = id;
-  cache.put(id, reply);
-  writer.write(reply);
-}
-
 template <class Req, class Rep>
 class Requester {
  public:
@@ -76,20 +71,29 @@ class Requester {
         writer_(transport, request_topic<Req>(service)),
         replies_(transport, reply_topic<Rep>(service), [s = state_](const Rep& reply) { s->deliver(reply); }) {}
 
-  // Sends `request` (again every resend_every) and waits for the reply with its request id. nullopt
-  // on timeout.
+  // Sends `request` (again every resend_every) and waits for the reply with its request id. A
+  // STATUS_OVERLOADED reply (nothing was done) is resent after resend_every, and returned only
+  // if the timeout passes without another reply. nullopt on timeout without any reply.
   std::optional<Rep> call(const Req& request, std::chrono::milliseconds timeout) {
     const std::string id = request.req.request_id;
     state_->expect(id);
     const auto deadline = std::chrono::steady_clock::now() + timeout;
-    std::optional<Rep> reply;
-    for (auto now = std::chrono::steady_clock::now(); !reply && now < deadline; now = std::chrono::steady_clock::now()) {
+    std::optional<Rep> overloaded;
+    for (auto now = std::chrono::steady_clock::now(); now < deadline; now = std::chrono::steady_clock::now()) {
       writer_.write(request);  // a refused write is retried like a lost one
       const auto slice = std::min<std::chrono::steady_clock::duration>(resend_every_, deadline - now);
-      reply = state_->wait(id, std::chrono::duration_cast<std::chrono::milliseconds>(slice));
+      std::optional<Rep> reply = state_->wait(id, std::chrono::duration_cast<std::chrono::milliseconds>(slice));
+      if (!reply) continue;
+      if (reply->rep.status != wire::ReplyStatus::STATUS_OVERLOADED) {
+        state_->forget(id);
+        return reply;
+      }
+      overloaded = std::move(reply);
+      state_->expect(id);  // wait for the resend's reply
+      std::this_thread::sleep_until(std::min(deadline, now + resend_every_));
     }
     state_->forget(id);
-    return reply;
+    return overloaded;
   }
   // Waits until the service's request reader and reply writer are both matched.
   bool wait_for_service(std::chrono::milliseconds timeout) const {
@@ -103,7 +107,7 @@ class Requester {
     std::map<std::string, std::optional<Rep>> pending;
     void expect(const std::string& id) {
       std::lock_guard lock(mutex);
-      pending[id];
+      pending[id].reset();
     }
     void forget(const std::string& id) {
       std::lock_guard lock(mutex);
@@ -130,30 +134,107 @@ class Requester {
   Subscription<Rep> replies_;
 };
 
+// Serves one request/reply service. The backend thread only admits requests; `handle` runs on the
+// replier's own thread, one request at a time, in arrival order, and its reply is stamped with the
+// request id, remembered and written. A request id answered before gets its reply again; one still
+// waiting is not queued twice; when `capacity` requests wait, another is answered STATUS_OVERLOADED
+// at once (not remembered: its resend is served once there is room). An exception from `handle`
+// becomes a STATUS_ERROR reply with its message.
 template <class Req, class Rep>
 class Replier {
  public:
-  // `handle` runs on a backend thread for each new request id, one at a time; its reply's request id
-  // is set for it. A resent request id gets the first reply again.
-  Replier(Transport& transport, const std::string& service, std::function<Rep(const Req&)> handle)
-      : shared_(std::make_shared<Shared>(transport, service, std::move(handle))),
-        requests_(transport, request_topic<Req>(service), [s = shared_](const Req& request) { s->answer(request); }) {}
+  Replier(Transport& transport, const std::string& service, std::string responder,
+          std::function<Rep(const Req&)> handle, std::size_t capacity = kAdmissionCapacity)
+      : shared_(std::make_shared<Shared>(transport, service, std::move(responder), std::move(handle), capacity)),
+        requests_(std::make_unique<Subscription<Req>>(transport, request_topic<Req>(service),
+                                                      [s = shared_](const Req& request) { s->admit(request); })) {
+    shared_->thread = std::thread([s = shared_] { s->run(); });
+  }
+  ~Replier() {
+    requests_.reset();  // no more admissions
+    {
+      std::lock_guard lock(shared_->mutex);
+      shared_->stopping = true;
+    }
+    shared_->ready.notify_all();
+    shared_->thread.join();  // after the request in progress; those still waiting are not answered
+  }
+  Replier(const Replier&) = delete;
+  Replier& operator=(const Replier&) = delete;
+  // Requests answered STATUS_OVERLOADED so far.
+  std::uint64_t overloaded() const { return shared_->overloaded.load(); }
 
  private:
   struct Shared {
-    Shared(Transport& transport, const std::string& service, std::function<Rep(const Req&)> h)
-        : handle(std::move(h)), writer(transport, reply_topic<Rep>(service)) {}
-    void answer(const Req& request) {
-      std::lock_guard lock(mutex);
-      answer_once(cache, writer, request, handle);
+    Shared(Transport& transport, const std::string& service, std::string who, std::function<Rep(const Req&)> h,
+           std::size_t cap)
+        : responder(std::move(who)), handle(std::move(h)), capacity(cap), writer(transport, reply_topic<Rep>(service)) {}
+    void admit(const Req& request) {
+      const std::string& id = request.req.request_id;
+      std::unique_lock lock(mutex);
+      if (const Rep* done = cache.find(id)) {
+        const Rep again = *done;
+        lock.unlock();
+        writer.write(again);
+        return;
+      }
+      if (waiting_ids.count(id)) return;  // answered when its turn comes
+      if (waiting.size() >= capacity) {
+        lock.unlock();
+        overloaded.fetch_add(1);
+        Rep refused;
+        refused.rep.request_id = id;
+        refused.rep.responder = responder;
+        refused.rep.status = wire::ReplyStatus::STATUS_OVERLOADED;
+        refused.rep.reason = responder + ": " + std::to_string(capacity) + " requests are waiting; nothing was done, resend later";
+        writer.write(refused);
+        return;
+      }
+      waiting.push_back(request);
+      waiting_ids.insert(id);
+      lock.unlock();
+      ready.notify_one();
     }
+    void run() {
+      for (;;) {
+        std::unique_lock lock(mutex);
+        ready.wait(lock, [&] { return stopping || !waiting.empty(); });
+        if (stopping) return;
+        const Req request = std::move(waiting.front());
+        waiting.pop_front();
+        lock.unlock();
+        Rep reply;
+        try {
+          reply = handle(request);
+        } catch (const std::exception& e) {
+          reply = Rep{};
+          reply.rep.responder = responder;
+          reply.rep.status = wire::ReplyStatus::STATUS_ERROR;
+          reply.rep.reason = e.what();
+        }
+        reply.rep.request_id = request.req.request_id;
+        lock.lock();
+        cache.put(reply.rep.request_id, reply);
+        waiting_ids.erase(reply.rep.request_id);
+        lock.unlock();
+        writer.write(reply);
+      }
+    }
+    const std::string responder;
+    const std::function<Rep(const Req&)> handle;
+    const std::size_t capacity;
     std::mutex mutex;
-    std::function<Rep(const Req&)> handle;
+    std::condition_variable ready;
+    std::deque<Req> waiting;
+    std::set<std::string> waiting_ids;
     ReplyCache<Rep> cache;
+    bool stopping = false;
+    std::atomic<std::uint64_t> overloaded{0};
     Writer<Rep> writer;
+    std::thread thread;
   };
   std::shared_ptr<Shared> shared_;
-  Subscription<Req> requests_;
+  std::unique_ptr<Subscription<Req>> requests_;
 };
 
 }  // namespace sintonia::transport

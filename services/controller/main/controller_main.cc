@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
                                                        {"ignored", static_cast<double>(c.ignored)},
                                                        {"gain_requests", static_cast<double>(c.gain_requests)},
                                                        {"experiment_commands", static_cast<double>(c.experiment_commands)},
+                                                       {"overloaded", static_cast<double>(c.overloaded)},
                                                        {"failed_writes", static_cast<double>(c.failed_writes)},
                                                        {"sample_readers", static_cast<double>(c.sample_readers)}};
       });

@@ -107,6 +107,21 @@ TEST_F(GainBookTest, CommitWithoutStagedIsRejected) {
   EXPECT_EQ(snap(book_), before);
 }
 
+TEST_F(GainBookTest, ACommitNamingAnotherStagedSetIsRefusedAndChangesNothing) {
+  ASSERT_TRUE(book_.stage(request({0.2, 0.001})).ok());
+  const StagedIdentity mine = *book_.staged_identity();
+  EXPECT_EQ(mine.version, 2u);
+  EXPECT_EQ(mine.hash, gain_set_hash("quad.roll.velocity", Structure::kPi, 2, {0.2, 0.001}));
+  ASSERT_TRUE(book_.stage(request({0.07, 0.0})).ok());  // staged again, by someone else
+  const Snapshot before = snap(book_);
+  const GainStatus s = book_.commit(mine);
+  EXPECT_EQ(s.code, GainError::kStagedMismatch);
+  EXPECT_THAT(s.message, HasSubstr("staged again since"));
+  EXPECT_EQ(snap(book_), before);
+  ASSERT_TRUE(book_.commit(book_.staged_identity()).ok());
+  EXPECT_EQ(book_.active()->values, (std::vector<double>{0.07, 0.0}));
+}
+
 TEST_F(GainBookTest, StagedSetGoesStaleWhenAnotherCommitLands) {
   ASSERT_TRUE(book_.stage(request({0.2, 0.001})).ok());
   ASSERT_TRUE(book_.rollback(1, 1).ok());  // active moves to version 2 (values of 1)

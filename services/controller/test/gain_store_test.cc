@@ -84,6 +84,37 @@ TEST_F(GainStoreTest, RoundTripIsExact) {
   EXPECT_FALSE(fresh.staged().has_value());
 }
 
+TEST_F(GainStoreTest, AnsweredRequestsRoundTripAndMalformedOnesAreRefusedByLine) {
+  GainStore store(dir_);
+  GainHistory h = history_of(book_with_history());
+  h.answered = {{"tuner-1-2", 2}, {"op-3", 4}};
+  store.save(h);
+  GainBook fresh(pi_spec(), {0.0, 0.0});
+  std::vector<AnsweredRequest> answered;
+  ASSERT_TRUE(store.restore(fresh, &answered));
+  EXPECT_EQ(answered, h.answered);
+  for (const char* bad : {"request tuner-1\n", "request a b\n", "request  5\n"}) {
+    std::string text = encode_history(history_of(book_with_history()));
+    text = text.substr(0, text.rfind("checksum "));
+    text += bad;
+    text += "checksum " + [&] {
+      char b[17];
+      std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(fnv1a64(text)));
+      return std::string(b);
+    }() + "\n";
+    try {
+      decode_history(text, "f.gains");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const StoreError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("expected 'request <request id> <version>'")) << bad;
+    }
+  }
+  EXPECT_FALSE(storable_request_id(""));
+  EXPECT_FALSE(storable_request_id(std::string(kMaxRequestIdBytes + 1, 'a')));
+  EXPECT_FALSE(storable_request_id("a\tb"));
+  EXPECT_TRUE(storable_request_id(std::string(kMaxRequestIdBytes, 'a')));
+}
+
 TEST_F(GainStoreTest, SaveLeavesNoTemporaryFileAndReplacesTheOldOne) {
   GainStore store(dir_);
   GainBook b(pi_spec(), {0.1809, 0.0});

@@ -46,6 +46,12 @@ GainCommand action(GainAction a, std::uint64_t expected, std::uint64_t target = 
   g.target_version = target;
   return g;
 }
+// A commit naming the set that `staged` (a stage's reply) staged.
+GainCommand commit(const CommandReply& staged, std::uint64_t expected) {
+  GainCommand g = action(GainAction::kCommit, expected);
+  g.staged = staged.staged;
+  return g;
+}
 
 class LoopHostTest : public ::testing::Test {
  protected:
@@ -64,9 +70,10 @@ TEST_F(LoopHostTest, CommitIsPersistedThenAppliedAtTheNextStep) {
   LoopHost host(config(), &store);
   EXPECT_EQ(store.load("quad.roll.velocity")->active_version, 1u);  // version 1 persisted at start
   host.step(0.0, 0.0);
-  ASSERT_EQ(host.handle_gain(stage(1, {0.2361, 0.001273})).code, ReplyCode::kOk);
+  const CommandReply staged = host.handle_gain(stage(1, {0.2361, 0.001273}));
+  ASSERT_EQ(staged.code, ReplyCode::kOk);
   EXPECT_EQ(host.state().staged_version, 2u);
-  const CommandReply r = host.handle_gain(action(GainAction::kCommit, 1));
+  const CommandReply r = host.handle_gain(commit(staged, 1));
   ASSERT_EQ(r.code, ReplyCode::kOk) << r.reason;
   EXPECT_EQ(r.active_version, 2u);
   EXPECT_EQ(store.load("quad.roll.velocity")->active_version, 2u);  // on disk before it runs
@@ -85,8 +92,9 @@ TEST_F(LoopHostTest, RestartRunsTheLastCommitAndForgetsTheStagedSet) {
   GainStore store(dir_);
   {
     LoopHost host(config(), &store);
-    ASSERT_EQ(host.handle_gain(stage(1, {0.2, 0.001})).code, ReplyCode::kOk);
-    ASSERT_EQ(host.handle_gain(action(GainAction::kCommit, 1)).code, ReplyCode::kOk);
+    const CommandReply staged = host.handle_gain(stage(1, {0.2, 0.001}));
+    ASSERT_EQ(staged.code, ReplyCode::kOk);
+    ASSERT_EQ(host.handle_gain(commit(staged, 1)).code, ReplyCode::kOk);
     ASSERT_EQ(host.handle_gain(stage(2, {0.3, 0.002})).code, ReplyCode::kOk);  // never committed
   }
   LoopHost again(config(), &store);
@@ -135,9 +143,10 @@ TEST_F(LoopHostTest, BadCommandsGetTheirCodeAndChangeNothing) {
 TEST_F(LoopHostTest, FailedSaveRejectsTheCommitAndNothingReachesTheLoop) {
   auto store = std::make_unique<GainStore>(dir_);
   LoopHost host(config(), store.get());
-  ASSERT_EQ(host.handle_gain(stage(1, {0.2, 0.001})).code, ReplyCode::kOk);
+  const CommandReply staged = host.handle_gain(stage(1, {0.2, 0.001}));
+  ASSERT_EQ(staged.code, ReplyCode::kOk);
   std::filesystem::remove_all(dir_);  // the store can no longer write
-  const CommandReply r = host.handle_gain(action(GainAction::kCommit, 1));
+  const CommandReply r = host.handle_gain(commit(staged, 1));
   EXPECT_EQ(r.code, ReplyCode::kError);
   EXPECT_THAT(r.reason, HasSubstr("gain store file"));
   EXPECT_EQ(r.active_version, 1u);
@@ -147,8 +156,9 @@ TEST_F(LoopHostTest, FailedSaveRejectsTheCommitAndNothingReachesTheLoop) {
 
 TEST_F(LoopHostTest, RollbackCommitsEarlierValues) {
   LoopHost host(config(), nullptr);
-  ASSERT_EQ(host.handle_gain(stage(1, {0.2, 0.001})).code, ReplyCode::kOk);
-  ASSERT_EQ(host.handle_gain(action(GainAction::kCommit, 1)).code, ReplyCode::kOk);
+  const CommandReply staged = host.handle_gain(stage(1, {0.2, 0.001}));
+  ASSERT_EQ(staged.code, ReplyCode::kOk);
+  ASSERT_EQ(host.handle_gain(commit(staged, 1)).code, ReplyCode::kOk);
   const CommandReply r = host.handle_gain(action(GainAction::kRollback, 2, 1));
   ASSERT_EQ(r.code, ReplyCode::kOk) << r.reason;
   EXPECT_EQ(r.active_version, 3u);
@@ -196,8 +206,9 @@ TEST_F(LoopHostTest, ConcurrentCommandsWhileTheLoopRuns) {
   std::thread commander([&] {
     for (std::uint64_t v = 1; v <= 500; ++v) {
       const double x = static_cast<double>(v) / 1000.0;
-      if (host.handle_gain(stage(v, {x, x / 100.0})).code != ReplyCode::kOk) break;
-      if (host.handle_gain(action(GainAction::kCommit, v)).code != ReplyCode::kOk) break;
+      const CommandReply staged = host.handle_gain(stage(v, {x, x / 100.0}));
+      if (staged.code != ReplyCode::kOk) break;
+      if (host.handle_gain(commit(staged, v)).code != ReplyCode::kOk) break;
     }
     done = true;
   });
@@ -211,6 +222,121 @@ TEST_F(LoopHostTest, ConcurrentCommandsWhileTheLoopRuns) {
   commander.join();
   EXPECT_TRUE(monotone);
   EXPECT_EQ(last, 501u);
+}
+
+// ------------------------------------------------------------------------------ commit protocol
+GainCommand as_job(GainCommand g, const std::string& job, std::int64_t now_ns, double lease_s = 10.0) {
+  g.lease = {job, lease_s, now_ns};
+  return g;
+}
+
+TEST_F(LoopHostTest, ACommitNamesItsStagedSetSoARestageByAnotherClientIsNotCommitted) {
+  LoopHost host(config(), nullptr);
+  const CommandReply mine = host.handle_gain(stage(1, {0.2, 0.001}));
+  ASSERT_EQ(mine.code, ReplyCode::kOk);
+  EXPECT_EQ(mine.staged.version, 2u);
+  EXPECT_EQ(mine.staged.hash, gain_set_hash("quad.roll.velocity", Structure::kPi, 2, {0.2, 0.001}));
+  GainCommand rogue = stage(1, {0.07, 0.0});
+  rogue.requester = "operator";
+  ASSERT_EQ(host.handle_gain(rogue).code, ReplyCode::kOk);  // no lease: a stage replaces the staged set
+  const CommandReply r = host.handle_gain(commit(mine, 1));
+  EXPECT_EQ(r.code, ReplyCode::kRejected);
+  EXPECT_THAT(r.reason, HasSubstr("staged again since"));
+  EXPECT_EQ(r.active_version, 1u);
+  EXPECT_EQ(host.state().committed->values, (std::vector<double>{0.1809, 0.0}));
+  // A commit that names nothing while something is staged is refused as malformed.
+  const CommandReply unnamed = host.handle_gain(action(GainAction::kCommit, 1));
+  EXPECT_EQ(unnamed.code, ReplyCode::kInvalid);
+  EXPECT_THAT(unnamed.reason, HasSubstr("must name the staged set"));
+  EXPECT_EQ(host.state().committed->version, 1u);
+}
+
+TEST_F(LoopHostTest, ALeaseKeepsEveryoneElseOffTheLoopUntilReleasedOrExpired) {
+  LoopHost host(config(), nullptr);
+  constexpr std::int64_t s = 1'000'000'000;
+  ASSERT_EQ(host.handle_gain(as_job(action(GainAction::kLease, 1), "job-a", 0)).code, ReplyCode::kOk);
+  EXPECT_EQ(host.lease_holder(0), "job-a");
+  // Anyone else: stage, commit, discard, another job's lease and an experiment start are busy.
+  for (const GainCommand& c : {stage(1, {0.07, 0.0}), action(GainAction::kDiscard, 1), action(GainAction::kCommit, 1),
+                               as_job(action(GainAction::kLease, 1), "job-b", s),
+                               as_job(stage(1, {0.07, 0.0}), "job-b", s)}) {
+    const CommandReply r = host.handle_gain(c);
+    EXPECT_EQ(r.code, ReplyCode::kBusy) << r.reason;
+    EXPECT_THAT(r.reason, HasSubstr("held by job 'job-a'"));
+  }
+  ExperimentCommandCore e;
+  e.requester = "tuner";
+  e.loop_id = "quad.roll.velocity";
+  e.experiment_id = "x";
+  e.design.excitation = ExcitationKind::kSquare;
+  e.design.amplitude = 0.1;
+  e.design.duration_s = 1.0;
+  e.design.period_s = 0.5;
+  e.lease.now_ns = s;
+  EXPECT_EQ(host.handle_experiment(e).code, ReplyCode::kBusy);
+  EXPECT_EQ(host.state().staged_version, 0u);
+  // The holder works and renews its lease.
+  const CommandReply staged = host.handle_gain(as_job(stage(1, {0.2, 0.001}), "job-a", 2 * s));
+  ASSERT_EQ(staged.code, ReplyCode::kOk) << staged.reason;
+  ASSERT_EQ(host.handle_gain(as_job(commit(staged, 1), "job-a", 3 * s)).code, ReplyCode::kOk);
+  EXPECT_EQ(host.lease_holder(12 * s), "job-a");  // renewed at 3 s for 10 s
+  EXPECT_EQ(host.lease_holder(13 * s), "");       // expired
+  // Released: free for anyone at once.
+  ASSERT_EQ(host.handle_gain(as_job(action(GainAction::kRelease, 2), "job-a", 4 * s)).code, ReplyCode::kOk);
+  EXPECT_EQ(host.lease_holder(4 * s), "");
+  EXPECT_EQ(host.handle_gain(as_job(action(GainAction::kLease, 2), "job-b", 4 * s)).code, ReplyCode::kOk);
+  // A lease needs a bounded duration.
+  const CommandReply bad = host.handle_gain(as_job(action(GainAction::kLease, 2), "job-b", 4 * s, 1e9));
+  EXPECT_EQ(bad.code, ReplyCode::kInvalid);
+  EXPECT_THAT(bad.reason, HasSubstr("lease_s"));
+}
+
+TEST_F(LoopHostTest, AnOperatorRollbackWinsOverALeaseAndTheJobIsRefusedAfterwards) {
+  LoopHost host(config(), nullptr);
+  const CommandReply staged = host.handle_gain(as_job(stage(1, {0.2, 0.001}), "job-a", 0));
+  ASSERT_EQ(host.handle_gain(as_job(commit(staged, 1), "job-a", 0)).code, ReplyCode::kOk);
+  GainCommand rb = action(GainAction::kRollback, 2, 1);
+  rb.requester = "operator";
+  const CommandReply r = host.handle_gain(rb);
+  ASSERT_EQ(r.code, ReplyCode::kOk) << r.reason;
+  EXPECT_EQ(r.active_version, 3u);
+  EXPECT_EQ(r.lease_job_id, "");
+  const CommandReply late = host.handle_gain(as_job(stage(3, {0.3, 0.001}), "job-a", 0));
+  EXPECT_EQ(late.code, ReplyCode::kRejected);
+  EXPECT_THAT(late.reason, HasSubstr("broken by an operator's rollback"));
+  EXPECT_EQ(host.state().staged_version, 0u);
+}
+
+TEST_F(LoopHostTest, AnsweredCommitsAreAnsweredTheSameWayAfterARestart) {
+  GainStore store(dir_);
+  CommandReply first;
+  GainCommand c;
+  {
+    LoopHost host(config(), &store);
+    const CommandReply staged = host.handle_gain(stage(1, {0.2, 0.001}));
+    c = commit(staged, 1);
+    c.request_id = "tuner-1f-7";
+    first = host.handle_gain(c);
+    ASSERT_EQ(first.code, ReplyCode::kOk);
+    EXPECT_EQ(store.load("quad.roll.velocity")->answered,
+              (std::vector<AnsweredRequest>{{"tuner-1f-7", 2}}));  // in the same write as version 2
+  }  // the reply is lost with the process
+  LoopHost again(config(), &store);
+  const CommandReply resent = again.handle_gain(c);  // nothing staged any more, yet the same answer
+  EXPECT_EQ(resent.code, ReplyCode::kOk) << resent.reason;
+  EXPECT_EQ(resent.active_version, 2u);
+  EXPECT_EQ(resent.active_hash, first.active_hash);
+  EXPECT_EQ(again.state().history, (std::vector<std::uint64_t>{1, 2}));  // not carried out twice
+  // A rollback resent after its reply was lost is not carried out twice either.
+  GainCommand rb = action(GainAction::kRollback, 2, 1);
+  rb.request_id = "op-rb-1";
+  ASSERT_EQ(again.handle_gain(rb).code, ReplyCode::kOk);
+  ASSERT_EQ(again.handle_gain(rb).active_version, 3u);
+  EXPECT_EQ(again.state().history, (std::vector<std::uint64_t>{1, 2, 3}));
+  // An id that cannot be recorded is refused before anything happens.
+  rb.request_id = "has space";
+  EXPECT_EQ(again.handle_gain(rb).code, ReplyCode::kInvalid);
+  EXPECT_EQ(again.state().committed->version, 3u);
 }
 
 TEST(ControllerHost, RoutesByLoopId) {

@@ -75,7 +75,7 @@ RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
   gains_ = std::make_unique<transport::Subscription<wire::GainState>>(
       transport, transport::topics::gain_state(), [this](const wire::GainState& s) { on_gain_state(s); });
   datasets_ = std::make_unique<transport::Replier<wire::DatasetRequest, wire::DatasetReply>>(
-      transport, transport::topics::kServiceDatasets, [this](const wire::DatasetRequest& request) {
+      transport, transport::topics::kServiceDatasets, config_.service_id, [this](const wire::DatasetRequest& request) {
         auto reply = std::make_shared<std::promise<wire::DatasetReply>>();
         auto answered = reply->get_future();
         enqueue(DatasetJob{request, [reply](wire::DatasetReply r) { reply->set_value(std::move(r)); }});

@@ -150,7 +150,9 @@ std::string gains_text(const wire::GainSet& g) {
 
 std::string gains_json(const wire::GainSet& g) {
   std::ostringstream o;
-  o << "{\"version\": " << g.version << ", \"values\": {";
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(g.hash));
+  o << "{\"version\": " << g.version << ", \"hash\": \"" << hash << "\", \"values\": {";
   for (std::size_t i = 0; i < g.values.size(); ++i) {
     o << (i ? ", " : "") << json::quote(i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << ": "
       << json::number(g.values[i]);

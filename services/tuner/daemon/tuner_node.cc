@@ -158,24 +158,22 @@ TunerNode::TunerNode(transport::Transport& transport, TunerNodeConfig config)
           std::lock_guard lock(mutex_);
           active_version_[key(s.asset_id, s.loop_id)] = s.active.version;
         }
-        enqueue([this, a = s.active, asset = s.asset_id, loop = s.loop_id] {
-          wire::GainSet g = a;
-          g.asset_id = asset;  // the state's key names the loop; the set's ids are the core's
-          g.loop_id = loop;
-          if (engine_.loop(asset, loop) != nullptr) engine_.set_active_gains(g);
-        });
+        enqueue([this, s] { carry_out(engine_.on_gain_state(s, now_s())); });
       });
   samples_ = std::make_unique<transport::Subscription<wire::SampleBatch>>(
       transport, transport::topics::loop_samples(), [this](const wire::SampleBatch& b) {
         if (b.experiment_id.empty()) return;  // only experiments' samples: guarded trials watch them
         enqueue([this, b] {
-          carry_out(engine_.on_trial_samples(b.experiment_id, b.reference, b.measurement, b.control, now_s()));
+          carry_out(engine_.on_trial_samples(b.experiment_id, b.first_step, b.reference, b.measurement, b.control,
+                                             now_s()));
         });
       });
   tuning_ = std::make_unique<transport::Replier<wire::TuningRequest, wire::TuningReply>>(
-      transport, transport::topics::kServiceTuning, [this](const wire::TuningRequest& r) { return on_request(r); });
+      transport, transport::topics::kServiceTuning, config_.service_id,
+      [this](const wire::TuningRequest& r) { return on_request(r); });
   control_ = std::make_unique<transport::Replier<wire::JobControl, wire::JobControlReply>>(
-      transport, transport::topics::kServiceJobControl, [this](const wire::JobControl& c) { return on_control(c); });
+      transport, transport::topics::kServiceJobControl, config_.service_id,
+      [this](const wire::JobControl& c) { return on_control(c); });
 }
 
 TunerNode::~TunerNode() { stop(); }
@@ -265,17 +263,20 @@ Reply TunerNode::ask_worker(const std::string& job_id, Decide decide) {
   auto verdict = std::make_shared<std::promise<Reply>>();
   auto answered = verdict->get_future();
   enqueue([this, job_id, verdict, decide = std::move(decide)] {
+    std::vector<Action> actions;
     try {
-      auto [reply, actions] = decide();
-      verdict->set_value(reply);  // answer first: the actions may take a while
-      carry_out(std::move(actions));
+      auto decided = decide();
+      actions = std::move(decided.second);
+      verdict->set_value(decided.first);  // answer first: the actions may take a while
     } catch (const std::exception& e) {
       Reply reply;
       reply.job_id = job_id;
       reply.rep.status = wire::ReplyStatus::STATUS_ERROR;
       reply.rep.reason = e.what();
       verdict->set_value(reply);
+      return;
     }
+    carry_out(std::move(actions));  // its failures are the job's (carry_out), not the reply's
   });
   if (answered.wait_for(10s) != std::future_status::ready) {
     Reply busy;
@@ -316,6 +317,7 @@ void TunerNode::carry_out(std::vector<Action> actions) {
     std::lock_guard lock(mutex_);
     counters_.actions += actions.size();
   }
+  std::vector<Action> failed_journal;  // what the engine does about a journal it cannot write
   for (auto& a : actions) {
     if (auto* s = std::get_if<StartExperiment>(&a)) {
       start_experiment(*s);
@@ -335,7 +337,13 @@ void TunerNode::carry_out(std::vector<Action> actions) {
                    phase_name(pr->result.final_phase).c_str(), pr->result.reason.empty() ? "" : ": ",
                    pr->result.reason.c_str());
     } else if (auto* j = std::get_if<WriteJournal>(&a)) {
-      if (journal_) journal_->append(j->record);  // throws on I/O failure: logged by run()
+      if (!journal_) continue;
+      try {
+        journal_->append(j->record);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "tuner: journal of job %s: %s\n", j->record.job_id.c_str(), e.what());
+        for (auto& f : engine_.on_journal_failure(j->record.job_id, e.what(), now_s())) failed_journal.push_back(std::move(f));
+      }
     } else if (auto* w = std::get_if<WriteReport>(&a)) {
       try {
         write_report(w->report, config_.report_dir);
@@ -344,6 +352,8 @@ void TunerNode::carry_out(std::vector<Action> actions) {
       }
     }
   }
+  // The journal records of an ending job fail again; the engine ends a job once, so this stops.
+  if (!failed_journal.empty()) carry_out(std::move(failed_journal));
 }
 
 void TunerNode::start_experiment(const StartExperiment& s) {
@@ -356,6 +366,8 @@ void TunerNode::start_experiment(const StartExperiment& s) {
   cmd.experiment_id = s.experiment_id;
   cmd.action = wire::ExperimentAction::EXPERIMENT_START;
   cmd.design = s.design;
+  cmd.job_id = s.job_id;
+  cmd.lease_s = s.lease_s;
   experiment_box_->post([this, cmd, id = s.experiment_id] {
     // A fresh participant (a restart's recovery) may not have matched the service yet: a request
     // written before the match is lost (command topics are volatile).
@@ -369,7 +381,10 @@ void TunerNode::start_experiment(const StartExperiment& s) {
       std::lock_guard lock(mutex_);
       ++counters_.calls_failed;
     }
-    enqueue([this, id, ok, reason] { carry_out(engine_.on_experiment_ack(id, ok, reason, now_s())); });
+    const std::int64_t start_step = ack ? ack->start_step : -1;
+    enqueue([this, id, ok, reason, start_step] {
+      carry_out(engine_.on_experiment_ack(id, ok, reason, start_step, now_s()));
+    });
   });
 }
 
@@ -382,6 +397,8 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
   cmd.loop_id = s.loop_id;
   cmd.experiment_id = s.experiment_id;
   cmd.action = wire::ExperimentAction::EXPERIMENT_STOP;
+  cmd.job_id = s.job_id;
+  cmd.lease_s = kRecoveryLeaseS;
   experiment_box_->post([this, cmd] {
     experiments_.wait_for_service(ms(config_.call_timeout_s));
     const auto ack = experiments_.call(cmd, ms(config_.call_timeout_s));
@@ -480,7 +497,7 @@ void TunerNode::request_dataset(const RequestDataset& d) {
 
 void TunerNode::gain_command(const GainCommand& g) {
   wire::GainRequest req;
-  req.req.request_id = next_request_id();
+  req.req.request_id = g.request_id.empty() ? next_request_id() : g.request_id;
   req.req.requester = config_.service_id;
   req.req.sent_ns = wall_ns();
   req.asset_id = g.gains.asset_id;
@@ -489,28 +506,32 @@ void TunerNode::gain_command(const GainCommand& g) {
   req.gains = g.gains;
   req.expected_version = g.expected_version;
   req.target_version = g.target_version;
+  req.job_id = g.job_id;
+  req.lease_s = g.lease_s;
   gain_box_->post([this, req] {
     gains_.wait_for_service(ms(config_.call_timeout_s));
     const auto rep = gains_.call(req, ms(config_.call_timeout_s));
-    const bool ok = rep && rep->rep.status == wire::ReplyStatus::STATUS_OK;
-    std::uint64_t active = 0;
-    std::string reason;
+    GainReplyEvent e;
+    e.asset_id = req.asset_id;
+    e.loop_id = req.loop_id;
+    e.request_id = req.req.request_id;
+    e.action = req.action;
+    e.answered = rep.has_value();
     if (rep) {
-      active = rep->active_version;
-      reason = rep->rep.reason;
+      e.status = rep->rep.status;
+      e.reason = rep->rep.reason;
+      e.active_version = rep->active_version;
+      e.active_hash = rep->active_hash;
+      e.staged_version = rep->staged_version;
+      e.staged_hash = rep->staged_hash;
     } else {
-      reason = "no GainReply from the controller within " + std::to_string(static_cast<int>(config_.call_timeout_s)) + " s";
-      std::lock_guard lock(mutex_);
-      auto it = active_version_.find(key(req.asset_id, req.loop_id));
-      if (it != active_version_.end()) active = it->second;
+      e.reason = "no GainReply from the controller within " + std::to_string(static_cast<int>(config_.call_timeout_s)) + " s";
     }
-    if (!ok) {
+    if (!e.ok()) {
       std::lock_guard lock(mutex_);
       ++counters_.calls_failed;
     }
-    enqueue([this, req, ok, reason, active] {
-      carry_out(engine_.on_gain_reply(req.asset_id, req.loop_id, req.action, ok, reason, active, now_s()));
-    });
+    enqueue([this, e] { carry_out(engine_.on_gain_reply(e, now_s())); });
   });
 }
 

@@ -215,13 +215,20 @@ inline wire::GainRequest stage_request(const std::string& asset, const std::stri
   return r;
 }
 
-inline wire::GainRequest commit_request(const std::string& asset, const std::string& loop, std::uint64_t expected) {
+// A commit names the staged set it commits: the stage reply's staged_version and staged_hash
+// (none when `staged` is left out).
+inline wire::GainRequest commit_request(const std::string& asset, const std::string& loop, std::uint64_t expected,
+                                        const wire::GainReply& staged = {}) {
   wire::GainRequest r;
   r.req.request_id = next_request_id();
   r.req.requester = "loops-test";
   r.asset_id = asset;
   r.loop_id = loop;
   r.action = wire::GainAction::GAIN_COMMIT;
+  r.gains.asset_id = asset;
+  r.gains.loop_id = loop;
+  r.gains.version = staged.staged_version;
+  r.gains.hash = staged.staged_hash;
   r.expected_version = expected;
   return r;
 }

@@ -89,7 +89,7 @@ TEST(GainAtomicity, TenThousandCommitsDuringARunningLoopNeverMixVersions) {
   for (std::uint64_t i = 0; i < kCommits; ++i) {
     const auto staged = loop.call(stage_request("quad-a", "rate", gains_of(active + 1), active));
     ASSERT_EQ(staged.rep.status, wire::ReplyStatus::STATUS_OK) << staged.rep.reason;
-    const auto committed = loop.call(commit_request("quad-a", "rate", active));
+    const auto committed = loop.call(commit_request("quad-a", "rate", active, staged));
     ASSERT_EQ(committed.rep.status, wire::ReplyStatus::STATUS_OK) << committed.rep.reason;
     ASSERT_EQ(committed.active_version, active + 1);
     if (committed.effective_step < 0) {
@@ -154,8 +154,9 @@ TEST(GainDurability, KillNineRestartsWithTheLastCommitAndForgetsTheStagedSet) {
   loop.start_controller({"--state-dir", state_dir});
   loop.start_plant({"--steps", "100000000", "--republish-ms", "20"});
   ASSERT_TRUE(st::wait_until([&] { return loop.recorder->samples("quad-a/rate") > 500; }, 30s));
-  ASSERT_EQ(loop.call(stage_request("quad-a", "rate", {0.04, 0.001}, 1)).rep.status, wire::ReplyStatus::STATUS_OK);
-  const auto c2 = loop.call(commit_request("quad-a", "rate", 1));
+  const auto s2 = loop.call(stage_request("quad-a", "rate", {0.04, 0.001}, 1));
+  ASSERT_EQ(s2.rep.status, wire::ReplyStatus::STATUS_OK);
+  const auto c2 = loop.call(commit_request("quad-a", "rate", 1, s2));
   ASSERT_EQ(c2.rep.status, wire::ReplyStatus::STATUS_OK) << c2.rep.reason;
   ASSERT_EQ(c2.active_version, 2u);
   const auto staged = loop.call(stage_request("quad-a", "rate", {0.05, 0.002}, 2));

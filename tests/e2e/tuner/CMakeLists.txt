@@ -23,3 +23,8 @@ sintonia_tuner_e2e(ups_job_test)
 # Issue 6's CSTR case over DDS (each vendor): the LPV job against the LTI PID job, two identical CSTRs.
 sintonia_tuner_e2e(cstr_job_test)
 target_link_libraries(cstr_job_test PRIVATE sintonia_plantsim_core)
+# Issue 16's commit protocol under attack and faults (each vendor): a rogue stager, kill -9 after a
+# commit, request bursts, a full disk under the journal. The long runs are the soak test.
+sintonia_tuner_e2e(commit_protocol_test)
+add_test(NAME commit_protocol_soak COMMAND commit_protocol_test)
+set_tests_properties(commit_protocol_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 10800)

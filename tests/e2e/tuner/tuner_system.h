@@ -72,6 +72,8 @@ struct SystemOptions {
   std::string conf = kRateConf;
   std::vector<std::string> loops{"quad-t/rate"};          // "<asset>/<loop>" of every loop in conf
   std::vector<std::string> plantsim_args{"--steps", "100000000"};  // lockstep by default
+  std::vector<std::string> controller_args;               // e.g. {"--state-dir", dir}
+  std::string tuner_state_dir;                            // empty: <dir>/state
 };
 
 struct System {
@@ -89,13 +91,14 @@ struct System {
     fleet.config_path = dir.write("fleet.conf", o.conf);
     me = fleet.participant(cli_vendor);
     states = std::make_unique<GainStateWatch>(*me);
-    controller = fleet.controller(loop_vendor);
+    controller = fleet.controller(loop_vendor, o.controller_args);
     EXPECT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();
     std::vector<std::string> rec{RECORDER_BIN, "--output", dir.path() + "/rec"};
     for (auto& a : fleet.transport_args(tuner_vendor)) rec.push_back(a);
     recorder = std::make_unique<ChildProcess>(rec);
     EXPECT_TRUE(wait_for_output(*recorder, "recording into", 30s)) << recorder->err();
-    std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--state-dir", dir.path() + "/state",
+    const std::string state = o.tuner_state_dir.empty() ? dir.path() + "/state" : o.tuner_state_dir;
+    std::vector<std::string> tun{TUNER_BIN, "--config", fleet.config_path, "--state-dir", state,
                                  "--report-dir", dir.path() + "/reports", "--wait-gains-s", "25"};
     for (auto& a : fleet.transport_args(tuner_vendor)) tun.push_back(a);
     tuner = std::make_unique<ChildProcess>(tun);

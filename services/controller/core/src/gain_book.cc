@@ -28,6 +28,7 @@ std::string_view gain_error_name(GainError e) {
     case GainError::kWrongNames: return "wrong_names";
     case GainError::kWrongStructure: return "wrong_structure";
     case GainError::kNothingStaged: return "nothing_staged";
+    case GainError::kStagedMismatch: return "staged_mismatch";
     case GainError::kUnknownVersion: return "unknown_version";
     case GainError::kCorrupt: return "corrupt";
   }
@@ -125,9 +126,23 @@ void GainBook::discard_staged() noexcept {
   staged_base_ = 0;
 }
 
-GainStatus GainBook::commit() {
+std::optional<StagedIdentity> GainBook::staged_identity() const {
+  if (!staged_) return std::nullopt;
+  const std::uint64_t v = last_version() + 1;
+  return StagedIdentity{v, gain_set_hash(spec_.loop_id, spec_.structure, v, staged_->values)};
+}
+
+GainStatus GainBook::commit(std::optional<StagedIdentity> named) {
   if (!staged_) {
     return error(GainError::kNothingStaged, "commit needs a staged set for loop '" + spec_.loop_id + "'");
+  }
+  if (named && *named != *staged_identity()) {
+    const StagedIdentity held = *staged_identity();
+    std::ostringstream os;
+    os << "commit names staged set version " << named->version << " hash " << std::hex << named->hash
+       << " but loop '" << spec_.loop_id << "' holds staged set version " << std::dec << held.version << " hash "
+       << std::hex << held.hash << " (staged again since?)";
+    return error(GainError::kStagedMismatch, os.str());
   }
   if (staged_base_ != active_->version) {
     std::ostringstream os;

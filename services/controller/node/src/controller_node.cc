@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <random>
 #include <stdexcept>
 
 #include "sintonia/controller/wire_design.h"
@@ -33,6 +34,13 @@ wire::ReplyStatus status_of(ReplyCode c) {
   }
   return wire::ReplyStatus::STATUS_ERROR;
 }
+
+std::uint64_t random_incarnation() {
+  std::random_device rd;
+  return (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+}
+
+LeaseClaim claim(const std::string& job_id, double lease_s) { return {job_id, lease_s, mono_ns()}; }
 
 constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
 constexpr std::size_t kMaxQueuedBatches = 100000;
@@ -84,10 +92,8 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
       gain_state_(transport, transport::topics::gain_state()),
       loop_descriptors_(transport, transport::topics::loops()),
       asset_descriptors_(transport, transport::topics::assets()),
-      gain_replies_(transport, transport::reply_topic<wire::GainReply>(transport::topics::kServiceGains)),
-      experiment_acks_(transport, transport::reply_topic<wire::ExperimentAck>(transport::topics::kServiceExperiments)),
       mode_state_(transport, transport::topics::mode_state()),
-      mode_replies_(transport, transport::reply_topic<wire::ModeReply>(transport::topics::kServiceMode)) {
+      incarnation_(random_incarnation()) {
   for (auto& ac : assets) {
     if (by_asset_.count(ac.asset_id)) throw std::invalid_argument("asset_id '" + ac.asset_id + "' is configured twice");
     auto a = std::make_unique<Asset>();
@@ -149,30 +155,34 @@ void ControllerNode::start() {
     asset_descriptors_.write(ad);
     if (a->quad) publish_mode(*a);
   }
-  gain_requests_ = std::make_unique<transport::Reader<wire::GainRequest>>(
-      transport_, transport::request_topic<wire::GainRequest>(transport::topics::kServiceGains));
-  experiment_commands_ = std::make_unique<transport::Reader<wire::ExperimentCommand>>(
-      transport_, transport::request_topic<wire::ExperimentCommand>(transport::topics::kServiceExperiments));
-  mode_requests_ = std::make_unique<transport::Reader<wire::ModeRequest>>(
-      transport_, transport::request_topic<wire::ModeRequest>(transport::topics::kServiceMode));
+  gain_service_ = std::make_unique<transport::Replier<wire::GainRequest, wire::GainReply>>(
+      transport_, transport::topics::kServiceGains, service_id_, [this](const wire::GainRequest& r) {
+        ++gain_requests_count_;
+        return handle_gain(r);
+      });
+  experiment_service_ = std::make_unique<transport::Replier<wire::ExperimentCommand, wire::ExperimentAck>>(
+      transport_, transport::topics::kServiceExperiments, service_id_, [this](const wire::ExperimentCommand& c) {
+        ++experiment_commands_count_;
+        return handle_experiment(c);
+      });
+  mode_service_ = std::make_unique<transport::Replier<wire::ModeRequest, wire::ModeReply>>(
+      transport_, transport::topics::kServiceMode, service_id_, [this](const wire::ModeRequest& r) {
+        ++mode_requests_count_;
+        return handle_mode(r);
+      });
   publisher_ = std::thread([this] { publish_batches(); });
-  workers_.emplace_back([this] { gains_worker(); });
-  workers_.emplace_back([this] { experiments_worker(); });
-  workers_.emplace_back([this] { modes_worker(); });
+  state_publisher_ = std::thread([this] { publish_changed_states(); });
   outputs_ = std::make_unique<transport::Subscription<wire::PlantOutput>>(
       transport_, transport::topics::plant_output(), [this](const wire::PlantOutput& y) { on_output(y); });
 }
 
 void ControllerNode::stop() {
   stop_ = true;
-  for (auto& w : workers_) {
-    if (w.joinable()) w.join();
-  }
-  workers_.clear();
+  gain_service_.reset();
+  experiment_service_.reset();
+  mode_service_.reset();
+  if (state_publisher_.joinable()) state_publisher_.join();
   outputs_.reset();
-  gain_requests_.reset();
-  experiment_commands_.reset();
-  mode_requests_.reset();
   for (auto& a : assets_) {
     std::lock_guard lock(a->mutex);
     for (auto& l : a->levels) flush(*a, *l);
@@ -229,6 +239,9 @@ ControllerCounters ControllerNode::counters() const {
   c.gain_requests = gain_requests_count_.load();
   c.experiment_commands = experiment_commands_count_.load();
   c.mode_requests = mode_requests_count_.load();
+  if (gain_service_) c.overloaded += static_cast<std::int64_t>(gain_service_->overloaded());
+  if (experiment_service_) c.overloaded += static_cast<std::int64_t>(experiment_service_->overloaded());
+  if (mode_service_) c.overloaded += static_cast<std::int64_t>(mode_service_->overloaded());
   return c;
 }
 
@@ -437,6 +450,8 @@ void ControllerNode::publish_state(Asset& a, Level& l) {
   const std::size_t skip = snap.history.size() > kPublishedHistory ? snap.history.size() - kPublishedHistory : 0;
   g.history.assign(snap.history.begin() + static_cast<std::ptrdiff_t>(skip), snap.history.end());
   g.stamp_ns = wall_ns();
+  g.lease_job_id = snap.lease_job_id;
+  g.incarnation = incarnation_;
   gain_state_.write(g);
 }
 
@@ -456,17 +471,22 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
   }
   GainCommand c;
   c.requester = req.req.requester;
+  c.request_id = req.req.request_id;
+  c.lease = claim(req.job_id, req.lease_s);
   c.loop_id = l->host->spec().loop_id;
   c.expected_version = req.expected_version;
   c.target_version = req.target_version;
+  c.staged = {req.gains.version, req.gains.hash};
   switch (req.action) {
     case wire::GainAction::GAIN_STAGE: c.action = GainAction::kStage; break;
     case wire::GainAction::GAIN_COMMIT: c.action = GainAction::kCommit; break;
     case wire::GainAction::GAIN_ROLLBACK: c.action = GainAction::kRollback; break;
     case wire::GainAction::GAIN_DISCARD: c.action = GainAction::kDiscard; break;
+    case wire::GainAction::GAIN_LEASE: c.action = GainAction::kLease; break;
+    case wire::GainAction::GAIN_RELEASE: c.action = GainAction::kRelease; break;
     default:
       rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
-      rep.rep.reason = "action must be GAIN_STAGE, GAIN_COMMIT, GAIN_ROLLBACK or GAIN_DISCARD";
+      rep.rep.reason = "action must be GAIN_STAGE, GAIN_COMMIT, GAIN_ROLLBACK, GAIN_DISCARD, GAIN_LEASE or GAIN_RELEASE";
       return rep;
   }
   if (c.action == GainAction::kStage) {
@@ -488,7 +508,10 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
   rep.rep.status = status_of(r.code);
   rep.rep.reason = r.reason;
   rep.active_version = r.active_version;
-  rep.staged_version = r.staged_version;
+  rep.active_hash = r.active_hash;
+  rep.staged_version = r.staged.version;
+  rep.staged_hash = r.staged.hash;
+  rep.lease_job_id = r.lease_job_id;
   // A level the flight mode switched off applies a commit when the mode runs it again: no step yet.
   if (r.code == ReplyCode::kOk && (c.action == GainAction::kCommit || c.action == GainAction::kRollback) &&
       !switched_off(*a, *l)) {
@@ -503,17 +526,16 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
   return rep;
 }
 
-void ControllerNode::gains_worker() {
+void ControllerNode::publish_changed_states() {
   while (!stop_) {
-    auto req = gain_requests_->take(std::chrono::milliseconds(50));
-    if (req) {
-      ++gain_requests_count_;
-      transport::answer_once(gain_answers_, gain_replies_, *req, [this](const auto& r) { return handle_gain(r); });
-    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    // The first step and what the loop changed by itself: late joiners see the step a set or a
+    // mode runs from.
     for (auto& a : assets_) {
       for (auto& l : a->levels) {
         if (l->state_dirty.exchange(false, std::memory_order_acq_rel)) publish_state(*a, *l);
       }
+      if (a->quad && a->mode_dirty.exchange(false, std::memory_order_acq_rel)) publish_mode(*a);
     }
   }
 }
@@ -535,6 +557,7 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   }
   ExperimentCommandCore c;
   c.requester = cmd.req.requester;
+  c.lease = claim(cmd.job_id, cmd.lease_s);
   c.loop_id = l->host->spec().loop_id;
   c.experiment_id = cmd.experiment_id;
   c.start = cmd.action == wire::ExperimentAction::EXPERIMENT_START;
@@ -583,17 +606,7 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   return ack;
 }
 
-void ControllerNode::experiments_worker() {
-  while (!stop_) {
-    auto cmd = experiment_commands_->take(std::chrono::milliseconds(50));
-    if (!cmd) continue;
-    ++experiment_commands_count_;
-    transport::answer_once(experiment_answers_, experiment_acks_, *cmd,
-                           [this](const auto& c) { return handle_experiment(c); });
-  }
-}
-
-// ---------------------------------------------------------------- flight modes (worker thread)
+// ---------------------------------------------------------------- flight modes (mode service thread)
 
 bool ControllerNode::switched_off(const Asset& a, const Level& l) const {
   return a.quad && !mode_runs(a.quad->live().mode, l.depth);
@@ -637,6 +650,14 @@ wire::ModeReply ControllerNode::handle_mode(const wire::ModeRequest& req) {
       return rep;
     }
   }
+  for (const auto& l : a.levels) {
+    if (const std::string job = l->host->lease_holder(mono_ns()); !job.empty()) {
+      rep.rep.status = wire::ReplyStatus::STATUS_BUSY;
+      rep.rep.reason = "asset '" + req.asset_id + "' is being tuned by job '" + job + "' (loop '" + l->config.loop_id +
+                       "'): its flight mode stays as it is";
+      return rep;
+    }
+  }
   const int m = static_cast<int>(req.mode);
   if (m < 0 || m > static_cast<int>(FlightMode::kPosition)) {
     rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
@@ -654,20 +675,6 @@ wire::ModeReply ControllerNode::handle_mode(const wire::ModeRequest& req) {
   a.mode_dirty.store(false, std::memory_order_release);
   publish_mode(a);
   return rep;
-}
-
-void ControllerNode::modes_worker() {
-  while (!stop_) {
-    auto req = mode_requests_->take(std::chrono::milliseconds(50));
-    if (req) {
-      ++mode_requests_count_;
-      transport::answer_once(mode_answers_, mode_replies_, *req, [this](const auto& r) { return handle_mode(r); });
-    }
-    // The first step and switches made by the loop: late joiners see the step the mode runs from.
-    for (auto& a : assets_) {
-      if (a->quad && a->mode_dirty.exchange(false, std::memory_order_acq_rel)) publish_mode(*a);
-    }
-  }
 }
 
 }  // namespace sintonia::controller

@@ -68,6 +68,13 @@ void write_all(int fd, const std::string& data, const std::filesystem::path& fil
 
 }  // namespace
 
+bool storable_request_id(std::string_view id) {
+  if (id.empty() || id.size() > kMaxRequestIdBytes) return false;
+  for (const char c : id)
+    if (c <= ' ' || c > '~') return false;
+  return true;
+}
+
 GainHistory history_of(const GainBook& book) {
   GainHistory h;
   h.loop_id = book.spec().loop_id;
@@ -90,6 +97,7 @@ std::string encode_history(const GainHistory& h) {
     }
     out += "\n";
   }
+  for (const AnsweredRequest& a : h.answered) out += "request " + a.request_id + " " + std::to_string(a.version) + "\n";
   out += "checksum " + hex64(fnv1a64(out)) + "\n";
   return out;
 }
@@ -179,6 +187,15 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
         parse_fail(file, n, "versions must increase (" + version + " after " + std::to_string(h.sets.back().version) + ")");
       }
       h.sets.push_back(std::move(s));
+    } else if (key == "request") {
+      AnsweredRequest a;
+      std::string version;
+      if (!(ls >> a.request_id >> version) || !storable_request_id(a.request_id) ||
+          !parse_u64(version, 10, a.version) || (ls >> extra)) {
+        parse_fail(file, n, "expected 'request <request id> <version>'");
+      }
+      if (h.answered.size() >= kAnsweredKept) parse_fail(file, n, "more than " + std::to_string(kAnsweredKept) + " request records");
+      h.answered.push_back(std::move(a));
     } else {
       parse_fail(file, n, "unknown record '" + key + "'");
     }
@@ -271,7 +288,7 @@ std::optional<GainHistory> GainStore::load(std::string_view loop_id) const {
   return h;
 }
 
-bool GainStore::restore(GainBook& book) const {
+bool GainStore::restore(GainBook& book, std::vector<AnsweredRequest>* answered) const {
   const std::string prefix = "." + book.spec().loop_id + ".gains.tmp.";
   std::error_code ec;
   for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
@@ -290,6 +307,7 @@ bool GainStore::restore(GainBook& book) const {
     throw StoreError(file, "gain store file '" + file.string() + "' does not fit loop '" + book.spec().loop_id +
                                "': " + s.message);
   }
+  if (answered) *answered = h->answered;
   return true;
 }
 

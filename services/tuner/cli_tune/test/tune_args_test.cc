@@ -153,13 +153,16 @@ TEST(Renderings, ProgressBarStatusResultAndExitCodes) {
   r.job_id = "j";
   r.final_phase = wire::JobPhase::PHASE_DONE;
   r.new_gains.version = 2;
+  r.new_gains.hash = 0xab12;
   r.new_gains.names = {"kp"};
   r.new_gains.values = {0.8};
   r.jmr_before = std::numeric_limits<double>::quiet_NaN();
   r.report_path = "reports/j";
   const std::string json = result_json(r);
   EXPECT_NE(json.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"new_gains\": {\"version\": 2, \"values\": {\"kp\": 0.8}}"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"new_gains\": {\"version\": 2, \"hash\": \"000000000000ab12\", \"values\": {\"kp\": 0.8}}"),
+            std::string::npos)
+      << json;
   EXPECT_NE(json.find("\"jmr_before\": null"), std::string::npos) << json;
   EXPECT_NE(result_text(r).find("report: reports/j"), std::string::npos);
   EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_DONE), 0);

@@ -9,6 +9,7 @@
 #include "sintonia/control/controller.h"
 #include "sintonia/control/lpv_controller.h"
 #include "sintonia/controller/controller_factory.h"
+#include "sintonia/controller/lease.h"
 #include "sintonia/signal/filter.h"
 #include "sintonia/tuner/candidate.h"
 #include "sintonia/tuner/verification.h"
@@ -128,8 +129,17 @@ void zeros_figures(const TransferFunction& c, std::vector<wire::NamedValue>& fig
 }
 
 enum class Wait {
-  kNone, kExpAck, kExpEnd, kDataset, kApproval, kStage, kCommit, kGuardAck, kGuardEnd, kGuardDataset, kRollback
+  kNone, kLease, kExpAck, kExpEnd, kDataset, kApproval, kStage, kCommit, kGuardAck, kGuardEnd, kGuardDataset, kRollback
 };
+
+// Resends of a rollback that got no reply (each one is a whole call with its own timeout).
+constexpr int kRollbackAttempts = 8;
+
+std::string hex(std::uint64_t v) {
+  std::ostringstream s;
+  s << std::hex << v;
+  return s.str();
+}
 
 }  // namespace
 
@@ -152,8 +162,18 @@ struct JobEngine::Impl {
     TransferFunction t_pred;                          // predicted closed loop of the candidate
     std::map<std::size_t, TransferFunction> step_td;  // Td (k applied) per tuned step
     std::optional<GuardedTrialMonitor> monitor;
+    std::optional<GuardedTrialMonitor> fresh_monitor;  // the monitor before any sample
     bool streamed = false;
+    // The trial's sample stream: judged live only while complete from the trial's first sample.
+    std::int64_t trial_start_step = -1;               // from the experiment's ack
+    std::int64_t stream_first_step = -1, stream_next_step = -1;
+    bool stream_broken = false;
     std::string gain_loop;                            // loop of the stage/commit in flight
+    std::uint64_t staged_version = 0, staged_hash = 0;  // the stage reply's staged set
+    std::set<std::string> pending_leases;
+    int gain_seq = 0;                                 // request ids job_id-g<seq>
+    std::map<std::string, GainCommand> rollbacks_sent;  // loop_id -> the rollback (resent as is)
+    std::map<std::string, int> rollback_attempts;
     std::vector<StepReport> reports;
     std::vector<TrialTrace> trials;
     // The tracking error r - y of the last validation trial per loop (a later guard's baseline).
@@ -175,7 +195,21 @@ struct JobEngine::Impl {
   std::map<std::string, Job> jobs;             // job_id
   std::map<std::string, std::string> experiment_job;  // experiment id -> job id
   std::map<std::string, wire::JobResult> results;
+  std::map<std::string, std::uint64_t> incarnation;  // key(asset, loop) -> GainState.incarnation
   std::uint64_t journal_seq = 0;
+
+  // A job's lease on its loops runs from each command for its whole timeout and a minute more.
+  static double lease_s(const Job& j) { return std::min(controller::kMaxLeaseS, j.req.job_timeout_s + 60.0); }
+  GainCommand gain_command(Job& j, wire::GainAction action, const std::string& loop_id) {
+    GainCommand g;
+    g.job_id = j.req.job_id;
+    g.action = action;
+    g.gains.asset_id = j.req.asset_id;
+    g.gains.loop_id = loop_id;
+    g.request_id = j.req.job_id + "-g" + std::to_string(++j.gain_seq);
+    g.lease_s = lease_s(j);
+    return g;
+  }
 
   LoopConfig& loop_of(const Job& j, const std::string& loop_id) { return loops.at(key(j.req.asset_id, loop_id)); }
   const RecipeStep& step_of(const Job& j) const { return j.recipe.steps[j.step]; }
@@ -237,6 +271,7 @@ struct JobEngine::Impl {
       const auto c = j.committed.find(id);
       l.committed_version = c == j.committed.end() ? 0 : c->second;
       l.gain_command_in_flight = (j.wait == Wait::kStage || j.wait == Wait::kCommit) && j.gain_loop == id;
+      if (j.wait == Wait::kCommit && j.gain_loop == id) l.commit_in_flight_version = j.staged_version;
       r.loops.push_back(l);
     }
     const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
@@ -267,7 +302,7 @@ struct JobEngine::Impl {
     j.experiment_started_s = now_s;
     experiment_job[j.experiment_id] = j.req.job_id;
     out.push_back(StartExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id,
-                                  guard ? st.guard_experiment : st.experiment});
+                                  guard ? st.guard_experiment : st.experiment, lease_s(j)});
     if (guard)
       set_phase(j, JobPhase::PHASE_GUARDED_TRIAL, Wait::kGuardAck,
                 "step " + std::to_string(j.step + 1) + ": guarded trial " + j.experiment_id + " on " + j.experiment_loop,
@@ -282,6 +317,7 @@ struct JobEngine::Impl {
   void next_step(Job& j, double now_s, std::vector<Action>& out) {
     ++j.step;
     j.monitor.reset();
+    j.fresh_monitor.reset();
     j.streamed = false;
     j.step_data.reset();
     j.bus_data.reset();
@@ -506,9 +542,7 @@ struct JobEngine::Impl {
   void stage(Job& j, std::vector<Action>& out) {
     const std::string loop_id = tuned_loop(j);
     LoopConfig& lc = loop_of(j, loop_id);
-    GainCommand g;
-    g.job_id = j.req.job_id;
-    g.action = wire::GainAction::GAIN_STAGE;
+    GainCommand g = gain_command(j, wire::GainAction::GAIN_STAGE, loop_id);
     g.gains = lc.active;
     g.gains.values = j.values;
     g.gains.version = 0;  // assigned by the gain service on commit
@@ -622,6 +656,14 @@ struct JobEngine::Impl {
     next_step(j, now_s, out);
   }
 
+  // The live stream of a guarded trial missed samples (its first, or between batches): the trial
+  // is judged on its dataset instead, from a monitor that has seen nothing.
+  void break_stream(Job& j) {
+    j.stream_broken = true;
+    j.streamed = false;
+    if (j.fresh_monitor) j.monitor = j.fresh_monitor;
+  }
+
   void guard_samples(Job& j, const std::vector<double>& r, const std::vector<double>& y, const std::vector<double>& u,
                      double now_s, std::vector<Action>& out) {
     if (!j.monitor) return;
@@ -657,7 +699,7 @@ struct JobEngine::Impl {
     // and with which expected version, so wait for its reply.
     if (j.wait == Wait::kStage) out.push_back(discard(j, j.gain_loop));
     if (j.wait == Wait::kCommit) j.await_commit_reply = true;
-    for (const auto& loop_id : to_roll) rollback(j, loop_id, out);
+    for (const auto& loop_id : to_roll) rollback(j, loop_id, loop_of(j, loop_id).active.version, out);
     if (j.pending_rollbacks.empty() && !j.await_commit_reply) {
       finish(j, final_phase, reason, out);
       return;
@@ -667,23 +709,21 @@ struct JobEngine::Impl {
     status(j, "restoring the pre-job gains (" + reason + ")", out);
   }
 
-  GainCommand discard(const Job& j, const std::string& loop_id) {
-    GainCommand g;
-    g.job_id = j.req.job_id;
-    g.action = wire::GainAction::GAIN_DISCARD;
-    g.gains.asset_id = j.req.asset_id;
-    g.gains.loop_id = loop_id;
+  GainCommand discard(Job& j, const std::string& loop_id) {
+    GainCommand g = gain_command(j, wire::GainAction::GAIN_DISCARD, loop_id);
     g.expected_version = loops.at(key(j.req.asset_id, loop_id)).active.version;
     return g;
   }
 
-  void rollback(Job& j, const std::string& loop_id, std::vector<Action>& out) {
-    GainCommand g;
-    g.job_id = j.req.job_id;
-    g.action = wire::GainAction::GAIN_ROLLBACK;
+  // Back to the version active when the job started. `expected`: the version the loop is on now
+  // as far as the job knows (for a commit whose reply never came, the version it would have made).
+  void rollback(Job& j, const std::string& loop_id, std::uint64_t expected, std::vector<Action>& out) {
+    GainCommand g = gain_command(j, wire::GainAction::GAIN_ROLLBACK, loop_id);
     g.gains = j.pre_job.at(loop_id);
-    g.expected_version = loop_of(j, loop_id).active.version;
+    g.expected_version = expected;
     g.target_version = j.pre_job.at(loop_id).version;
+    j.rollbacks_sent[loop_id] = g;
+    j.rollback_attempts[loop_id] = 1;
     out.push_back(std::move(g));
     j.pending_rollbacks.insert(loop_id);
   }
@@ -729,7 +769,10 @@ struct JobEngine::Impl {
       const bool kept = final_phase == JobPhase::PHASE_DONE && c != j.committed.end();
       res.figures.push_back({id + ".active_version", static_cast<double>(loop_of(j, id).active.version)});
       res.figures.push_back({id + ".committed", kept ? 1.0 : 0.0});
+      out.push_back(gain_command(j, wire::GainAction::GAIN_RELEASE, id));
     }
+    // What is live, as the controller last said (its replies and GainState), not what the job meant.
+    if (final_phase == JobPhase::PHASE_DONE) res.new_gains = loop_of(j, res.loop_id).active;
     JobReport rep;
     rep.job_id = j.req.job_id;
     rep.asset_id = j.req.asset_id;
@@ -832,8 +875,13 @@ RequestOutcome JobEngine::on_request(const wire::TuningRequest& req, double now_
   for (const auto& id : req.loop_ids) m.holder[key(req.asset_id, id)] = req.job_id;
   Impl::Job& job = m.jobs.emplace(req.job_id, std::move(j)).first->second;
   o.reply.rep.status = ReplyStatus::STATUS_OK;
+  job.wait = Wait::kLease;
   m.journal(job, "accepted", false, o.actions);
-  m.start_experiment(job, false, now_s, o.actions);
+  for (const auto& id : job.loop_ids) {
+    job.pending_leases.insert(id);
+    o.actions.push_back(m.gain_command(job, wire::GainAction::GAIN_LEASE, id));
+  }
+  m.status(job, "taking the lease of " + std::to_string(job.loop_ids.size()) + " loop(s)", o.actions);
   return o;
 }
 
@@ -893,7 +941,7 @@ ControlOutcome JobEngine::on_control(const wire::JobControl& c, double now_s) {
 }
 
 std::vector<Action> JobEngine::on_experiment_ack(const std::string& experiment_id, bool accepted,
-                                                 const std::string& reason, double now_s) {
+                                                 const std::string& reason, std::int64_t start_step, double now_s) {
   Impl& m = *impl_;
   std::vector<Action> out;
   Impl::Job* j = m.job_of_experiment(experiment_id);
@@ -907,6 +955,10 @@ std::vector<Action> JobEngine::on_experiment_ack(const std::string& experiment_i
     return out;
   }
   j->wait = guard ? Wait::kGuardEnd : Wait::kExpEnd;
+  if (guard) {
+    j->trial_start_step = start_step;
+    if (j->stream_first_step >= 0 && j->stream_first_step != start_step) m.break_stream(*j);
+  }
   m.status(*j, "experiment " + experiment_id + " running", out);
   return out;
 }
@@ -1017,74 +1069,114 @@ std::vector<Action> JobEngine::on_dataset_error(const std::string& experiment_id
   return out;
 }
 
-std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const std::string& loop_id,
-                                             wire::GainAction action, bool ok, const std::string& reason,
-                                             std::uint64_t active_version, double now_s) {
+std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now_s) {
   Impl& m = *impl_;
   std::vector<Action> out;
-  const auto h = m.holder.find(key(asset_id, loop_id));
+  const std::string& loop_id = r.loop_id;
+  const auto h = m.holder.find(key(r.asset_id, loop_id));
   if (h == m.holder.end()) return out;
   Impl::Job& j = m.jobs.at(h->second);
   LoopConfig& lc = m.loop_of(j, loop_id);
+  using wire::GainAction;
+  if (r.answered) {
+    lc.active.version = r.active_version;
+    lc.active.hash = r.active_hash;
+  }
+  const std::string why = r.answered ? r.reason
+                                     : "no reply from the gain service (request " + r.request_id + ")";
   if (j.ending) {
-    if (action == wire::GainAction::GAIN_COMMIT && j.await_commit_reply && loop_id == j.gain_loop) {
+    if (r.action == GainAction::GAIN_COMMIT && j.await_commit_reply && loop_id == j.gain_loop) {
       j.await_commit_reply = false;
-      if (ok) {
-        j.committed[loop_id] = active_version;
+      if (r.ok()) {
+        j.committed[loop_id] = r.active_version;
         lc.active.values = j.values;
-        lc.active.version = active_version;
-        m.rollback(j, loop_id, out);
-      } else {
+        m.rollback(j, loop_id, r.active_version, out);
+      } else if (r.answered) {
         out.push_back(m.discard(j, loop_id));
+      } else {
+        m.rollback(j, loop_id, j.staged_version, out);  // it may have been carried out
       }
       if (j.pending_rollbacks.empty()) m.finish(j, j.final_phase, j.final_reason, out);
       return out;
     }
-    if (action != wire::GainAction::GAIN_ROLLBACK || !j.pending_rollbacks.count(loop_id)) return out;
+    if (r.action != GainAction::GAIN_ROLLBACK || !j.pending_rollbacks.count(loop_id)) return out;
+    if (!r.answered && j.rollback_attempts[loop_id] < kRollbackAttempts) {
+      ++j.rollback_attempts[loop_id];
+      out.push_back(j.rollbacks_sent.at(loop_id));  // the same request id: carried out at most once
+      return out;
+    }
     j.pending_rollbacks.erase(loop_id);
-    if (ok) {
+    const std::uint64_t pre = j.pre_job.at(loop_id).version;
+    if (r.ok()) {
       lc.active = j.pre_job.at(loop_id);
-      lc.active.version = active_version;
+      lc.active.version = r.active_version;
+      lc.active.hash = r.active_hash;
       j.committed.erase(loop_id);
+    } else if (r.answered && r.active_version == pre) {
+      j.committed.erase(loop_id);  // a commit that never happened: the loop is on its pre-job set
     } else {
       j.final_phase = wire::JobPhase::PHASE_FAILED;
-      j.final_reason += "; rollback of loop '" + loop_id + "' to version " +
-                        std::to_string(j.pre_job.at(loop_id).version) + " failed: " + reason;
+      j.final_reason += "; rollback of loop '" + loop_id + "' to version " + std::to_string(pre) + " failed: " + why;
     }
     if (j.pending_rollbacks.empty() && !j.await_commit_reply) m.finish(j, j.final_phase, j.final_reason, out);
     return out;
   }
-  if (loop_id != j.gain_loop) return out;
-  if (j.wait == Wait::kStage && action == wire::GainAction::GAIN_STAGE) {
-    if (!ok) {
+  if (j.wait == Wait::kLease && r.action == GainAction::GAIN_LEASE) {
+    if (!r.ok()) {
       j.wait = Wait::kNone;
-      m.end_job(j, wire::JobPhase::PHASE_FAILED, "gain service refused the stage on '" + loop_id + "': " + reason, now_s, out);
+      m.end_job(j, wire::JobPhase::PHASE_FAILED, "lease of loop '" + loop_id + "': " + why, now_s, out);
       return out;
     }
-    GainCommand g;
-    g.job_id = j.req.job_id;
-    g.action = wire::GainAction::GAIN_COMMIT;
-    g.gains.asset_id = asset_id;
-    g.gains.loop_id = loop_id;
-    g.expected_version = lc.active.version;
-    out.push_back(std::move(g));
-    m.set_phase(j, wire::JobPhase::PHASE_COMMITTING, Wait::kCommit, "committing the candidate on " + loop_id, out);
+    j.pending_leases.erase(loop_id);
+    if (j.pending_leases.empty()) m.start_experiment(j, false, now_s, out);
     return out;
   }
-  if (j.wait == Wait::kCommit && action == wire::GainAction::GAIN_COMMIT) {
-    if (!ok) {
-      j.wait = Wait::kStage;  // makes end_job discard the staged set
-      j.values.clear();
-      m.end_job(j, wire::JobPhase::PHASE_FAILED, "gain service refused the commit on '" + loop_id + "': " + reason, now_s, out);
+  if (loop_id != j.gain_loop) return out;
+  if (j.wait == Wait::kStage && r.action == GainAction::GAIN_STAGE) {
+    if (!r.ok()) {
+      j.wait = r.answered ? Wait::kNone : Wait::kStage;  // unanswered: end_job discards what it may have staged
+      m.end_job(j, wire::JobPhase::PHASE_FAILED, "gain service refused the stage on '" + loop_id + "': " + why, now_s, out);
       return out;
     }
-    j.committed[loop_id] = active_version;
+    j.staged_version = r.staged_version;
+    j.staged_hash = r.staged_hash;
+    GainCommand g = m.gain_command(j, GainAction::GAIN_COMMIT, loop_id);
+    g.gains.version = r.staged_version;  // names the set this job staged: nobody else's
+    g.gains.hash = r.staged_hash;
+    g.expected_version = lc.active.version;
+    out.push_back(std::move(g));
+    m.set_phase(j, wire::JobPhase::PHASE_COMMITTING, Wait::kCommit,
+                "committing the candidate on " + loop_id + " as version " + std::to_string(r.staged_version) + " (hash " +
+                    hex(r.staged_hash) + ")",
+                out);
+    return out;
+  }
+  if (j.wait == Wait::kCommit && r.action == GainAction::GAIN_COMMIT) {
+    const bool exact = r.ok() && r.active_version == j.staged_version && r.active_hash == j.staged_hash;
+    if (!exact) {
+      if (r.ok() || !r.answered) {
+        // Carried out (as something else?) or perhaps carried out: never keep it untried.
+        j.wait = Wait::kNone;
+        m.rollback(j, loop_id, r.ok() ? r.active_version : j.staged_version, out);
+        const std::string what = r.ok() ? "the commit on '" + loop_id + "' made version " + std::to_string(r.active_version) +
+                                              " hash " + hex(r.active_hash) + ", not the staged " +
+                                              std::to_string(j.staged_version) + " hash " + hex(j.staged_hash)
+                                        : "the commit on '" + loop_id + "' was not confirmed: " + why;
+        m.end_job(j, wire::JobPhase::PHASE_FAILED, what + "; rolled back to the pre-job gains", now_s, out);
+        return out;
+      }
+      j.wait = Wait::kStage;  // makes end_job discard the staged set
+      j.values.clear();
+      m.end_job(j, wire::JobPhase::PHASE_FAILED, "gain service refused the commit on '" + loop_id + "': " + why, now_s, out);
+      return out;
+    }
+    j.committed[loop_id] = r.active_version;
     lc.active.values = j.values;
-    lc.active.version = active_version;
     j.reports.back().new_gains = lc.active;
     j.reports.back().outcome = "committed";
     j.wait = Wait::kNone;
-    m.journal(j, "committed version " + std::to_string(active_version) + " on " + loop_id, false, out);
+    m.journal(j, "committed version " + std::to_string(r.active_version) + " (hash " + hex(r.active_hash) + ") on " + loop_id,
+              false, out);
     if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL && m.step_of(j).guarded) {
       GuardOptions go = m.opt.guard;
       go.rest_at_first_measurement = at_operating_point(m.step_of(j));
@@ -1104,16 +1196,20 @@ std::vector<Action> JobEngine::on_gain_reply(const std::string& asset_id, const 
         j.monitor.emplace(go, j.e_pre);
       else if (base != j.validation_error.end()) j.monitor.emplace(go, base->second);
       else j.monitor.emplace(go, j.t_pred);
+      j.fresh_monitor = j.monitor;
+      j.trial_start_step = j.stream_first_step = j.stream_next_step = -1;
+      j.stream_broken = false;
       m.start_experiment(j, true, now_s, out);
     } else {
-      m.status(j, "committed version " + std::to_string(active_version) + " on " + loop_id, out);
+      m.status(j, "committed version " + std::to_string(r.active_version) + " on " + loop_id, out);
       m.next_step(j, now_s, out);
     }
   }
   return out;
 }
 
-std::vector<Action> JobEngine::on_trial_samples(const std::string& experiment_id, const std::vector<double>& reference,
+std::vector<Action> JobEngine::on_trial_samples(const std::string& experiment_id, std::int64_t first_step,
+                                                const std::vector<double>& reference,
                                                 const std::vector<double>& measurement,
                                                 const std::vector<double>& control, double now_s) {
   Impl& m = *impl_;
@@ -1121,6 +1217,15 @@ std::vector<Action> JobEngine::on_trial_samples(const std::string& experiment_id
   Impl::Job* j = m.job_of_experiment(experiment_id);
   if (j == nullptr || j->ending || experiment_id != j->experiment_id) return out;
   if (j->wait != Wait::kGuardAck && j->wait != Wait::kGuardEnd) return out;
+  if (j->stream_broken) return out;
+  const bool first = j->stream_next_step < 0;
+  if (first) j->stream_first_step = first_step;
+  if ((!first && first_step != j->stream_next_step) ||
+      (j->trial_start_step >= 0 && j->stream_first_step != j->trial_start_step)) {
+    m.break_stream(*j);
+    return out;
+  }
+  j->stream_next_step = first_step + static_cast<std::int64_t>(reference.size());
   j->streamed = true;
   m.guard_samples(*j, reference, measurement, control, now_s, out);
   return out;
@@ -1152,9 +1257,57 @@ std::vector<Action> JobEngine::on_time(double now_s) {
   return out;
 }
 
-void JobEngine::set_active_gains(const wire::GainSet& active) {
-  const auto it = impl_->loops.find(key(active.asset_id, active.loop_id));
-  if (it != impl_->loops.end()) it->second.active = active;
+std::vector<Action> JobEngine::on_gain_state(const wire::GainState& state, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  const std::string k = key(state.asset_id, state.loop_id);
+  const auto it = m.loops.find(k);
+  if (it == m.loops.end()) return out;
+  wire::GainSet active = state.active;
+  active.asset_id = state.asset_id;  // the state's key names the loop; the set's ids are the core's
+  active.loop_id = state.loop_id;
+  const auto seen = m.incarnation.find(k);
+  const bool restarted = seen != m.incarnation.end() && seen->second != state.incarnation;
+  m.incarnation[k] = state.incarnation;
+  // Versions only grow, also across restarts: an older state is a late one (a reply was faster).
+  if (active.version < it->second.active.version && !restarted) return out;
+  it->second.active = active;
+  const auto h = m.holder.find(k);
+  if (h == m.holder.end()) return out;
+  Impl::Job& j = m.jobs.at(h->second);
+  if (j.ending) return out;
+  const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
+                   j.wait == Wait::kGuardEnd;
+  if (restarted && exp) {
+    // The experiment died with the process: fail now, not at the experiment timeout.
+    j.wait = Wait::kNone;
+    const bool guard = j.phase == wire::JobPhase::PHASE_GUARDED_TRIAL;
+    m.end_job(j, guard ? wire::JobPhase::PHASE_ROLLED_BACK : wire::JobPhase::PHASE_FAILED,
+              "the controller of '" + state.loop_id + "' restarted during experiment " + j.experiment_id, now_s, out);
+    return out;
+  }
+  // A version this job did not make: someone else (an operator's rollback) changed the loop.
+  const auto c = j.committed.find(state.loop_id);
+  const std::uint64_t mine = c != j.committed.end() ? c->second : j.pre_job.at(state.loop_id).version;
+  const bool committing = j.wait == Wait::kCommit && j.gain_loop == state.loop_id && active.version == j.staged_version;
+  if (active.version > mine && !committing) {
+    j.committed.erase(state.loop_id);  // whoever changed it decided; the job does not undo that
+    if (exp) j.wait = Wait::kNone;     // the commit aborted the experiment already
+    m.end_job(j, wire::JobPhase::PHASE_ABORTED,
+              "loop '" + state.loop_id + "' was changed outside the job: version " + std::to_string(active.version) +
+                  (state.lease_job_id.empty() ? " (its lease was broken)" : ""),
+              now_s, out);
+  }
+  return out;
+}
+
+std::vector<Action> JobEngine::on_journal_failure(const std::string& job_id, const std::string& reason, double now_s) {
+  Impl& m = *impl_;
+  std::vector<Action> out;
+  const auto it = m.jobs.find(job_id);
+  if (it == m.jobs.end() || it->second.ending) return out;
+  m.end_job(it->second, wire::JobPhase::PHASE_FAILED, "journal: " + reason, now_s, out);
+  return out;
 }
 
 std::optional<wire::JobPhase> JobEngine::phase(const std::string& job_id) const {

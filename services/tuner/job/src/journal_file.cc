@@ -31,6 +31,7 @@ journal::JobRecord to_proto(const JournalRecord& r) {
     q->set_pre_job_version(l.pre_job_version);
     q->set_committed_version(l.committed_version);
     q->set_gain_command_in_flight(l.gain_command_in_flight);
+    q->set_commit_in_flight_version(l.commit_in_flight_version);
   }
   p.set_experiment_in_flight(r.experiment_in_flight);
   p.set_experiment_loop_id(r.experiment_loop_id);
@@ -51,7 +52,8 @@ JournalRecord from_proto(const journal::JobRecord& p) {
   r.phase = static_cast<wire::JobPhase>(p.phase());
   r.step = p.step();
   for (const auto& q : p.loops())
-    r.loops.push_back({q.loop_id(), q.pre_job_version(), q.committed_version(), q.gain_command_in_flight()});
+    r.loops.push_back(
+        {q.loop_id(), q.pre_job_version(), q.committed_version(), q.gain_command_in_flight(), q.commit_in_flight_version()});
   r.experiment_in_flight = p.experiment_in_flight();
   r.experiment_loop_id = p.experiment_loop_id();
   r.final = p.final();

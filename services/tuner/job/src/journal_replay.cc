@@ -32,15 +32,29 @@ std::vector<Recovery> replay_journal(const std::vector<JournalRecord>& records, 
         rec.actions.push_back(std::move(g));
       }
       if (l.committed_version != 0 || l.gain_command_in_flight) {
+        // A commit whose reply was never seen may have been carried out: the rollback expects the
+        // version it would have made (if it was not, the loop is still on its pre-job version and
+        // the rollback is refused as stale).
         GainCommand g;
         g.job_id = id;
         g.action = wire::GainAction::GAIN_ROLLBACK;
         g.gains.asset_id = r.asset_id;
         g.gains.loop_id = l.loop_id;
-        g.expected_version = l.committed_version != 0 ? l.committed_version : l.pre_job_version;
+        g.expected_version = l.committed_version != 0           ? l.committed_version
+                             : l.commit_in_flight_version != 0 ? l.commit_in_flight_version
+                                                               : l.pre_job_version;
         g.target_version = l.pre_job_version;
+        g.request_id = id + "-recovery-" + l.loop_id;
         rec.actions.push_back(std::move(g));
       }
+    }
+    for (const auto& l : r.loops) {
+      GainCommand g;
+      g.job_id = id;
+      g.action = wire::GainAction::GAIN_RELEASE;
+      g.gains.asset_id = r.asset_id;
+      g.gains.loop_id = l.loop_id;
+      rec.actions.push_back(std::move(g));
     }
     JournalRecord fin = r;
     fin.seq = next_seq++;
@@ -52,6 +66,7 @@ std::vector<Recovery> replay_journal(const std::vector<JournalRecord>& records, 
     for (auto& l : fin.loops) {
       l.gain_command_in_flight = false;
       l.committed_version = 0;
+      l.commit_in_flight_version = 0;
     }
     rec.actions.push_back(WriteJournal{fin});
     wire::JobResult res;

@@ -247,7 +247,7 @@ TEST(JobEngineLogOnly, NeverTouchesTheGains) {
   Fixture f;
   f.h->request(request("j1", "L1", wire::ApplyPolicy::APPLY_LOG_ONLY));
   ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
   EXPECT_EQ(f.h->book("L1").active()->version, 1u);
   const auto rep = f.h->all<WriteReport>().at(0).report;
   ASSERT_EQ(rep.steps.size(), 1u);
@@ -259,7 +259,7 @@ TEST(JobEngineOnApproval, WaitsThenCommitsOnApprove) {
   Fixture f;
   f.h->request(request("j1", "L1", wire::ApplyPolicy::APPLY_ON_APPROVAL));
   ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_AWAITING_APPROVAL);
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
   f.h->now = 100.0;  // the job timeout (60 s) still applies while waiting
   EXPECT_TRUE(f.h->engine().on_time(30.0).empty());
   const auto o = f.h->control("j1", wire::JobAction::JOB_APPROVE);
@@ -282,7 +282,7 @@ TEST(JobEngineOnApproval, RejectEndsWithoutCommitAndApproveOutsideTheWaitIsRefus
   EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
   EXPECT_EQ(o.reply.phase, JobPhase::PHASE_ABORTED);
   EXPECT_EQ(result(*f.h, "j1").reason, "candidate rejected by 'op'");
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
   EXPECT_EQ(f.h->book("L1").active()->version, 1u);
   EXPECT_EQ(f.h->control("j1", wire::JobAction::JOB_ABORT).reply.rep.status, ReplyStatus::STATUS_NOT_FOUND);
 }
@@ -297,7 +297,7 @@ TEST(JobEngineAbort, DuringTheExperimentStopsItAndTouchesNoGains) {
   EXPECT_TRUE(f.h->running.empty());
   EXPECT_EQ(f.h->all<StopExperiment>().size(), 1u);
   EXPECT_EQ(f.h->all<StopExperiment>()[0].experiment_id, "j1-s0-1");
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
   EXPECT_EQ(result(*f.h, "j1").reason, "aborted by 'op' in PHASE_EXPERIMENT");
   EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
 }
@@ -314,13 +314,13 @@ TEST(JobEngineAbort, DuringTheGuardedTrialRollsBackToThePreJobVersion) {
   EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);  // restoring
   EXPECT_EQ(f.h->stops, 1u);
-  const auto cmds = f.h->all<GainCommand>();
+  const auto cmds = f.h->gain_changes();
   ASSERT_EQ(cmds.back().action, wire::GainAction::GAIN_ROLLBACK);
   EXPECT_EQ(cmds.back().target_version, 1u);
   EXPECT_EQ(cmds.back().expected_version, 2u);
   // The gain service applies it: version 3 holds version 1's values.
   ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
-  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_ROLLBACK, true, "", 3, f.h->now));
+  f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_ROLLBACK), f.h->now));
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
   EXPECT_EQ(f.h->book("L1").active()->values[0], 0.2);
   EXPECT_EQ(f.h->engine().loop("a", "L1")->active.version, 3u);
@@ -333,20 +333,20 @@ TEST(JobEngineAbort, WithACommitInFlightWaitsForItThenRollsBack) {
   f.h->request(request("j1", "L1"));
   f.h->auto_gain = false;
   f.h->finish_experiment("j1-s0-1");
-  ASSERT_EQ(f.h->all<GainCommand>().back().action, wire::GainAction::GAIN_STAGE);
+  ASSERT_EQ(f.h->gain_changes().back().action, wire::GainAction::GAIN_STAGE);
   ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, {0.8}}).ok());
-  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_STAGE, true, "", 1, f.h->now));
-  ASSERT_EQ(f.h->all<GainCommand>().back().action, wire::GainAction::GAIN_COMMIT);
+  f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_STAGE), f.h->now));
+  ASSERT_EQ(f.h->gain_changes().back().action, wire::GainAction::GAIN_COMMIT);
   f.h->control("j1", wire::JobAction::JOB_ABORT);
-  EXPECT_EQ(f.h->all<GainCommand>().back().action, wire::GainAction::GAIN_COMMIT);  // nothing sent yet
-  ASSERT_TRUE(f.h->book("L1").commit().ok());
-  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_COMMIT, true, "", 2, f.h->now));
-  const auto rb = f.h->all<GainCommand>().back();
+  EXPECT_EQ(f.h->gain_changes().back().action, wire::GainAction::GAIN_COMMIT);  // nothing sent yet
+  ASSERT_TRUE(f.h->book("L1").commit(f.h->book("L1").staged_identity()).ok());
+  f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_COMMIT), f.h->now));
+  const auto rb = f.h->gain_changes().back();
   EXPECT_EQ(rb.action, wire::GainAction::GAIN_ROLLBACK);
   EXPECT_EQ(rb.expected_version, 2u);
   EXPECT_EQ(rb.target_version, 1u);
   ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
-  f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_ROLLBACK, true, "", 3, f.h->now));
+  f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_ROLLBACK), f.h->now));
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
 }
 
@@ -390,7 +390,7 @@ TEST(JobEngineAbort, InEveryPhaseLeavesTheLoopAsBeforeTheJob) {
     EXPECT_EQ(o.reply.rep.status, ReplyStatus::STATUS_OK);
     if (c.expect == JobPhase::PHASE_COMMITTING) {
       // The late stage reply is ignored; the discard was sent right away.
-      f.h->feed(f.h->engine().on_gain_reply("a", "L1", wire::GainAction::GAIN_STAGE, true, "", 1, f.h->now));
+      f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_STAGE), f.h->now));
     }
     EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
     EXPECT_EQ(result(*f.h, "j1").reason, std::string("aborted by 'op' in ") + phase_name(c.expect));
@@ -424,11 +424,220 @@ TEST(JobEngineGuardedTrial, LiveSamplesTripTheMonitorAndStopTheTrial) {
   f.h->request(request("j1", "L1"));
   f.h->finish_experiment("j1-s0-1");
   const std::vector<double> r(50, 1.0), y(50, -5.0), u(50, 0.0);
-  f.h->feed(f.h->engine().on_trial_samples("j1-s0-guard-2", r, y, u, f.h->now));
+  f.h->feed(f.h->engine().on_trial_samples("j1-s0-guard-2", -1, r, y, u, f.h->now));
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ROLLED_BACK);
   EXPECT_EQ(f.h->all<StopExperiment>().back().experiment_id, "j1-s0-guard-2");
   EXPECT_EQ(result(*f.h, "j1").reason.find("(sample 0)") != std::string::npos, true) << result(*f.h, "j1").reason;
   EXPECT_EQ(f.h->book("L1").active()->values[0], 0.2);
+}
+
+// ------------------------------------------------------------------------------ commit protocol
+// The gain service's state as the controller would publish it (GainState), from the test's book.
+wire::GainState gain_state(Harness& h, const std::string& loop, std::uint64_t incarnation = 7) {
+  wire::GainState g;
+  g.asset_id = "a";
+  g.loop_id = loop;
+  g.active = testing::wire_set("a", *h.book(loop).active(), wire::ControllerClass::CTRL_P);
+  g.incarnation = incarnation;
+  return g;
+}
+
+TEST(JobEngineCommit, TakesTheLeaseOfEveryLoopFirstAndGivesItBackAtTheEnd) {
+  Fixture f;
+  f.h->request(request("j1", "L1"));
+  const auto cmds = f.h->all<GainCommand>();
+  ASSERT_GE(cmds.size(), 2u);
+  EXPECT_EQ(cmds.front().action, wire::GainAction::GAIN_LEASE);
+  EXPECT_EQ(cmds.front().job_id, "j1");
+  EXPECT_DOUBLE_EQ(cmds.front().lease_s, 60.0 + 60.0);  // job_timeout_s and a minute
+  EXPECT_EQ(cmds.back().action, wire::GainAction::GAIN_RELEASE);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  for (const auto& c : cmds) {
+    EXPECT_EQ(c.job_id, "j1");
+    EXPECT_EQ(c.request_id.rfind("j1-g", 0), 0u) << c.request_id;
+  }
+}
+
+TEST(JobEngineCommit, ARefusedLeaseFailsTheJobNamingTheHolderBeforeAnyExperiment) {
+  Fixture f;
+  f.h->auto_gain = f.h->answer_leases = false;
+  f.h->request(request("j1", "L1"));
+  GainReplyEvent busy = f.h->reply("L1", wire::GainAction::GAIN_LEASE);
+  busy.status = ReplyStatus::STATUS_BUSY;
+  busy.reason = "loop 'L1' is held by job 'other' (its lease runs 30 s more)";
+  f.h->feed(f.h->engine().on_gain_reply(busy, f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  EXPECT_EQ(result(*f.h, "j1").reason, "lease of loop 'L1': " + busy.reason);
+  EXPECT_TRUE(f.h->all<StartExperiment>().empty());
+}
+
+TEST(JobEngineCommit, TheCommitNamesTheSetTheJobStaged) {
+  Fixture f;
+  f.h->request(request("j1", "L1"));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  GainCommand commit;
+  for (const auto& c : f.h->gain_changes())
+    if (c.action == wire::GainAction::GAIN_COMMIT) commit = c;
+  const auto& live = *f.h->book("L1").active();
+  EXPECT_EQ(commit.gains.version, 2u);
+  EXPECT_EQ(commit.gains.hash, controller::gain_set_hash("L1", controller::Structure::kP, 2, live.values));
+  EXPECT_EQ(live.hash, commit.gains.hash);
+  // The result shows what is live.
+  EXPECT_EQ(result(*f.h, "j1").new_gains.version, 2u);
+  EXPECT_EQ(result(*f.h, "j1").new_gains.hash, live.hash);
+}
+
+TEST(JobEngineCommit, ARestageByAnotherClientBetweenStageAndCommitIsNeverCommitted) {
+  Fixture f;
+  f.h->auto_gain = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(f.h->gain_changes().back().action, wire::GainAction::GAIN_STAGE);
+  const GainCommand stage = f.h->gain_changes().back();
+  ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, stage.gains.values}).ok());
+  const GainReplyEvent staged = f.h->reply("L1", wire::GainAction::GAIN_STAGE);
+  ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, {0.07}}).ok());  // a rogue client, without a lease
+  f.h->feed(f.h->engine().on_gain_reply(staged, f.h->now));
+  const GainCommand commit = f.h->gain_changes().back();
+  ASSERT_EQ(commit.action, wire::GainAction::GAIN_COMMIT);
+  const controller::GainStatus s = f.h->book("L1").commit(controller::StagedIdentity{commit.gains.version, commit.gains.hash});
+  EXPECT_EQ(s.code, controller::GainError::kStagedMismatch);
+  f.h->auto_gain = true;
+  f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_COMMIT, s), f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  EXPECT_NE(result(*f.h, "j1").reason.find("refused the commit"), std::string::npos) << result(*f.h, "j1").reason;
+  EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
+  EXPECT_EQ(f.h->book("L1").active()->version, 1u);
+  EXPECT_FALSE(f.h->book("L1").staged().has_value());  // the job discarded what was staged
+}
+
+// The commit reached the controller, its reply did not: the loop is rolled back, never left on a
+// set that had no trial. And when it did not reach it, the rollback finds the pre-job version.
+TEST(JobEngineCommit, ACommitWithoutAReplyIsRolledBackWhetherOrNotItWasCarriedOut) {
+  for (const bool carried_out : {true, false}) {
+    SCOPED_TRACE(carried_out ? "carried out" : "lost on the way");
+    Fixture f;
+    f.h->auto_gain = false;
+    f.h->request(request("j1", "L1"));
+    f.h->finish_experiment("j1-s0-1");
+    const GainCommand stage = f.h->gain_changes().back();
+    ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, stage.gains.values}).ok());
+    f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_STAGE), f.h->now));
+    const GainCommand commit = f.h->gain_changes().back();
+    ASSERT_EQ(commit.action, wire::GainAction::GAIN_COMMIT);
+    if (carried_out) {
+      ASSERT_TRUE(f.h->book("L1").commit(f.h->book("L1").staged_identity()).ok());
+    }
+    GainReplyEvent lost;
+    lost.asset_id = "a";
+    lost.loop_id = "L1";
+    lost.action = wire::GainAction::GAIN_COMMIT;
+    lost.request_id = commit.request_id;
+    f.h->feed(f.h->engine().on_gain_reply(lost, f.h->now));
+    const GainCommand rb = f.h->gain_changes().back();
+    ASSERT_EQ(rb.action, wire::GainAction::GAIN_ROLLBACK);
+    EXPECT_EQ(rb.expected_version, 2u);  // the version the commit would have made
+    EXPECT_EQ(rb.target_version, 1u);
+    EXPECT_TRUE(f.h->all<StartExperiment>().size() == 1u);  // no trial on an unconfirmed commit
+    const controller::GainStatus s = f.h->book("L1").rollback(rb.target_version, rb.expected_version);
+    EXPECT_EQ(s.ok(), carried_out);
+    f.h->auto_gain = true;
+    f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_ROLLBACK, s), f.h->now));
+    EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+    const std::string why = result(*f.h, "j1").reason;
+    EXPECT_NE(why.find("was not confirmed"), std::string::npos) << why;
+    EXPECT_EQ(why.find("rollback of loop"), std::string::npos) << why;  // the rollback did its job
+    EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
+  }
+}
+
+TEST(JobEngineCommit, AnUnansweredRollbackIsResentWithTheSameRequestId) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");  // committed; the guarded trial runs
+  f.h->auto_gain = false;
+  f.h->control("j1", wire::JobAction::JOB_ABORT);
+  const GainCommand rb = f.h->gain_changes().back();
+  ASSERT_EQ(rb.action, wire::GainAction::GAIN_ROLLBACK);
+  GainReplyEvent lost;
+  lost.asset_id = "a";
+  lost.loop_id = "L1";
+  lost.action = wire::GainAction::GAIN_ROLLBACK;
+  f.h->feed(f.h->engine().on_gain_reply(lost, f.h->now));
+  const GainCommand again = f.h->gain_changes().back();
+  EXPECT_EQ(again.action, wire::GainAction::GAIN_ROLLBACK);
+  EXPECT_EQ(again.request_id, rb.request_id);
+  EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 2u);
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);  // still restoring
+  ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
+  f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_ROLLBACK), f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
+}
+
+TEST(JobEngineCommit, AControllerRestartDuringAnExperimentFailsTheJobAtOnce) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1", 7), f.h->now));
+  f.h->request(request("j1", "L1"));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
+  f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1", 7), f.h->now));  // the same process
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
+  f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1", 8), f.h->now));  // a new one
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  EXPECT_EQ(result(*f.h, "j1").reason, "the controller of 'L1' restarted during experiment j1-s0-1");
+}
+
+TEST(JobEngineCommit, AnOutsideRollbackDuringTheTrialAbortsTheJobAndIsNotUndone) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());  // an operator's `sintonia rollback`
+  f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1"), f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ABORTED);
+  EXPECT_NE(result(*f.h, "j1").reason.find("changed outside the job: version 3"), std::string::npos)
+      << result(*f.h, "j1").reason;
+  EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 0u);
+  EXPECT_EQ(f.h->book("L1").active()->version, 3u);
+}
+
+TEST(JobEngineCommit, AJournalThatCannotBeWrittenFailsTheJobAndRestoresTheGains) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(f.h->book("L1").active()->version, 2u);
+  f.h->feed(f.h->engine().on_journal_failure("j1", "No space left on device", f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  EXPECT_EQ(result(*f.h, "j1").reason, "journal: No space left on device");
+  EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
+  EXPECT_TRUE(f.h->engine().on_journal_failure("j1", "again", f.h->now).empty());  // ended once
+}
+
+// The stream of a guarded trial is judged live only from the trial's first sample on: a stream
+// that starts later (its first batch lost or late) is not judged at sample 0 of the wrong place.
+TEST(JobEngineCommit, ATrialStreamWithoutItsFirstBatchIsJudgedOnTheDataset) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->ack_start_step = 1000;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  const std::vector<double> r(50, 1.0), y(50, -5.0), u(50, 0.0);
+  f.h->feed(f.h->engine().on_trial_samples("j1-s0-guard-2", 1050, r, y, u, f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);  // not judged on it
+  f.h->finish_experiment("j1-s0-guard-2");  // the dataset holds the real trial
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE) << result(*f.h, "j1").reason;
+  // From the first sample on, the same samples trip the guard.
+  Fixture g;
+  g.h->auto_finish = false;
+  g.h->ack_start_step = 1000;
+  g.h->request(request("j2", "L1"));
+  g.h->finish_experiment("j2-s0-1");
+  g.h->feed(g.h->engine().on_trial_samples("j2-s0-guard-2", 1000, r, y, u, g.h->now));
+  EXPECT_EQ(*g.h->engine().phase("j2"), JobPhase::PHASE_ROLLED_BACK);
 }
 
 // ------------------------------------------------------------------------------ failures
@@ -460,7 +669,7 @@ TEST(JobEngineDataGate, RejectsADatasetWithGaps) {
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
   EXPECT_EQ(result(*f.h, "j1").reason.rfind("data quality: gap_count: the recorder reported 3 gap(s)", 0), 0u)
       << result(*f.h, "j1").reason;
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
 }
 
 TEST(JobEngineDataset, ARecorderRefusalFailsTheJobWithTheRecordersReason) {
@@ -476,7 +685,7 @@ TEST(JobEngineDataset, ARecorderRefusalFailsTheJobWithTheRecordersReason) {
   const auto& r = result(*f.h, "j1");
   EXPECT_EQ(r.final_phase, JobPhase::PHASE_FAILED);
   EXPECT_EQ(r.reason, "dataset of L1 (experiment j1-s0-1): recorder: no markers of experiment j1-s0-1");
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
   EXPECT_EQ(f.h->book("L1").active()->version, 1u);
   EXPECT_EQ(f.h->engine().job_of_loop("a", "L1"), "");
   const auto rep = f.h->all<WriteReport>().at(0).report;
@@ -536,7 +745,7 @@ TEST(JobEngineVerification, RefusesACandidatePredictedWorseThanTheCurrentGains) 
   EXPECT_GT(st.jmr_predicted, st.jmr_predicted_current);
   EXPECT_EQ(result(*f.h, "j1").reason.rfind("verification: predicted J_MR 0.2595", 0), 0u) << result(*f.h, "j1").reason;
   EXPECT_NE(result(*f.h, "j1").reason.find("is worse than the current gains' 0.2088"), std::string::npos);
-  EXPECT_TRUE(f.h->all<GainCommand>().empty());
+  EXPECT_TRUE(f.h->gain_changes().empty());
   EXPECT_FALSE(st.verified);
   EXPECT_EQ(st.outcome, "refused: verification");
 }

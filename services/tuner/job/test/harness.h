@@ -43,6 +43,8 @@ class Harness {
   const std::vector<Action>& log() const { return log_; }
   double now = 0.0;
   bool auto_ack = true, auto_finish = true, auto_data = true, auto_gain = true;
+  bool answer_leases = true;         // leases and releases are answered also when auto_gain is off
+  std::int64_t ack_start_step = -1;  // the plant step an experiment's ack names (-1: unknown)
   /// Called when the shell carries out a WriteJournal (after every earlier action).
   std::function<void(const JournalRecord&)> on_journal;
   std::map<std::string, std::string> running;  // experiments started and neither finished nor stopped
@@ -93,6 +95,32 @@ class Harness {
     for (const auto& g : all<GainCommand>()) n += g.action == act;
     return n;
   }
+  /// The gain commands that change a loop (stage, commit, rollback, discard; not lease, release).
+  std::vector<GainCommand> gain_changes() const {
+    std::vector<GainCommand> v;
+    for (const auto& g : all<GainCommand>())
+      if (g.action != wire::GainAction::GAIN_LEASE && g.action != wire::GainAction::GAIN_RELEASE) v.push_back(g);
+    return v;
+  }
+  /// The gain service's answer for `loop` as its book now stands (after the test acted on it).
+  GainReplyEvent reply(const std::string& loop, wire::GainAction action, const controller::GainStatus& done = {}) const {
+    const auto& b = books_.at(loop);
+    GainReplyEvent e;
+    e.asset_id = asset;
+    e.loop_id = loop;
+    e.action = action;
+    e.answered = true;
+    e.status = done.ok() ? wire::ReplyStatus::STATUS_OK : wire::ReplyStatus::STATUS_REJECTED;
+    e.reason = done.message;
+    e.active_version = b.active()->version;
+    e.active_hash = b.active()->hash;
+    if (const auto st = b.staged_identity()) {
+      e.staged_version = st->version;
+      e.staged_hash = st->hash;
+    }
+    return e;
+  }
+  std::string asset = "a";
 
  private:
   void handle(const Action& a) {
@@ -100,7 +128,7 @@ class Harness {
       running[s->experiment_id] = s->loop_id;
       excited_[s->experiment_id] = s->loop_id;
       designs_[s->experiment_id] = s->design;
-      if (auto_ack) feed(engine_->on_experiment_ack(s->experiment_id, true, "", now));
+      if (auto_ack) feed(engine_->on_experiment_ack(s->experiment_id, true, "", ack_start_step, now));
       if (auto_finish) finish_experiment(s->experiment_id);
     } else if (const auto* w = std::get_if<WriteJournal>(&a)) {
       if (on_journal) on_journal(w->record);
@@ -113,7 +141,8 @@ class Harness {
                                        designs_.at(d->experiment_id)),
                                  now));
     } else if (const auto* g = std::get_if<GainCommand>(&a)) {
-      if (!auto_gain) return;
+      const bool lease = g->action == wire::GainAction::GAIN_LEASE || g->action == wire::GainAction::GAIN_RELEASE;
+      if (!(auto_gain || (lease && answer_leases))) return;
       auto& b = books_.at(g->gains.loop_id);
       controller::GainStatus gs;
       switch (g->action) {
@@ -121,7 +150,7 @@ class Harness {
           gs = b.stage({g->gains.loop_id, g->expected_version, g->gains.values});
           break;
         case wire::GainAction::GAIN_COMMIT:
-          gs = b.commit();
+          gs = b.commit(controller::StagedIdentity{g->gains.version, g->gains.hash});
           break;
         case wire::GainAction::GAIN_ROLLBACK:
           gs = b.rollback(g->target_version, g->expected_version);
@@ -129,9 +158,14 @@ class Harness {
         case wire::GainAction::GAIN_DISCARD:
           b.discard_staged();
           break;
+        case wire::GainAction::GAIN_LEASE:
+        case wire::GainAction::GAIN_RELEASE:
+          break;
       }
-      feed(engine_->on_gain_reply(g->gains.asset_id, g->gains.loop_id, g->action, gs.ok(), gs.message,
-                                  b.active()->version, now));
+      GainReplyEvent e = reply(g->gains.loop_id, g->action, gs);
+      e.asset_id = g->gains.asset_id;
+      e.request_id = g->request_id;
+      feed(engine_->on_gain_reply(e, now));
     }
   }
 

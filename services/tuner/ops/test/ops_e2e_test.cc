@@ -139,7 +139,7 @@ class OpsCommands {
     const auto staged = gains_->call(stage_request("quad-a", "rate", values, expected), 10s);
     ASSERT_TRUE(staged.has_value());
     ASSERT_EQ(staged->rep.status, wire::ReplyStatus::STATUS_OK) << staged->rep.reason;
-    const auto committed = gains_->call(commit_request("quad-a", "rate", expected), 10s);
+    const auto committed = gains_->call(commit_request("quad-a", "rate", expected, *staged), 10s);
     ASSERT_TRUE(committed.has_value());
     ASSERT_EQ(committed->rep.status, wire::ReplyStatus::STATUS_OK) << committed->rep.reason;
     ASSERT_EQ(committed->active_version, expected + 1);

@@ -24,7 +24,9 @@ std::string ename(E e) {
 
 std::string gains_json(const wire::GainSet& g) {
   std::ostringstream o;
-  o << "{\"version\": " << g.version << ", \"names\": [";
+  char hash[17];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(g.hash));
+  o << "{\"version\": " << g.version << ", \"hash\": \"" << hash << "\", \"names\": [";
   for (std::size_t i = 0; i < g.names.size(); ++i) o << (i ? ", " : "") << json::quote(g.names[i]);
   o << "], \"values\": [";
   for (std::size_t i = 0; i < g.values.size(); ++i) o << (i ? ", " : "") << json::number(g.values[i]);
@@ -36,7 +38,7 @@ std::string gains_text(const wire::GainSet& g) {
   std::ostringstream o;
   for (std::size_t i = 0; i < g.values.size(); ++i)
     o << (i ? ", " : "") << (i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << " = " << g.values[i];
-  if (g.version) o << " (v" << g.version << ")";
+  if (g.version) o << " (v" << g.version << ", hash " << std::hex << g.hash << std::dec << ")";
   return g.values.empty() ? "-" : o.str();
 }
 

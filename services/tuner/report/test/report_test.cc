@@ -153,7 +153,7 @@ TEST(ReportWriter, WritesJsonWithTheNumbersMarkdownAndPngPlots) {
   std::stringstream md;
   md << min.rdbuf();
   EXPECT_NE(md.str().find("| J_MR before (measured) | 0.0123457 |"), std::string::npos) << md.str();
-  EXPECT_NE(md.str().find("| new gains | kp = 0.8 (v2) |"), std::string::npos);
+  EXPECT_NE(md.str().find("| new gains | kp = 0.8 (v2, hash "), std::string::npos) << md.str();
   EXPECT_NE(md.str().find("![L1 guarded trial](trial_2.png)"), std::string::npos);
   fs::remove_all(root);
 }

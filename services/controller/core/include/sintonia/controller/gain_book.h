@@ -30,6 +30,7 @@ enum class GainError : std::uint8_t {
   kWrongNames,       // the request names its gains differently from the declaration
   kWrongStructure,   // the request is for another controller structure
   kNothingStaged,    // commit without a staged set
+  kStagedMismatch,   // the commit names another staged set (version, hash) than the one held
   kUnknownVersion,   // rollback to a version that was never committed
   kCorrupt           // restore: a set's hash, loop, structure or ordering is inconsistent
 };
@@ -68,6 +69,14 @@ struct GainRequest {
 // structure checks (see structure_check.h). Pure; returns the first failure.
 GainStatus check_values(const LoopSpec& spec, const std::vector<double>& values);
 
+// What a commit of the staged set would make active: its version and hash. A commit names it, so
+// that it commits exactly the set its requester staged and no set staged since by anyone else.
+struct StagedIdentity {
+  std::uint64_t version = 0;  // last_version() + 1
+  std::uint64_t hash = 0;     // gain_set_hash of the staged values at that version
+  bool operator==(const StagedIdentity&) const = default;
+};
+
 class GainBook {
  public:
   // Validates spec (validate_loop_spec) and initial_values (check_values); throws
@@ -82,9 +91,12 @@ class GainBook {
   // Drops the staged set, if any.
   void discard_staged() noexcept;
   // Commits the staged set as version last_version() + 1, which becomes active; clears the
-  // staged set. kNothingStaged without one; kStaleVersion when the active version moved since
-  // stage() (the staged set is kept, so the caller sees why and may discard it).
-  GainStatus commit();
+  // staged set. kNothingStaged without one; kStagedMismatch when `named` is given and is not the
+  // staged set's identity; kStaleVersion when the active version moved since stage() (the staged
+  // set is kept, so the caller sees why and may discard it).
+  GainStatus commit(std::optional<StagedIdentity> named = std::nullopt);
+  // The staged set's identity, or nullopt without one.
+  std::optional<StagedIdentity> staged_identity() const;
   // Makes the values of an earlier committed version active again, as a new version
   // last_version() + 1 with rollback_of = target_version (versions never go backwards, so
   // late joiners and the stale check stay consistent). expected_version as in GainRequest.

@@ -21,6 +21,7 @@
 #include "sintonia/controller/gain_book.h"
 #include "sintonia/controller/gain_mailbox.h"
 #include "sintonia/controller/gain_store.h"
+#include "sintonia/controller/lease.h"
 #include "sintonia/controller/loop_core.h"
 
 namespace sintonia::controller {
@@ -36,10 +37,14 @@ struct HostedLoopConfig {
   std::vector<std::string> allowed_requesters;  // empty: anyone may change this loop's gains
 };
 
-enum class GainAction : std::uint8_t { kStage, kCommit, kRollback, kDiscard };
+// kLease takes or renews the loop's lease for job_id; kRelease gives it back.
+enum class GainAction : std::uint8_t { kStage, kCommit, kRollback, kDiscard, kLease, kRelease };
 
 struct GainCommand {
   std::string requester;
+  std::string request_id;             // commit, rollback: recorded durably with the version made
+                                      // active; a resent id is answered with that version again
+  LeaseClaim lease;
   std::string loop_id;
   GainAction action = GainAction::kStage;
   std::string gains_loop_id;          // the loop the candidate set names (must equal loop_id)
@@ -48,13 +53,16 @@ struct GainCommand {
   std::optional<Structure> structure; // kStage, optional: must match the loop's structure
   std::uint64_t expected_version = 0; // the active version the requester saw
   std::uint64_t target_version = 0;   // kRollback
+  StagedIdentity staged;              // kCommit: the staged set it commits (the stage reply's)
 };
 
 struct CommandReply {
   ReplyCode code = ReplyCode::kOk;
   std::string reason;                 // names the field when code != kOk
   std::uint64_t active_version = 0;   // committed active version after the command
-  std::uint64_t staged_version = 0;   // version a commit of the staged set would get; 0: none
+  std::uint64_t active_hash = 0;
+  StagedIdentity staged;              // what a commit of the staged set must name; {0, 0}: none
+  std::string lease_job_id;           // the lease's holder after the command ("" none)
 };
 
 // The current gain state, for the reliable transient-local GainState topic.
@@ -65,10 +73,12 @@ struct GainStateSnapshot {
   std::uint64_t staged_version = 0;
   std::vector<std::uint64_t> history;        // committed versions, oldest first
   std::int64_t refused_experiments = 0;      // accepted plans the loop could not start (race)
+  std::string lease_job_id;                  // as of the last command ("" none)
 };
 
 struct ExperimentCommandCore {
   std::string requester;
+  LeaseClaim lease;                          // a start needs the lease's holder (or no lease)
   std::string loop_id;
   std::string experiment_id;
   bool start = true;  // false: stop (abort) the running experiment
@@ -89,9 +99,11 @@ class LoopHost {
   // changes nothing, not even the store.
   CommandReply handle_gain(const GainCommand& command);
   // Start validates the design into a plan and hands it to the loop (kBusy if one is pending or
-  // running); stop requests an abort at the next step.
+  // running); stop requests an abort at the next step (anyone's: stopping is always safe).
   CommandReply handle_experiment(const ExperimentCommandCore& command);
   GainStateSnapshot state() const;
+  // The job holding the lease at now_ns, or "".
+  std::string lease_holder(std::int64_t now_ns) const;
   const LoopSpec& spec() const noexcept { return spec_; }
 
   // ---- loop side (the loop's thread only)
@@ -112,6 +124,18 @@ class LoopHost {
 
  private:
   CommandReply reply(ReplyCode code, std::string reason) const;
+  // The lease rule (LeaseClaim) for a command; nullopt: allowed. `breaks`: an operator's rollback.
+  std::optional<CommandReply> refuse_by_lease(const LeaseClaim& claim, bool breaks) const;
+  // After an allowed command: renew the holder's lease, or break it (an operator's rollback).
+  void update_lease(const LeaseClaim& claim, bool breaks);
+  // Commit or rollback on a copy of the book, persisted with the request id before it is made
+  // the book and handed to the loop.
+  CommandReply commit_durably(const GainCommand& c);
+
+  struct Lease {
+    std::string job_id;
+    std::int64_t expires_ns = 0;
+  };
 
   LoopSpec spec_;
   ExperimentBounds experiment_bounds_;
@@ -119,7 +143,11 @@ class LoopHost {
   const GainStore* store_;
 
   mutable std::mutex mutex_;  // command side only
+  std::vector<AnsweredRequest> answered_;  // persisted with the book, oldest first (before book_:
+                                           // the constructor restores both from the store)
   GainBook book_;
+  std::optional<Lease> lease_;
+  std::string broken_job_;                 // the job whose lease an operator's rollback broke
 
   GainMailbox gains_mailbox_;
   std::atomic<std::shared_ptr<ExperimentPlan>> plan_mailbox_;

@@ -16,10 +16,13 @@
 //   with switched_off = true. ModeRequest sets the mode (taken at the next sample boundary; the
 //   reply waits for it like a commit and names its effective_step); ModeState (reliable,
 //   transient-local) carries the live mode, at start, on the first step and after every switch.
-//   GainRequest/ExperimentCommand/ModeRequest are served by one worker thread each (never on a listener
-//   thread, which also carries the loop's samples): a commit is persisted (GainStore), handed to
-//   the loop, and, while the asset is running, the reply waits until the loop applied it, so
-//   GainReply.effective_step is the plant step from which the new version was used.
+//   GainRequest/ExperimentCommand/ModeRequest are served by one Replier thread each (never on a listener
+//   thread, which also carries the loop's samples; a full admission queue answers OVERLOADED): a
+//   commit is persisted (GainStore), handed to the loop, and, while the asset is running, the reply
+//   waits until the loop applied it, so GainReply.effective_step is the plant step from which the
+//   new version was used. Leases (LeaseClaim, loop_host.h) keep other requesters off a loop a job
+//   tunes; a mode switch is refused while any level of the asset is leased. GainState carries the
+//   lease's holder and the process's incarnation (random at start), so a restart is seen at once.
 //
 // Wire ↔ core ids: the core loop id is "<asset>.<loop>" (core_loop_id), so hashes are unique across
 // assets; a GainRequest's gains.asset_id/gains.loop_id must name the request's own loop.
@@ -93,6 +96,7 @@ struct ControllerCounters {
   std::int64_t gain_requests = 0;
   std::int64_t experiment_commands = 0;
   std::int64_t mode_requests = 0;
+  std::int64_t overloaded = 0;      // requests answered STATUS_OVERLOADED (admission queue full)
   std::int64_t failed_writes = 0;   // batches or actuations lost (refused at shutdown, outbox full)
   std::int64_t retried_writes = 0;  // batch writes refused by a full reliable history, then retried
   std::int64_t sample_readers = 0;  // readers the sample writer has matched (recorder, tuner, ...):
@@ -125,9 +129,7 @@ class ControllerNode {
   void event(Asset& a, Level& l, const std::string& experiment_id, wire::ExperimentPhase phase, std::int64_t step,
              std::int64_t stamp_ns, const std::string& reason);
   void publish_batches();
-  void gains_worker();
-  void experiments_worker();
-  void modes_worker();
+  void publish_changed_states();
   wire::ModeReply handle_mode(const wire::ModeRequest& req);
   void publish_mode(Asset& a);
   bool switched_off(const Asset& a, const Level& l) const;
@@ -149,17 +151,12 @@ class ControllerNode {
   transport::Writer<wire::GainState> gain_state_;
   transport::Writer<wire::LoopDescriptor> loop_descriptors_;
   transport::Writer<wire::AssetDescriptor> asset_descriptors_;
-  transport::Writer<wire::GainReply> gain_replies_;
-  transport::Writer<wire::ExperimentAck> experiment_acks_;
-  transport::ReplyCache<wire::GainReply> gain_answers_;  // a resent request id gets its first reply
-  transport::ReplyCache<wire::ExperimentAck> experiment_answers_;
   transport::Writer<wire::ModeState> mode_state_;
-  transport::Writer<wire::ModeReply> mode_replies_;
-  transport::ReplyCache<wire::ModeReply> mode_answers_;
-  std::unique_ptr<transport::Reader<wire::ModeRequest>> mode_requests_;
-  std::unique_ptr<transport::Reader<wire::GainRequest>> gain_requests_;
-  std::unique_ptr<transport::Reader<wire::ExperimentCommand>> experiment_commands_;
+  std::unique_ptr<transport::Replier<wire::GainRequest, wire::GainReply>> gain_service_;
+  std::unique_ptr<transport::Replier<wire::ExperimentCommand, wire::ExperimentAck>> experiment_service_;
+  std::unique_ptr<transport::Replier<wire::ModeRequest, wire::ModeReply>> mode_service_;
   std::unique_ptr<transport::Subscription<wire::PlantOutput>> outputs_;
+  const std::uint64_t incarnation_;
 
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> failed_writes_{0}, retried_writes_{0};
@@ -171,7 +168,7 @@ class ControllerNode {
   std::chrono::steady_clock::time_point drain_deadline_;  // written before outbox_closed_ is set
   std::thread publisher_;
   std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0}, mode_requests_count_{0};
-  std::vector<std::thread> workers_;
+  std::thread state_publisher_;
 };
 
 }  // namespace sintonia::controller

@@ -14,6 +14,8 @@
 //   active <version>
 //   set <version> <rollback_of> <hash, 16 hex digits> <n> <name_1> <value_1> ... <name_n> <value_n>
 //   ... (one set line per committed version, oldest first)
+//   request <request id> <version>   a commit or rollback request answered with that version
+//   ... (the last kAnsweredKept of them, oldest first; none in files written before they existed)
 //   checksum <16 hex digits>   FNV-1a 64 of every byte before this line
 //
 // Errors are thrown as StoreError whose message names the file (and the line for parse errors).
@@ -40,12 +42,26 @@ class StoreError : public std::runtime_error {
   std::filesystem::path file_;
 };
 
+// A commit or rollback request the loop carried out, and the version it made active: persisted
+// with that version in the same atomic write, so that the request resent after a crash gets the
+// same answer instead of a refusal.
+struct AnsweredRequest {
+  std::string request_id;  // a token of 1..kMaxRequestIdBytes printable, non-space ASCII bytes
+  std::uint64_t version = 0;
+  bool operator==(const AnsweredRequest&) const = default;
+};
+inline constexpr std::size_t kAnsweredKept = 256;
+inline constexpr std::size_t kMaxRequestIdBytes = 128;
+// Whether `id` can be stored as an AnsweredRequest's request_id.
+bool storable_request_id(std::string_view id);
+
 // What is persisted for one loop.
 struct GainHistory {
   std::string loop_id;
   Structure structure = Structure::kP;
   std::vector<GainSet> sets;  // committed sets, oldest first
   std::uint64_t active_version = 0;
+  std::vector<AnsweredRequest> answered;  // oldest first, at most kAnsweredKept
 };
 
 // The persistable content of a book (its committed history and active version).
@@ -76,10 +92,11 @@ class GainStore {
 
   // Loads the loop's file into the book, after deleting temporary files a killed writer of this
   // loop left behind (".<loop_id>.gains.tmp.*"; the loop's store has one owner process).
-  // Returns false when there is no file (book untouched).
+  // Returns false when there is no file (book untouched). `answered`, when given, receives the
+  // file's answered requests.
   // Throws StoreError naming the file when the file is corrupt or does not fit the book's
   // declaration (book untouched).
-  bool restore(GainBook& book) const;
+  bool restore(GainBook& book, std::vector<AnsweredRequest>* answered = nullptr) const;
 
   const std::filesystem::path& directory() const noexcept { return dir_; }
 

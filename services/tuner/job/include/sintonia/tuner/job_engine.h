@@ -1,18 +1,26 @@
 #pragma once
-// The tuner's job engine as a functional core (issue 6). The shell (the future DDS daemon) feeds
-// it events with the current time in seconds and carries out the actions it returns, in order;
-// the engine never does I/O, never reads a clock and never blocks.
+// The tuner's job engine as a functional core. The shell (services/tuner/daemon) feeds it events
+// with the current time in seconds and carries out the actions it returns, in order; the engine
+// never does I/O, never reads a clock and never blocks.
 //
 // One job per loop at a time: a job holds every loop of its request (a cascade holds all its
-// levels), and many jobs on disjoint loops run in parallel. Each job walks its recipe's steps:
+// levels), and many jobs on disjoint loops run in parallel. A job first takes the controller's
+// lease on each of its loops (GAIN_LEASE; lease.h), so that no one else stages, commits or starts
+// an experiment there until it ends and gives them back (GAIN_RELEASE). Each job walks its
+// recipe's steps:
 //   PHASE_EXPERIMENT (start; wait for the ack and the end) -> PHASE_DATA (request the dataset of the
 //   tuned loop; data-quality gate; a dataset the recorder cannot give fails the job) -> PHASE_SOLVING (VRFT) -> PHASE_VERIFYING (controller core
 //   checks + independent ARX verification) -> by policy:
 //     APPLY_LOG_ONLY      never touches gains: the candidate goes into the report;
 //     APPLY_ON_APPROVAL   PHASE_AWAITING_APPROVAL until JOB_APPROVE (commit) or JOB_REJECT;
-//     APPLY_GUARDED_TRIAL PHASE_COMMITTING (stage, commit) -> PHASE_GUARDED_TRIAL (an experiment
-//                         with the new gains, watched sample by sample; divergence / saturation /
-//                         output limit -> stop + rollback, final PHASE_ROLLED_BACK).
+//     APPLY_GUARDED_TRIAL PHASE_COMMITTING (stage, then commit naming the staged set's version and
+//                         hash) -> PHASE_GUARDED_TRIAL (an experiment with the new gains, watched
+//                         sample by sample; divergence / saturation / output limit -> stop +
+//                         rollback, final PHASE_ROLLED_BACK).
+// A commit whose reply never came may have been carried out: the job rolls the loop back (expecting
+// the version the commit would have made) and fails; a loop never stays on gains that did not pass
+// their trial. A controller restart (a new GainState incarnation) during an experiment fails the
+// job at once; a change of a loop's gains by anyone else (an operator's rollback) aborts it.
 // Abort (operator, timeouts, a failed step) in any phase stops the experiment in flight, discards
 // a staged set and rolls every loop this job committed back to the version active when the job
 // started; the job ends once the gain service confirmed every rollback.
@@ -65,9 +73,10 @@ class JobEngine {
   /// JOB_ABORT in any phase; JOB_APPROVE / JOB_REJECT only in PHASE_AWAITING_APPROVAL
   /// (STATUS_REJECTED otherwise); unknown job: STATUS_NOT_FOUND.
   ControlOutcome on_control(const wire::JobControl& control, double now_s);
-  /// The controller's answer to StartExperiment (accepted = STATUS_OK).
+  /// The controller's answer to StartExperiment (accepted = STATUS_OK); start_step: the plant step
+  /// its first sample has (-1: not known).
   std::vector<Action> on_experiment_ack(const std::string& experiment_id, bool accepted, const std::string& reason,
-                                        double now_s);
+                                        std::int64_t start_step, double now_s);
   /// ExperimentEvent: EXPERIMENT_FINISHED / EXPERIMENT_ABORTED (with the controller's reason).
   std::vector<Action> on_experiment_event(const std::string& experiment_id, wire::ExperimentPhase phase,
                                           const std::string& reason, double now_s);
@@ -79,17 +88,23 @@ class JobEngine {
   /// Ignored unless the job is waiting for that dataset.
   std::vector<Action> on_dataset_error(const std::string& experiment_id, const std::string& loop_id,
                                        const std::string& reason, double now_s);
-  /// The gain service's reply for a GainCommand of this loop.
-  std::vector<Action> on_gain_reply(const std::string& asset_id, const std::string& loop_id, wire::GainAction action,
-                                    bool ok, const std::string& reason, std::uint64_t active_version, double now_s);
-  /// Live samples of the guarded trial (the loop's SampleBatch fields).
-  std::vector<Action> on_trial_samples(const std::string& experiment_id, const std::vector<double>& reference,
-                                       const std::vector<double>& measurement, const std::vector<double>& control,
-                                       double now_s);
+  /// The gain service's reply for a GainCommand of this loop, or its absence.
+  std::vector<Action> on_gain_reply(const GainReplyEvent& reply, double now_s);
+  /// Live samples of the guarded trial (the loop's SampleBatch fields; first_step: the plant step
+  /// of the batch's first sample). The stream judges the trial only while it is complete from the
+  /// trial's first sample on; otherwise the trial is judged on its dataset.
+  std::vector<Action> on_trial_samples(const std::string& experiment_id, std::int64_t first_step,
+                                       const std::vector<double>& reference, const std::vector<double>& measurement,
+                                       const std::vector<double>& control, double now_s);
   /// Time passing: experiment_timeout_s and job_timeout_s.
   std::vector<Action> on_time(double now_s);
-  /// The shell mirrors GainState here (also outside jobs).
-  void set_active_gains(const wire::GainSet& active);
+  /// The shell mirrors every GainState here (also outside jobs); the gain set's ids are the wire's
+  /// (asset, loop). A new incarnation during an experiment, or a version a job did not make, ends
+  /// the job holding the loop.
+  std::vector<Action> on_gain_state(const wire::GainState& state, double now_s);
+  /// A WriteJournal of job_id could not be carried out (full disk): the job fails (its loops back
+  /// on their pre-job gains), since a restart could not recover it.
+  std::vector<Action> on_journal_failure(const std::string& job_id, const std::string& reason, double now_s);
 
   /// Introspection for the shell and the tests.
   std::optional<wire::JobPhase> phase(const std::string& job_id) const;

@@ -32,9 +32,14 @@ struct Dataset {
 };
 
 // ------------------------------------------------------------------------------------ actions
+/// How long a job's lease on its loops runs from each of its commands (GainRequest.lease_s); the
+/// recovery of an interrupted job uses kRecoveryLeaseS.
+inline constexpr double kRecoveryLeaseS = 60.0;
+
 struct StartExperiment {
   std::string job_id, asset_id, loop_id, experiment_id;
   wire::ExperimentDesign design;
+  double lease_s = kRecoveryLeaseS;
 };
 struct StopExperiment {
   std::string job_id, asset_id, loop_id, experiment_id, reason;
@@ -42,14 +47,33 @@ struct StopExperiment {
 struct RequestDataset {
   std::string job_id, asset_id, loop_id, experiment_id;
 };
-/// A gain-service request: STAGE carries the complete candidate set; COMMIT/DISCARD the expected
-/// active version; ROLLBACK the target version (the version active when the job started).
+/// A gain-service request on behalf of job_id (which holds the loop's lease): LEASE takes the
+/// lease; STAGE carries the complete candidate set; COMMIT names the staged set (gains.version,
+/// gains.hash: the stage reply's staged identity) and the expected active version; DISCARD the
+/// expected version; ROLLBACK the target version (the version active when the job started);
+/// RELEASE gives the lease back. request_id (empty: the shell makes one) is the same for a
+/// resend of the same command, so that a command carried out before a lost reply is not carried
+/// out twice (the controller records commit and rollback ids durably).
 struct GainCommand {
   std::string job_id;
   wire::GainAction action = wire::GainAction::GAIN_STAGE;
   wire::GainSet gains;                 // asset_id and loop_id always set
   std::uint64_t expected_version = 0;
   std::uint64_t target_version = 0;
+  std::string request_id;
+  double lease_s = kRecoveryLeaseS;
+};
+
+/// The gain service's answer to a GainCommand (or its absence).
+struct GainReplyEvent {
+  std::string asset_id, loop_id, request_id;
+  wire::GainAction action = wire::GainAction::GAIN_STAGE;
+  bool answered = false;               // false: no reply within the call's timeout
+  wire::ReplyStatus status = wire::ReplyStatus::STATUS_ERROR;
+  std::string reason;
+  std::uint64_t active_version = 0, active_hash = 0;
+  std::uint64_t staged_version = 0, staged_hash = 0;
+  bool ok() const { return answered && status == wire::ReplyStatus::STATUS_OK; }
 };
 struct PublishStatus {
   wire::JobStatus status;
@@ -64,6 +88,7 @@ struct JournalLoop {
   std::uint64_t pre_job_version = 0;    // active when the job started
   std::uint64_t committed_version = 0;  // committed by this job and confirmed by the gain service (0: none)
   bool gain_command_in_flight = false;  // a stage/commit was sent and its reply not yet seen
+  std::uint64_t commit_in_flight_version = 0;  // a commit was sent, reply not seen: the version it makes
   bool operator==(const JournalLoop&) const = default;
 };
 

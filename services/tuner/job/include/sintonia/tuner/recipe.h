@@ -76,13 +76,26 @@ struct Recipe {
   std::vector<RecipeStep> steps;
 };
 
+/// The request's first field beyond the bounds of sintonia/vrft/limits.h, as "<field>: <value>
+/// <unit>, at most <cap>" ("reference_model.model.den: 5003 coefficients, at most 64"), or "" when
+/// every field is within them. It reads sizes and scalars only (and job_id's characters, after its
+/// length), so it is cheap whatever the request holds; run it before anything else reads one.
+/// Checked: job_id (1 to kMaxJobIdLength characters from [A-Za-z0-9._-], the first a letter or
+/// a digit), loop_ids (count), reference_model.model and user_filter (coefficients of num and den),
+/// reference_model.params (count; delay_samples an integer in [0, kMaxDesignerDelaySamples]),
+/// experiment and trial (times, tones_hz, levels, levels x period_s), experiment_timeout_s and
+/// job_timeout_s. make_recipe() throws it as std::invalid_argument.
+std::string request_bounds_problem(const wire::TuningRequest& request);
+
 /// The reference model a request names, for a loop of sampling period ts_s:
 ///   REF_EXPLICIT       model (finite, proper, stable, nonzero, relative degree >= 1)
 ///   REF_QUAD_RATE      params t_m_s [, overshoot (5)]  -> (1-a1)^2/(z-a1)^2 (flexible shape)
 ///   REF_QUAD_ANGLE     params t_m_s                    -> (1-a2)^2/(z-a2)^2
 ///   REF_QUAD_VELOCITY  params t_m_s [, overshoot]      -> T3d (eq. 12)
 ///   REF_UPS_RESONANT   params p0 [, f0_hz (60)]        -> k z (z-z0)^2/(z-p0)^4, fs = 1/ts_s
-///   REF_SECOND_ORDER   params settling_time_s (>= 4 ts_s), overshoot [0, 1)
+///   REF_SECOND_ORDER   params settling_time_s (>= 4 ts_s), overshoot [0, 1) [, delay_samples (0)]
+/// t_m_s and settling_time_s are at most vrft::kMaxModelHorizonSamples ts_s, delay_samples an
+/// integer in [0, vrft::kMaxDesignerDelaySamples].
 /// Throws std::invalid_argument naming "reference_model.<field>" and the range.
 signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpec& spec, double ts_s);
 
@@ -107,6 +120,8 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 ///                        sample of the bridge voltage at the bus limits;
 ///   "lpv"                one loop of class CTRL_LPV_PID, METHOD_LPV_VRFT, scheduled on the loop's
 ///                        schedule signal (CSTR: its output; LPV plant: p).
+/// First request_bounds_problem(request), then the recipe; each step's experiment and trial must
+/// hold at most vrft::kMaxLiveDatasetSamples samples at the ts_s of the loop the step measures.
 /// Throws std::invalid_argument naming the field: "recipe" (unknown), "trial" (given to a recipe with
 /// its own trials), "trial.excitation" (open loop), "loop_ids" (count),
 /// "controller_class" (the loop hosts another class), "method", "reference_model...".

@@ -1,0 +1,346 @@
+// The commit protocol under attack and faults, the four daemons as processes (tuner_system.h):
+//   - a rogue client that keeps staging its own gains while guarded jobs run never gets them live:
+//     a job commits exactly the set it staged (named by version and hash) or is refused;
+//   - kill -9 of the controller right after a commit, and a restart: no loop is left on gains that
+//     did not pass their guarded trial, and no acknowledged commit is lost;
+//   - bursts of requests: every one is answered (OVERLOADED counts), gains unchanged;
+//   - the tuner's journal on a full disk: the job fails with the reason, the loop on its old gains.
+// SINTONIA_SOAK=1 runs the long versions (label soak: tests/run.sh -L soak).
+#include <gtest/gtest.h>
+#include <sys/mount.h>
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <regex>
+#include <set>
+#include <thread>
+
+#include "tuner_system.h"
+
+namespace sintonia::testing::loops {
+namespace {
+
+int trials(int short_run, int soak_run) { return std::getenv("SINTONIA_SOAK") ? soak_run : short_run; }
+
+// The final phase, version and hash of the new gains in `sintonia tune --json`'s result line.
+struct TuneResult {
+  std::string phase, reason;
+  std::uint64_t version = 0;
+  std::string hash;
+  double kp = std::nan("");
+};
+TuneResult parse_result(const std::string& out) {
+  TuneResult r;
+  std::smatch m;
+  if (std::regex_search(out, m, std::regex(R"re("final_phase": "([A-Z_]+)")re"))) r.phase = m[1];
+  if (std::regex_search(out, m, std::regex(R"re("reason": "([^"]*)")re"))) r.reason = m[1];
+  if (std::regex_search(out, m,
+                        std::regex(R"re("new_gains": \{"version": (\d+), "hash": "([0-9a-f]+)", "values": \{"kp": ([-0-9.eE+]+))re"))) {
+    r.version = std::stoull(m[1]);
+    r.hash = m[2];
+    r.kp = std::stod(m[3]);
+  }
+  return r;
+}
+
+std::string hex16(std::uint64_t v) {
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+  return b;
+}
+
+// The live GainState of quad-t/rate once it has `version` or later (the controller publishes it
+// after each command; the watch may lag a little).
+wire::GainState live_state(System& sys, std::uint64_t at_least = 1) {
+  std::optional<wire::GainState> s;
+  st::wait_until([&] {
+    s = sys.states->get("quad-t/rate");
+    return s && s->active.version >= at_least;
+  }, 10s);
+  EXPECT_TRUE(s.has_value());
+  return s.value_or(wire::GainState{});
+}
+
+// ------------------------------------------------------------------------------ rogue stager
+// A second client keeps staging kp = 0.07 (the issue's probe) while guarded jobs run: the loop
+// never runs 0.07, each job that ends DONE has exactly its report's version and hash live, and
+// every other ending leaves the pre-job gains.
+void rogue_stager_never_hijacks(const std::string& loop_vendor, const std::string& tuner_vendor,
+                                const std::string& cli_vendor, int n) {
+  System sys(loop_vendor, tuner_vendor, cli_vendor);
+  auto rogue_transport = sys.fleet.participant(cli_vendor);
+  GainClient rogue(*rogue_transport, st::topics::kServiceGains, 50ms);
+  ASSERT_TRUE(rogue.wait_for_service(30s));
+  std::atomic<bool> stop{false};
+  std::atomic<int> staged{0}, busy{0};
+  std::thread attacker([&] {
+    while (!stop) {
+      const auto s = sys.states->get("quad-t/rate");
+      auto req = stage_request("quad-t", "rate", {0.07}, s ? s->active.version : 1);
+      req.req.requester = "rogue";
+      const auto rep = rogue.call(req, 2s);
+      if (rep && rep->rep.status == wire::ReplyStatus::STATUS_OK) ++staged;
+      if (rep && rep->rep.status == wire::ReplyStatus::STATUS_BUSY) {
+        ++busy;
+        EXPECT_NE(rep->rep.reason.find("held by job 'race-"), std::string::npos) << rep->rep.reason;
+      }
+    }
+  });
+  int done = 0;
+  for (int i = 0; i < n; ++i) {
+    SCOPED_TRACE("trial " + std::to_string(i));
+    const wire::GainState before = live_state(sys);
+    const auto run = sys.sintonia(generic_job("race-" + std::to_string(i)));
+    const TuneResult r = parse_result(run.out);
+    const wire::GainState after = live_state(sys, r.phase == "DONE" ? r.version : before.active.version);
+    ASSERT_FALSE(after.active.values.empty());
+    EXPECT_NE(after.active.values[0], 0.07) << "hijacked: " << run.out;
+    if (r.phase == "DONE") {
+      ++done;
+      EXPECT_EQ(run.code, 0) << run.out << run.err;
+      EXPECT_EQ(after.active.version, r.version) << run.out;
+      EXPECT_EQ(hex16(after.active.hash), r.hash) << run.out;
+      EXPECT_EQ(after.active.values[0], r.kp) << run.out;
+    } else {
+      EXPECT_EQ(after.active.values, before.active.values) << run.out << run.err;
+    }
+  }
+  stop = true;
+  attacker.join();
+  std::printf("rogue stager (%s/%s/%s): %d of %d jobs DONE; rogue stages accepted %d (between jobs), refused busy %d\n",
+              loop_vendor.c_str(), tuner_vendor.c_str(), cli_vendor.c_str(), done, n, staged.load(), busy.load());
+  EXPECT_GT(done, 0);
+  EXPECT_GT(busy.load(), 0) << "the rogue never met a lease: the test did not race";
+  sys.stop_all();
+}
+
+TEST(CommitProtocol, FastRogueStagerNeverHijacksAGuardedJob) { rogue_stager_never_hijacks("fast", "fast", "fast", trials(5, 50)); }
+TEST(CommitProtocol, CycloneRogueStagerNeverHijacksAGuardedJob) {
+  rogue_stager_never_hijacks("cyclone", "cyclone", "cyclone", trials(3, 50));
+}
+TEST(CommitProtocolInterop, MixedRogueStagerNeverHijacksAGuardedJob) {
+  rogue_stager_never_hijacks("cyclone", "fast", "fast", trials(3, 50));
+}
+
+// ------------------------------------------------------------------------------ lost reply
+// kill -9 of the controller 0-20 ms after the tuner's commit reached the wire, then a restart on
+// the same gain store: the resent commit is answered from the store's request record, or the
+// job rolls the loop back. Never a loop on untrialled gains, never a lost acknowledged commit.
+void kill_after_commit(const std::string& vendor, int n) {
+  TempDir store;
+  SystemOptions o;
+  o.controller_args = {"--state-dir", store.path()};
+  o.plantsim_args = {"--steps", "100000000", "--republish-ms", "20"};
+  System sys(vendor, vendor, vendor, o);
+  std::mutex mutex;
+  std::condition_variable seen;
+  int commits = 0;
+  st::Subscription<wire::GainRequest> spy(*sys.me, st::request_topic<wire::GainRequest>(st::topics::kServiceGains),
+                                          [&](const wire::GainRequest& r) {
+                                            if (r.action != wire::GainAction::GAIN_COMMIT) return;
+                                            std::lock_guard lock(mutex);
+                                            ++commits;
+                                            seen.notify_all();
+                                          });
+  std::mt19937 rng(20261222);
+  int done = 0, rolled_back = 0;
+  for (int i = 0; i < n; ++i) {
+    SCOPED_TRACE("trial " + std::to_string(i));
+    const wire::GainState before = live_state(sys);
+    int commits_before;
+    {
+      std::lock_guard lock(mutex);
+      commits_before = commits;
+    }
+    auto job = sys.start_cli(generic_job("lost-" + std::to_string(i)));
+    {
+      std::unique_lock lock(mutex);
+      ASSERT_TRUE(seen.wait_for(lock, 60s, [&] { return commits > commits_before; })) << job->out() << job->err();
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 20000)(rng)));
+    sys.controller->kill_hard();
+    sys.controller = sys.fleet.controller(vendor, o.controller_args);
+    ASSERT_TRUE(wait_for_output(*sys.controller, "READY", 30s)) << sys.controller->err();
+    const auto code = job->wait(240s);
+    ASSERT_TRUE(code.has_value()) << "the job did not end: " << job->out();
+    const TuneResult r = parse_result(job->out());
+    const wire::GainState after = live_state(sys, r.phase == "DONE" ? r.version : 1);
+    if (r.phase == "DONE") {
+      ++done;
+      // Its trial passed on the live set, and the commit survived the kill.
+      EXPECT_EQ(after.active.version, r.version) << job->out();
+      EXPECT_EQ(hex16(after.active.hash), r.hash) << job->out();
+    } else {
+      ++rolled_back;
+      EXPECT_EQ(after.active.values, before.active.values) << "left on untrialled gains: " << job->out() << job->err();
+    }
+  }
+  std::printf("kill -9 after commit (%s): %d trials, %d DONE, %d ended on the pre-job gains\n", vendor.c_str(), n, done,
+              rolled_back);
+  sys.stop_all();
+}
+
+TEST(CommitProtocol, FastKillNineAfterCommitNeverLeavesUntrialledGains) { kill_after_commit("fast", trials(5, 100)); }
+TEST(CommitProtocol, CycloneKillNineAfterCommitNeverLeavesUntrialledGains) {
+  kill_after_commit("cyclone", trials(5, 100));
+}
+
+// ------------------------------------------------------------------------------ bursts
+// `count` requests written at once; every request id gets a reply (OVERLOADED included). Returns
+// the replies per second and the p99 latency (ms) of the first reply, and the statuses seen.
+template <class Req, class Rep>
+struct Burst {
+  double per_s = 0.0, p99_ms = 0.0;
+  std::map<wire::ReplyStatus, int> statuses;
+  int answered = 0;
+};
+template <class Req, class Rep>
+Burst<Req, Rep> burst(st::Transport& t, const std::string& service, int count,
+                      const std::function<Req(int)>& make) {
+  using clock = std::chrono::steady_clock;
+  std::mutex mutex;
+  std::map<std::string, clock::time_point> sent;
+  std::map<std::string, double> latency_ms;
+  std::map<std::string, wire::ReplyStatus> status;
+  st::Subscription<Rep> replies(t, st::reply_topic<Rep>(service), [&](const Rep& r) {
+    std::lock_guard lock(mutex);
+    const auto it = sent.find(r.rep.request_id);
+    if (it == sent.end() || latency_ms.count(r.rep.request_id)) return;
+    latency_ms[r.rep.request_id] = std::chrono::duration<double, std::milli>(clock::now() - it->second).count();
+    status[r.rep.request_id] = r.rep.status;
+  });
+  st::Writer<Req> writer(t, st::request_topic<Req>(service));
+  EXPECT_TRUE(writer.wait_for_readers(1, 30s));
+  EXPECT_TRUE(replies.wait_for_writers(1, 30s));
+  std::vector<Req> reqs;
+  for (int i = 0; i < count; ++i) reqs.push_back(make(i));
+  const auto start = clock::now();
+  for (const auto& r : reqs) {
+    {
+      std::lock_guard lock(mutex);
+      sent[r.req.request_id] = clock::now();
+    }
+    EXPECT_TRUE(writer.write(r));
+  }
+  st::wait_until([&] {
+    std::lock_guard lock(mutex);
+    return static_cast<int>(latency_ms.size()) == count;
+  }, 60s);
+  Burst<Req, Rep> b;
+  std::lock_guard lock(mutex);
+  b.answered = static_cast<int>(latency_ms.size());
+  std::vector<double> l;
+  double last = 0.0;
+  for (const auto& [id, ms] : latency_ms) {
+    l.push_back(ms);
+    last = std::max(last, std::chrono::duration<double, std::milli>(sent[id] - start).count() + ms);
+  }
+  std::sort(l.begin(), l.end());
+  if (!l.empty()) b.p99_ms = l[static_cast<std::size_t>(0.99 * static_cast<double>(l.size() - 1))];
+  b.per_s = last > 0.0 ? 1000.0 * b.answered / last : 0.0;
+  for (const auto& [id, s] : status) ++b.statuses[s];
+  return b;
+}
+
+std::string statuses(const std::map<wire::ReplyStatus, int>& m) {
+  std::string s;
+  for (const auto& [k, v] : m)
+    s += std::string(wire::EnumInfo<wire::ReplyStatus>::kNames[static_cast<std::size_t>(k)]) + "=" + std::to_string(v) + " ";
+  return s;
+}
+
+void bursts_are_answered(const std::string& vendor) {
+  System sys(vendor, vendor, vendor);
+  const wire::GainState before = live_state(sys);
+  const std::string tag = std::to_string(getpid());
+  const auto gains = burst<wire::GainRequest, wire::GainReply>(*sys.me, st::topics::kServiceGains, 1000, [&](int i) {
+    // A commit of a set nobody staged, on a stale version: refused, changes nothing.
+    auto r = commit_request("quad-t", "rate", 1000 + static_cast<std::uint64_t>(i));
+    r.req.request_id = "burst-g-" + tag + "-" + std::to_string(i);
+    return r;
+  });
+  const auto tuning = burst<wire::TuningRequest, wire::TuningReply>(*sys.me, st::topics::kServiceTuning, 1000, [&](int i) {
+    wire::TuningRequest r;
+    r.req.request_id = "burst-t-" + tag + "-" + std::to_string(i);
+    r.req.requester = "burst";
+    r.job_id = "burst-" + std::to_string(i);
+    r.asset_id = "quad-t";
+    r.loop_ids = {"no-such-loop"};
+    r.experiment_timeout_s = r.job_timeout_s = 10;
+    return r;
+  });
+  const auto datasets = burst<wire::DatasetRequest, wire::DatasetReply>(*sys.me, st::topics::kServiceDatasets, 200, [&](int i) {
+    wire::DatasetRequest r;
+    r.req.request_id = "burst-d-" + tag + "-" + std::to_string(i);
+    r.req.requester = "burst";
+    r.asset_id = "quad-t";
+    r.loop_id = "rate";
+    r.experiment_id = "no-such-experiment-" + std::to_string(i);
+    return r;
+  });
+  std::printf("burst (%s): 1000 GainRequest: %d answered, %.0f replies/s, p99 %.1f ms [%s]\n", vendor.c_str(),
+              gains.answered, gains.per_s, gains.p99_ms, statuses(gains.statuses).c_str());
+  std::printf("burst (%s): 1000 TuningRequest: %d answered, %.0f replies/s, p99 %.1f ms [%s]\n", vendor.c_str(),
+              tuning.answered, tuning.per_s, tuning.p99_ms, statuses(tuning.statuses).c_str());
+  std::printf("burst (%s): 200 DatasetRequest: %d answered, %.0f replies/s, p99 %.1f ms [%s]\n", vendor.c_str(),
+              datasets.answered, datasets.per_s, datasets.p99_ms, statuses(datasets.statuses).c_str());
+  EXPECT_EQ(gains.answered, 1000);
+  EXPECT_EQ(tuning.answered, 1000);
+  EXPECT_EQ(datasets.answered, 200);
+  EXPECT_EQ(gains.statuses.count(wire::ReplyStatus::STATUS_OK), 0u);
+  EXPECT_EQ(tuning.statuses.count(wire::ReplyStatus::STATUS_OK), 0u);
+  // The gains are as before, and every daemon still answers.
+  const wire::GainState after = live_state(sys);
+  EXPECT_EQ(after.active.version, before.active.version);
+  EXPECT_EQ(after.active.values, before.active.values);
+  const auto run = sys.sintonia(generic_job("after-burst"));
+  EXPECT_EQ(parse_result(run.out).phase, "DONE") << run.out << run.err;
+  sys.stop_all();
+}
+
+TEST(CommitProtocol, FastBurstsOfRequestsAreAllAnswered) { bursts_are_answered("fast"); }
+TEST(CommitProtocol, CycloneBurstsOfRequestsAreAllAnswered) { bursts_are_answered("cyclone"); }
+
+// ------------------------------------------------------------------------------ full disk
+// The tuner's state directory on a 256 KiB tmpfs, filled once the guarded trial runs: the next
+// journal record cannot be written, the job fails naming the journal, the loop is on its old gains.
+TEST(CommitProtocol, JournalOnAFullDiskFailsTheJobAndRestoresTheGains) {
+  TempDir mnt;
+  const std::string state = mnt.path() + "/state";
+  std::filesystem::create_directories(state);
+  if (::mount("tmpfs", state.c_str(), "tmpfs", 0, "size=256k") != 0)
+    GTEST_SKIP() << "needs CAP_SYS_ADMIN to mount a tmpfs (" << std::strerror(errno) << ")";
+  struct Unmount {
+    std::string path;
+    ~Unmount() { ::umount2(path.c_str(), MNT_DETACH); }
+  } unmount{state};
+  SystemOptions o;
+  o.tuner_state_dir = state;
+  System sys("fast", "fast", "fast", o);
+  StatusWatch status(*sys.me);
+  const wire::GainState before = live_state(sys);
+  auto job = sys.start_cli(generic_job("full-disk"));
+  ASSERT_TRUE(status.reaches("full-disk", wire::JobPhase::PHASE_GUARDED_TRIAL, 60s)) << job->out() << job->err();
+  {
+    std::ofstream fill(state + "/fill", std::ios::binary);
+    const std::string block(4096, 'x');
+    while (fill.write(block.data(), static_cast<std::streamsize>(block.size()))) fill.flush();
+  }
+  ASSERT_TRUE(job->wait(120s).has_value());
+  const TuneResult r = parse_result(job->out());
+  EXPECT_EQ(r.phase, "FAILED") << job->out();
+  EXPECT_NE(r.reason.find("journal"), std::string::npos) << job->out();
+  const wire::GainState after = live_state(sys, before.active.version + 1);
+  EXPECT_EQ(after.active.values, before.active.values);
+  std::filesystem::remove(state + "/fill");
+  sys.stop_all();
+}
+
+}  // namespace
+}  // namespace sintonia::testing::loops
