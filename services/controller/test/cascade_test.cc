@@ -138,6 +138,28 @@ TEST(QuadRollCascade, PulseTrainOnTheAngleLevelIsPublishedAsThatLevelsReference)
   EXPECT_DOUBLE_EQ(c.step(FlightMode::kStabilized, 0.0, plant.y()).angle.reference, 0.0);  // back to the pilot's
 }
 
+TEST(QuadRollCascade, LevelsAboveATrialAreHeldSoTheyDoNotWindUp) {
+  // Position mode, a pulse train on the angle reference: the velocity level drives nothing while
+  // the trial lasts. Stepped on its error it would wind up (the plant drifts at several m/s) and
+  // throw the cascade into a long saturated transient once the trial hands the reference back.
+  QuadRollCascade c = thesis_cascade();
+  RollPlant plant;
+  auto sig = std::make_shared<PulseTrain>(quad_pulse_train_spec(0.2, kTs), ExperimentBounds{0.3, 60.0});
+  c.angle().start_experiment({"trial1", ExperimentKind::kClosedLoop, sig, AbortLimits{-0.5, 0.5, 0.5, 60.0}, false});
+  double max_vel = 0.0, max_vel_u = 0.0;
+  for (std::int64_t k = 0; k < sig->length(); ++k) {
+    const QuadRollStep s = c.step(FlightMode::kPosition, 0.0, plant.y());
+    ASSERT_DOUBLE_EQ(s.angle.reference, sig->value(k)) << k;
+    plant.step(s.motor_command);
+    max_vel = std::max(max_vel, std::abs(plant.vel));
+    if (k > 0) max_vel_u = std::max(max_vel_u, std::abs(s.velocity.control));
+  }
+  EXPECT_GT(max_vel, 1.0);     // the trial moves the quad
+  EXPECT_LT(max_vel_u, 1e-9);  // the held velocity PI keeps its (zero) pre-trial output
+  const QuadRollStep after = c.step(FlightMode::kPosition, 0.0, plant.y());
+  EXPECT_LT(std::abs(after.velocity.control), 0.5);  // not saturated once the trial is over
+}
+
 TEST(QuadRollCascade, SwitchingALevelOffAbortsItsExperiment) {
   QuadRollCascade c = thesis_cascade();
   RollPlant plant;

@@ -382,8 +382,9 @@ void TunerNode::start_experiment(const StartExperiment& s) {
       ++counters_.calls_failed;
     }
     const std::int64_t start_step = ack ? ack->start_step : -1;
-    enqueue([this, id, ok, reason, start_step] {
-      carry_out(engine_.on_experiment_ack(id, ok, reason, start_step, now_s()));
+    const std::uint64_t incarnation = ack ? ack->incarnation : 0;
+    enqueue([this, id, ok, reason, start_step, incarnation] {
+      carry_out(engine_.on_experiment_ack(id, ok, reason, start_step, incarnation, now_s()));
     });
   });
 }

@@ -26,14 +26,18 @@
 namespace sintonia::testing::loops {
 namespace {
 
-int trials(int short_run, int soak_run) { return std::getenv("SINTONIA_SOAK") ? soak_run : short_run; }
+int trials(int short_run, int soak_run) {
+  const char* soak = std::getenv("SINTONIA_SOAK");
+  return soak && std::string(soak) == "1" ? soak_run : short_run;
+}
 
 // The final phase, version and hash of the new gains in `sintonia tune --json`'s result line.
 struct TuneResult {
   std::string phase, reason;
-  std::uint64_t version = 0;
+  std::uint64_t version = 0;         // of new_gains
   std::string hash;
   double kp = std::nan("");
+  std::uint64_t active_version = 0;  // the loop's version when the job ended
 };
 TuneResult parse_result(const std::string& out) {
   TuneResult r;
@@ -46,6 +50,7 @@ TuneResult parse_result(const std::string& out) {
     r.hash = m[2];
     r.kp = std::stod(m[3]);
   }
+  if (std::regex_search(out, m, std::regex(R"re("rate.active_version": (\d+))re"))) r.active_version = std::stoull(m[1]);
   return r;
 }
 
@@ -65,6 +70,23 @@ wire::GainState live_state(System& sys, std::uint64_t at_least = 1) {
   }, 10s);
   EXPECT_TRUE(s.has_value());
   return s.value_or(wire::GainState{});
+}
+
+// Puts quad-t/rate back on kp = 0.0897 (so that every trial has a job to do), as an operator
+// would: stage, then commit naming the staged set; again if someone staged in between.
+void reset_gains(System& sys, GainClient& gains) {
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    const std::uint64_t v = live_state(sys).active.version;
+    auto s = stage_request("quad-t", "rate", {0.0897}, v);
+    const auto staged = gains.call(s, 5s);
+    if (!staged || staged->rep.status != wire::ReplyStatus::STATUS_OK) continue;
+    const auto c = gains.call(commit_request("quad-t", "rate", v, *staged), 5s);
+    if (c && c->rep.status == wire::ReplyStatus::STATUS_OK) {
+      live_state(sys, c->active_version);
+      return;
+    }
+  }
+  ADD_FAILURE() << "could not put the gains back";
 }
 
 // ------------------------------------------------------------------------------ rogue stager
@@ -92,16 +114,19 @@ void rogue_stager_never_hijacks(const std::string& loop_vendor, const std::strin
       }
     }
   });
+  GainClient operator_gains(*sys.me, st::topics::kServiceGains);
   int done = 0;
   for (int i = 0; i < n; ++i) {
     SCOPED_TRACE("trial " + std::to_string(i));
+    if (i > 0) reset_gains(sys, operator_gains);
     const wire::GainState before = live_state(sys);
     const auto run = sys.sintonia(generic_job("race-" + std::to_string(i)));
     const TuneResult r = parse_result(run.out);
-    const wire::GainState after = live_state(sys, r.phase == "DONE" ? r.version : before.active.version);
+    std::printf("  trial %d: %s %s\n", i, r.phase.c_str(), r.reason.c_str());
+    const wire::GainState after = live_state(sys, r.active_version);
     ASSERT_FALSE(after.active.values.empty());
     EXPECT_NE(after.active.values[0], 0.07) << "hijacked: " << run.out;
-    if (r.phase == "DONE") {
+    if (r.phase == "PHASE_DONE") {
       ++done;
       EXPECT_EQ(run.code, 0) << run.out << run.err;
       EXPECT_EQ(after.active.version, r.version) << run.out;
@@ -149,9 +174,11 @@ void kill_after_commit(const std::string& vendor, int n) {
                                             seen.notify_all();
                                           });
   std::mt19937 rng(20261222);
+  GainClient operator_gains(*sys.me, st::topics::kServiceGains);
   int done = 0, rolled_back = 0;
   for (int i = 0; i < n; ++i) {
     SCOPED_TRACE("trial " + std::to_string(i));
+    if (i > 0) reset_gains(sys, operator_gains);
     const wire::GainState before = live_state(sys);
     int commits_before;
     {
@@ -161,7 +188,8 @@ void kill_after_commit(const std::string& vendor, int n) {
     auto job = sys.start_cli(generic_job("lost-" + std::to_string(i)));
     {
       std::unique_lock lock(mutex);
-      ASSERT_TRUE(seen.wait_for(lock, 60s, [&] { return commits > commits_before; })) << job->out() << job->err();
+      ASSERT_TRUE(seen.wait_for(lock, 60s, [&] { return commits > commits_before; }))
+          << job->out() << job->err() << "\nCONTROLLER:\n" << sys.controller->err() << "\nTUNER:\n" << sys.tuner->err();
     }
     std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 20000)(rng)));
     sys.controller->kill_hard();
@@ -170,8 +198,9 @@ void kill_after_commit(const std::string& vendor, int n) {
     const auto code = job->wait(240s);
     ASSERT_TRUE(code.has_value()) << "the job did not end: " << job->out();
     const TuneResult r = parse_result(job->out());
-    const wire::GainState after = live_state(sys, r.phase == "DONE" ? r.version : 1);
-    if (r.phase == "DONE") {
+    std::printf("  trial %d: %s %s\n", i, r.phase.c_str(), r.reason.c_str());
+    const wire::GainState after = live_state(sys, r.active_version);
+    if (r.phase == "PHASE_DONE") {
       ++done;
       // Its trial passed on the live set, and the commit survived the kill.
       EXPECT_EQ(after.active.version, r.version) << job->out();
@@ -300,7 +329,7 @@ void bursts_are_answered(const std::string& vendor) {
   EXPECT_EQ(after.active.version, before.active.version);
   EXPECT_EQ(after.active.values, before.active.values);
   const auto run = sys.sintonia(generic_job("after-burst"));
-  EXPECT_EQ(parse_result(run.out).phase, "DONE") << run.out << run.err;
+  EXPECT_EQ(parse_result(run.out).phase, "PHASE_DONE") << run.out << run.err;
   sys.stop_all();
 }
 
@@ -334,9 +363,9 @@ TEST(CommitProtocol, JournalOnAFullDiskFailsTheJobAndRestoresTheGains) {
   }
   ASSERT_TRUE(job->wait(120s).has_value());
   const TuneResult r = parse_result(job->out());
-  EXPECT_EQ(r.phase, "FAILED") << job->out();
+  EXPECT_EQ(r.phase, "PHASE_FAILED") << job->out();
   EXPECT_NE(r.reason.find("journal"), std::string::npos) << job->out();
-  const wire::GainState after = live_state(sys, before.active.version + 1);
+  const wire::GainState after = live_state(sys, r.active_version);
   EXPECT_EQ(after.active.values, before.active.values);
   std::filesystem::remove(state + "/fill");
   sys.stop_all();

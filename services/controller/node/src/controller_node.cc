@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <random>
 #include <stdexcept>
 
 #include "sintonia/controller/wire_design.h"
@@ -33,11 +32,6 @@ wire::ReplyStatus status_of(ReplyCode c) {
     case ReplyCode::kError: return wire::ReplyStatus::STATUS_ERROR;
   }
   return wire::ReplyStatus::STATUS_ERROR;
-}
-
-std::uint64_t random_incarnation() {
-  std::random_device rd;
-  return (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
 }
 
 LeaseClaim claim(const std::string& job_id, double lease_s) { return {job_id, lease_s, mono_ns()}; }
@@ -93,7 +87,7 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
       loop_descriptors_(transport, transport::topics::loops()),
       asset_descriptors_(transport, transport::topics::assets()),
       mode_state_(transport, transport::topics::mode_state()),
-      incarnation_(random_incarnation()) {
+      incarnation_(static_cast<std::uint64_t>(wall_ns())) {
   for (auto& ac : assets) {
     if (by_asset_.count(ac.asset_id)) throw std::invalid_argument("asset_id '" + ac.asset_id + "' is configured twice");
     auto a = std::make_unique<Asset>();
@@ -548,6 +542,7 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
   ack.loop_id = cmd.loop_id;
   ack.experiment_id = cmd.experiment_id;
   ack.start_step = -1;
+  ack.incarnation = incarnation_;
   Asset* a = nullptr;
   Level* l = find(cmd.asset_id, cmd.loop_id, &a);
   if (!l) {

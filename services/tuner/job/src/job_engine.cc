@@ -166,6 +166,7 @@ struct JobEngine::Impl {
     bool streamed = false;
     // The trial's sample stream: judged live only while complete from the trial's first sample.
     std::int64_t trial_start_step = -1;               // from the experiment's ack
+    std::uint64_t experiment_incarnation = 0;         // the controller process running it (ack)
     std::int64_t stream_first_step = -1, stream_next_step = -1;
     bool stream_broken = false;
     std::string gain_loop;                            // loop of the stage/commit in flight
@@ -941,7 +942,8 @@ ControlOutcome JobEngine::on_control(const wire::JobControl& c, double now_s) {
 }
 
 std::vector<Action> JobEngine::on_experiment_ack(const std::string& experiment_id, bool accepted,
-                                                 const std::string& reason, std::int64_t start_step, double now_s) {
+                                                 const std::string& reason, std::int64_t start_step,
+                                                 std::uint64_t incarnation, double now_s) {
   Impl& m = *impl_;
   std::vector<Action> out;
   Impl::Job* j = m.job_of_experiment(experiment_id);
@@ -955,6 +957,7 @@ std::vector<Action> JobEngine::on_experiment_ack(const std::string& experiment_i
     return out;
   }
   j->wait = guard ? Wait::kGuardEnd : Wait::kExpEnd;
+  j->experiment_incarnation = incarnation;
   if (guard) {
     j->trial_start_step = start_step;
     if (j->stream_first_step >= 0 && j->stream_first_step != start_step) m.break_stream(*j);
@@ -1266,11 +1269,12 @@ std::vector<Action> JobEngine::on_gain_state(const wire::GainState& state, doubl
   wire::GainSet active = state.active;
   active.asset_id = state.asset_id;  // the state's key names the loop; the set's ids are the core's
   active.loop_id = state.loop_id;
-  const auto seen = m.incarnation.find(k);
-  const bool restarted = seen != m.incarnation.end() && seen->second != state.incarnation;
-  m.incarnation[k] = state.incarnation;
-  // Versions only grow, also across restarts: an older state is a late one (a reply was faster).
-  if (active.version < it->second.active.version && !restarted) return out;
+  // A state of a process older than one already seen, or an older version of the same process,
+  // is a late one (a reply or a newer process was faster).
+  std::uint64_t& latest = m.incarnation[k];
+  if (state.incarnation < latest) return out;
+  if (state.incarnation == latest && active.version < it->second.active.version) return out;
+  latest = state.incarnation;
   it->second.active = active;
   const auto h = m.holder.find(k);
   if (h == m.holder.end()) return out;
@@ -1278,7 +1282,8 @@ std::vector<Action> JobEngine::on_gain_state(const wire::GainState& state, doubl
   if (j.ending) return out;
   const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
                    j.wait == Wait::kGuardEnd;
-  if (restarted && exp) {
+  const bool running = j.wait == Wait::kExpEnd || j.wait == Wait::kGuardEnd;
+  if (running && j.experiment_incarnation != 0 && state.incarnation > j.experiment_incarnation) {
     // The experiment died with the process: fail now, not at the experiment timeout.
     j.wait = Wait::kNone;
     const bool guard = j.phase == wire::JobPhase::PHASE_GUARDED_TRIAL;

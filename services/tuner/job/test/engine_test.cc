@@ -582,10 +582,19 @@ TEST(JobEngineCommit, AControllerRestartDuringAnExperimentFailsTheJobAtOnce) {
   f.h->request(request("j1", "L1"));
   ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
   f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1", 7), f.h->now));  // the same process
+  f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1", 6), f.h->now));  // a late one of an older
   ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_EXPERIMENT);
   f.h->feed(f.h->engine().on_gain_state(gain_state(*f.h, "L1", 8), f.h->now));  // a new one
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
   EXPECT_EQ(result(*f.h, "j1").reason, "the controller of 'L1' restarted during experiment j1-s0-1");
+  // An experiment started by a new process (the restart came first) is not a restart during it.
+  Fixture g;
+  g.h->auto_finish = false;
+  g.h->feed(g.h->engine().on_gain_state(gain_state(*g.h, "L1", 6), g.h->now));
+  g.h->incarnation = 8;
+  g.h->request(request("j2", "L1"));
+  g.h->feed(g.h->engine().on_gain_state(gain_state(*g.h, "L1", 8), g.h->now));
+  EXPECT_EQ(*g.h->engine().phase("j2"), JobPhase::PHASE_EXPERIMENT);
 }
 
 TEST(JobEngineCommit, AnOutsideRollbackDuringTheTrialAbortsTheJobAndIsNotUndone) {

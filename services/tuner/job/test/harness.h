@@ -45,6 +45,7 @@ class Harness {
   bool auto_ack = true, auto_finish = true, auto_data = true, auto_gain = true;
   bool answer_leases = true;         // leases and releases are answered also when auto_gain is off
   std::int64_t ack_start_step = -1;  // the plant step an experiment's ack names (-1: unknown)
+  std::uint64_t incarnation = 7;     // the controller process that acknowledges experiments
   /// Called when the shell carries out a WriteJournal (after every earlier action).
   std::function<void(const JournalRecord&)> on_journal;
   std::map<std::string, std::string> running;  // experiments started and neither finished nor stopped
@@ -128,7 +129,7 @@ class Harness {
       running[s->experiment_id] = s->loop_id;
       excited_[s->experiment_id] = s->loop_id;
       designs_[s->experiment_id] = s->design;
-      if (auto_ack) feed(engine_->on_experiment_ack(s->experiment_id, true, "", ack_start_step, now));
+      if (auto_ack) feed(engine_->on_experiment_ack(s->experiment_id, true, "", ack_start_step, incarnation, now));
       if (auto_finish) finish_experiment(s->experiment_id);
     } else if (const auto* w = std::get_if<WriteJournal>(&a)) {
       if (on_journal) on_journal(w->record);

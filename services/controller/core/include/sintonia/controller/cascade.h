@@ -78,6 +78,10 @@ class QuadRollSwitch {
   bool started_ = false;
   double last_rate_ref_ = 0.0;
   double last_angle_ref_ = 0.0;
+  // An experiment's signal replaced the angle's (rate's) reference at the last step: the levels
+  // above it drive nothing and are held (stepped with zero error) so that they do not wind up.
+  bool angle_trial_ = false;
+  bool rate_trial_ = false;
 };
 
 // Roll axis: rate (C1) ← angle (C2) ← velocity (C3). The levels are ordinary LoopCores (any
@@ -127,19 +131,22 @@ QuadRollStep QuadRollSwitch::step(Level& rate, Level& angle, Level& velocity, Fl
   if (mode != FlightMode::kPosition) out.velocity = switched_off(velocity, y.velocity_m_s);
   if (mode == FlightMode::kRate) out.angle = switched_off(angle, y.angle_rad);
   double rate_ref = pilot;
+  const bool hold_velocity = angle_trial_ || rate_trial_;
   if (mode == FlightMode::kPosition) {
-    const LoopStep v = velocity.step(pilot, y.velocity_m_s);
+    const LoopStep v = velocity.step(hold_velocity ? y.velocity_m_s : pilot, y.velocity_m_s);
     out.velocity = signals_of(v);
-    const LoopStep a = angle.step(v.control, y.angle_rad);
+    const LoopStep a = angle.step(rate_trial_ ? y.angle_rad : v.control, y.angle_rad);
     out.angle = signals_of(a);
     rate_ref = a.control;
   } else if (mode == FlightMode::kStabilized) {
-    const LoopStep a = angle.step(pilot, y.angle_rad);
+    const LoopStep a = angle.step(rate_trial_ ? y.angle_rad : pilot, y.angle_rad);
     out.angle = signals_of(a);
     rate_ref = a.control;
   }
   const LoopStep r = rate.step(rate_ref, y.rate_rad_s);
   out.rate = signals_of(r);
+  angle_trial_ = out.angle.active && out.angle.experiment == ExperimentState::kRunning;
+  rate_trial_ = out.rate.experiment == ExperimentState::kRunning;
   out.motor_command = r.control;
   last_rate_ref_ = r.reference;
   last_angle_ref_ = out.angle.active ? out.angle.reference : y.angle_rad;

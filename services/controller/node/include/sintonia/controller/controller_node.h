@@ -22,7 +22,7 @@
 //   waits until the loop applied it, so GainReply.effective_step is the plant step from which the
 //   new version was used. Leases (LeaseClaim, loop_host.h) keep other requesters off a loop a job
 //   tunes; a mode switch is refused while any level of the asset is leased. GainState carries the
-//   lease's holder and the process's incarnation (random at start), so a restart is seen at once.
+//   lease's holder and the process's incarnation (its start time), so a restart is seen at once.
 //
 // Wire ↔ core ids: the core loop id is "<asset>.<loop>" (core_loop_id), so hashes are unique across
 // assets; a GainRequest's gains.asset_id/gains.loop_id must name the request's own loop.

@@ -74,9 +74,9 @@ class JobEngine {
   /// (STATUS_REJECTED otherwise); unknown job: STATUS_NOT_FOUND.
   ControlOutcome on_control(const wire::JobControl& control, double now_s);
   /// The controller's answer to StartExperiment (accepted = STATUS_OK); start_step: the plant step
-  /// its first sample has (-1: not known).
+  /// its first sample has (-1: not known); incarnation: the controller process that runs it.
   std::vector<Action> on_experiment_ack(const std::string& experiment_id, bool accepted, const std::string& reason,
-                                        std::int64_t start_step, double now_s);
+                                        std::int64_t start_step, std::uint64_t incarnation, double now_s);
   /// ExperimentEvent: EXPERIMENT_FINISHED / EXPERIMENT_ABORTED (with the controller's reason).
   std::vector<Action> on_experiment_event(const std::string& experiment_id, wire::ExperimentPhase phase,
                                           const std::string& reason, double now_s);
@@ -99,8 +99,9 @@ class JobEngine {
   /// Time passing: experiment_timeout_s and job_timeout_s.
   std::vector<Action> on_time(double now_s);
   /// The shell mirrors every GainState here (also outside jobs); the gain set's ids are the wire's
-  /// (asset, loop). A new incarnation during an experiment, or a version a job did not make, ends
-  /// the job holding the loop.
+  /// (asset, loop). A later incarnation than the one that acknowledged the running experiment (the
+  /// controller restarted: the experiment is gone), or a version a job did not make, ends the job
+  /// holding the loop.
   std::vector<Action> on_gain_state(const wire::GainState& state, double now_s);
   /// A WriteJournal of job_id could not be carried out (full disk): the job fails (its loops back
   /// on their pre-job gains), since a restart could not recover it.
