@@ -16,6 +16,7 @@
 #include "sintonia/plantsim/quad_roll_axis.h"
 #include "sintonia/plantsim/ups_inverter.h"
 #include "sintonia/vrft/closed_loop.h"
+#include "sintonia/vrft/limits.h"
 #include "spec.h"
 #include "sintonia/json/json_text.h"
 
@@ -118,8 +119,10 @@ std::vector<vrft::Experiment> load_experiments(const Args& args, const DesignSet
                      std::to_string(files.size()) + ")");
   if (d.method != "iv" && !iv.empty()) throw UsageError("--iv-data is only used by method = iv");
   std::vector<vrft::Experiment> out;
+  // The rows of the --data files together, and of the --iv-data files, at most kMaxDatasetSamples.
+  std::size_t rows_left = vrft::kMaxDatasetSamples, iv_rows_left = vrft::kMaxDatasetSamples;
   for (std::size_t i = 0; i < files.size(); ++i) {
-    const CsvTable t = read_csv(files[i]);
+    const CsvTable t = read_csv(files[i], rows_left);
     vrft::Experiment e;
     e.name = files[i];
     e.u = t.column(d.col_u);
@@ -127,9 +130,14 @@ std::vector<vrft::Experiment> load_experiments(const Args& args, const DesignSet
     if (d.method == "lpv" || d.method == "joint") e.p = t.column(d.col_p);
     if (t.has(d.col_r)) e.r = t.column(d.col_r);
     if (d.method == "iv") {
-      const CsvTable t2 = read_csv(iv[i]);
+      const CsvTable t2 = read_csv(iv[i], iv_rows_left);
       e.y2 = t2.column(d.col_y);
+      iv_rows_left -= e.y2.size();
     }
+    rows_left -= e.u.size();
+    if (d.options.skip_initial_rows >= e.u.size())
+      throw UsageError("spec: options.skip_initial_rows = " + std::to_string(d.options.skip_initial_rows) +
+                       " skips every row of " + files[i] + " (" + std::to_string(e.u.size()) + " rows)");
     out.push_back(std::move(e));
   }
   return out;
@@ -231,6 +239,19 @@ const char* kEvaluateHelp =
     "10 s from the equilibrium y = 0.1, u = 6.4 (the thesis's test); ups: sine at 60 Hz.\n"
     "exit codes: 0 ok, 1 design failed, 2 usage or input error, 3 closed loop diverged, 4 internal error\n";
 
+// The samples `evaluate` simulates: --duration-s (default def_s) over the plant's ts_s, 1 to
+// kMaxDatasetSamples.
+std::size_t duration_samples(const Args& args, double def_s, double ts_s) {
+  const double n = args.number("--duration-s", def_s) / ts_s;
+  if (!(n >= 1.0 && n <= static_cast<double>(vrft::kMaxDatasetSamples))) {
+    std::ostringstream os;
+    os << "--duration-s: " << n << " samples at the plant's ts_s " << ts_s << ", must be 1 to "
+       << vrft::kMaxDatasetSamples;
+    throw UsageError(os.str());
+  }
+  return static_cast<std::size_t>(n);
+}
+
 std::vector<double> repeat_to(const std::vector<double>& pattern, std::size_t n) {
   std::vector<double> r(n);
   for (std::size_t k = 0; k < n; ++k) r[k] = pattern[k % pattern.size()];
@@ -330,16 +351,16 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     if (plant_name == "quad_roll") {
       plant = std::make_unique<plantsim::QuadRollAxis>();
       const std::string loop = args.one("--loop", "rate");
-      const double dur = args.number("--duration-s", 15.0);
+      const std::size_t n = duration_samples(args, 15.0, plant->ts_s());
       if (loop == "rate") {
         r = repeat_to(vrft::pulse_train({0.25, 0.5, 1.0, 2.0}, args.number("--amplitude", 1.0), plant->ts_s()),
-                      static_cast<std::size_t>(dur / plant->ts_s()));
+                      n);
         loops.push_back({controller.get(), 0, {}, {}, false});
       } else if (loop == "angle") {
         if (args.one("--rate-gain").empty()) throw UsageError("--loop angle needs --rate-gain G (the inner P gain)");
         inner = std::make_unique<control::PController>(args.number("--rate-gain", 0.0));
         r = repeat_to(vrft::pulse_train({0.25, 0.5, 1.0, 2.0}, args.number("--amplitude", 0.2), plant->ts_s()),
-                      static_cast<std::size_t>(dur / plant->ts_s()));
+                      n);
         loops.push_back({controller.get(), 1, {}, {}, false});
         loops.push_back({inner.get(), 0, {}, {}, false});
       } else {
@@ -347,7 +368,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       }
     } else if (plant_name == "lpv") {
       plant = std::make_unique<plantsim::LpvPlant>();
-      const auto n = static_cast<std::size_t>(args.number("--duration-s", 160.0) / plant->ts_s());
+      const std::size_t n = duration_samples(args, 160.0, plant->ts_s());
       const double a = args.number("--amplitude", 1.0);
       r.resize(n);
       std::vector<double> p(n);
@@ -366,7 +387,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       pp.x1_0 = x0(0);
       pp.x2_0 = x0(1);
       plant = std::make_unique<plantsim::Cstr>(pp);
-      const auto n = static_cast<std::size_t>(args.number("--duration-s", 110.0) / plant->ts_s());
+      const std::size_t n = duration_samples(args, 110.0, plant->ts_s());
       for (std::size_t i = 0; i < n; ++i) r.push_back(profile[std::min(profile.size() - 1, i)]);
       opt.input_offset = u0;
       y_offset = profile.front();
@@ -375,7 +396,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       plantsim::UpsInverter::Params pp;
       pp.load = plantsim::LoadStepSchedule(args.number("--load-s", 0.0));
       plant = std::make_unique<plantsim::UpsInverter>(pp);
-      const auto n = static_cast<std::size_t>(args.number("--duration-s", 0.1) / plant->ts_s());
+      const std::size_t n = duration_samples(args, 0.1, plant->ts_s());
       const double a = args.number("--amplitude", 127.0 * std::sqrt(2.0));
       for (std::size_t i = 0; i < n; ++i)
         r.push_back(a * std::sin(2.0 * std::numbers::pi * 60.0 * static_cast<double>(i) * plant->ts_s()));

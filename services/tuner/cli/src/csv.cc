@@ -38,10 +38,10 @@ bool CsvTable::has(const std::string& name) const {
   return false;
 }
 
-CsvTable parse_csv(const std::string& text, const std::string& source) {
+CsvTable parse_csv(std::istream& in, const std::string& source, std::size_t max_rows) {
   CsvTable t;
   t.source = source;
-  std::istringstream in(text);
+  std::size_t rows = 0;
   std::string line;
   std::size_t lineno = 0;
   while (std::getline(in, line)) {
@@ -50,11 +50,18 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
     if (tl.empty() || tl[0] == '#') continue;
     if (t.names.empty()) {
       t.names = split(tl);
+      if (t.names.size() > vrft::kMaxCsvColumns)
+        throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": " + std::to_string(t.names.size()) +
+                                    " columns, at most " + std::to_string(vrft::kMaxCsvColumns));
       for (const auto& n : t.names)
         if (n.empty()) throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": empty column name in header");
       t.columns.assign(t.names.size(), {});
       continue;
     }
+    if (++rows > max_rows)
+      throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": more than " + std::to_string(max_rows) +
+                                  " rows: a design reads at most " + std::to_string(vrft::kMaxDatasetSamples) +
+                                  " rows of its --data files together (and of its --iv-data files)");
     const auto cells = split(tl);
     if (cells.size() != t.names.size())
       throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": " + std::to_string(cells.size()) +
@@ -73,12 +80,15 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
   return t;
 }
 
-CsvTable read_csv(const std::string& path) {
+CsvTable parse_csv(const std::string& text, const std::string& source, std::size_t max_rows) {
+  std::istringstream in(text);
+  return parse_csv(in, source, max_rows);
+}
+
+CsvTable read_csv(const std::string& path, std::size_t max_rows) {
   std::ifstream f(path);
   if (!f) throw std::invalid_argument("cannot open data file '" + path + "'");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_csv(ss.str(), path);
+  return parse_csv(f, path, max_rows);
 }
 
 }  // namespace sintonia::tuner

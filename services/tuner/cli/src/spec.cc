@@ -1,11 +1,16 @@
 #include "spec.h"
 
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <utility>
 
 #include "sintonia/control/lpv_controller.h"
+#include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/reference_models.h"
 
 namespace sintonia::tuner {
@@ -78,13 +83,15 @@ double Spec::require_double(const std::string& key) const {
   return d;
 }
 
-int Spec::get_int(const std::string& key, int def) const {
+int Spec::get_int(const std::string& key, int def, int lo, int hi) const {
   if (!has(key)) {
     used_.insert(key);
     return def;
   }
   const double d = require_double(key);
-  if (d != std::floor(d)) throw std::invalid_argument("spec: " + key + " must be an integer (got " + get(key, "") + ")");
+  if (d != std::floor(d) || d < lo || d > hi)  // before the cast: a double beyond int's range is UB
+    throw std::invalid_argument("spec: " + key + " must be an integer in [" + std::to_string(lo) + ", " +
+                                std::to_string(hi) + "] (got " + get(key, "") + ")");
   return static_cast<int>(d);
 }
 
@@ -99,20 +106,24 @@ bool Spec::get_bool(const std::string& key, bool def) const {
   throw std::invalid_argument("spec: " + key + " must be true or false (got '" + v + "')");
 }
 
-std::vector<double> Spec::get_list(const std::string& key) const {
+std::vector<double> Spec::get_list(const std::string& key, std::size_t max_size) const {
   std::string v = require(key);
   for (char& c : v)
     if (c == ',') c = ' ';
   std::istringstream is(v);
   std::vector<double> out;
+  std::size_t n = 0;
   std::string tok;
   while (is >> tok) {
+    if (++n > max_size) continue;  // counted for the message, not kept
     char* end = nullptr;
     const double d = std::strtod(tok.c_str(), &end);
     if (*end != '\0' || !std::isfinite(d))
       throw std::invalid_argument("spec: " + key + ": '" + tok + "' is not a finite number");
     out.push_back(d);
   }
+  if (n > max_size)
+    throw std::invalid_argument("spec: " + key + ": " + std::to_string(n) + " values, at most " + std::to_string(max_size));
   if (out.empty()) throw std::invalid_argument("spec: " + key + " must list at least one number");
   return out;
 }
@@ -126,15 +137,69 @@ void Spec::check_all_used() const {
 
 namespace {
 
+using Keys = std::initializer_list<std::pair<std::string_view, std::string_view>>;
+
+// m with each word that keys names (a C++ parameter name, not after a '.') replaced by its spec
+// key: "f0_hz must be in (0, fs_hz/2)" -> "ups.f0_hz must be in (0, ups.fs_hz/2)".
+std::string with_keys(const std::string& m, Keys keys) {
+  const auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  std::string out;
+  for (std::size_t i = 0; i < m.size();) {
+    if (!word(m[i])) {
+      out += m[i++];
+      continue;
+    }
+    std::size_t j = i;
+    while (j < m.size() && word(m[j])) ++j;
+    std::string_view w(m.data() + i, j - i);
+    if (i == 0 || m[i - 1] != '.')
+      for (const auto& [from, to] : keys)
+        if (w == from) w = to;
+    out += w;
+    i = j;
+  }
+  return out;
+}
+
+// f() (a designer or a constructor), its std::invalid_argument rethrown naming the spec's keys.
+template <class F>
+auto keyed(Keys keys, F f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("spec: " + with_keys(e.what(), keys));
+  }
+}
+
+// A model's time (so.settling_time_s, quad.t_m_s) over its sample time: at most
+// kMaxModelHorizonSamples samples.
+void check_horizon(double t_s, const char* key, double ts_s, const char* ts_key) {
+  if (ts_s > 0.0 && t_s / ts_s > vrft::kMaxModelHorizonSamples) {
+    std::ostringstream os;
+    os << "spec: " << key << " / " << ts_key << ": " << t_s / ts_s << " samples, at most " << vrft::kMaxModelHorizonSamples;
+    throw std::invalid_argument(os.str());
+  }
+}
+
+TransferFunction coefficients_tf(const Spec& s, const std::string& prefix) {
+  const auto num = s.get_list(prefix + ".num", vrft::kMaxTfCoefficients);
+  const auto den = s.get_list(prefix + ".den", vrft::kMaxTfCoefficients);
+  const std::string n = prefix + ".num", d = prefix + ".den";
+  return keyed({{"num", n}, {"den", d}}, [&] { return TransferFunction(num, den); });
+}
+
 TransferFunction read_reference(const Spec& s, const std::string& method, std::string& desc) {
   const std::string kind = s.get("reference", "explicit");
   if (kind == "explicit") {
     desc = "explicit";
-    return TransferFunction(s.get_list("td.num"), s.get_list("td.den"));
+    return coefficients_tf(s, "td");
   }
   if (kind == "quadcopter_rate" || kind == "quadcopter_angle" || kind == "quadcopter_velocity") {
-    const auto m = vrft::quadcopter_reference_models(s.get_double("quad.t_m_s", 0.0136), s.get_double("quad.ts_s", 0.0041),
-                                                     s.get_double("quad.overshoot_percent", 5.0));
+    const double t_m = s.get_double("quad.t_m_s", 0.0136), ts = s.get_double("quad.ts_s", 0.0041);
+    const double os = s.get_double("quad.overshoot_percent", 5.0);
+    check_horizon(t_m, "quad.t_m_s", ts, "quad.ts_s");
+    const auto m = keyed({{"t_m_s", "quad.t_m_s"}, {"ts_s", "quad.ts_s"}, {"overshoot_percent", "quad.overshoot_percent"}},
+                         [&] { return vrft::quadcopter_reference_models(t_m, ts, os); });
     desc = kind;
     if (kind == "quadcopter_velocity") return m.t3d;
     if (method != "flexible")
@@ -142,20 +207,32 @@ TransferFunction read_reference(const Spec& s, const std::string& method, std::s
     return kind == "quadcopter_rate" ? m.t1d_shape : m.t2d_shape;
   }
   if (kind == "ups" || kind == "ups_current" || kind == "ups_current_as_printed") {
+    const Keys keys{{"p0", "ups.p0"},   {"f0_hz", "ups.f0_hz"}, {"fs_hz", "ups.fs_hz"},
+                    {"c_f_f", "ups.c_f_f"}, {"y0_s", "ups.y0_s"}};
     const double fs = s.get_double("ups.fs_hz", 21600.0);
-    const auto m = vrft::ups_reference_model(s.require_double("ups.p0"), s.get_double("ups.f0_hz", 60.0), fs);
+    const double p0 = s.require_double("ups.p0"), f0 = s.get_double("ups.f0_hz", 60.0);
+    const auto m = keyed(keys, [&] { return vrft::ups_reference_model(p0, f0, fs); });
     desc = kind + " (z0 = " + std::to_string(m.z0) + ", k = " + std::to_string(m.k) + ")";
     if (kind == "ups") return m.td;
-    if (kind == "ups_current_as_printed")
-      return vrft::ups_current_model_as_printed(m.td, s.get_double("ups.c_f_f", 300e-6), s.get_double("ups.y0_s", 0.2));
-    return vrft::ups_current_model(m.td, s.get_double("ups.c_f_f", 300e-6), fs, s.get_double("ups.y0_s", 0.0));
+    const double c_f = s.get_double("ups.c_f_f", 300e-6);
+    if (kind == "ups_current_as_printed") {
+      const double y0 = s.get_double("ups.y0_s", 0.2);
+      return keyed(keys, [&] { return vrft::ups_current_model_as_printed(m.td, c_f, y0); });
+    }
+    const double y0 = s.get_double("ups.y0_s", 0.0);
+    return keyed(keys, [&] { return vrft::ups_current_model(m.td, c_f, fs, y0); });
   }
   if (kind == "second_order") {
     std::optional<double> zero;
     if (s.has("so.zero")) zero = s.require_double("so.zero");
     desc = "second_order";
-    return vrft::second_order_model(s.require_double("so.settling_time_s"), s.get_double("so.overshoot", 0.0),
-                                    s.require_double("so.ts_s"), zero, s.get_int("so.delay", 0));
+    const double t_s = s.require_double("so.settling_time_s"), os = s.get_double("so.overshoot", 0.0);
+    const double ts = s.require_double("so.ts_s");
+    const int delay = s.get_int("so.delay", 0, 0, vrft::kMaxDesignerDelaySamples);
+    check_horizon(t_s, "so.settling_time_s", ts, "so.ts_s");
+    return keyed({{"settling_time_s", "so.settling_time_s"}, {"overshoot", "so.overshoot"}, {"ts_s", "so.ts_s"},
+                  {"zero_z", "so.zero"}, {"delay_samples", "so.delay"}},
+                 [&] { return vrft::second_order_model(t_s, os, ts, zero, delay); });
   }
   throw std::invalid_argument("spec: reference must be explicit, quadcopter_rate, quadcopter_angle, "
                               "quadcopter_velocity, ups, ups_current, ups_current_as_printed or second_order (got '" + kind + "')");
@@ -181,25 +258,30 @@ DesignSetup make_setup(const Spec& s) {
     d.beta = control::PidController().basis();
     d.param_names = {"kp", "ki", "kd"};
   } else if (c == "resonant") {
-    d.resonant_poles = s.get_int("resonant.poles", 2);
+    d.resonant_poles = s.get_int("resonant.poles", 2, 2, 4);  // before the basis of that many monomials
     d.resonant_f0_hz = s.get_double("resonant.f0_hz", 60.0);
     d.resonant_fs_hz = s.get_double("resonant.fs_hz", 21600.0);
-    const control::ResonantController rc(d.resonant_poles, d.resonant_f0_hz, d.resonant_fs_hz);
-    d.beta = rc.basis();
+    d.beta = keyed({{"num_poles", "resonant.poles"}, {"f0_hz", "resonant.f0_hz"}, {"fs_hz", "resonant.fs_hz"}}, [&] {
+      return control::ResonantController(d.resonant_poles, d.resonant_f0_hz, d.resonant_fs_hz).basis();
+    });
     for (int i = 0; i <= d.resonant_poles; ++i) d.param_names.push_back("rho_z^" + std::to_string(d.resonant_poles - i));
   } else if (c == "feedback_gain") {
     d.beta = control::FeedbackGain().basis();
     d.param_names = {"k"};
   } else if (c == "lpv_pid" || c == "lpv") {
     if (d.method != "lpv") throw std::invalid_argument("spec: controller " + c + " needs method = lpv");
-    const int deg = s.get_int("lpv.basis_degree", 1);
-    d.lpv.basis = control::ScheduleBasis::monomials(deg);
+    const int max_p = static_cast<int>(vrft::kMaxControllerParameters);
+    const int deg = s.get_int("lpv.basis_degree", 1, 0, max_p - 1);
     if (c == "lpv") {
-      d.lpv.q = s.get_list("lpv.q");
-      const int n = s.get_int("lpv.n", 3);
-      if (n < 1) throw std::invalid_argument("spec: lpv.n must be >= 1 (got " + std::to_string(n) + ")");
-      d.lpv.n = static_cast<std::size_t>(n);
+      d.lpv.q = s.get_list("lpv.q", vrft::kMaxTfCoefficients);
+      if (d.lpv.q[0] != 1.0) throw std::invalid_argument("spec: lpv.q must start with q0 = 1 (Q(z^-1) monic)");
+      d.lpv.n = static_cast<std::size_t>(s.get_int("lpv.n", 3, 1, max_p));
     }
+    // Theta is n x (deg + 1): the regression's parameters.
+    if (d.lpv.n * static_cast<std::size_t>(deg + 1) > vrft::kMaxControllerParameters)
+      throw std::invalid_argument("spec: lpv.n x (lpv.basis_degree + 1) = " + std::to_string(d.lpv.n) + " x " +
+                                  std::to_string(deg + 1) + " parameters, at most " + std::to_string(max_p));
+    d.lpv.basis = control::ScheduleBasis::monomials(deg);
     for (std::size_t i = 0; i < d.lpv.n; ++i)
       for (std::size_t j = 0; j < d.lpv.basis.size(); ++j)
         d.param_names.push_back("theta_" + std::to_string(i) + "_" + d.lpv.basis.names[j]);
@@ -215,8 +297,8 @@ DesignSetup make_setup(const Spec& s) {
   if (pf == "td_one_minus_td") d.prefilter = {K::kTdOneMinusTd, TransferFunction(), 8};
   else if (pf == "unity") d.prefilter = vrft::Prefilter::unity();
   else if (pf == "td_squared_normalized") d.prefilter = vrft::Prefilter::td_squared_normalized();
-  else if (pf == "spectral") d.prefilter = vrft::Prefilter::spectral(s.get_int("prefilter.ar_order", 8));
-  else if (pf == "user") d.prefilter = vrft::Prefilter::custom(TransferFunction(s.get_list("prefilter.num"), s.get_list("prefilter.den")));
+  else if (pf == "spectral") d.prefilter = vrft::Prefilter::spectral(s.get_int("prefilter.ar_order", 8, 1, vrft::kMaxSpectralArOrder));
+  else if (pf == "user") d.prefilter = vrft::Prefilter::custom(coefficients_tf(s, "prefilter"));
   else if (pf == "td_squared" && d.method == "feedback") d.feedback_prefilter.reset();
   else
     throw std::invalid_argument("spec: prefilter must be td_one_minus_td, unity, td_squared_normalized, spectral or user"
@@ -227,7 +309,9 @@ DesignSetup make_setup(const Spec& s) {
     else if (d.prefilter.kind == K::kTdSquaredNormalized) d.feedback_prefilter = (1.0 / (d.td.dc_gain() * d.td.dc_gain())) * (d.td * d.td);
     else throw std::invalid_argument("spec: prefilter for method feedback must be td_squared, td_squared_normalized, unity or user");
   }
-  d.options.skip_initial_rows = static_cast<std::size_t>(std::max(0, s.get_int("options.skip_initial_rows", 0)));
+  // Checked against each experiment's rows when the data are read (load_experiments).
+  d.options.skip_initial_rows = static_cast<std::size_t>(
+      s.get_int("options.skip_initial_rows", 0, 0, static_cast<int>(vrft::kMaxDatasetSamples)));
   d.options.reject_bad_zeros = s.get_bool("options.reject_bad_zeros", false);
   d.options.rank_tolerance = s.get_double("options.rank_tolerance", 1e-10);
   d.col_u = s.get("columns.u", "u");

@@ -4,7 +4,9 @@
 // Lines "key = value"; '#' starts a comment; blank lines ignored; keys are case-sensitive.
 // Lists are whitespace- or comma-separated numbers. Every key must be known: a misspelt key is an
 // error naming it (no silent defaults).
+#include <cstddef>
 #include <istream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -30,9 +32,13 @@ class Spec {
   /// Throws std::invalid_argument naming the key if the value is not a finite number.
   double get_double(const std::string& key, double def) const;
   double require_double(const std::string& key) const;
-  int get_int(const std::string& key, int def) const;
+  /// Throws std::invalid_argument naming the key unless the value is an integer in [lo, hi].
+  int get_int(const std::string& key, int def, int lo = std::numeric_limits<int>::min(),
+              int hi = std::numeric_limits<int>::max()) const;
   bool get_bool(const std::string& key, bool def) const;
-  std::vector<double> get_list(const std::string& key) const;
+  /// Throws std::invalid_argument "spec: <key>: <n> values, at most <max_size>" for a longer list
+  /// (counted without keeping more than max_size).
+  std::vector<double> get_list(const std::string& key, std::size_t max_size) const;
   /// Throws std::invalid_argument naming every key that was never read (unknown/misspelt keys).
   void check_all_used() const;
 
@@ -60,7 +66,10 @@ struct DesignSetup {
   double resonant_f0_hz = 60.0, resonant_fs_hz = 21600.0;
 };
 
-/// Throws std::invalid_argument naming the key on any bad or missing value.
+/// Throws std::invalid_argument naming the key on any bad or missing value, and on a value beyond
+/// the bounds of sintonia/vrft/limits.h (services/tuner/README.md, "Bounds"): coefficient lists,
+/// so.delay, the models' time constants in samples, controller parameters, prefilter.ar_order,
+/// options.skip_initial_rows. The designers' errors name the spec's keys ("spec: so.ts_s ...").
 DesignSetup make_setup(const Spec& spec);
 
 /// A controller of the setup's class with the given gains (LTI classes and LPV).

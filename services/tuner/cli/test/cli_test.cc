@@ -1,3 +1,5 @@
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -324,6 +326,143 @@ TEST_F(CliTest, HelpAndBadFlags) {
   EXPECT_EQ(run({"--bogus"}), kExitUsage);
   EXPECT_EQ(run({"--help"}, true), kExitOk);
   EXPECT_THAT(out_.str(), HasSubstr("usage: sintonia evaluate"));
+}
+
+// The bounds of sintonia/vrft/limits.h on a spec: exit 2 naming the key, before any work. The two
+// specs below hung the CLI (a 5001-order den's roots; so.delay = 1e9 poles at the origin, 590 MB).
+TEST_F(CliTest, TheSpecsThatHungExitTwoAtOnceNamingTheKey) {
+  std::string den = "1";
+  for (int i = 0; i < 5001; ++i) den += " 0";
+  const std::string data = pi_data();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"td.num = 1\ntd.den = " + den + "\n", "spec: td.den: 5002 values, at most 64"},
+      {"reference = second_order\nso.settling_time_s = 1\nso.ts_s = 0.01\nso.delay = 1000000000\n",
+       "spec: so.delay must be an integer in [0, 61] (got 1000000000)"},
+  };
+  for (const auto& [spec, message] : cases) {
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_EQ(run({"--spec", write("hang.spec", spec), "--data", data}), kExitUsage) << message;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0) << message;
+    EXPECT_THAT(err_.str(), HasSubstr(message));
+  }
+  // At the cap the design runs, and quickly.
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(run({"--spec", write("so.spec", "reference = second_order\nso.settling_time_s = 1\nso.ts_s = 0.01\n"
+                                            "so.delay = 61\n"),
+                 "--data", data}),
+            kExitOk)
+      << err_.str();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+}
+
+TEST_F(CliTest, EveryBoundOfTheSpecIsAnInputErrorNamingTheKey) {
+  const auto spec = write("pi.spec", kPiSpec);
+  const std::string data = pi_data();  // 1000 rows
+  std::string many = "1";
+  for (int i = 0; i < 64; ++i) many += " 0.5";
+  const std::string lpv = "method=lpv", lpv_c = "controller=lpv", q = "lpv.q=1 -1";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"td.num=" + many}, "spec: td.num: 65 values, at most 64"},
+      {{"prefilter=user", "prefilter.num=1", "prefilter.den=" + many}, "spec: prefilter.den: 65 values, at most 64"},
+      {{"reference=second_order", "so.settling_time_s=1e5", "so.ts_s=0.01"},
+       "spec: so.settling_time_s / so.ts_s: 1e+07 samples, at most 1e+06"},
+      {{"reference=quadcopter_velocity", "quad.t_m_s=1e4"},
+       "spec: quad.t_m_s / quad.ts_s: 2.43902e+06 samples, at most 1e+06"},
+      {{"controller=resonant", "resonant.poles=1000000000"}, "spec: resonant.poles must be an integer in [2, 4]"},
+      {{lpv, lpv_c, q, "lpv.n=65"}, "spec: lpv.n must be an integer in [1, 64] (got 65)"},
+      {{lpv, lpv_c, q, "lpv.basis_degree=1e12"}, "spec: lpv.basis_degree must be an integer in [0, 63]"},
+      {{lpv, lpv_c, q, "lpv.n=16", "lpv.basis_degree=4"},
+       "spec: lpv.n x (lpv.basis_degree + 1) = 16 x 5 parameters, at most 64"},
+      {{lpv, lpv_c, "lpv.q=" + many}, "spec: lpv.q: 65 values, at most 64"},
+      {{lpv, lpv_c, "lpv.q=2 -1"}, "spec: lpv.q must start with q0 = 1"},
+      {{"prefilter=spectral", "prefilter.ar_order=65"}, "spec: prefilter.ar_order must be an integer in [1, 64] (got 65)"},
+      // Out of range is an error, not clamped: below 0, or every row of an experiment.
+      {{"options.skip_initial_rows=-1"}, "spec: options.skip_initial_rows must be an integer in [0, 10000000] (got -1)"},
+      {{"options.skip_initial_rows=1000"},
+       "spec: options.skip_initial_rows = 1000 skips every row of " + data + " (1000 rows)"},
+  };
+  for (const auto& [sets, message] : cases) {
+    std::vector<std::string> args{"--spec", spec, "--data", data};
+    for (const auto& kv : sets) {
+      args.push_back("--set");
+      args.push_back(kv);
+    }
+    EXPECT_EQ(run(args), kExitUsage) << message << "\n" << out_.str();
+    EXPECT_THAT(err_.str(), HasSubstr(message));
+  }
+  EXPECT_EQ(run({"--spec", spec, "--data", data, "--set", "options.skip_initial_rows=999"}), kExitDesignFailed);
+  EXPECT_EQ(run({"--spec", spec, "--data", data, "--set", "options.skip_initial_rows=10"}), kExitOk) << err_.str();
+  EXPECT_THAT(out_.str(), HasSubstr("samples used = 990"));
+}
+
+// The designers name their parameters as C++ does (ts_s); the CLI names the spec's keys.
+TEST_F(CliTest, DesignerErrorsNameTheSpecKeys) {
+  const auto spec = write("pi.spec", kPiSpec);
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{"reference=second_order", "so.settling_time_s=1", "so.ts_s=0"}, "spec: so.ts_s must be > 0"},
+      {{"reference=second_order", "so.settling_time_s=1", "so.ts_s=0.01", "so.overshoot=2"},
+       "spec: so.overshoot must be in [0, 1)"},
+      {{"reference=second_order", "so.settling_time_s=1", "so.ts_s=0.01", "so.zero=1"}, "spec: so.zero must be finite"},
+      {{"reference=ups", "ups.p0=2"}, "spec: ups.p0 must be in (0, 1)"},
+      {{"reference=ups", "ups.p0=0.6", "ups.f0_hz=20000"}, "spec: ups.f0_hz must be in (0, ups.fs_hz/2)"},
+      {{"reference=ups_current", "ups.p0=0.6", "ups.y0_s=-1"}, "spec: ups.y0_s must be >= 0"},
+      {{"reference=quadcopter_velocity", "quad.overshoot_percent=200"}, "spec: quad.overshoot_percent must be in (0, 100)"},
+      {{"reference=quadcopter_velocity", "quad.ts_s=-1"}, "spec: quad.ts_s must be > 0"},
+      {{"controller=resonant", "resonant.f0_hz=20000"}, "spec: resonant.f0_hz must be in (0, resonant.fs_hz/2)"},
+      {{"td.den=0"}, "spec: transfer function td.den must not be the zero polynomial"},
+  };
+  for (const auto& [sets, message] : cases) {
+    std::vector<std::string> args{"--spec", spec, "--data", pi_data()};
+    for (const auto& kv : sets) {
+      args.push_back("--set");
+      args.push_back(kv);
+    }
+    EXPECT_EQ(run(args), kExitUsage) << message;
+    EXPECT_THAT(err_.str(), HasSubstr(message));
+  }
+}
+
+// Samples near the double range (1e308) are finite but overflow inside the filters: an input error
+// naming the file, on the engine's lane filters and on its sequential ones alike.
+TEST_F(CliTest, DataThatOverflowTheFiltersIsAnInputErrorNamingTheFile) {
+  std::vector<double> u = random_steps(1000, 3), y = signal::filter(TransferFunction({0.5}, {1.0, -0.9}), u);
+  for (auto& v : u) v *= 1e308;
+  for (auto& v : y) v = std::clamp(v * 1e308, -1.7e308, 1.7e308);
+  const auto data = csv("big.csv", {{"u", u}, {"y", y}});
+  const auto spec = write("pi.spec", kPiSpec);
+  for (const auto& sets : std::vector<std::vector<std::string>>{
+           {}, {"--set", "prefilter=unity"}, {"--set", "method=flexible", "--set", "prefilter=unity"}}) {
+    std::vector<std::string> args{"--spec", spec, "--data", data};
+    args.insert(args.end(), sets.begin(), sets.end());
+    EXPECT_EQ(run(args), kExitUsage) << out_.str() << err_.str();
+    EXPECT_THAT(err_.str(), HasSubstr(data + ": the samples are finite but too large to filter (|u| up to "));
+    EXPECT_THAT(err_.str(), HasSubstr("|y| up to 1.7e+308): the filters overflow the double range; scale the data"));
+  }
+}
+
+TEST_F(CliTest, EvaluateBoundsTheSimulatedSamples) {
+  const auto spec = write("rate.spec", "method = flexible\ncontroller = p\nreference = quadcopter_rate\n");
+  EXPECT_EQ(run({"--spec", spec, "--plant", "quad_roll", "--gains", "0.09", "--duration-s", "1e300"}, true), kExitUsage);
+  EXPECT_THAT(err_.str(), HasSubstr("--duration-s: 2.43902e+302 samples at the plant's ts_s 0.0041, must be 1 to 10000000"));
+  EXPECT_EQ(run({"--spec", spec, "--plant", "quad_roll", "--gains", "0.09", "--duration-s", "-1"}, true), kExitUsage);
+}
+
+TEST(Csv, RowsAndColumnsBeyondTheBoundsNameTheLine) {
+  try {
+    parse_csv("t,u,y\n0,1,2\n# comment\n1,1,2\n2,1,2\n", "x.csv", 2);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("x.csv:5: more than 2 rows"));
+  }
+  EXPECT_EQ(parse_csv("t,u,y\n0,1,2\n1,1,2\n", "x.csv", 2).columns[0].size(), 2u);
+  std::string header = "c0";
+  for (int i = 1; i < 65; ++i) header += ",c" + std::to_string(i);
+  try {
+    parse_csv(header + "\n", "x.csv");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "x.csv:1: 65 columns, at most 64");
+  }
 }
 
 TEST(Csv, ParseErrorNamesLineAndColumn) {

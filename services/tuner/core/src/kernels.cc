@@ -58,6 +58,9 @@ SINTONIA_INLINE auto by_width(int c, Fixed fixed, Any any) {
 inline void reflector(int k, int c, double* r, long ldr, const double* dots, double* coef) {
   const double sigma = dots[k];
   if (!(sigma > 0.0)) {
+    // A NaN sum (columns that overflowed to Inf in the filters) poisons R instead of being taken
+    // for a zero column, so that the engine reports the data (run_engine checks R at the end).
+    if (sigma != sigma) r[k + k * ldr] = sigma;
     for (int j = k + 1; j < c; ++j) coef[j] = 0.0;
     return;
   }

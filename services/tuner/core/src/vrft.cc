@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "sintonia/signal/filter.h"
+#include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/streaming_least_squares.h"
 #include "kernels.h"
 
@@ -69,6 +70,33 @@ void check_signal(const std::vector<double>& s, const std::string& who, const ch
 
 // kW0/kW1: shared derived signals (one IIR filter of y or y2 per block), see Shared.
 enum class Sig { kU, kY, kY2, kP, kW0, kW1 };
+
+// The data signal s of e (kU for the derived kW0, kW1) and its name in messages.
+const std::vector<double>& signal_of(const Experiment& e, Sig s) {
+  switch (s) {
+    case Sig::kU: return e.u;
+    case Sig::kY: return e.y;
+    case Sig::kY2: return e.y2;
+    case Sig::kP: return e.p;
+    case Sig::kW0:
+    case Sig::kW1: break;
+  }
+  return e.u;
+}
+const char* field_of(Sig s) { return s == Sig::kU ? "u" : s == Sig::kY ? "y" : s == Sig::kY2 ? "y2" : "p"; }
+
+// Every sample of experiment i's signals `read` is finite, yet filtering them overflowed to Inf
+// or NaN (samples near the double range, 1e308): an input error naming the data.
+[[noreturn]] void reject_overflow(const Experiment& e, std::size_t i, const std::vector<Sig>& read) {
+  std::string peaks;
+  for (Sig sg : read) {
+    double m = 0.0;
+    for (double v : signal_of(e, sg)) m = std::max(m, std::abs(v));
+    peaks += (peaks.empty() ? "" : ", ") + std::string("|") + field_of(sg) + "| up to " + fmt(m);
+  }
+  throw std::invalid_argument(exp_name(e, i) + ": the samples are finite but too large to filter (" + peaks +
+                              "): the filters overflow the double range; scale the data");
+}
 
 struct Term {
   Sig sig;
@@ -312,24 +340,12 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
       for (auto& f : c) f.f.reset();
     for (auto& f : sf) f.reset();
     for (auto& w : wext) std::fill(w.begin(), w.end(), 0.0);
-    auto source = [&e](Sig s) -> const std::vector<double>& {
-      switch (s) {
-        case Sig::kU: return e.u;
-        case Sig::kY: return e.y;
-        case Sig::kY2: return e.y2;
-        case Sig::kP: return e.p;
-        case Sig::kW0:
-        case Sig::kW1: break;
-      }
-      return e.u;
-    };
-    const auto field = [](Sig s) {
-      return s == Sig::kU ? "u" : s == Sig::kY ? "y" : s == Sig::kY2 ? "y2" : "p";
-    };
-    // Throws the validation message of the first sample that is not finite (there is one).
+    auto source = [&e](Sig s) -> const std::vector<double>& { return signal_of(e, s); };
+    // Throws the validation message of the first sample that is not finite. If every sample is
+    // finite, the lane filters' check (a sum of samples) or their outputs overflowed.
     auto reject_values = [&]() {
-      for (Sig sg : read) check_values(source(sg), exp_name(e, ei), field(sg));
-      throw std::logic_error("run_engine: a block was not finite but no sample is");
+      for (Sig sg : read) check_values(source(sg), exp_name(e, ei), field_of(sg));
+      reject_overflow(e, ei, read);
     };
     // Filters one column over [start, start+len) into dst (a contiguous column of length len).
     auto fill = [&](std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst) {
@@ -446,6 +462,20 @@ EngineResult run_engine(const std::vector<Experiment>& exps, const std::vector<C
       else out.ls.commit_columns(views, kept);
       out.rows += kept;
     }
+  }
+  // Every sample was finite (checked above), so a non-finite R means the filtered columns
+  // overflowed (the sequential filters do not check their outputs): the largest data named.
+  if (!out.ls.r_augmented().allFinite() || !out.ztphi.allFinite() || !out.ztb.allFinite()) {
+    std::size_t worst = 0;
+    double peak = -1.0;
+    for (std::size_t ei = 0; ei < exps.size(); ++ei)
+      for (Sig sg : read)
+        for (double v : signal_of(exps[ei], sg))
+          if (std::abs(v) > peak) {
+            peak = std::abs(v);
+            worst = ei;
+          }
+    reject_overflow(exps[worst], worst, read);
   }
   return out;
 }
@@ -599,7 +629,15 @@ TransferFunction fir_z_inverse(const std::vector<double>& a) {
 
 }  // namespace
 
+void validate_coefficient_count(const TransferFunction& tf, const std::string& field) {
+  for (const auto& [part, poly] : {std::pair{"num", &tf.num()}, std::pair{"den", &tf.den()}})
+    if (poly->size() > kMaxTfCoefficients)
+      throw std::invalid_argument(field + "." + part + ": " + std::to_string(poly->size()) + " coefficients, at most " +
+                                  std::to_string(kMaxTfCoefficients));
+}
+
 void validate_reference_model(const TransferFunction& td, const std::string& field) {
+  validate_coefficient_count(td, field);  // before its poles: O(n^3)
   if (td.is_zero()) throw std::invalid_argument(field + " must not be zero");
   if (!td.is_proper())
     throw std::invalid_argument(field + " must be proper (relative degree " + std::to_string(td.relative_degree()) +
@@ -626,13 +664,15 @@ TransferFunction resolve_prefilter(const Prefilter& l, const TransferFunction& t
       return (1.0 / (g * g)) * (td * td);
     }
     case Prefilter::Kind::kUser:
+      validate_coefficient_count(l.user, "prefilter");
       if (!l.user.is_proper()) throw std::invalid_argument("prefilter: user L must be proper");
       if (!l.user.is_stable()) throw std::invalid_argument("prefilter: user L must be stable");
       if (l.user.is_zero()) throw std::invalid_argument("prefilter: user L must not be zero");
       return l.user;
     case Prefilter::Kind::kSpectral: {
-      if (l.ar_order < 1 || l.ar_order > 64)
-        throw std::invalid_argument("prefilter.ar_order must be in [1, 64] (got " + std::to_string(l.ar_order) + ")");
+      if (l.ar_order < 1 || l.ar_order > kMaxSpectralArOrder)
+        throw std::invalid_argument("prefilter.ar_order must be in [1, " + std::to_string(kMaxSpectralArOrder) +
+                                    "] (got " + std::to_string(l.ar_order) + ")");
       std::vector<const std::vector<double>*> us, rs;
       for (const auto& e : experiments) {
         us.push_back(&e.u);
@@ -797,6 +837,7 @@ VrftResult design_feedback_path(const std::vector<Experiment>& experiments, cons
   const std::size_t p = beta.size();
   const auto r = static_cast<std::size_t>(td.relative_degree());
   validate_experiments(experiments, p + r + 2, false, false, p, false);
+  if (l) validate_coefficient_count(*l, "prefilter");
   const TransferFunction lf = l ? *l : td * td;
   if (!lf.is_proper() || !lf.is_stable()) throw std::invalid_argument("prefilter: L must be proper and stable");
   const auto cand = candidates_for(td, lf, beta);
@@ -849,7 +890,13 @@ VrftResult design_lpv(const std::vector<Experiment>& experiments, const Transfer
   if (s.q.empty() || s.q[0] != 1.0) throw std::invalid_argument("structure.q must start with q[0] = 1");
   if (s.n < 1) throw std::invalid_argument("structure.n must be >= 1 (got 0)");
   if (s.basis.functions.empty()) throw std::invalid_argument("structure.basis must not be empty");
+  if (s.q.size() > kMaxTfCoefficients)
+    throw std::invalid_argument("structure.q: " + std::to_string(s.q.size()) + " coefficients, at most " +
+                                std::to_string(kMaxTfCoefficients));
   const std::size_t m = s.basis.size();
+  if (s.n > kMaxControllerParameters / m)
+    throw std::invalid_argument("structure: n x basis = " + std::to_string(s.n) + " x " + std::to_string(m) +
+                                " parameters, at most " + std::to_string(kMaxControllerParameters));
   const std::size_t p = s.n * m;
   const auto r = static_cast<std::size_t>(td.relative_degree());
   validate_experiments(experiments, p + r + s.n + 2, true, false, p);

@@ -1,4 +1,5 @@
 // Bad input must fail with a specific message naming the field.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -122,6 +123,48 @@ TEST(BadInput, NonMinimumPhaseTdWithUnityPrefilter) {
   EXPECT_THAT(message_of([&] { design_standard({good()}, td, control::PiController().basis(), Prefilter::unity()); }),
               HasSubstr("outside the unit circle"));
   EXPECT_NO_THROW(design_standard({good()}, td, control::PiController().basis(), Prefilter::td_one_minus_td()));
+}
+
+// limits.h: a polynomial of more than kMaxTfCoefficients is refused before its roots (O(n^3)).
+TEST(BadInput, TransferFunctionsBeyondTheCoefficientBoundNameTheirPolynomial) {
+  signal::Poly den(5003, 0.0);
+  den[0] = 1.0;
+  const TransferFunction big({1.0}, den);
+  EXPECT_EQ(message_of([&] { design_standard({good()}, big, control::PiController().basis()); }),
+            "td.den: 5003 coefficients, at most 64");
+  EXPECT_EQ(message_of([&] { design_standard({good()}, kTd, control::PiController().basis(), Prefilter::custom(big)); }),
+            "prefilter.den: 5003 coefficients, at most 64");
+  EXPECT_EQ(message_of([&] { design_feedback_path({good()}, kTd, control::FeedbackGain().basis(), big); }),
+            "prefilter.den: 5003 coefficients, at most 64");
+  LpvStructure s;
+  s.q.assign(65, 0.0);
+  s.q[0] = 1.0;
+  Experiment e = good();
+  e.p.assign(e.u.size(), 1.0);
+  EXPECT_EQ(message_of([&] { design_lpv({e}, kTd, s); }), "structure.q: 65 coefficients, at most 64");
+  s.q = {1.0, -1.0};
+  s.n = 33;  // x 2 basis functions
+  EXPECT_EQ(message_of([&] { design_lpv({e}, kTd, s); }), "structure: n x basis = 33 x 2 parameters, at most 64");
+  // At the bound: Td = 0.5/z^63.
+  signal::Poly den64(64, 0.0);
+  den64[0] = 1.0;
+  EXPECT_NO_THROW(validate_reference_model(TransferFunction({0.5}, den64)));
+}
+
+// Samples near the double range are finite, yet overflow inside the filters: an input error
+// naming the experiment, whichever filter overflows (the lane kernels check sums of samples, the
+// sequential filters' Inf reaches the QR).
+TEST(BadInput, DataThatOverflowTheFiltersNameTheExperiment) {
+  Experiment e = good();
+  for (auto& v : e.u) v *= 1e308;
+  for (auto& v : e.y) v = std::clamp(v * 1e308, -1.7e308, 1.7e308);
+  e.name = "big";
+  const auto pi = control::PiController().basis();
+  for (const auto& m : {message_of([&] { design_standard({e}, kTd, pi); }),
+                        message_of([&] { design_standard({e}, kTd, pi, Prefilter::unity()); }),
+                        message_of([&] { design_flexible({e}, kTd, pi, Prefilter::unity()); }),
+                        message_of([&] { design_iv(e, e.y, kTd, pi); })})
+    EXPECT_THAT(m, HasSubstr("big: the samples are finite but too large to filter (|u| up to ")) << m;
 }
 
 TEST(BadInput, LpvNeedsScheduleAndScheduleOutOfRangeAtUseTime) {

@@ -13,6 +13,7 @@
 #include "sintonia/signal/filter.h"
 #include "sintonia/tuner/candidate.h"
 #include "sintonia/tuner/verification.h"
+#include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/vrft.h"
 
 namespace sintonia::tuner {
@@ -835,6 +836,8 @@ RequestOutcome JobEngine::on_request(const wire::TuningRequest& req, double now_
     return reject(ReplyStatus::STATUS_INVALID, "job_id '" + req.job_id + "' was already used");
   if (req.loop_ids.empty()) return reject(ReplyStatus::STATUS_INVALID, "loop_ids must name at least one loop");
   if (const auto nf = first_non_finite(req); !nf.empty()) return reject(ReplyStatus::STATUS_INVALID, nf);
+  // Sizes and scalars within their bounds (limits.h) before anything computes with them.
+  if (const std::string p = request_bounds_problem(req); !p.empty()) return reject(ReplyStatus::STATUS_INVALID, p);
   if (!(req.experiment_timeout_s > 0.0))
     return reject(ReplyStatus::STATUS_INVALID, "experiment_timeout_s must be > 0 (got " + num(req.experiment_timeout_s) + ")");
   if (!(req.job_timeout_s > 0.0))
@@ -1006,6 +1009,11 @@ std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
   std::vector<Action> out;
   Impl::Job* j = m.job_of_experiment(d.experiment_id);
   if (j == nullptr || j->ending || d.experiment_id != j->experiment_id) return out;
+  if (d.control.size() > vrft::kMaxLiveDatasetSamples)
+    return on_dataset_error(d.experiment_id, d.loop_id,
+                            std::to_string(d.control.size()) + " samples, at most " +
+                                std::to_string(vrft::kMaxLiveDatasetSamples),
+                            now_s);
   if (j->wait == Wait::kDataset) {
     const RecipeStep& st = m.step_of(*j);
     const bool mine = d.loop_id.empty() || d.loop_id == m.tuned_loop(*j);

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/reference_models.h"
 
 namespace sintonia::tuner {
@@ -44,7 +45,66 @@ double param(const wire::ReferenceModelSpec& spec, const std::string& name, std:
   return p->value;
 }
 
+// "<field>: <got> <unit>, at most <cap>": the message of every bound of limits.h.
+std::string over(const std::string& field, double got, const char* unit, double cap) {
+  return field + ": " + num(got) + " " + unit + ", at most " + num(cap);
+}
+
+// delay_samples is cast to int: an integer in [0, kMaxDesignerDelaySamples] first ("" if so).
+std::string delay_problem(double v) {
+  if (v >= 0.0 && v <= vrft::kMaxDesignerDelaySamples && v == std::floor(v)) return "";
+  return "reference_model.params.delay_samples must be an integer in [0, " +
+         std::to_string(vrft::kMaxDesignerDelaySamples) + "] (got " + num(v) + ")";
+}
+
+// A designer's time (t_m_s, settling_time_s), at most kMaxModelHorizonSamples samples of ts_s.
+double horizon_param(const wire::ReferenceModelSpec& spec, const std::string& name, double ts_s) {
+  const double v = param(spec, name);
+  if (ts_s > 0.0 && v / ts_s > vrft::kMaxModelHorizonSamples)
+    throw std::invalid_argument(over("reference_model.params." + name, v / ts_s, "samples of ts_s",
+                                     vrft::kMaxModelHorizonSamples));
+  return v;
+}
+
+std::string tf_problem(const wire::TransferFunction& w, const std::string& field) {
+  if (w.num.size() > vrft::kMaxTfCoefficients)
+    return over(field + ".num", static_cast<double>(w.num.size()), "coefficients", vrft::kMaxTfCoefficients);
+  if (w.den.size() > vrft::kMaxTfCoefficients)
+    return over(field + ".den", static_cast<double>(w.den.size()), "coefficients", vrft::kMaxTfCoefficients);
+  return "";
+}
+
+bool is_steps(wire::ExcitationKind k) {
+  return k == wire::ExcitationKind::EXC_STEPS || k == wire::ExcitationKind::EXC_REF_STEPS;
+}
+
+// The time an experiment runs (without settle_s): a steps design without duration_s runs its
+// levels, each held period_s.
+double run_time_s(const wire::ExperimentDesign& d) {
+  return is_steps(d.excitation) && d.duration_s == 0.0 ? static_cast<double>(d.levels.size()) * d.period_s
+                                                       : d.duration_s;
+}
+
+std::string design_problem(const wire::ExperimentDesign& d, const std::string& prefix) {
+  const double cap = vrft::kMaxExcitationDurationS;
+  const std::pair<const char*, double> times[] = {
+      {"duration_s", d.duration_s},         {"settle_s", d.settle_s},
+      {"period_s", d.period_s},             {"load_step_at_s", d.load_step_at_s},
+      {"load_step_duration_s", d.load_step_duration_s}, {"max_saturation_s", d.max_saturation_s}};
+  for (const auto& [name, v] : times)
+    if (v > cap) return over(prefix + "." + name, v, "s", cap);
+  if (d.tones_hz.size() > vrft::kMaxExcitationTones)
+    return over(prefix + ".tones_hz", static_cast<double>(d.tones_hz.size()), "tones",
+                static_cast<double>(vrft::kMaxExcitationTones));
+  if (d.levels.size() > vrft::kMaxExcitationLevels)
+    return over(prefix + ".levels", static_cast<double>(d.levels.size()), "levels",
+                static_cast<double>(vrft::kMaxExcitationLevels));
+  if (run_time_s(d) > cap) return over(prefix + ".levels x " + prefix + ".period_s", run_time_s(d), "s", cap);
+  return "";
+}
+
 TransferFunction checked_tf(const wire::TransferFunction& w, const std::string& field) {
+  if (const std::string p = tf_problem(w, field); !p.empty()) throw std::invalid_argument(p);
   if (w.num.empty() || w.den.empty()) throw std::invalid_argument(field + ": num and den must be non-empty");
   for (std::size_t i = 0; i < w.num.size(); ++i)
     if (!std::isfinite(w.num[i])) throw std::invalid_argument(field + ".num[" + std::to_string(i) + "] must be finite");
@@ -135,7 +195,7 @@ Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopCo
   expect_class(*loops[1], ControllerClass::CTRL_P, "loop_ids[1]");
   expect_class(*loops[2], ControllerClass::CTRL_PI, "loop_ids[2]");
   const double ts = loops[0]->descriptor.ts_s;
-  const double t_m = param(req.reference_model, "t_m_s");
+  const double t_m = horizon_param(req.reference_model, "t_m_s", ts);
   const double os = param(req.reference_model, "overshoot", 5.0);
   const auto m = vrft::quadcopter_reference_models(t_m, ts, os);
   Recipe r;
@@ -178,6 +238,10 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   const double fs = 1.0 / ts;
   const double p0 = param(req.reference_model, "p0");
   const double f0 = param(req.reference_model, "f0_hz", 60.0);
+  // 1/f0 is the period of the sine trials (and the RMS window).
+  if (f0 > 0.0 && 1.0 / f0 > vrft::kMaxExcitationDurationS)
+    throw std::invalid_argument(over("reference_model.params.f0_hz: its period", 1.0 / f0, "s",
+                                     vrft::kMaxExcitationDurationS));
   const double c_f = param(req.reference_model, "c_f_f", 300e-6);
   const double y_step = param(req.reference_model, "load_admittance_s", 0.2);
   if (!(y_step > 0.0))
@@ -266,6 +330,22 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   return r;
 }
 
+// The recipe the request names (make_recipe() checks the bounds first and the datasets after).
+Recipe make_steps(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops) {
+  const bool own_trial = request.recipe == "generic" || request.recipe == "lpv";
+  if (has_trial(request) && !own_trial)
+    throw std::invalid_argument("trial: the " + request.recipe +
+                                " recipe designs its own trials (trial.amplitude must be 0)");
+  if (has_trial(request) && !is_closed_loop(request.trial.excitation))
+    throw std::invalid_argument("trial.excitation: the guarded trial runs closed loop (pulse_train, pulse_train_x5, "
+                                "sine or ref_steps; got " + enum_name(request.trial.excitation) + ")");
+  if (request.recipe == "generic") return generic(request, loops, false);
+  if (request.recipe == "lpv") return generic(request, loops, true);
+  if (request.recipe == "quadcopter_cascade") return quadcopter(request, loops);
+  if (request.recipe == "ups") return ups(request, loops);
+  throw std::invalid_argument("recipe must be one of generic, quadcopter_cascade, ups, lpv (got '" + request.recipe + "')");
+}
+
 }  // namespace
 
 bool is_closed_loop(wire::ExcitationKind k) {
@@ -318,7 +398,8 @@ signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpe
     case ReferenceModelKind::REF_QUAD_RATE:
     case ReferenceModelKind::REF_QUAD_ANGLE:
     case ReferenceModelKind::REF_QUAD_VELOCITY: {
-      const auto m = vrft::quadcopter_reference_models(param(spec, "t_m_s"), ts_s, param(spec, "overshoot", 5.0));
+      const auto m =
+          vrft::quadcopter_reference_models(horizon_param(spec, "t_m_s", ts_s), ts_s, param(spec, "overshoot", 5.0));
       td = spec.kind == ReferenceModelKind::REF_QUAD_RATE    ? m.t1d_shape
            : spec.kind == ReferenceModelKind::REF_QUAD_ANGLE ? m.t2d_shape
                                                              : m.t3d;
@@ -328,14 +409,16 @@ signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpe
       td = vrft::ups_reference_model(param(spec, "p0"), param(spec, "f0_hz", 60.0), 1.0 / ts_s).td;
       break;
     case ReferenceModelKind::REF_SECOND_ORDER: {
-      const double t_s = param(spec, "settling_time_s");
+      const double t_s = horizon_param(spec, "settling_time_s", ts_s);
       if (!(t_s >= 4.0 * ts_s))
         throw std::invalid_argument("reference_model.params.settling_time_s must be >= 4 ts_s = " + num(4.0 * ts_s) +
                                     " s (got " + num(t_s) + ")");
       const double os = param(spec, "overshoot", 0.0);
       if (!(os >= 0.0 && os < 1.0))
         throw std::invalid_argument("reference_model.params.overshoot must be in [0, 1) (got " + num(os) + ")");
-      td = vrft::second_order_model(t_s, os, ts_s, std::nullopt, static_cast<int>(param(spec, "delay_samples", 0.0)));
+      const double delay = param(spec, "delay_samples", 0.0);
+      if (const std::string p = delay_problem(delay); !p.empty()) throw std::invalid_argument(p);
+      td = vrft::second_order_model(t_s, os, ts_s, std::nullopt, static_cast<int>(delay));
       break;
     }
     default:
@@ -360,19 +443,50 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
   throw std::invalid_argument("filter: unknown value " + std::to_string(static_cast<int>(kind)));
 }
 
+std::string request_bounds_problem(const wire::TuningRequest& r) {
+  const std::string& id = r.job_id;
+  if (id.size() > vrft::kMaxJobIdLength)
+    return over("job_id", static_cast<double>(id.size()), "characters", static_cast<double>(vrft::kMaxJobIdLength));
+  const auto alnum = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); };
+  bool id_ok = !id.empty() && alnum(id[0]);
+  for (char c : id) id_ok = id_ok && (alnum(c) || c == '.' || c == '_' || c == '-');
+  if (!id_ok)
+    return "job_id must be 1 to " + std::to_string(vrft::kMaxJobIdLength) +
+           " characters from A-Z a-z 0-9 . _ -, the first a letter or a digit (got '" + id + "')";
+  if (r.loop_ids.size() > vrft::kMaxLoopsPerJob)
+    return over("loop_ids", static_cast<double>(r.loop_ids.size()), "loops", static_cast<double>(vrft::kMaxLoopsPerJob));
+  if (auto p = tf_problem(r.reference_model.model, "reference_model.model"); !p.empty()) return p;
+  if (auto p = tf_problem(r.user_filter, "user_filter"); !p.empty()) return p;
+  if (r.reference_model.params.size() > vrft::kMaxModelParams)
+    return over("reference_model.params", static_cast<double>(r.reference_model.params.size()), "parameters",
+                static_cast<double>(vrft::kMaxModelParams));
+  for (const auto& p : r.reference_model.params)
+    if (p.name == "delay_samples")
+      if (auto d = delay_problem(p.value); !d.empty()) return d;
+  if (auto p = design_problem(r.experiment, "experiment"); !p.empty()) return p;
+  if (auto p = design_problem(r.trial, "trial"); !p.empty()) return p;
+  if (r.experiment_timeout_s > vrft::kMaxExperimentTimeoutS)
+    return over("experiment_timeout_s", r.experiment_timeout_s, "s", vrft::kMaxExperimentTimeoutS);
+  if (r.job_timeout_s > vrft::kMaxJobTimeoutS) return over("job_timeout_s", r.job_timeout_s, "s", vrft::kMaxJobTimeoutS);
+  return "";
+}
+
 Recipe make_recipe(const wire::TuningRequest& request, const std::vector<const LoopConfig*>& loops) {
-  const bool own_trial = request.recipe == "generic" || request.recipe == "lpv";
-  if (has_trial(request) && !own_trial)
-    throw std::invalid_argument("trial: the " + request.recipe +
-                                " recipe designs its own trials (trial.amplitude must be 0)");
-  if (has_trial(request) && !is_closed_loop(request.trial.excitation))
-    throw std::invalid_argument("trial.excitation: the guarded trial runs closed loop (pulse_train, pulse_train_x5, "
-                                "sine or ref_steps; got " + enum_name(request.trial.excitation) + ")");
-  if (request.recipe == "generic") return generic(request, loops, false);
-  if (request.recipe == "lpv") return generic(request, loops, true);
-  if (request.recipe == "quadcopter_cascade") return quadcopter(request, loops);
-  if (request.recipe == "ups") return ups(request, loops);
-  throw std::invalid_argument("recipe must be one of generic, quadcopter_cascade, ups, lpv (got '" + request.recipe + "')");
+  if (const std::string p = request_bounds_problem(request); !p.empty()) throw std::invalid_argument(p);
+  Recipe r = make_steps(request, loops);
+  // Each step's datasets (the experiment's, the guarded trial's) at the ts_s of the loop measured.
+  for (const auto& s : r.steps) {
+    const double ts = loops.at(s.loop_index)->descriptor.ts_s;
+    if (!(ts > 0.0)) continue;
+    for (const auto& [d, field] : {std::pair{&s.experiment, "experiment"},
+                                   std::pair{&s.guard_experiment, has_trial(request) ? "trial" : "experiment"}}) {
+      const double samples = run_time_s(*d) / ts;
+      if (samples > static_cast<double>(vrft::kMaxLiveDatasetSamples))
+        throw std::invalid_argument(over(std::string(field) + ".duration_s: step '" + s.name + "' at ts_s " + num(ts),
+                                         samples, "samples", static_cast<double>(vrft::kMaxLiveDatasetSamples)));
+    }
+  }
+  return r;
 }
 
 }  // namespace sintonia::tuner

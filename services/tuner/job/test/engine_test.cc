@@ -12,6 +12,7 @@
 #include "sintonia/tuner/journal_replay.h"
 #include "sintonia/controller/controller_factory.h"
 #include "sintonia/vrft/closed_loop.h"
+#include "sintonia/vrft/limits.h"
 
 namespace sintonia::tuner {
 namespace {
@@ -647,6 +648,25 @@ TEST(JobEngineCommit, ATrialStreamWithoutItsFirstBatchIsJudgedOnTheDataset) {
   g.h->finish_experiment("j2-s0-1");
   g.h->feed(g.h->engine().on_trial_samples("j2-s0-guard-2", 1000, r, y, u, g.h->now));
   EXPECT_EQ(*g.h->engine().phase("j2"), JobPhase::PHASE_ROLLED_BACK);
+}
+
+TEST(JobEngineCommit, ADatasetPastTheLiveCapFailsTheJobBeforeAnySolve) {
+  Fixture f;
+  f.h->auto_data = false;
+  f.h->request(request("j1", "L1"));
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DATA);
+  Dataset big;
+  big.experiment_id = "j1-s0-1";
+  big.loop_id = "L1";
+  const std::size_t n = vrft::kMaxLiveDatasetSamples + 1;
+  big.reference.assign(n, 0.0);
+  big.measurement.assign(n, 0.0);
+  big.control.assign(n, 0.0);
+  big.expected_samples = big.received_samples = n;
+  f.h->feed(f.h->engine().on_dataset(big, f.h->now));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_FAILED);
+  EXPECT_NE(result(*f.h, "j1").reason.find("1000001 samples, at most 1000000"), std::string::npos)
+      << result(*f.h, "j1").reason;
 }
 
 // ------------------------------------------------------------------------------ failures

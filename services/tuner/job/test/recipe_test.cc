@@ -149,6 +149,7 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   const LoopConfig cur = simple_loop("current", wire::ControllerClass::CTRL_FEEDBACK_GAIN, ts);
   const LoopConfig volt = simple_loop("voltage", wire::ControllerClass::CTRL_RESONANT, ts);
   wire::TuningRequest r;
+  r.job_id = "u1";
   r.recipe = "ups";
   r.loop_ids = {"current", "voltage"};
   r.reference_model.params = {{"p0", 0.6}};
@@ -220,6 +221,7 @@ TEST(UpsRecipe, RejectsAVoltageLoopOfTheWrongClass) {
   const LoopConfig cur = simple_loop("current", wire::ControllerClass::CTRL_FEEDBACK_GAIN, 1.0 / 21600.0);
   const LoopConfig volt = simple_loop("voltage", wire::ControllerClass::CTRL_PI, 1.0 / 21600.0);
   wire::TuningRequest r;
+  r.job_id = "u1";
   r.recipe = "ups";
   r.loop_ids = {"current", "voltage"};
   r.reference_model.params = {{"p0", 0.6}};
@@ -237,6 +239,7 @@ TEST(UpsRecipe, RejectsAVoltageLoopOfTheWrongClass) {
 TEST(GenericRecipe, GuardedTrialIsTheRequestsOwnWhenItNamesOne) {
   const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
   wire::TuningRequest r;
+  r.job_id = "g1";
   r.recipe = "generic";
   r.loop_ids = {"y"};
   r.controller_class = wire::ControllerClass::CTRL_PI;
@@ -271,6 +274,7 @@ TEST(GenericRecipe, GuardedTrialIsTheRequestsOwnWhenItNamesOne) {
 TEST(GenericRecipe, RejectsAnOpenLoopTrialAndATrialForARecipeWithItsOwn) {
   const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
   wire::TuningRequest r;
+  r.job_id = "g1";
   r.recipe = "generic";
   r.loop_ids = {"y"};
   r.controller_class = wire::ControllerClass::CTRL_PI;
@@ -290,6 +294,202 @@ TEST(GenericRecipe, RejectsAnOpenLoopTrialAndATrialForARecipeWithItsOwn) {
   r.trial.excitation = wire::ExcitationKind::EXC_SINE;
   r.recipe = "ups";
   EXPECT_EQ(message(), "trial: the ups recipe designs its own trials (trial.amplitude must be 0)");
+}
+
+}  // namespace
+}  // namespace sintonia::tuner
+
+// ---------------------------------------------------------------------------------------------
+// The bounds of sintonia/vrft/limits.h on a request: request_bounds_problem, which make_recipe
+// runs first, names the field and the cap; a request at every cap passes.
+#include <chrono>
+#include <functional>
+
+#include "sintonia/vrft/limits.h"
+
+namespace sintonia::tuner {
+namespace {
+
+// A generic PI request on loop "y" (ts 0.1 s), within every bound.
+wire::TuningRequest bounded_request() {
+  wire::TuningRequest r;
+  r.job_id = "job-1";
+  r.recipe = "generic";
+  r.loop_ids = {"y"};
+  r.method = wire::TuningMethod::METHOD_VRFT;
+  r.controller_class = wire::ControllerClass::CTRL_PI;
+  r.reference_model.kind = wire::ReferenceModelKind::REF_EXPLICIT;
+  r.reference_model.model = {{0.4}, {1.0, -0.6}};
+  r.experiment.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
+  r.experiment.amplitude = 1.0;
+  r.experiment_timeout_s = 60.0;
+  r.job_timeout_s = 600.0;
+  return r;
+}
+
+std::vector<double> coefficients(std::size_t n) {
+  std::vector<double> c(n, 0.0);
+  c[0] = 1.0;
+  return c;
+}
+
+std::string recipe_error(const wire::TuningRequest& r, const LoopConfig& loop) {
+  try {
+    make_recipe(r, {&loop});
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+struct BoundCase {
+  const char* name;
+  std::function<void(wire::TuningRequest&)> at_cap, over_cap;
+  std::string message;
+};
+
+TEST(RequestBounds, EveryCapNamesItsFieldAndTheCapItselfPasses) {
+  using Req = wire::TuningRequest;
+  auto times = [](auto member, const char* field) {
+    return BoundCase{field, [member](Req& r) { r.experiment.*member = 3600.0; },
+                     [member](Req& r) { r.experiment.*member = 3601.0; },
+                     std::string("experiment.") + field + ": 3601 s, at most 3600"};
+  };
+  using D = wire::ExperimentDesign;
+  const std::vector<BoundCase> cases{
+      {"job_id length", [](Req& r) { r.job_id = std::string(64, 'j'); }, [](Req& r) { r.job_id = std::string(65, 'j'); },
+       "job_id: 65 characters, at most 64"},
+      {"job_id characters", [](Req& r) { r.job_id = "A-z_0.9"; }, [](Req& r) { r.job_id = "a/../b"; },
+       "job_id must be 1 to 64 characters from A-Z a-z 0-9 . _ -, the first a letter or a digit (got 'a/../b')"},
+      {"job_id empty", [](Req& r) { r.job_id = "7"; }, [](Req& r) { r.job_id = ""; },
+       "job_id must be 1 to 64 characters from A-Z a-z 0-9 . _ -, the first a letter or a digit (got '')"},
+      {"job_id dot dot", [](Req& r) { r.job_id = "a.."; }, [](Req& r) { r.job_id = ".."; },
+       "job_id must be 1 to 64 characters from A-Z a-z 0-9 . _ -, the first a letter or a digit (got '..')"},
+      {"job_id option", [](Req& r) { r.job_id = "x-"; }, [](Req& r) { r.job_id = "-x"; },
+       "job_id must be 1 to 64 characters from A-Z a-z 0-9 . _ -, the first a letter or a digit (got '-x')"},
+      {"loop_ids", [](Req& r) { r.loop_ids.assign(8, "y"); }, [](Req& r) { r.loop_ids.assign(9, "y"); },
+       "loop_ids: 9 loops, at most 8"},
+      {"model num", [](Req& r) { r.reference_model.model.num = coefficients(64); },
+       [](Req& r) { r.reference_model.model.num = coefficients(65); },
+       "reference_model.model.num: 65 coefficients, at most 64"},
+      {"model den", [](Req& r) { r.reference_model.model.den = coefficients(64); },
+       [](Req& r) { r.reference_model.model.den = coefficients(65); },
+       "reference_model.model.den: 65 coefficients, at most 64"},
+      {"user_filter num", [](Req& r) { r.user_filter.num = coefficients(64); },
+       [](Req& r) { r.user_filter.num = coefficients(65); }, "user_filter.num: 65 coefficients, at most 64"},
+      {"user_filter den", [](Req& r) { r.user_filter.den = coefficients(64); },
+       [](Req& r) { r.user_filter.den = coefficients(65); }, "user_filter.den: 65 coefficients, at most 64"},
+      {"params", [](Req& r) { r.reference_model.params.assign(16, {"p0", 0.5}); },
+       [](Req& r) { r.reference_model.params.assign(17, {"p0", 0.5}); },
+       "reference_model.params: 17 parameters, at most 16"},
+      {"delay", [](Req& r) { r.reference_model.params = {{"delay_samples", 61.0}}; },
+       [](Req& r) { r.reference_model.params = {{"delay_samples", 1e9}}; },
+       "reference_model.params.delay_samples must be an integer in [0, 61] (got 1e+09)"},
+      {"delay negative", [](Req& r) { r.reference_model.params = {{"delay_samples", 0.0}}; },
+       [](Req& r) { r.reference_model.params = {{"delay_samples", -1.0}}; },
+       "reference_model.params.delay_samples must be an integer in [0, 61] (got -1)"},
+      {"delay fraction", [](Req& r) { r.reference_model.params = {{"delay_samples", 2.0}}; },
+       [](Req& r) { r.reference_model.params = {{"delay_samples", 2.5}}; },
+       "reference_model.params.delay_samples must be an integer in [0, 61] (got 2.5)"},
+      times(&D::duration_s, "duration_s"),
+      times(&D::settle_s, "settle_s"),
+      times(&D::period_s, "period_s"),
+      times(&D::load_step_at_s, "load_step_at_s"),
+      times(&D::load_step_duration_s, "load_step_duration_s"),
+      times(&D::max_saturation_s, "max_saturation_s"),
+      {"trial duration", [](Req& r) { r.trial.duration_s = 3600.0; }, [](Req& r) { r.trial.duration_s = 1e7; },
+       "trial.duration_s: 1e+07 s, at most 3600"},
+      {"tones", [](Req& r) { r.experiment.tones_hz.assign(64, 1.0); },
+       [](Req& r) { r.experiment.tones_hz.assign(65, 1.0); }, "experiment.tones_hz: 65 tones, at most 64"},
+      {"levels", [](Req& r) { r.experiment.levels.assign(10000, 1.0); },
+       [](Req& r) { r.experiment.levels.assign(10001, 1.0); }, "experiment.levels: 10001 levels, at most 10000"},
+      {"levels x period",
+       [](Req& r) {
+         r.experiment.excitation = wire::ExcitationKind::EXC_STEPS;
+         r.experiment.levels.assign(100, 1.0);
+         r.experiment.period_s = 36.0;
+       },
+       [](Req& r) {
+         r.experiment.excitation = wire::ExcitationKind::EXC_STEPS;
+         r.experiment.levels.assign(100, 1.0);
+         r.experiment.period_s = 37.0;
+       },
+       "experiment.levels x experiment.period_s: 3700 s, at most 3600"},
+      {"experiment timeout", [](Req& r) { r.experiment_timeout_s = 7200.0; },
+       [](Req& r) { r.experiment_timeout_s = 7201.0; }, "experiment_timeout_s: 7201 s, at most 7200"},
+      {"job timeout", [](Req& r) { r.job_timeout_s = 86400.0; }, [](Req& r) { r.job_timeout_s = 86401.0; },
+       "job_timeout_s: 86401 s, at most 86400"},
+  };
+  EXPECT_EQ(request_bounds_problem(bounded_request()), "");
+  const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
+  for (const auto& c : cases) {
+    wire::TuningRequest at = bounded_request(), over = bounded_request();
+    c.at_cap(at);
+    c.over_cap(over);
+    EXPECT_EQ(request_bounds_problem(at), "") << c.name;
+    EXPECT_EQ(request_bounds_problem(over), c.message) << c.name;
+    EXPECT_EQ(recipe_error(over, loop), c.message) << c.name;  // make_recipe refuses it first
+  }
+}
+
+// The reproduction: an explicit Td of 5003 coefficients took the tuner into its roots (O(n^3),
+// 646 MB). It is refused before anything reads it, whatever it holds.
+TEST(RequestBounds, A5003CoefficientTdIsRefusedAtOnce) {
+  const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
+  wire::TuningRequest r = bounded_request();
+  r.reference_model.model = {{1.0}, coefficients(5003)};
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string why = recipe_error(r, loop);
+  const auto ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(why, "reference_model.model.den: 5003 coefficients, at most 64");
+  EXPECT_LT(ms, 100.0);
+  r.reference_model.model = {coefficients(5003), coefficients(5004)};
+  EXPECT_EQ(request_bounds_problem(r), "reference_model.model.num: 5003 coefficients, at most 64");
+  // At the cap the model is taken, and quickly: Td = 0.5/z^63 (roots of a 63rd-order den).
+  r.reference_model.model = {{0.5}, coefficients(64)};
+  const auto t1 = std::chrono::steady_clock::now();
+  const Recipe rec = make_recipe(r, {&loop});
+  using Ms = std::chrono::duration<double, std::milli>;
+  EXPECT_LT(Ms(std::chrono::steady_clock::now() - t1).count(), 100.0);
+  EXPECT_EQ(rec.steps.at(0).td.relative_degree(), 63);
+}
+
+// Bounds that need the loop's ts_s: a designer's time constant in samples, each step's dataset.
+TEST(RequestBounds, DesignerHorizonsAndDatasetSamplesAtTheLoopsTs) {
+  const LoopConfig loop = simple_loop("y", wire::ControllerClass::CTRL_PI, 0.1);
+  wire::TuningRequest r = bounded_request();
+  r.reference_model.kind = wire::ReferenceModelKind::REF_SECOND_ORDER;
+  r.reference_model.params = {{"settling_time_s", 1e5}};  // 10^6 samples: the cap
+  EXPECT_EQ(recipe_error(r, loop), "");
+  r.reference_model.params = {{"settling_time_s", 2e5}};
+  EXPECT_EQ(recipe_error(r, loop), "reference_model.params.settling_time_s: 2e+06 samples of ts_s, at most 1e+06");
+  r.reference_model.params = {{"settling_time_s", 1.0}, {"delay_samples", 61.0}};
+  EXPECT_EQ(recipe_error(r, loop), "");
+  r.reference_model.kind = wire::ReferenceModelKind::REF_QUAD_RATE;
+  r.reference_model.params = {{"t_m_s", 1e9}};
+  EXPECT_EQ(recipe_error(r, loop), "reference_model.params.t_m_s: 1e+10 samples of ts_s, at most 1e+06");
+  // A live dataset of at most 10^6 samples: 3600 s at 1 ms is 3.6e6.
+  const LoopConfig fast = simple_loop("y", wire::ControllerClass::CTRL_PI, 1e-3);
+  r = bounded_request();
+  r.experiment.duration_s = 1000.0;
+  EXPECT_EQ(recipe_error(r, fast), "");
+  r.experiment.duration_s = 3600.0;
+  EXPECT_EQ(recipe_error(r, fast),
+            "experiment.duration_s: step 'y: METHOD_VRFT' at ts_s 0.001: 3.6e+06 samples, at most 1e+06");
+  // The UPS's sine trials run at the period 1/f0_hz.
+  const LoopConfig cur = simple_loop("current", wire::ControllerClass::CTRL_FEEDBACK_GAIN, 1.0 / 21600.0);
+  const LoopConfig volt = simple_loop("voltage", wire::ControllerClass::CTRL_RESONANT, 1.0 / 21600.0);
+  wire::TuningRequest u;
+  u.job_id = "u1";
+  u.recipe = "ups";
+  u.loop_ids = {"current", "voltage"};
+  u.reference_model.params = {{"p0", 0.6}, {"f0_hz", 1e-4}};
+  try {
+    make_recipe(u, {&cur, &volt});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "reference_model.params.f0_hz: its period: 10000 s, at most 3600");
+  }
 }
 
 }  // namespace

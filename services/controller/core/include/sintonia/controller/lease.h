@@ -11,8 +11,8 @@
 
 namespace sintonia::controller {
 
-// The longest lease a command may ask for (s).
-inline constexpr double kMaxLeaseS = 3600.0;
+// The longest lease a command may ask for (s): the longest experiment (3600 s) with its settle.
+inline constexpr double kMaxLeaseS = 7200.0;
 
 struct LeaseClaim {
   std::string job_id;

@@ -91,8 +91,12 @@ struct Options {
 TransferFunction resolve_prefilter(const Prefilter& l, const TransferFunction& td,
                                    const std::vector<Experiment>& experiments);
 
-/// Validates td: nonzero, proper, stable. Throws std::invalid_argument naming field_name.
+/// Validates td: at most kMaxTfCoefficients (limits.h) in num and den, nonzero, proper, stable.
+/// Throws std::invalid_argument naming field_name.
 void validate_reference_model(const TransferFunction& td, const std::string& field_name = "td");
+/// Throws std::invalid_argument "<field>.den: 5003 coefficients, at most 64" when num or den of tf
+/// has more than kMaxTfCoefficients (limits.h). The user prefilter is checked as "prefilter".
+void validate_coefficient_count(const TransferFunction& tf, const std::string& field);
 
 // ---------------------------------------------------------------------------------------------
 /// Standard VRFT (methods.md §1): rho = argmin (1/N) sum [L(u - beta^T rho ebar)]^2,
