@@ -10,7 +10,8 @@ function(sintonia_tuner_e2e name)
     PLANTSIM_BIN="$<TARGET_FILE:sintonia-plantsim>"
     CONTROLLER_BIN="$<TARGET_FILE:sintonia-controller>"
     RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
-    TUNER_BIN="$<TARGET_FILE:sintonia-tuner>")
+    TUNER_BIN="$<TARGET_FILE:sintonia-tuner>"
+    SINTONIA_DEMO_FLEET="${PROJECT_SOURCE_DIR}/deploy/fleet/demo_tuning.conf")
   add_dependencies(${name} sintonia sintonia-tune sintonia-watch sintonia-jobs sintonia-abort sintonia-approve
     sintonia-reject sintonia-gains sintonia-plantsim sintonia-controller sintonia-recorder sintonia-tuner)
 endfunction()
@@ -28,3 +29,7 @@ target_link_libraries(cstr_job_test PRIVATE sintonia_plantsim_core)
 sintonia_tuner_e2e(commit_protocol_test)
 add_test(NAME commit_protocol_soak COMMAND commit_protocol_test)
 set_tests_properties(commit_protocol_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 10800)
+# Issue 16: the demo cascade on fleets of 2 and 10 copies of the demo quadcopter, against one.
+sintonia_tuner_e2e(fleet_cascade_test)
+add_test(NAME fleet_cascade_soak COMMAND fleet_cascade_test)
+set_tests_properties(fleet_cascade_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 10800)

@@ -336,9 +336,52 @@ void bursts_are_answered(const std::string& vendor) {
 TEST(CommitProtocol, FastBurstsOfRequestsAreAllAnswered) { bursts_are_answered("fast"); }
 TEST(CommitProtocol, CycloneBurstsOfRequestsAreAllAnswered) { bursts_are_answered("cyclone"); }
 
+// ------------------------------------------------------------------------------ poison
+// A TuningRequest with an explicit Td of 5003 coefficients (the probe: it once held the
+// tuner's worker in an unbounded computation) is refused at once, naming the field, while the
+// demo cascade runs on another asset.
+TEST(CommitProtocol, APoisonedRequestIsRefusedAtOnceWhileAJobRunsOnAnotherLoop) {
+  System sys("fast", "fast", "fast", demo_fleet(2));
+  auto job = sys.start_cli(cascade_job("quad-1", "busy-job"));
+  StatusWatch status(*sys.me);
+  ASSERT_TRUE(status.reaches("busy-job", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << job->out() << job->err();
+  st::Requester<wire::TuningRequest, wire::TuningReply> tuning(*sys.me, st::topics::kServiceTuning);
+  ASSERT_TRUE(tuning.wait_for_service(30s));
+  wire::TuningRequest r;
+  r.req.request_id = next_request_id();
+  r.req.requester = "poison";
+  r.job_id = "poison";
+  r.asset_id = "quad-2";
+  r.loop_ids = {"rate"};
+  r.recipe = "generic";
+  r.method = wire::TuningMethod::METHOD_VRFT;
+  r.controller_class = wire::ControllerClass::CTRL_P;
+  r.reference_model.kind = wire::ReferenceModelKind::REF_EXPLICIT;
+  r.reference_model.model.num = {0.2};
+  r.reference_model.model.den.assign(5003, 0.0);
+  r.reference_model.model.den.front() = 1.0;
+  r.experiment.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
+  r.experiment.amplitude = 0.1;
+  r.policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
+  r.experiment_timeout_s = r.job_timeout_s = 60;
+  const auto start = std::chrono::steady_clock::now();
+  const auto reply = tuning.call(r, 10s);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(reply.has_value());
+  std::printf("5003-coefficient Td refused in %.1f ms: %s\n", ms, reply->rep.reason.c_str());
+  EXPECT_EQ(reply->rep.status, wire::ReplyStatus::STATUS_INVALID);
+  EXPECT_NE(reply->rep.reason.find("reference_model.model.den"), std::string::npos) << reply->rep.reason;
+  EXPECT_LT(ms, 100.0);
+  ASSERT_TRUE(job->wait(600s).has_value());
+  EXPECT_NE(job->out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << job->out();
+  sys.stop_all();
+}
+
 // ------------------------------------------------------------------------------ full disk
-// The tuner's state directory on a 256 KiB tmpfs, filled once the guarded trial runs: the next
-// journal record cannot be written, the job fails naming the journal, the loop is on its old gains.
+// The tuner's state directory on a 256 KiB tmpfs, filled once the demo cascade's first guarded
+// trial runs (the rate level is committed): the cascade's later records cannot be written (they
+// exceed the last page's slack), the job fails naming the journal, and every loop is back on its
+// pre-job gains.
 TEST(CommitProtocol, JournalOnAFullDiskFailsTheJobAndRestoresTheGains) {
   TempDir mnt;
   const std::string state = mnt.path() + "/state";
@@ -349,24 +392,26 @@ TEST(CommitProtocol, JournalOnAFullDiskFailsTheJobAndRestoresTheGains) {
     std::string path;
     ~Unmount() { ::umount2(path.c_str(), MNT_DETACH); }
   } unmount{state};
-  SystemOptions o;
+  SystemOptions o = demo_fleet(1);
   o.tuner_state_dir = state;
   System sys("fast", "fast", "fast", o);
   StatusWatch status(*sys.me);
-  const wire::GainState before = live_state(sys);
-  auto job = sys.start_cli(generic_job("full-disk"));
-  ASSERT_TRUE(status.reaches("full-disk", wire::JobPhase::PHASE_GUARDED_TRIAL, 60s)) << job->out() << job->err();
+  std::map<std::string, std::vector<double>> before;
+  for (const auto& k : o.loops) before[k] = sys.states->get(k)->active.values;
+  auto job = sys.start_cli(cascade_job("quad-1", "full-disk"));
+  ASSERT_TRUE(status.reaches("full-disk", wire::JobPhase::PHASE_GUARDED_TRIAL, 120s)) << job->out() << job->err();
   {
     std::ofstream fill(state + "/fill", std::ios::binary);
     const std::string block(4096, 'x');
     while (fill.write(block.data(), static_cast<std::streamsize>(block.size()))) fill.flush();
   }
-  ASSERT_TRUE(job->wait(120s).has_value());
+  ASSERT_TRUE(job->wait(600s).has_value());
   const TuneResult r = parse_result(job->out());
   EXPECT_EQ(r.phase, "PHASE_FAILED") << job->out();
   EXPECT_NE(r.reason.find("journal"), std::string::npos) << job->out();
-  const wire::GainState after = live_state(sys, r.active_version);
-  EXPECT_EQ(after.active.values, before.active.values);
+  EXPECT_NE(sys.tuner->err().find("No space left on device"), std::string::npos) << sys.tuner->err();
+  std::this_thread::sleep_for(1s);  // the last GainStates
+  for (const auto& k : o.loops) EXPECT_EQ(sys.states->get(k)->active.values, before[k]) << k;
   std::filesystem::remove(state + "/fill");
   sys.stop_all();
 }

@@ -11,6 +11,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -153,6 +154,29 @@ inline std::vector<std::string> generic_job(const std::string& job_id, const std
           "t_m_s=0.05",  "--excitation", "pulse_train", "--amplitude", "1",          "--output-limit",
           "20",          "--policy",     "guarded",     "--experiment-timeout-s", "120", "--job-timeout-s",
           "200",         "--filter",     "td2_normalised", "--job-id", job_id, "--json"};
+}
+
+// The demo's fleet (deploy/fleet/demo_tuning.conf: the quadcopter roll cascade quad-1 with flight
+// modes, on detuned gains) with `copies` copies of its asset, quad-1 .. quad-<copies>.
+inline SystemOptions demo_fleet(int copies) {
+  const std::string one = slurp(SINTONIA_DEMO_FLEET);
+  SystemOptions o;
+  o.conf.clear();
+  o.loops.clear();
+  for (int i = 1; i <= copies; ++i) {
+    const std::string asset = "quad-" + std::to_string(i);
+    o.conf += std::regex_replace(one, std::regex("quad-1"), asset);
+    for (const char* l : {"velocity", "angle", "rate"}) o.loops.push_back(asset + "/" + l);
+  }
+  return o;
+}
+
+// The demo's cascade job (deploy/demo.sh) on one asset of demo_fleet().
+inline std::vector<std::string> cascade_job(const std::string& asset, const std::string& job_id) {
+  return {"tune", "--asset", asset, "--loop", "rate,angle,velocity", "--recipe", "quadcopter_cascade",
+          "--reference", "quad_rate", "--param", "t_m_s=0.0136", "--amplitude", "0.2", "--filter",
+          "td2_normalised", "--policy", "guarded", "--experiment-timeout-s", "240", "--job-timeout-s", "900",
+          "--job-id", job_id, "--json"};
 }
 
 // The same request with one flag's value replaced (the flag must be present).
