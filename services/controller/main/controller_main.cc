@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
         return std::vector<sintonia::wire::NamedValue>{{"steps", static_cast<double>(c.steps)},
                                                        {"repeats", static_cast<double>(c.repeats)},
                                                        {"ignored", static_cast<double>(c.ignored)},
+                                                       {"plant_restarts", static_cast<double>(c.plant_restarts)},
                                                        {"gain_requests", static_cast<double>(c.gain_requests)},
                                                        {"experiment_commands", static_cast<double>(c.experiment_commands)},
                                                        {"overloaded", static_cast<double>(c.overloaded)},

@@ -74,13 +74,17 @@ RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
       [this](const wire::ExperimentEvent& e) { enqueue(from_wire(e)); });
   gains_ = std::make_unique<transport::Subscription<wire::GainState>>(
       transport, transport::topics::gain_state(), [this](const wire::GainState& s) { on_gain_state(s); });
+  // A dataset reads the loop's recording: few may wait, so that the last of them is answered
+  // within seconds and a burst is answered OVERLOADED at once.
   datasets_ = std::make_unique<transport::Replier<wire::DatasetRequest, wire::DatasetReply>>(
-      transport, transport::topics::kServiceDatasets, config_.service_id, [this](const wire::DatasetRequest& request) {
+      transport, transport::topics::kServiceDatasets, config_.service_id,
+      [this](const wire::DatasetRequest& request) {
         auto reply = std::make_shared<std::promise<wire::DatasetReply>>();
         auto answered = reply->get_future();
         enqueue(DatasetJob{request, [reply](wire::DatasetReply r) { reply->set_value(std::move(r)); }});
         return answered.get();
-      });
+      },
+      kDatasetsWaiting);
 }
 
 RecorderNode::~RecorderNode() { stop(); }

@@ -58,6 +58,7 @@ class RecorderNode {
   std::int64_t started_ns_;
 
   static constexpr std::size_t kQueueCapacity = 4096;  // work items (a SampleBatch each, mostly)
+  static constexpr std::size_t kDatasetsWaiting = 16;    // dataset requests admitted (each reads a recording)
   std::mutex mutex_;
   std::condition_variable ready_;
   std::condition_variable room_;

@@ -220,6 +220,45 @@ TEST(CommitProtocol, CycloneKillNineAfterCommitNeverLeavesUntrialledGains) {
   kill_after_commit("cyclone", trials(5, 100));
 }
 
+// ------------------------------------------------------------------------------ restarts
+// kill -9 and a restart of the plant, then of the controller, while the job's experiment runs
+// (real time, so that it runs for seconds): each job fails within seconds, naming the restart,
+// not at its experiment timeout (120 s), and the loop keeps its gains.
+void restart_during_experiment(const std::string& which) {
+  SystemOptions o;
+  o.plantsim_args = {"--clock", "realtime", "--duration-s", "600"};
+  System sys("fast", "fast", "fast", o);
+  StatusWatch status(*sys.me);
+  const wire::GainState before = live_state(sys);
+  auto job = sys.start_cli(generic_job("restart-" + which));
+  ASSERT_TRUE(status.reaches("restart-" + which, wire::JobPhase::PHASE_EXPERIMENT, 60s)) << job->out() << job->err();
+  std::this_thread::sleep_for(1s);  // the experiment runs
+  const auto killed = std::chrono::steady_clock::now();
+  if (which == "plant") {
+    sys.plantsim->kill_hard();
+    sys.plantsim = sys.fleet.plantsim("fast", o.plantsim_args);
+  } else {
+    sys.controller->kill_hard();
+    sys.controller = sys.fleet.controller("fast");
+  }
+  ASSERT_TRUE(job->wait(60s).has_value()) << job->out();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+  const TuneResult r = parse_result(job->out());
+  std::printf("%s restarted during the experiment: job %s %.1f s after the kill: %s\n", which.c_str(), r.phase.c_str(), s,
+              r.reason.c_str());
+  EXPECT_EQ(r.phase, "PHASE_FAILED") << job->out();
+  EXPECT_NE(r.reason.find(which == "plant" ? "the plant restarted" : "restarted during experiment"), std::string::npos)
+      << r.reason;
+  EXPECT_LT(s, 10.0);
+  EXPECT_EQ(live_state(sys).active.values, before.active.values);
+  sys.stop_all();
+}
+
+TEST(CommitProtocol, APlantRestartDuringAnExperimentFailsTheJobWithinSeconds) { restart_during_experiment("plant"); }
+TEST(CommitProtocol, AControllerRestartDuringAnExperimentFailsTheJobWithinSeconds) {
+  restart_during_experiment("controller");
+}
+
 // ------------------------------------------------------------------------------ bursts
 // `count` requests written at once; every request id gets a reply (OVERLOADED included). Returns
 // the replies per second and the p99 latency (ms) of the first reply, and the statuses seen.

@@ -75,9 +75,11 @@ void fleet_tunes_like_one(const std::string& vendor) {
   std::printf("%zu fleet cascades (%s): worst relative difference to the one-asset gains %.3g\n", all.size(),
               vendor.c_str(), worst);
   // The experiments start at whatever step their command reaches the loop (wall time, not
-  // lockstep time), so a trial starts at rest only up to the settle's residue: measured 6.6e-6
-  // relative at worst over 12 fleet cascades (angle kp), not the 1e-6 of bit-identical starts.
-  EXPECT_LT(worst, 1e-4);
+  // lockstep time), so a trial starts at rest only up to the settle's residue, and the gains are
+  // not bit-identical: the worst relative difference over 12 fleet cascades was 6.6e-6 with the
+  // machine otherwise idle and 5.0e-4 beside another e2e test. One-asset runs differ among
+  // themselves by as much (angle kp 5.3177 .. 5.3221, 8e-4): the fleet must stay in that band.
+  EXPECT_LT(worst, 1e-3);
 }
 
 TEST(FleetCascade, FastTenCopiesOfTheDemoQuadcopterTuneLikeOne) { fleet_tunes_like_one("fast"); }

@@ -18,6 +18,7 @@ std::string_view abort_reason_name(AbortReason r) {
     case AbortReason::kOperator: return "operator";
     case AbortReason::kGainsCommitted: return "gains_committed";
     case AbortReason::kLevelSwitchedOff: return "level_switched_off";
+    case AbortReason::kPlantRestarted: return "plant_restarted";
   }
   return "unknown";
 }
@@ -117,6 +118,7 @@ std::string ExperimentSupervisor::describe() const {
     case AbortReason::kOperator: os << "aborted by the operator"; break;
     case AbortReason::kGainsCommitted: os << "superseded by a gain commit"; break;
     case AbortReason::kLevelSwitchedOff: os << "the flight mode switched this level off"; break;
+    case AbortReason::kPlantRestarted: os << "the plant restarted (its steps began again)"; break;
   }
   os << " at step " << d.step;
   return os.str();

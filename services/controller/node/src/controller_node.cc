@@ -59,6 +59,7 @@ struct ControllerNode::Level {
   std::atomic<std::uint64_t> experiment_serial{0};
   int depth = -1;  // quad_roll: 0 rate, 1 angle, 2 velocity (mode_runs); −1 in a plain chain
   std::atomic<bool> state_dirty{false};  // applied_step changed outside a gain command: GainState to publish
+  bool aborted_by_plant_restart = false;  // its next recorded step reports the experiment aborted
 };
 
 struct ControllerNode::Asset {
@@ -227,6 +228,7 @@ ControllerCounters ControllerNode::counters() const {
     c.repeats += a->repeats.load();
   }
   c.ignored = ignored_.load();
+  c.plant_restarts = plant_restarts_.load();
   c.failed_writes = failed_writes_.load();
   c.retried_writes = retried_writes_.load();
   c.sample_readers = samples_.matched_readers();
@@ -249,14 +251,21 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
   }
   Asset& a = *it->second;
   std::lock_guard lock(a.mutex);
-  if (a.started && y.step <= a.last_step) {
-    if (y.step == a.last_step) {
-      actuation_.write(a.actuation);  // the plant did not get it: same answer, loops not stepped
-      a.repeats.fetch_add(1, std::memory_order_relaxed);
-    } else {
-      ++ignored_;
-    }
+  if (a.started && y.step == a.last_step) {
+    actuation_.write(a.actuation);  // the plant did not get it: same answer, loops not stepped
+    a.repeats.fetch_add(1, std::memory_order_relaxed);
     return;
+  }
+  if (a.started && y.step < a.last_step) {
+    // One plant writer's steps only grow: an earlier step is a new plant process. Its loops run
+    // on from here; an experiment in progress is aborted at once (its data would mix two plants).
+    plant_restarts_.fetch_add(1, std::memory_order_relaxed);
+    a.started = false;
+    for (auto& l : a.levels) {
+      if (!l->host->experiment_running()) continue;
+      l->host->abort_experiment(AbortReason::kPlantRestarted);
+      l->aborted_by_plant_restart = true;
+    }
   }
   for (const auto& l : a.levels) {
     const int need = std::max(l->config.measure_index, l->config.schedule_index);
@@ -322,8 +331,13 @@ void ControllerNode::on_output(const wire::PlantOutput& y) {
   a.steps.fetch_add(1, std::memory_order_relaxed);
 }
 
-void ControllerNode::record(Asset& a, Level& l, const LevelSignals& s, double schedule, std::int64_t step,
+void ControllerNode::record(Asset& a, Level& l, const LevelSignals& stepped, double schedule, std::int64_t step,
                             std::int64_t stamp_ns) {
+  LevelSignals s = stepped;
+  if (l.aborted_by_plant_restart) {
+    s.experiment = ExperimentState::kAborted;
+    l.aborted_by_plant_restart = false;
+  }
   if (s.applied_commit) {
     l.applied_step.store(step, std::memory_order_release);
     l.applied_version.store(s.version, std::memory_order_release);

@@ -25,7 +25,8 @@ enum class AbortReason : std::uint8_t {
   kMeasurementInvalid,  // y is NaN or infinite
   kOperator,            // abort requested by the operator
   kGainsCommitted,      // a gain commit landed during the experiment
-  kLevelSwitchedOff     // a flight mode switched the experiment's cascade level off
+  kLevelSwitchedOff,    // a flight mode switched the experiment's cascade level off
+  kPlantRestarted       // the plant's steps began again (a new plant process)
 };
 std::string_view abort_reason_name(AbortReason r);
 

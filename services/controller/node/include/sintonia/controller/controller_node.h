@@ -5,7 +5,9 @@
 //   PlantOutput(asset, k, y) ──► [listener thread] r0 = reference(k); for each level, outermost
 //       first: s = LoopHost::step(r, y[measure], y[schedule]); r = s.control ──► Actuation(asset,
 //       k, u) with u[control_input] = the innermost control. A repeated step k (the plant
-//       republished it) is answered with the same actuation, without stepping the loops again.
+//       republished it) is answered with the same actuation, without stepping the loops again; an
+//       earlier step is a restarted plant: the loops run on from it, and a running experiment is
+//       aborted ("the plant restarted"), so a job fails at once instead of at its timeout.
 //   Each level appends (r, y, u, p) to its SampleBatch, flushed every `batch` samples, whenever the
 //   gain version or the experiment changes (so a batch has one version), and at shutdown; first_seq
 //   numbers samples per level for loss detection. Batches go to the wire from a publisher thread
@@ -92,7 +94,8 @@ wire::ControllerClass controller_class_of(Structure s);
 struct ControllerCounters {
   std::int64_t steps = 0;          // plant outputs answered by stepping
   std::int64_t repeats = 0;        // repeated steps answered from the last actuation
-  std::int64_t ignored = 0;        // older steps, unknown assets, wrong-size outputs
+  std::int64_t ignored = 0;        // unknown assets, wrong-size outputs
+  std::int64_t plant_restarts = 0; // a plant's steps began again (its experiments were aborted)
   std::int64_t gain_requests = 0;
   std::int64_t experiment_commands = 0;
   std::int64_t mode_requests = 0;
@@ -167,7 +170,7 @@ class ControllerNode {
   std::atomic<bool> outbox_closed_{false};
   std::chrono::steady_clock::time_point drain_deadline_;  // written before outbox_closed_ is set
   std::thread publisher_;
-  std::atomic<std::int64_t> ignored_{0}, gain_requests_count_{0}, experiment_commands_count_{0}, mode_requests_count_{0};
+  std::atomic<std::int64_t> ignored_{0}, plant_restarts_{0}, gain_requests_count_{0}, experiment_commands_count_{0}, mode_requests_count_{0};
   std::thread state_publisher_;
 };
 
