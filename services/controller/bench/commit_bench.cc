@@ -1,7 +1,7 @@
 // Cost of a durable commit (stage + commit, the gain file written with fsync and renamed), with and
 // without the request record that makes a resent commit answer the same way after a restart
 // (arg 1: every commit carries a request id; the file holds the last 256 of them).
-//   controller_commit_bench --benchmark_min_time=2
+//   controller_commit_bench
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -52,7 +52,9 @@ void BM_DurableCommit(benchmark::State& state) {
   }
   std::filesystem::remove_all(dir);
 }
-BENCHMARK(BM_DurableCommit)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+// The same number of commits for both: the file holds the whole history, so its size (and the
+// cost of a commit) grows with every one.
+BENCHMARK(BM_DurableCommit)->Arg(0)->Arg(1)->Iterations(2000)->Repetitions(3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace sintonia::controller
