@@ -278,12 +278,14 @@ Reply TunerNode::ask_worker(const std::string& job_id, Decide decide) {
     }
     carry_out(std::move(actions));  // its failures are the job's (carry_out), not the reply's
   });
-  if (answered.wait_for(10s) != std::future_status::ready) {
+  // Requests are bounded (limits.h), so the worker answers in milliseconds; a stop never waits
+  // long on this.
+  if (answered.wait_for(3s) != std::future_status::ready) {
     Reply busy;
     busy.job_id = job_id;
     busy.rep.responder = config_.service_id;
     busy.rep.status = wire::ReplyStatus::STATUS_ERROR;
-    busy.rep.reason = "tuner worker did not answer within 10 s (stopping?)";
+    busy.rep.reason = "tuner worker did not answer within 3 s (stopping?)";
     return busy;
   }
   return answered.get();

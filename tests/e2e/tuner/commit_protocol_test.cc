@@ -157,12 +157,13 @@ TEST(CommitProtocolInterop, MixedRogueStagerNeverHijacksAGuardedJob) {
 // kill -9 of the controller 0-20 ms after the tuner's commit reached the wire, then a restart on
 // the same gain store: the resent commit is answered from the store's request record, or the
 // job rolls the loop back. Never a loop on untrialled gains, never a lost acknowledged commit.
-void kill_after_commit(const std::string& vendor, int n) {
+// vendors: controller+plantsim, recorder+tuner+test participant.
+void kill_after_commit(const std::string& vendor, const std::string& tuner_vendor, int n) {
   TempDir store;
   SystemOptions o;
   o.controller_args = {"--state-dir", store.path()};
   o.plantsim_args = {"--steps", "100000000", "--republish-ms", "20"};
-  System sys(vendor, vendor, vendor, o);
+  System sys(vendor, tuner_vendor, tuner_vendor, o);
   std::mutex mutex;
   std::condition_variable seen;
   int commits = 0;
@@ -210,14 +211,17 @@ void kill_after_commit(const std::string& vendor, int n) {
       EXPECT_EQ(after.active.values, before.active.values) << "left on untrialled gains: " << job->out() << job->err();
     }
   }
-  std::printf("kill -9 after commit (%s): %d trials, %d DONE, %d ended on the pre-job gains\n", vendor.c_str(), n, done,
-              rolled_back);
+  std::printf("kill -9 after commit (%s/%s): %d trials, %d DONE, %d ended on the pre-job gains\n", vendor.c_str(),
+              tuner_vendor.c_str(), n, done, rolled_back);
   sys.stop_all();
 }
 
-TEST(CommitProtocol, FastKillNineAfterCommitNeverLeavesUntrialledGains) { kill_after_commit("fast", trials(5, 100)); }
+TEST(CommitProtocol, FastKillNineAfterCommitNeverLeavesUntrialledGains) { kill_after_commit("fast", "fast", trials(5, 100)); }
 TEST(CommitProtocol, CycloneKillNineAfterCommitNeverLeavesUntrialledGains) {
-  kill_after_commit("cyclone", trials(5, 100));
+  kill_after_commit("cyclone", "cyclone", trials(5, 100));
+}
+TEST(CommitProtocolInterop, MixedKillNineAfterCommitNeverLeavesUntrialledGains) {
+  kill_after_commit("cyclone", "fast", trials(5, 100));
 }
 
 // ------------------------------------------------------------------------------ restarts
@@ -257,6 +261,32 @@ void restart_during_experiment(const std::string& which) {
 TEST(CommitProtocol, APlantRestartDuringAnExperimentFailsTheJobWithinSeconds) { restart_during_experiment("plant"); }
 TEST(CommitProtocol, AControllerRestartDuringAnExperimentFailsTheJobWithinSeconds) {
   restart_during_experiment("controller");
+}
+
+// ------------------------------------------------------------------------------ SIGTERM
+// Every daemon stops within 5 s of SIGTERM, with exit 0, while a job's experiment runs in real
+// time on the demo cascade and a burst of requests is still being answered.
+TEST(CommitProtocol, SigtermStopsEveryDaemonWithinFiveSecondsUnderLoad) {
+  SystemOptions o = demo_fleet(2);
+  o.plantsim_args = {"--clock", "realtime", "--duration-s", "600"};
+  System sys("fast", "fast", "fast", o);
+  StatusWatch status(*sys.me);
+  auto job = sys.start_cli(cascade_job("quad-1", "sigterm"));
+  ASSERT_TRUE(status.reaches("sigterm", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << job->out() << job->err();
+  st::Writer<wire::GainRequest> flood(*sys.me, st::request_topic<wire::GainRequest>(st::topics::kServiceGains));
+  for (int i = 0; i < 1000; ++i) {
+    auto r = commit_request("quad-2", "rate", 1000);
+    r.req.request_id = "flood-" + std::to_string(i);
+    flood.write(r);
+  }
+  for (auto* d : {&sys.tuner, &sys.recorder, &sys.controller, &sys.plantsim}) {
+    const auto start = std::chrono::steady_clock::now();
+    const int code = (*d)->stop(5s);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("SIGTERM: exit %d after %.2f s\n", code, s);
+    EXPECT_EQ(code, 0) << (*d)->err();
+    EXPECT_LT(s, 5.0);
+  }
 }
 
 // ------------------------------------------------------------------------------ bursts
@@ -323,8 +353,9 @@ std::string statuses(const std::map<wire::ReplyStatus, int>& m) {
   return s;
 }
 
-void bursts_are_answered(const std::string& vendor) {
-  System sys(vendor, vendor, vendor);
+// vendors: the daemons, the test participant.
+void bursts_are_answered(const std::string& vendor, const std::string& cli_vendor) {
+  System sys(vendor, vendor, cli_vendor);
   const wire::GainState before = live_state(sys);
   const std::string tag = std::to_string(getpid());
   const auto gains = burst<wire::GainRequest, wire::GainReply>(*sys.me, st::topics::kServiceGains, 1000, [&](int i) {
@@ -372,8 +403,9 @@ void bursts_are_answered(const std::string& vendor) {
   sys.stop_all();
 }
 
-TEST(CommitProtocol, FastBurstsOfRequestsAreAllAnswered) { bursts_are_answered("fast"); }
-TEST(CommitProtocol, CycloneBurstsOfRequestsAreAllAnswered) { bursts_are_answered("cyclone"); }
+TEST(CommitProtocol, FastBurstsOfRequestsAreAllAnswered) { bursts_are_answered("fast", "fast"); }
+TEST(CommitProtocol, CycloneBurstsOfRequestsAreAllAnswered) { bursts_are_answered("cyclone", "cyclone"); }
+TEST(CommitProtocolInterop, MixedBurstsOfRequestsAreAllAnswered) { bursts_are_answered("fast", "cyclone"); }
 
 // ------------------------------------------------------------------------------ poison
 // A TuningRequest with an explicit Td of 5003 coefficients (the probe: it once held the

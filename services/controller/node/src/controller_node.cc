@@ -38,7 +38,7 @@ LeaseClaim claim(const std::string& job_id, double lease_s) { return {job_id, le
 
 constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
 constexpr std::size_t kMaxQueuedBatches = 100000;
-constexpr std::chrono::seconds kDrainOnStop{10};  // within systemd's default stop timeout (90 s)
+constexpr std::chrono::seconds kDrainOnStop{3};  // SIGTERM stops the daemon within 5 s
 constexpr std::int64_t kApplyTimeoutNs = 5'000'000'000;
 // GainState carries the last kPublishedHistory committed versions: a state sample must not grow
 // with every commit of a long-lived loop. The durable store keeps the complete history.
