@@ -16,7 +16,8 @@ struct RawRecord {
 
 // Reads the record at `pos`, or returns nullopt with `why` if it does not fit in `data`.
 std::optional<RawRecord> raw_record(ByteView data, std::uint64_t pos, std::string& why) {
-  if (data.size() - pos < kRecordPrefixBytes) {
+  // pos comes from the file (indexes, offsets): past the end it must not wrap the subtraction.
+  if (pos > data.size() || data.size() - pos < kRecordPrefixBytes) {
     why = "torn record prefix at offset " + std::to_string(pos);
     return std::nullopt;
   }

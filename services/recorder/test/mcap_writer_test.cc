@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 
 #include "byte_sink.h"
@@ -124,6 +125,36 @@ TEST_P(WriterByCompression, IndexedReadGivesTheMessagesOfATimeRangeAndChannel) {
   }
   ASSERT_EQ(expect.size(), 50U);
   EXPECT_EQ(part.msgs, expect);
+}
+
+// One flipped offset: a MessageIndex entry pointing past the end of its chunk is a format error
+// naming the problem, never a read out of bounds (it crashed `sintonia record export` and the
+// recorder's dataset requests). The old bounds check wrapped around and read before or past the
+// buffer; without a sanitizer that read may go unnoticed, so the check is also covered where the
+// code runs under AddressSanitizer.
+TEST(OpenIndexed, AMessageIndexOffsetPastItsChunkIsAFormatErrorNotACrash) {
+  MemorySink sink;
+  WriterOptions o;
+  o.compression = Compression::kNone;
+  McapWriter w(sink, o);
+  write_all(w, make_messages(100));
+  ASSERT_TRUE(w.close().ok);
+  Bytes file(sink.bytes().begin(), sink.bytes().end());
+  const IndexedMcap ix = open_indexed(file);
+  ASSERT_FALSE(ix.chunk_indexes.empty());
+  const std::uint64_t mi = ix.chunk_indexes.front().message_index_offsets.begin()->second;
+  // opcode, length, channel_id, entries length, then the first entry's log time and offset.
+  const std::uint64_t bad = 0xfffffffffffffff0ULL;
+  std::memcpy(file.data() + mi + 9 + 2 + 4 + 8, &bad, 8);
+  Collect all;
+  try {
+    read_indexed(file, open_indexed(file), all);
+    FAIL() << "read a message at offset " << bad;
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()), "message index entry does not point at a Message");
+  }
+  RecordVisitor nothing;  // the full scan sees the flipped bytes through the data section's CRC
+  EXPECT_EQ(verify_indexes(file, scan_mcap(file, nothing)), "file is not complete: data section CRC mismatch");
 }
 
 TEST(OpenIndexed, RefusesAFileThatWasNotClosed) {

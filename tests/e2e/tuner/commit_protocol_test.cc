@@ -346,6 +346,15 @@ Burst<Req, Rep> burst(st::Transport& t, const std::string& service, int count,
   return b;
 }
 
+// Resident set of a process, in MiB (/proc/<pid>/status VmRSS).
+double rss_mib(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  return std::nan("");
+}
+
 std::string statuses(const std::map<wire::ReplyStatus, int>& m) {
   std::string s;
   for (const auto& [k, v] : m)
@@ -358,6 +367,10 @@ void bursts_are_answered(const std::string& vendor, const std::string& cli_vendo
   System sys(vendor, vendor, cli_vendor);
   const wire::GainState before = live_state(sys);
   const std::string tag = std::to_string(getpid());
+  std::map<std::string, double> rss_before;
+  const std::map<std::string, ChildProcess*> daemons{{"controller", sys.controller.get()}, {"tuner", sys.tuner.get()},
+                                                     {"recorder", sys.recorder.get()}};
+  for (const auto& [name, p] : daemons) rss_before[name] = rss_mib(p->pid());
   const auto gains = burst<wire::GainRequest, wire::GainReply>(*sys.me, st::topics::kServiceGains, 1000, [&](int i) {
     // A commit of a set nobody staged, on a stale version: refused, changes nothing.
     auto r = commit_request("quad-t", "rate", 1000 + static_cast<std::uint64_t>(i));
@@ -392,6 +405,13 @@ void bursts_are_answered(const std::string& vendor, const std::string& cli_vendo
   EXPECT_EQ(gains.answered, 1000);
   EXPECT_EQ(tuning.answered, 1000);
   EXPECT_EQ(datasets.answered, 200);
+  // Bounded memory: the admission queues and reply caches are bounded, so a burst leaves the
+  // daemons within a few MiB of where they were (the caches keep 4096 replies each).
+  for (const auto& [name, p] : daemons) {
+    const double after = rss_mib(p->pid());
+    std::printf("burst (%s): %s RSS %.1f -> %.1f MiB\n", vendor.c_str(), name.c_str(), rss_before[name], after);
+    EXPECT_LT(after - rss_before[name], 64.0) << name;
+  }
   EXPECT_EQ(gains.statuses.count(wire::ReplyStatus::STATUS_OK), 0u);
   EXPECT_EQ(tuning.statuses.count(wire::ReplyStatus::STATUS_OK), 0u);
   // The gains are as before, and every daemon still answers.
