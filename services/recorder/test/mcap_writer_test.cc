@@ -130,8 +130,8 @@ TEST_P(WriterByCompression, IndexedReadGivesTheMessagesOfATimeRangeAndChannel) {
 // One flipped offset: a MessageIndex entry pointing past the end of its chunk is a format error
 // naming the problem, never a read out of bounds (it crashed `sintonia record export` and the
 // recorder's dataset requests). The old bounds check wrapped around and read before or past the
-// buffer; without a sanitizer that read may go unnoticed, so the check is also covered where the
-// code runs under AddressSanitizer.
+// buffer, which without AddressSanitizer may go unnoticed: this test fails on the old code only in
+// a sanitizer build.
 TEST(OpenIndexed, AMessageIndexOffsetPastItsChunkIsAFormatErrorNotACrash) {
   MemorySink sink;
   WriterOptions o;
