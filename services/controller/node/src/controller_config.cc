@@ -64,8 +64,15 @@ LevelConfig level_from(const fleet::Section& s, const std::string& asset_id, con
   l.measure_index = static_cast<int>(s.integer_or("measure", 0, 0, 63));
   l.schedule_index = static_cast<int>(s.integer_or("schedule", -1, -1, 63));
   l.hosted.experiment_bounds.max_amplitude = s.number_or("experiment_max_amplitude", 1.0);
+  if (!(l.hosted.experiment_bounds.max_amplitude > 0.0)) throw s.error("experiment_max_amplitude", "must be > 0");
   l.hosted.experiment_bounds.max_duration_s = s.number_or("experiment_max_duration_s", 60.0);
-  if (s.has("allowed_requesters")) l.hosted.allowed_requesters = s.words("allowed_requesters");
+  if (!(l.hosted.experiment_bounds.max_duration_s > 0.0)) throw s.error("experiment_max_duration_s", "must be > 0");
+  if (s.has("allowed_requesters")) {
+    // Anyone must be said: an empty list is more likely a mistake than a choice.
+    const auto who = s.words("allowed_requesters");
+    if (who.empty()) throw s.error("allowed_requesters", "is empty: list the requesters, or write * for anyone");
+    if (who != std::vector<std::string>{"*"}) l.hosted.allowed_requesters = who;
+  }
   s.reject_unused();
   try {
     GainBook check(spec, l.hosted.initial_values);  // validates the spec and the initial set

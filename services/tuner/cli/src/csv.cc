@@ -53,8 +53,15 @@ CsvTable parse_csv(std::istream& in, const std::string& source, std::size_t max_
       if (t.names.size() > vrft::kMaxCsvColumns)
         throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": " + std::to_string(t.names.size()) +
                                     " columns, at most " + std::to_string(vrft::kMaxCsvColumns));
-      for (const auto& n : t.names)
-        if (n.empty()) throw std::invalid_argument(source + ":" + std::to_string(lineno) + ": empty column name in header");
+      for (std::size_t i = 0; i < t.names.size(); ++i) {
+        const std::string at = source + ":" + std::to_string(lineno) + ": ";
+        if (t.names[i].empty()) throw std::invalid_argument(at + "empty column name in header");
+        // Which of two columns of one name a spec means cannot be told: refuse rather than guess.
+        for (std::size_t j = 0; j < i; ++j)
+          if (t.names[j] == t.names[i])
+            throw std::invalid_argument(at + "column '" + t.names[i] + "' appears twice in the header (columns " +
+                                        std::to_string(j + 1) + " and " + std::to_string(i + 1) + ")");
+      }
       t.columns.assign(t.names.size(), {});
       continue;
     }

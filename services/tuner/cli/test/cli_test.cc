@@ -465,6 +465,15 @@ TEST(Csv, RowsAndColumnsBeyondTheBoundsNameTheLine) {
   }
 }
 
+TEST(Csv, AColumnNameTwiceIsRefusedNotGuessed) {
+  try {
+    parse_csv("# log\nt,y,u,y\n0,1,2,3\n", "x.csv");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "x.csv:2: column 'y' appears twice in the header (columns 2 and 4)");
+  }
+}
+
 TEST(Csv, ParseErrorNamesLineAndColumn) {
   try {
     parse_csv("t,u,y\n0,1,2\n0,abc,2\n", "x.csv");
