@@ -1,15 +1,17 @@
 #pragma once
 // The tuner daemon's node: the job engine (services/tuner/job, a functional core) behind DDS.
 //
-//   TuningRequest / JobControl ──► [DDS thread] hand to the worker, wait for the engine's verdict,
-//                                   reply with it (accept/reject and the reason)
+//   TuningRequest / JobControl ──► [Replier thread: bounded admission, OVERLOADED when full] hand
+//                                   to the worker, wait for the engine's verdict, reply with it
 //   ExperimentEvent, GainState, SampleBatch (experiment samples only) ──► worker queue
 //   worker thread: owns the JobEngine; JobEngine::on_time every 100 ms; carries out the actions:
 //       StartExperiment / StopExperiment ──► experiments outbox ──► ExperimentCommand (controller)
 //       RequestDataset                   ──► datasets outbox ──► DatasetRequest (recorder), MCAP
 //                                            file at reply.path decoded with load_loops();
 //                                            no dataset: on_dataset_error with the reason
-//       GainCommand                      ──► gains outbox ──► GainRequest (controller)
+//       GainCommand                      ──► gains outbox ──► GainRequest (controller), with the
+//                                            job's id and lease; the reply (or its absence) back as
+//                                            a GainReplyEvent
 //       PublishStatus / PublishResult    ──► JobStatus / JobResult (transient-local)
 //       WriteJournal                     ──► journal file (fsync) when a state dir is given
 //       WriteReport                      ──► <report_dir>/<job_id>/ report.json, report.md, trial CSVs and PNGs (report_writer.h)
