@@ -82,7 +82,11 @@ void reset_gains(System& sys, GainClient& gains) {
     if (!staged || staged->rep.status != wire::ReplyStatus::STATUS_OK) continue;
     const auto c = gains.call(commit_request("quad-t", "rate", v, *staged), 5s);
     if (c && c->rep.status == wire::ReplyStatus::STATUS_OK) {
-      live_state(sys, c->active_version);
+      // Running on the loop, so that it cannot land on the next job's first experiment.
+      st::wait_until([&] {
+        const auto now = sys.states->get("quad-t/rate");
+        return now && now->active.version == c->active_version && now->active_since_step >= 0;
+      }, 10s);
       return;
     }
   }
@@ -187,10 +191,17 @@ void kill_after_commit(const std::string& vendor, const std::string& tuner_vendo
       commits_before = commits;
     }
     auto job = sys.start_cli(generic_job("lost-" + std::to_string(i)));
-    {
+    bool committing = false;
+    for (int waited = 0; waited < 600 && !committing && !job->wait(0ms).has_value(); ++waited) {
       std::unique_lock lock(mutex);
-      ASSERT_TRUE(seen.wait_for(lock, 60s, [&] { return commits > commits_before; }))
-          << job->out() << job->err() << "\nCONTROLLER:\n" << sys.controller->err() << "\nTUNER:\n" << sys.tuner->err();
+      committing = seen.wait_for(lock, 100ms, [&] { return commits > commits_before; });
+    }
+    if (!committing) {  // the job ended before its commit: nothing to kill it at
+      ASSERT_TRUE(job->wait(1s).has_value()) << "no commit within 60 s: " << job->out() << job->err();
+      const TuneResult r = parse_result(job->out());
+      std::printf("  trial %d: ended before its commit: %s %s\n", i, r.phase.c_str(), r.reason.c_str());
+      EXPECT_EQ(live_state(sys, r.active_version).active.values, before.active.values) << job->out();
+      continue;
     }
     std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 20000)(rng)));
     sys.controller->kill_hard();

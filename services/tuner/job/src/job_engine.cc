@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -1028,6 +1029,18 @@ std::vector<Action> JobEngine::on_dataset(const Dataset& d, double now_s) {
   }
   if (!d.loop_id.empty() && d.loop_id != m.guard_loop(*j)) return out;
   if (j->wait == Wait::kGuardDataset) {
+    // The trial is judged on complete data only: the experiment's gate, less the excitation checks
+    // (a trial is not there to identify anything).
+    DataQualityOptions complete = m.step_of(*j).quality;
+    complete.required_pe_order = 0;
+    complete.max_condition_number = std::numeric_limits<double>::infinity();
+    const DataQuality q =
+        check_data_quality(d.control, d.measurement, d.gap_count, d.expected_samples, d.received_samples, complete);
+    if (!q.ok) {
+      if (!j->reports.empty()) j->reports.back().outcome = "rolled back: guarded trial data quality: " + q.reason;
+      m.end_job(*j, wire::JobPhase::PHASE_ROLLED_BACK, "guarded trial data quality: " + q.reason, now_s, out);
+      return out;
+    }
     if (!j->streamed) {
       const std::string job_id = j->req.job_id;
       m.guard_samples(*j, d.reference, d.measurement, d.control, now_s, out);

@@ -669,6 +669,23 @@ TEST(JobEngineCommit, ADatasetPastTheLiveCapFailsTheJobBeforeAnySolve) {
       << result(*f.h, "j1").reason;
 }
 
+// The guarded trial's dataset goes through the experiment's data gate: a trial with recorder gaps
+// is not judged (it passed once with 36 % of its samples missing) but rolled back.
+TEST(JobEngineCommit, AGuardedTrialWithGapsInItsDatasetIsRolledBack) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  ASSERT_EQ(f.h->book("L1").active()->version, 2u);
+  f.world.gaps = 36;
+  f.h->finish_experiment("j1-s0-guard-2");
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ROLLED_BACK);
+  EXPECT_NE(result(*f.h, "j1").reason.find("guarded trial data quality: gap_count"), std::string::npos)
+      << result(*f.h, "j1").reason;
+  EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
+}
+
 // ------------------------------------------------------------------------------ failures
 TEST(JobEngineTimeouts, ExperimentAndJobTimeoutsFailWithTheReason) {
   {

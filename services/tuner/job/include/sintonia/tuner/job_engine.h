@@ -16,7 +16,8 @@
 //     APPLY_GUARDED_TRIAL PHASE_COMMITTING (stage, then commit naming the staged set's version and
 //                         hash) -> PHASE_GUARDED_TRIAL (an experiment with the new gains, watched
 //                         sample by sample; divergence / saturation / output limit -> stop +
-//                         rollback, final PHASE_ROLLED_BACK).
+//                         rollback, final PHASE_ROLLED_BACK; its dataset passes the experiment's
+//                         data gate, less the excitation checks, or the commit is rolled back).
 // A commit whose reply never came may have been carried out: the job rolls the loop back (expecting
 // the version the commit would have made) and fails; a loop never stays on gains that did not pass
 // their trial. A controller restart (a new GainState incarnation) during an experiment fails the
