@@ -91,7 +91,13 @@ bool Recorder::open_file(Loop& l, std::int64_t now_ns) {
   l.sink = std::move(sink);
   l.file = std::make_unique<LoopFile>(*l.sink, l.asset_id, l.loop_id, config_.writer);
   if (l.file->writer().failed()) {
-    fail(l, l.file->writer().status().error, now_ns);
+    // Not even the magic and header fit (a full disk): a file without them is no recording and
+    // would only make every later read of this loop fail, so it goes.
+    const std::string error = l.file->writer().status().error;
+    l.file.reset();
+    l.sink.reset();
+    const IoStatus removed = fs_.remove(path);
+    fail(l, removed.ok ? error : error + "; and " + removed.error, now_ns);
     return false;
   }
   l.path = path;

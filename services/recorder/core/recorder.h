@@ -36,6 +36,8 @@ class FileSystem {
   virtual IoStatus make_directories(const std::string& path) = 0;
   /// Creates a new file (fails if it exists). nullptr and `status` set on failure.
   virtual std::unique_ptr<ByteSink> create(const std::string& path, IoStatus& status) = 0;
+  /// Removes a file this file system created (one whose first bytes could not be written).
+  virtual IoStatus remove(const std::string& path) = 0;
 };
 
 struct RecorderConfig {

@@ -161,6 +161,11 @@ IoStatus PosixFileSink::close() {
   return IoStatus::Ok();
 }
 
+IoStatus PosixFileSystem::remove(const std::string& path) {
+  if (::unlink(path.c_str()) != 0) return IoStatus::Fail(err("unlink", path, errno));
+  return IoStatus::Ok();
+}
+
 IoStatus PosixFileSystem::make_directories(const std::string& path) {
   std::string cur;
   std::size_t pos = 0;

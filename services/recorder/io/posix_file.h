@@ -83,6 +83,7 @@ class PosixFileSystem : public FileSystem {
   explicit PosixFileSystem(SyncMode mode = SyncMode::kInline, std::uint64_t limit_bytes_per_file = 0);
   IoStatus make_directories(const std::string& path) override;
   std::unique_ptr<ByteSink> create(const std::string& path, IoStatus& status) override;
+  IoStatus remove(const std::string& path) override;
   /// Background fdatasyncs completed (kBackground).
   std::uint64_t background_syncs() const { return syncer_ ? syncer_->completed() : 0; }
 

@@ -330,6 +330,28 @@ TEST(Recorder, RetriesAFailedLoopAndTheHoleShowsAsAGapInTheNewFile) {
   EXPECT_EQ(info.streams.at(0).samples, 140U);
 }
 
+// A full disk before even the header fits: each retry used to leave a 0-byte .mcap behind, and one
+// such file made every later dataset of the loop fail ("missing leading magic").
+TEST(Recorder, AFileWhoseHeaderDoesNotFitIsRemovedNotLeftEmpty) {
+  MemoryFileSystem fs;
+  fs.capacity["/rec/quad/roll"] = 4;
+  Recorder rec(config(), fs);
+  const StreamGenerator a("quad", "roll", 1);
+  const auto st = rec.ingest(a.batch(0), kT0);
+  EXPECT_EQ(st.result, IngestResult::kFailed);
+  ASSERT_EQ(fs.order.size(), 1U);
+  EXPECT_EQ(fs.files.count(fs.order[0]), 0U);  // created, then removed
+  rec.tick(kT0 + 5'000'000'000);                // the retry fails the same way
+  ASSERT_EQ(fs.order.size(), 2U);
+  EXPECT_TRUE(fs.files.empty());
+  fs.capacity.clear();
+  rec.tick(kT0 + 10'000'000'000);
+  EXPECT_EQ(rec.ingest(a.batch(1), kT0 + 10'000'000'000).result, IngestResult::kRecorded);
+  ASSERT_EQ(fs.files.size(), 1U);
+  rec.close();
+  EXPECT_TRUE(inspect_file(fs.files.begin()->second->bytes()).scan.complete);
+}
+
 TEST(Recorder, RefusesInputAfterCloseWithoutOpeningFiles) {
   MemoryFileSystem fs;
   Recorder rec(config(), fs);

@@ -71,6 +71,11 @@ class SharedSink : public ByteSink {
 };
 }  // namespace
 
+IoStatus MemoryFileSystem::remove(const std::string& path) {
+  if (files.erase(path) == 0) return IoStatus::Fail("unlink " + path + ": No such file or directory");
+  return IoStatus::Ok();
+}
+
 IoStatus MemoryFileSystem::make_directories(const std::string& path) {
   if (under(path, unwritable)) return IoStatus::Fail("mkdir " + path + ": Permission denied");
   return IoStatus::Ok();

@@ -43,10 +43,11 @@ class MemoryFileSystem : public FileSystem {
  public:
   IoStatus make_directories(const std::string& path) override;
   std::unique_ptr<ByteSink> create(const std::string& path, IoStatus& status) override;
+  IoStatus remove(const std::string& path) override;
 
   std::set<std::string> unwritable;
   std::map<std::string, std::uint64_t> capacity;
-  std::map<std::string, MemorySink*> files;  // every file created (owned by the recorder while open)
+  std::map<std::string, MemorySink*> files;  // every file created and not removed (owned by the recorder while open)
   std::vector<std::string> order;            // creation order
   // Sinks outlive the recorder: ownership is shared with the file system.
   std::vector<std::shared_ptr<MemorySink>> storage;
