@@ -72,23 +72,36 @@ wire::GainState live_state(System& sys, std::uint64_t at_least = 1) {
   return s.value_or(wire::GainState{});
 }
 
-// Puts quad-t/rate back on kp = 0.0897 (so that every trial has a job to do), as an operator
-// would: stage, then commit naming the staged set; again if someone staged in between.
+// Puts quad-t/rate back on kp = 0.0897 (so that every trial has a job to do), as a careful
+// operator would next to a client that keeps staging: under a lease of its own (no one else may
+// stage in between), stage, commit naming the staged set, release.
 void reset_gains(System& sys, GainClient& gains) {
+  static int n = 0;
+  const std::string job = "reset-" + std::to_string(++n);
+  const auto as_job = [&](wire::GainRequest r) {
+    r.job_id = job;
+    r.lease_s = 30;
+    return r;
+  };
   for (int attempt = 0; attempt < 50; ++attempt) {
     const std::uint64_t v = live_state(sys).active.version;
-    auto s = stage_request("quad-t", "rate", {0.0897}, v);
-    const auto staged = gains.call(s, 5s);
-    if (!staged || staged->rep.status != wire::ReplyStatus::STATUS_OK) continue;
-    const auto c = gains.call(commit_request("quad-t", "rate", v, *staged), 5s);
-    if (c && c->rep.status == wire::ReplyStatus::STATUS_OK) {
-      // Running on the loop, so that it cannot land on the next job's first experiment.
-      st::wait_until([&] {
-        const auto now = sys.states->get("quad-t/rate");
-        return now && now->active.version == c->active_version && now->active_since_step >= 0;
-      }, 10s);
-      return;
-    }
+    wire::GainRequest lease = commit_request("quad-t", "rate", v);
+    lease.action = wire::GainAction::GAIN_LEASE;
+    const auto leased = gains.call(as_job(lease), 5s);
+    if (!leased || leased->rep.status != wire::ReplyStatus::STATUS_OK) continue;  // a job's lease runs out
+    const auto staged = gains.call(as_job(stage_request("quad-t", "rate", {0.0897}, v)), 5s);
+    ASSERT_TRUE(staged && staged->rep.status == wire::ReplyStatus::STATUS_OK) << (staged ? staged->rep.reason : "");
+    const auto c = gains.call(as_job(commit_request("quad-t", "rate", v, *staged)), 5s);
+    ASSERT_TRUE(c && c->rep.status == wire::ReplyStatus::STATUS_OK) << (c ? c->rep.reason : "no reply");
+    wire::GainRequest release = commit_request("quad-t", "rate", c->active_version);
+    release.action = wire::GainAction::GAIN_RELEASE;
+    gains.call(as_job(release), 5s);
+    // Running on the loop, so that it cannot land on the next job's first experiment.
+    st::wait_until([&] {
+      const auto now = sys.states->get("quad-t/rate");
+      return now && now->active.version == c->active_version && now->active_since_step >= 0;
+    }, 10s);
+    return;
   }
   ADD_FAILURE() << "could not put the gains back";
 }
@@ -114,7 +127,7 @@ void rogue_stager_never_hijacks(const std::string& loop_vendor, const std::strin
       if (rep && rep->rep.status == wire::ReplyStatus::STATUS_OK) ++staged;
       if (rep && rep->rep.status == wire::ReplyStatus::STATUS_BUSY) {
         ++busy;
-        EXPECT_NE(rep->rep.reason.find("held by job 'race-"), std::string::npos) << rep->rep.reason;
+        EXPECT_NE(rep->rep.reason.find("is held by job '"), std::string::npos) << rep->rep.reason;
       }
     }
   });
