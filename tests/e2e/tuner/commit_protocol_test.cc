@@ -171,6 +171,53 @@ TEST(CommitProtocolInterop, MixedRogueStagerNeverHijacksAGuardedJob) {
 }
 
 // ------------------------------------------------------------------------------ lost reply
+// Every sample the loop published, checked against the gain set its batch names: the rate loop is
+// a P controller clamped to [-1, 1], so u = clamp(kp_v (r - y)) sample for sample, whatever the
+// restarts; a sample computed with another set than its version's would be a torn set.
+class TornSetCheck {
+ public:
+  explicit TornSetCheck(st::Transport& t)
+      : states_(t, st::topics::gain_state(), [this](const wire::GainState& g) {
+          std::lock_guard lock(mutex_);
+          if (!g.active.values.empty()) kp_[g.active.version] = g.active.values[0];
+        }),
+        samples_(t, st::topics::loop_samples(), [this](const wire::SampleBatch& b) {
+          std::lock_guard lock(mutex_);
+          for (std::size_t i = 0; i < b.reference.size(); ++i)
+            pending_.push_back({b.gain_version, b.reference[i], b.measurement[i], b.control[i]});
+        }) {}
+  // Checks what arrived so far (the sets of every version seen by now); returns the torn samples.
+  std::size_t check(std::size_t* checked, std::size_t* unknown) {
+    std::lock_guard lock(mutex_);
+    std::size_t torn = 0;
+    std::vector<Sample> later;
+    for (const Sample& s : pending_) {
+      const auto kp = kp_.find(s.version);
+      if (kp == kp_.end()) {
+        later.push_back(s);
+        continue;
+      }
+      const double u = std::clamp(kp->second * (s.r - s.y), -1.0, 1.0);
+      if (std::abs(u - s.u) > 1e-12 * std::max(1.0, std::abs(u))) ++torn;
+      ++*checked;
+    }
+    *unknown = later.size();
+    pending_ = std::move(later);
+    return torn;
+  }
+
+ private:
+  struct Sample {
+    std::uint64_t version;
+    double r, y, u;
+  };
+  std::mutex mutex_;
+  std::map<std::uint64_t, double> kp_;
+  std::vector<Sample> pending_;
+  st::Subscription<wire::GainState> states_;
+  st::Subscription<wire::SampleBatch> samples_;
+};
+
 // kill -9 of the controller 0-20 ms after the tuner's commit reached the wire, then a restart on
 // the same gain store: the resent commit is answered from the store's request record, or the
 // job rolls the loop back. Never a loop on untrialled gains, never a lost acknowledged commit.
@@ -193,6 +240,8 @@ void kill_after_commit(const std::string& vendor, const std::string& tuner_vendo
                                           });
   std::mt19937 rng(20261222);
   GainClient operator_gains(*sys.me, st::topics::kServiceGains);
+  TornSetCheck torn(*sys.me);
+  std::size_t checked = 0, unknown = 0, torn_samples = 0;
   int done = 0, rolled_back = 0;
   for (int i = 0; i < n; ++i) {
     SCOPED_TRACE("trial " + std::to_string(i));
@@ -234,13 +283,19 @@ void kill_after_commit(const std::string& vendor, const std::string& tuner_vendo
       ++rolled_back;
       EXPECT_EQ(after.active.values, before.active.values) << "left on untrialled gains: " << job->out() << job->err();
     }
+    torn_samples += torn.check(&checked, &unknown);
   }
-  std::printf("kill -9 after commit (%s/%s): %d trials, %d DONE, %d ended on the pre-job gains\n", vendor.c_str(),
-              tuner_vendor.c_str(), n, done, rolled_back);
+  std::this_thread::sleep_for(500ms);  // the last batches and states
+  torn_samples += torn.check(&checked, &unknown);
+  std::printf("kill -9 after commit (%s/%s): %d trials, %d DONE, %d ended on the pre-job gains; %zu samples "
+              "recomputed from their version's gains, %zu torn, %zu of a version never seen\n",
+              vendor.c_str(), tuner_vendor.c_str(), n, done, rolled_back, checked, torn_samples, unknown);
+  EXPECT_EQ(torn_samples, 0u);
+  EXPECT_GT(checked, 1000u);
   sys.stop_all();
 }
 
-TEST(CommitProtocol, FastKillNineAfterCommitNeverLeavesUntrialledGains) { kill_after_commit("fast", "fast", trials(5, 100)); }
+TEST(CommitProtocol, FastKillNineAfterCommitNeverLeavesUntrialledGains) { kill_after_commit("fast", "fast", trials(10, 100)); }
 TEST(CommitProtocol, CycloneKillNineAfterCommitNeverLeavesUntrialledGains) {
   kill_after_commit("cyclone", "cyclone", trials(5, 100));
 }
