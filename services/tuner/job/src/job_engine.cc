@@ -134,6 +134,11 @@ enum class Wait {
   kNone, kLease, kExpAck, kExpEnd, kDataset, kApproval, kStage, kCommit, kGuardAck, kGuardEnd, kGuardDataset, kRollback
 };
 
+// Whether the job waits on an experiment it started (its ack or its end, tuning or guarded trial).
+bool experiment_in_flight(Wait w) {
+  return w == Wait::kExpAck || w == Wait::kExpEnd || w == Wait::kGuardAck || w == Wait::kGuardEnd;
+}
+
 // Resends of a rollback that got no reply (each one is a whole call with its own timeout).
 constexpr int kRollbackAttempts = 8;
 
@@ -277,9 +282,7 @@ struct JobEngine::Impl {
       if (j.wait == Wait::kCommit && j.gain_loop == id) l.commit_in_flight_version = j.staged_version;
       r.loops.push_back(l);
     }
-    const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
-                     j.wait == Wait::kGuardEnd;
-    if (exp) {
+    if (experiment_in_flight(j.wait)) {
       r.experiment_in_flight = j.experiment_id;
       r.experiment_loop_id = j.experiment_loop;
     }
@@ -693,7 +696,7 @@ struct JobEngine::Impl {
     j.ending = true;
     j.final_phase = final_phase;
     j.final_reason = reason;
-    if (j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck || j.wait == Wait::kGuardEnd)
+    if (experiment_in_flight(j.wait))
       out.push_back(StopExperiment{j.req.job_id, j.req.asset_id, j.experiment_loop, j.experiment_id, reason});
     std::set<std::string> to_roll;
     for (const auto& [loop_id, v] : j.committed) to_roll.insert(loop_id);
@@ -1269,9 +1272,7 @@ std::vector<Action> JobEngine::on_time(double now_s) {
                 "job_timeout_s (" + num(j.req.job_timeout_s) + " s) exceeded in " + phase_name(j.phase), now_s, out);
       continue;
     }
-    const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
-                     j.wait == Wait::kGuardEnd;
-    if (exp && now_s - j.experiment_started_s > j.req.experiment_timeout_s)
+    if (experiment_in_flight(j.wait) && now_s - j.experiment_started_s > j.req.experiment_timeout_s)
       m.end_job(j, j.phase == wire::JobPhase::PHASE_GUARDED_TRIAL ? wire::JobPhase::PHASE_ROLLED_BACK
                                                                   : wire::JobPhase::PHASE_FAILED,
                 "experiment_timeout_s (" + num(j.req.experiment_timeout_s) + " s) exceeded in " + phase_name(j.phase) +
@@ -1301,8 +1302,7 @@ std::vector<Action> JobEngine::on_gain_state(const wire::GainState& state, doubl
   if (h == m.holder.end()) return out;
   Impl::Job& j = m.jobs.at(h->second);
   if (j.ending) return out;
-  const bool exp = j.wait == Wait::kExpAck || j.wait == Wait::kExpEnd || j.wait == Wait::kGuardAck ||
-                   j.wait == Wait::kGuardEnd;
+  const bool exp = experiment_in_flight(j.wait);
   const bool running = j.wait == Wait::kExpEnd || j.wait == Wait::kGuardEnd;
   if (running && j.experiment_incarnation != 0 && state.incarnation > j.experiment_incarnation) {
     // The experiment died with the process: fail now, not at the experiment timeout.
