@@ -34,18 +34,21 @@ void BM_DurableCommit(benchmark::State& state) {
     LoopHost host(config(), &store);
     std::uint64_t v = 1, n = 0;
     for (auto _ : state) {
-      GainCommand stage;
-      stage.requester = "bench";
-      stage.loop_id = stage.gains_loop_id = "bench.rate";
-      stage.values = {0.1 + 1e-6 * static_cast<double>(n % 1000), 0.0};
+      wire::GainRequest stage;
+      stage.req.requester = "bench";
+      stage.asset_id = stage.gains.asset_id = "bench";
+      stage.loop_id = stage.gains.loop_id = "rate";
+      stage.action = wire::GainAction::GAIN_STAGE;
+      stage.gains.values = {0.1 + 1e-6 * static_cast<double>(n % 1000), 0.0};
       stage.expected_version = v;
-      const CommandReply s = host.handle_gain(stage);
-      GainCommand commit = stage;
-      commit.action = GainAction::kCommit;
-      commit.staged = s.staged;
-      if (record) commit.request_id = "bench-" + std::to_string(++n);
-      const CommandReply c = host.handle_gain(commit);
-      if (c.code != ReplyCode::kOk) state.SkipWithError(c.reason.c_str());
+      const wire::GainReply s = host.handle_gain(stage, 0);
+      wire::GainRequest commit = stage;
+      commit.action = wire::GainAction::GAIN_COMMIT;
+      commit.gains.version = s.staged_version;
+      commit.gains.hash = s.staged_hash;
+      if (record) commit.req.request_id = "bench-" + std::to_string(++n);
+      const wire::GainReply c = host.handle_gain(commit, 0);
+      if (c.rep.status != wire::ReplyStatus::STATUS_OK) state.SkipWithError(c.rep.reason.c_str());
       v = c.active_version;
     }
     state.counters["versions"] = static_cast<double>(v);

@@ -139,14 +139,16 @@ TEST(QuadRollHost, SwitchToPositionResumesTheVelocityLoopFromTheAngleReferenceIn
 
 TEST(QuadRollHost, SwitchingALevelOffAbortsItsExperimentOnThatStep) {
   HostedCascade c;
-  ExperimentCommandCore start;
-  start.loop_id = "quad.velocity";
+  wire::ExperimentCommand start;
+  start.asset_id = "quad";
+  start.loop_id = "velocity";
   start.experiment_id = "trial4";
-  start.design.excitation = ExcitationKind::kPulseTrainX5;
+  start.action = wire::ExperimentAction::EXPERIMENT_START;
+  start.design.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN_X5;
   start.design.amplitude = 0.3;
   start.design.output_limit = 5.0;
   start.design.max_saturation_s = 1.0;
-  ASSERT_EQ(c.velocity.handle_experiment(start).code, ReplyCode::kOk);
+  ASSERT_EQ(c.velocity.handle_experiment(start, 0).rep.status, wire::ReplyStatus::STATUS_OK);
   RollPlant plant;
   for (int k = 0; k < 10; ++k) {
     const QuadRollStep s = c.host.step(k, 0.0, plant.y());
@@ -162,7 +164,7 @@ TEST(QuadRollHost, SwitchingALevelOffAbortsItsExperimentOnThatStep) {
   EXPECT_EQ(why, "the flight mode switched this level off at step 10");
   // The next step of the switched-off level reports nothing new, and a new experiment may start.
   EXPECT_EQ(c.host.step(11, 0.0, plant.y()).velocity.experiment, ExperimentState::kIdle);
-  EXPECT_EQ(c.velocity.handle_experiment(start).code, ReplyCode::kOk);
+  EXPECT_EQ(c.velocity.handle_experiment(start, 0).rep.status, wire::ReplyStatus::STATUS_OK);
 }
 
 TEST(QuadRollHost, ModeRunsTheLevelsUpToItsOwn) {

@@ -11,6 +11,8 @@ namespace {
 
 }  // namespace
 
+std::string core_loop_id(const std::string& asset_id, const std::string& loop_id) { return asset_id + "." + loop_id; }
+
 void validate_loop_spec(const LoopSpec& s) {
   std::ostringstream os;
   if (s.loop_id.empty()) fail("loop_id must be non-empty (got '')");

@@ -4,18 +4,22 @@
 #include <stdexcept>
 #include <utility>
 
+#include "sintonia/controller/wire_design.h"
+
 namespace sintonia::controller {
 namespace {
 
-ReplyCode code_for(GainError e) {
+using wire::ReplyStatus;
+
+ReplyStatus status_for(GainError e) {
   switch (e) {
-    case GainError::kOk: return ReplyCode::kOk;
+    case GainError::kOk: return ReplyStatus::STATUS_OK;
     case GainError::kNotFinite:
     case GainError::kWrongNames:
     case GainError::kWrongStructure:
-    case GainError::kWrongLength: return ReplyCode::kInvalid;
-    case GainError::kUnknownVersion: return ReplyCode::kNotFound;
-    case GainError::kCorrupt: return ReplyCode::kError;
+    case GainError::kWrongLength: return ReplyStatus::STATUS_INVALID;
+    case GainError::kUnknownVersion: return ReplyStatus::STATUS_NOT_FOUND;
+    case GainError::kCorrupt: return ReplyStatus::STATUS_ERROR;
     case GainError::kWrongLoopId:
     case GainError::kOutOfBounds:
     case GainError::kStaleVersion:
@@ -23,9 +27,9 @@ ReplyCode code_for(GainError e) {
     case GainError::kResonantOffF0:
     case GainError::kBadZero:
     case GainError::kNothingStaged:
-    case GainError::kStagedMismatch: return ReplyCode::kRejected;
+    case GainError::kStagedMismatch: return ReplyStatus::STATUS_REJECTED;
   }
-  return ReplyCode::kError;
+  return ReplyStatus::STATUS_ERROR;
 }
 
 GainBook make_book(const HostedLoopConfig& config, const GainStore* store, std::vector<AnsweredRequest>* answered) {
@@ -37,19 +41,6 @@ GainBook make_book(const HostedLoopConfig& config, const GainStore* store, std::
 std::string seconds(std::int64_t ns) { return std::to_string(ns / 1'000'000'000) + " s"; }
 
 }  // namespace
-
-std::string_view reply_code_name(ReplyCode c) {
-  switch (c) {
-    case ReplyCode::kOk: return "ok";
-    case ReplyCode::kRejected: return "rejected";
-    case ReplyCode::kInvalid: return "invalid";
-    case ReplyCode::kNotFound: return "not_found";
-    case ReplyCode::kBusy: return "busy";
-    case ReplyCode::kUnauthorized: return "unauthorized";
-    case ReplyCode::kError: return "error";
-  }
-  return "unknown";
-}
 
 LoopHost::LoopHost(HostedLoopConfig config, const GainStore* store)
     : spec_(config.spec),
@@ -65,13 +56,16 @@ bool LoopHost::authorized(const std::string& requester) const {
   return allowed_.empty() || std::find(allowed_.begin(), allowed_.end(), requester) != allowed_.end();
 }
 
-CommandReply LoopHost::reply(ReplyCode code, std::string reason) const {
-  CommandReply r;
-  r.code = code;
-  r.reason = std::move(reason);
+wire::GainReply LoopHost::reply(ReplyStatus status, std::string reason) const {
+  wire::GainReply r;
+  r.rep.status = status;
+  r.rep.reason = std::move(reason);
   r.active_version = book_.active()->version;
   r.active_hash = book_.active()->hash;
-  r.staged = book_.staged_identity().value_or(StagedIdentity{});
+  const StagedIdentity staged = book_.staged_identity().value_or(StagedIdentity{});
+  r.staged_version = staged.version;
+  r.staged_hash = staged.hash;
+  r.effective_step = -1;
   if (lease_) r.lease_job_id = lease_->job_id;
   return r;
 }
@@ -81,21 +75,21 @@ std::string LoopHost::lease_holder(std::int64_t now_ns) const {
   return lease_ && lease_->expires_ns > now_ns ? lease_->job_id : "";
 }
 
-std::optional<CommandReply> LoopHost::refuse_by_lease(const LeaseClaim& claim, bool breaks) const {
+std::optional<wire::GainReply> LoopHost::refuse_by_lease(const LeaseClaim& claim, bool breaks) const {
   const std::string& loop = spec_.loop_id;
   if (!claim.job_id.empty()) {
     if (!(claim.lease_s > 0.0 && claim.lease_s <= kMaxLeaseS)) {
-      return reply(ReplyCode::kInvalid, "lease_s must be in (0, " + std::to_string(static_cast<int>(kMaxLeaseS)) +
+      return reply(ReplyStatus::STATUS_INVALID, "lease_s must be in (0, " + std::to_string(static_cast<int>(kMaxLeaseS)) +
                                             "] with a job_id (got " + std::to_string(claim.lease_s) + ")");
     }
     if (claim.job_id == broken_job_) {
-      return reply(ReplyCode::kRejected, "the lease of job '" + claim.job_id + "' on loop '" + loop +
+      return reply(ReplyStatus::STATUS_REJECTED, "the lease of job '" + claim.job_id + "' on loop '" + loop +
                                              "' was broken by an operator's rollback");
     }
   }
   const bool held = lease_ && lease_->expires_ns > claim.now_ns;
   if (!held || lease_->job_id == claim.job_id || (claim.job_id.empty() && breaks)) return std::nullopt;
-  return reply(ReplyCode::kBusy, "loop '" + loop + "' is held by job '" + lease_->job_id + "' (its lease runs " +
+  return reply(ReplyStatus::STATUS_BUSY, "loop '" + loop + "' is held by job '" + lease_->job_id + "' (its lease runs " +
                                      seconds(lease_->expires_ns - claim.now_ns) + " more)");
 }
 
@@ -108,16 +102,17 @@ void LoopHost::update_lease(const LeaseClaim& claim, bool breaks) {
   lease_ = Lease{claim.job_id, claim.now_ns + static_cast<std::int64_t>(claim.lease_s * 1e9)};
 }
 
-CommandReply LoopHost::commit_durably(const GainCommand& c) {
+wire::GainReply LoopHost::commit_durably(const wire::GainRequest& c) {
   // Commit on a copy, persist it, and only then make it the book: a failed save changes
   // nothing, and nothing reaches the loop that is not on disk.
   GainBook next = book_;
-  const GainStatus s = c.action == GainAction::kCommit ? next.commit(c.staged)
-                                                       : next.rollback(c.target_version, c.expected_version);
-  if (!s.ok()) return reply(code_for(s.code), s.message);
+  const GainStatus s = c.action == wire::GainAction::GAIN_COMMIT
+                           ? next.commit(StagedIdentity{c.gains.version, c.gains.hash})
+                           : next.rollback(c.target_version, c.expected_version);
+  if (!s.ok()) return reply(status_for(s.code), s.message);
   std::vector<AnsweredRequest> answered = answered_;
-  if (!c.request_id.empty()) {
-    answered.push_back({c.request_id, next.active()->version});
+  if (!c.req.request_id.empty()) {
+    answered.push_back({c.req.request_id, next.active()->version});
     if (answered.size() > kAnsweredKept) answered.erase(answered.begin());
   }
   if (store_) {
@@ -126,116 +121,153 @@ CommandReply LoopHost::commit_durably(const GainCommand& c) {
       h.answered = answered;
       store_->save(h);
     } catch (const StoreError& e) {
-      return reply(ReplyCode::kError, e.what());
+      return reply(ReplyStatus::STATUS_ERROR, e.what());
     }
   }
   book_ = std::move(next);
   answered_ = std::move(answered);
   gains_mailbox_.post(book_.active());
-  return reply(ReplyCode::kOk, "");
+  return reply(ReplyStatus::STATUS_OK, "");
 }
 
-CommandReply LoopHost::handle_gain(const GainCommand& c) {
+wire::GainReply LoopHost::handle_gain(const wire::GainRequest& request, std::int64_t now_ns) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (c.loop_id != spec_.loop_id) {
-    return reply(ReplyCode::kNotFound, "loop_id must be '" + spec_.loop_id + "' (got '" + c.loop_id + "')");
+  wire::GainReply r = serve_gain(request, {request.job_id, request.lease_s, now_ns});
+  r.rep.request_id = request.req.request_id;
+  r.asset_id = request.asset_id;
+  r.loop_id = request.loop_id;
+  return r;
+}
+
+wire::GainReply LoopHost::serve_gain(const wire::GainRequest& c, const LeaseClaim& claim) {
+  using wire::GainAction;
+  const std::string loop_id = core_loop_id(c.asset_id, c.loop_id);
+  if (loop_id != spec_.loop_id) {
+    return reply(ReplyStatus::STATUS_NOT_FOUND, "loop_id must be '" + spec_.loop_id + "' (got '" + loop_id + "')");
   }
-  if (!authorized(c.requester)) {
-    return reply(ReplyCode::kUnauthorized,
-                 "requester '" + c.requester + "' may not change the gains of loop '" + spec_.loop_id + "'");
+  const std::string& requester = c.req.requester;
+  if (!authorized(requester)) {
+    return reply(ReplyStatus::STATUS_UNAUTHORIZED,
+                 "requester '" + requester + "' may not change the gains of loop '" + spec_.loop_id + "'");
   }
-  if (lease_ && lease_->expires_ns <= c.lease.now_ns) lease_.reset();
-  const bool durable = c.action == GainAction::kCommit || c.action == GainAction::kRollback;
-  if (durable && !c.request_id.empty()) {
-    if (!storable_request_id(c.request_id)) {
-      return reply(ReplyCode::kInvalid, "request_id must be 1.." + std::to_string(kMaxRequestIdBytes) +
-                                            " printable ASCII bytes without spaces");
+  if (lease_ && lease_->expires_ns <= claim.now_ns) lease_.reset();
+  const std::string& request_id = c.req.request_id;
+  const bool durable = c.action == GainAction::GAIN_COMMIT || c.action == GainAction::GAIN_ROLLBACK;
+  if (durable && !request_id.empty()) {
+    if (!storable_request_id(request_id)) {
+      return reply(ReplyStatus::STATUS_INVALID, "request_id must be 1.." + std::to_string(kMaxRequestIdBytes) +
+                                                    " printable ASCII bytes without spaces");
     }
     // Carried out before (perhaps by this loop's previous process): the same answer again.
     for (const AnsweredRequest& a : answered_) {
-      if (a.request_id != c.request_id) continue;
-      CommandReply r = reply(ReplyCode::kOk, "");
+      if (a.request_id != request_id) continue;
+      wire::GainReply r = reply(ReplyStatus::STATUS_OK, "");
       r.active_version = a.version;
       if (const auto set = book_.find(a.version)) r.active_hash = set->hash;
       return r;
     }
   }
-  const bool breaks = c.action == GainAction::kRollback;
-  if (auto refused = refuse_by_lease(c.lease, breaks)) return *refused;
+  const bool breaks = c.action == GainAction::GAIN_ROLLBACK;
+  if (auto refused = refuse_by_lease(claim, breaks)) return *refused;
   GainStatus s;
-  CommandReply r;
+  wire::GainReply r;
   switch (c.action) {
-    case GainAction::kStage:
-      s = book_.stage({c.gains_loop_id, c.expected_version, c.values, c.names, c.structure});
-      if (!s.ok()) return reply(code_for(s.code), s.message);
-      r = reply(ReplyCode::kOk, "");
+    case GainAction::GAIN_STAGE:
+      s = book_.stage({core_loop_id(c.gains.asset_id, c.gains.loop_id), c.expected_version, c.gains.values,
+                       c.gains.names});
+      if (!s.ok()) return reply(status_for(s.code), s.message);
+      r = reply(ReplyStatus::STATUS_OK, "");
       break;
-    case GainAction::kDiscard:
+    case GainAction::GAIN_DISCARD:
       book_.discard_staged();
-      r = reply(ReplyCode::kOk, "");
+      r = reply(ReplyStatus::STATUS_OK, "");
       break;
-    case GainAction::kLease:
-      if (c.lease.job_id.empty()) return reply(ReplyCode::kInvalid, "a lease needs a job_id");
-      r = reply(ReplyCode::kOk, "");
+    case GainAction::GAIN_LEASE:
+      if (claim.job_id.empty()) return reply(ReplyStatus::STATUS_INVALID, "a lease needs a job_id");
+      r = reply(ReplyStatus::STATUS_OK, "");
       break;
-    case GainAction::kRelease:
-      if (c.lease.job_id.empty()) return reply(ReplyCode::kInvalid, "a release needs a job_id");
-      if (lease_ && lease_->job_id == c.lease.job_id) lease_.reset();
-      return reply(ReplyCode::kOk, "");
-    case GainAction::kCommit:
+    case GainAction::GAIN_RELEASE:
+      if (claim.job_id.empty()) return reply(ReplyStatus::STATUS_INVALID, "a release needs a job_id");
+      if (lease_ && lease_->job_id == claim.job_id) lease_.reset();
+      return reply(ReplyStatus::STATUS_OK, "");
+    case GainAction::GAIN_COMMIT:
       if (c.expected_version != book_.active()->version) {
-        return reply(ReplyCode::kRejected, "expected_version must be the active version " +
-                                               std::to_string(book_.active()->version) + " of loop '" + spec_.loop_id +
-                                               "' (got " + std::to_string(c.expected_version) + ")");
+        return reply(ReplyStatus::STATUS_REJECTED, "expected_version must be the active version " +
+                                                       std::to_string(book_.active()->version) + " of loop '" +
+                                                       spec_.loop_id + "' (got " + std::to_string(c.expected_version) +
+                                                       ")");
       }
-      if (book_.staged() && c.staged.version == 0) {
-        return reply(ReplyCode::kInvalid, "a commit must name the staged set: gains.version and gains.hash "
-                                          "(the stage reply's staged_version and staged_hash)");
+      if (book_.staged() && c.gains.version == 0) {
+        return reply(ReplyStatus::STATUS_INVALID, "a commit must name the staged set: gains.version and gains.hash "
+                                                  "(the stage reply's staged_version and staged_hash)");
       }
       [[fallthrough]];
-    case GainAction::kRollback:
+    case GainAction::GAIN_ROLLBACK:
       r = commit_durably(c);
-      if (r.code != ReplyCode::kOk) return r;
+      if (r.rep.status != ReplyStatus::STATUS_OK) return r;
       break;
     default:
-      return reply(ReplyCode::kInvalid, "action must be stage, commit, rollback, discard, lease or release");
+      return reply(ReplyStatus::STATUS_INVALID,
+                   "action must be GAIN_STAGE, GAIN_COMMIT, GAIN_ROLLBACK, GAIN_DISCARD, GAIN_LEASE or GAIN_RELEASE");
   }
-  update_lease(c.lease, breaks);
+  update_lease(claim, breaks);
   r.lease_job_id = lease_ ? lease_->job_id : "";
   return r;
 }
 
-CommandReply LoopHost::handle_experiment(const ExperimentCommandCore& c) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (c.loop_id != spec_.loop_id) {
-    return reply(ReplyCode::kNotFound, "loop_id must be '" + spec_.loop_id + "' (got '" + c.loop_id + "')");
+wire::ExperimentAck LoopHost::handle_experiment(const wire::ExperimentCommand& command, std::int64_t now_ns) {
+  wire::ExperimentAck ack;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ack.rep = serve_experiment(command, {command.job_id, command.lease_s, now_ns});
   }
-  if (!authorized(c.requester)) {
-    return reply(ReplyCode::kUnauthorized,
-                 "requester '" + c.requester + "' may not run experiments on loop '" + spec_.loop_id + "'");
+  ack.rep.request_id = command.req.request_id;
+  ack.asset_id = command.asset_id;
+  ack.loop_id = command.loop_id;
+  ack.experiment_id = command.experiment_id;
+  ack.start_step = -1;
+  return ack;
+}
+
+wire::ReplyHeader LoopHost::serve_experiment(const wire::ExperimentCommand& c, const LeaseClaim& claim) {
+  const auto answer = [](ReplyStatus status, std::string reason) {
+    wire::ReplyHeader h;
+    h.status = status;
+    h.reason = std::move(reason);
+    return h;
+  };
+  const std::string loop_id = core_loop_id(c.asset_id, c.loop_id);
+  if (loop_id != spec_.loop_id) {
+    return answer(ReplyStatus::STATUS_NOT_FOUND, "loop_id must be '" + spec_.loop_id + "' (got '" + loop_id + "')");
   }
-  if (!c.start) {
+  if (!authorized(c.req.requester)) {
+    return answer(ReplyStatus::STATUS_UNAUTHORIZED,
+                  "requester '" + c.req.requester + "' may not run experiments on loop '" + spec_.loop_id + "'");
+  }
+  if (c.action != wire::ExperimentAction::EXPERIMENT_START) {
     abort_requested_.store(true, std::memory_order_release);
-    return reply(ReplyCode::kOk, "");
+    return answer(ReplyStatus::STATUS_OK, "");
   }
-  if (lease_ && lease_->expires_ns <= c.lease.now_ns) lease_.reset();
-  if (auto refused = refuse_by_lease(c.lease, false)) return *refused;
+  if (c.experiment_id.empty()) return answer(ReplyStatus::STATUS_INVALID, "experiment_id must be non-empty");
+  if (lease_ && lease_->expires_ns <= claim.now_ns) lease_.reset();
+  if (auto refused = refuse_by_lease(claim, false)) return refused->rep;
   if (experiment_running_.load(std::memory_order_acquire) || plan_mailbox_.load()) {
-    return reply(ReplyCode::kBusy, "loop '" + spec_.loop_id + "' already runs an experiment");
+    return answer(ReplyStatus::STATUS_BUSY, "loop '" + spec_.loop_id + "' already runs an experiment");
   }
   std::shared_ptr<ExperimentPlan> plan;
   try {
-    plan = std::make_shared<ExperimentPlan>(make_experiment_plan(c.experiment_id, c.design, spec_, experiment_bounds_));
+    plan = std::make_shared<ExperimentPlan>(
+        make_experiment_plan(c.experiment_id, design_from_wire(c.design), spec_, experiment_bounds_));
   } catch (const std::invalid_argument& e) {
-    return reply(ReplyCode::kInvalid, e.what());
+    return answer(ReplyStatus::STATUS_INVALID, e.what());
   }
   // Only into an empty slot: a plan not yet taken is never replaced.
   std::shared_ptr<ExperimentPlan> empty;
   if (!plan_mailbox_.compare_exchange_strong(empty, std::move(plan), std::memory_order_acq_rel)) {
-    return reply(ReplyCode::kBusy, "loop '" + spec_.loop_id + "' already has an experiment pending");
+    return answer(ReplyStatus::STATUS_BUSY, "loop '" + spec_.loop_id + "' already has an experiment pending");
   }
-  update_lease(c.lease, false);
-  return reply(ReplyCode::kOk, "");
+  update_lease(claim, false);
+  return answer(ReplyStatus::STATUS_OK, "");
 }
 
 GainStateSnapshot LoopHost::state() const {
@@ -279,42 +311,6 @@ void LoopHost::abort_experiment(AbortReason reason) noexcept {
   if (plan_mailbox_.exchange(nullptr, std::memory_order_acq_rel)) refused_experiments_.fetch_add(1, std::memory_order_relaxed);
   core_.abort_experiment(reason);
   experiment_running_.store(false, std::memory_order_release);
-}
-
-LoopHost& ControllerHost::add_loop(HostedLoopConfig config) {
-  const std::string id = config.spec.loop_id;
-  if (loops_.count(id)) throw std::invalid_argument("loop_id '" + id + "' is already hosted");
-  auto host = std::make_unique<LoopHost>(std::move(config), store_);
-  LoopHost& ref = *host;
-  loops_.emplace(id, std::move(host));
-  return ref;
-}
-
-LoopHost* ControllerHost::find(const std::string& loop_id) noexcept {
-  auto it = loops_.find(loop_id);
-  return it == loops_.end() ? nullptr : it->second.get();
-}
-
-CommandReply ControllerHost::handle_gain(const GainCommand& c) {
-  if (LoopHost* h = find(c.loop_id)) return h->handle_gain(c);
-  CommandReply r;
-  r.code = ReplyCode::kNotFound;
-  r.reason = "loop_id '" + c.loop_id + "' is not hosted by this controller";
-  return r;
-}
-
-CommandReply ControllerHost::handle_experiment(const ExperimentCommandCore& c) {
-  if (LoopHost* h = find(c.loop_id)) return h->handle_experiment(c);
-  CommandReply r;
-  r.code = ReplyCode::kNotFound;
-  r.reason = "loop_id '" + c.loop_id + "' is not hosted by this controller";
-  return r;
-}
-
-std::vector<std::string> ControllerHost::loop_ids() const {
-  std::vector<std::string> ids;
-  for (const auto& [id, h] : loops_) ids.push_back(id);
-  return ids;
 }
 
 }  // namespace sintonia::controller

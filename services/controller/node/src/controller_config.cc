@@ -92,8 +92,6 @@ LevelConfig level_from(const fleet::Section& s, const std::string& asset_id, con
 
 }  // namespace
 
-std::string core_loop_id(const std::string& asset_id, const std::string& loop_id) { return asset_id + "." + loop_id; }
-
 double ReferenceConfig::value(std::int64_t k, double ts_s) const noexcept {
   const double t = static_cast<double>(k) * ts_s;
   switch (kind) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <set>
 #include <stdexcept>
 
 #include "sintonia/controller/wire_design.h"
@@ -21,21 +22,6 @@ std::int64_t wall_ns() {
       .count();
 }
 
-wire::ReplyStatus status_of(ReplyCode c) {
-  switch (c) {
-    case ReplyCode::kOk: return wire::ReplyStatus::STATUS_OK;
-    case ReplyCode::kRejected: return wire::ReplyStatus::STATUS_REJECTED;
-    case ReplyCode::kInvalid: return wire::ReplyStatus::STATUS_INVALID;
-    case ReplyCode::kNotFound: return wire::ReplyStatus::STATUS_NOT_FOUND;
-    case ReplyCode::kBusy: return wire::ReplyStatus::STATUS_BUSY;
-    case ReplyCode::kUnauthorized: return wire::ReplyStatus::STATUS_UNAUTHORIZED;
-    case ReplyCode::kError: return wire::ReplyStatus::STATUS_ERROR;
-  }
-  return wire::ReplyStatus::STATUS_ERROR;
-}
-
-LeaseClaim claim(const std::string& job_id, double lease_s) { return {job_id, lease_s, mono_ns()}; }
-
 constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
 constexpr std::size_t kMaxQueuedBatches = 100000;
 constexpr std::chrono::seconds kDrainOnStop{3};  // SIGTERM stops the daemon within 5 s
@@ -48,7 +34,7 @@ constexpr std::size_t kPublishedHistory = 64;
 
 struct ControllerNode::Level {
   LevelConfig config;
-  LoopHost* host = nullptr;
+  std::unique_ptr<LoopHost> host;
   wire::SampleBatch batch;
   std::uint64_t next_seq = 0;
   ExperimentState last_experiment = ExperimentState::kIdle;
@@ -80,7 +66,6 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
                                const GainStore* store, std::string service_id)
     : transport_(transport),
       service_id_(std::move(service_id)),
-      host_(store),
       actuation_(transport, transport::topics::actuation()),
       samples_(transport, transport::topics::loop_samples()),
       events_(transport, transport::topics::experiment_events()),
@@ -89,6 +74,7 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
       asset_descriptors_(transport, transport::topics::assets()),
       mode_state_(transport, transport::topics::mode_state()),
       incarnation_(static_cast<std::uint64_t>(wall_ns())) {
+  std::set<std::string> loop_ids;  // core loop ids: each names one gain store file
   for (auto& ac : assets) {
     if (by_asset_.count(ac.asset_id)) throw std::invalid_argument("asset_id '" + ac.asset_id + "' is configured twice");
     auto a = std::make_unique<Asset>();
@@ -98,7 +84,10 @@ ControllerNode::ControllerNode(transport::Transport& transport, std::vector<Asse
     for (auto& lc : ac.levels) {
       auto l = std::make_unique<Level>();
       l->config = lc;
-      l->host = &host_.add_loop(lc.hosted);
+      if (!loop_ids.insert(lc.hosted.spec.loop_id).second) {
+        throw std::invalid_argument("loop_id '" + lc.hosted.spec.loop_id + "' is configured twice");
+      }
+      l->host = std::make_unique<LoopHost>(lc.hosted, store);
       l->applied_version = l->host->state().live_version;
       l->batch.asset_id = ac.asset_id;
       l->batch.loop_id = lc.loop_id;
@@ -477,60 +466,20 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
     rep.rep.reason = "asset_id/loop_id '" + req.asset_id + "/" + req.loop_id + "' is not hosted by " + service_id_;
     return rep;
   }
-  GainCommand c;
-  c.requester = req.req.requester;
-  c.request_id = req.req.request_id;
-  c.lease = claim(req.job_id, req.lease_s);
-  c.loop_id = l->host->spec().loop_id;
-  c.expected_version = req.expected_version;
-  c.target_version = req.target_version;
-  c.staged = {req.gains.version, req.gains.hash};
-  switch (req.action) {
-    case wire::GainAction::GAIN_STAGE: c.action = GainAction::kStage; break;
-    case wire::GainAction::GAIN_COMMIT: c.action = GainAction::kCommit; break;
-    case wire::GainAction::GAIN_ROLLBACK: c.action = GainAction::kRollback; break;
-    case wire::GainAction::GAIN_DISCARD: c.action = GainAction::kDiscard; break;
-    case wire::GainAction::GAIN_LEASE: c.action = GainAction::kLease; break;
-    case wire::GainAction::GAIN_RELEASE: c.action = GainAction::kRelease; break;
-    default:
-      rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
-      rep.rep.reason = "action must be GAIN_STAGE, GAIN_COMMIT, GAIN_ROLLBACK, GAIN_DISCARD, GAIN_LEASE or GAIN_RELEASE";
-      return rep;
-  }
-  if (c.action == GainAction::kStage) {
-    c.gains_loop_id = core_loop_id(req.gains.asset_id, req.gains.loop_id);
-    c.values = req.gains.values;
-    const auto& names = l->host->spec().gain_names;
-    if (!req.gains.names.empty() && req.gains.names != names) {
-      std::string want;
-      for (const auto& n : names) want += (want.empty() ? "" : " ") + n;
-      rep.rep.status = wire::ReplyStatus::STATUS_INVALID;
-      rep.rep.reason = "gains.names must be empty or exactly [" + want + "]";
-      const GainStateSnapshot now = l->host->state();
-      rep.active_version = now.committed->version;
-      rep.staged_version = now.staged_version;
-      return rep;
-    }
-  }
-  const CommandReply r = l->host->handle_gain(c);
-  rep.rep.status = status_of(r.code);
-  rep.rep.reason = r.reason;
-  rep.active_version = r.active_version;
-  rep.active_hash = r.active_hash;
-  rep.staged_version = r.staged.version;
-  rep.staged_hash = r.staged.hash;
-  rep.lease_job_id = r.lease_job_id;
+  rep = l->host->handle_gain(req, mono_ns());
+  rep.rep.responder = service_id_;
+  const bool ok = rep.rep.status == wire::ReplyStatus::STATUS_OK;
   // A level the flight mode switched off applies a commit when the mode runs it again: no step yet.
-  if (r.code == ReplyCode::kOk && (c.action == GainAction::kCommit || c.action == GainAction::kRollback) &&
+  if (ok && (req.action == wire::GainAction::GAIN_COMMIT || req.action == wire::GainAction::GAIN_ROLLBACK) &&
       !switched_off(*a, *l)) {
     // Off the loop: wait until the loop has run the new version, so the reply names its step.
-    const std::uint64_t v = r.active_version;
+    const std::uint64_t v = rep.active_version;
     if (wait_while_running(*a, [&] { return l->applied_version.load(std::memory_order_acquire) >= v; }) &&
         l->applied_version.load() == v) {
       rep.effective_step = l->applied_step.load(std::memory_order_acquire);
     }
   }
-  if (r.code == ReplyCode::kOk) publish_state(*a, *l);
+  if (ok) publish_state(*a, *l);
   return rep;
 }
 
@@ -564,51 +513,35 @@ wire::ExperimentAck ControllerNode::handle_experiment(const wire::ExperimentComm
     ack.rep.reason = "asset_id/loop_id '" + cmd.asset_id + "/" + cmd.loop_id + "' is not hosted by " + service_id_;
     return ack;
   }
-  ExperimentCommandCore c;
-  c.requester = cmd.req.requester;
-  c.lease = claim(cmd.job_id, cmd.lease_s);
-  c.loop_id = l->host->spec().loop_id;
-  c.experiment_id = cmd.experiment_id;
-  c.start = cmd.action == wire::ExperimentAction::EXPERIMENT_START;
-  if (c.start && cmd.experiment_id.empty()) {
-    ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
-    ack.rep.reason = "experiment_id must be non-empty";
-    return ack;
-  }
+  const bool start = cmd.action == wire::ExperimentAction::EXPERIMENT_START;
   const auto& d = cmd.design;
-  try {
-    c.design = design_from_wire(d);
-  } catch (const std::invalid_argument& e) {
-    ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
-    ack.rep.reason = e.what();
-    return ack;
-  }
-  if (c.start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
+  if (start && a->quad && !mode_runs(a->quad->requested_mode(), l->depth)) {
     ack.rep.status = wire::ReplyStatus::STATUS_REJECTED;
     ack.rep.reason = "loop '" + cmd.loop_id + "' of asset '" + cmd.asset_id + "' is switched off in " +
                      flight_mode_name(a->quad->requested_mode()) + " mode: it runs no experiment";
     return ack;
   }
-  if (c.start && d.load_step_admittance_s != 0.0 && a->config.load_input < 0) {
+  if (start && d.load_step_admittance_s != 0.0 && a->config.load_input < 0) {
     ack.rep.status = wire::ReplyStatus::STATUS_INVALID;
     ack.rep.reason = "design.load_step_admittance_s: asset '" + cmd.asset_id + "' has no load_input for a load step";
     return ack;
   }
   std::string previous;
   const std::uint64_t serial = l->experiment_serial.load();
-  if (c.start) {
+  if (start) {
     std::lock_guard lock(a->mutex);
     previous = l->pending_experiment_id;
     l->pending_experiment_id = cmd.experiment_id;
   }
-  const CommandReply r = l->host->handle_experiment(c);
-  ack.rep.status = status_of(r.code);
-  ack.rep.reason = r.reason;
-  if (c.start && r.code != ReplyCode::kOk) {
+  ack = l->host->handle_experiment(cmd, mono_ns());
+  ack.rep.responder = service_id_;
+  ack.incarnation = incarnation_;
+  const bool ok = ack.rep.status == wire::ReplyStatus::STATUS_OK;
+  if (start && !ok) {
     std::lock_guard lock(a->mutex);
     l->pending_experiment_id = previous;
   }
-  if (c.start && r.code == ReplyCode::kOk &&
+  if (start && ok &&
       wait_while_running(*a, [&] { return l->experiment_serial.load(std::memory_order_acquire) > serial; })) {
     ack.start_step = l->experiment_start.load(std::memory_order_acquire);
   }

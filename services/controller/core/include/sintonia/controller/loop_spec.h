@@ -42,6 +42,10 @@ struct LoopSpec {
   bool require_stable_positive_zeros = false;
 };
 
+// The core's loop id of a wire (asset_id, loop_id): "<asset>.<loop>", so that gain-set hashes
+// differ across assets.
+std::string core_loop_id(const std::string& asset_id, const std::string& loop_id);
+
 // Throws std::invalid_argument naming the field and the allowed range when the declaration is
 // inconsistent (empty loop_id, bad characters, ts_s ≤ 0, names/bounds count mismatch, a bound
 // with min > max or not finite, u_min ≥ u_max, f0 outside (0, Nyquist), ...).

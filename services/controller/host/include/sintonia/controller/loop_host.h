@@ -1,7 +1,8 @@
 #pragma once
-// The controller daemon's transport-free part: hosts loops, serves gain and experiment commands,
-// persists commits, and hands them to the loop threads. The DDS node only converts wire structs
-// to these types and back, and calls step() on its timer.
+// The controller daemon's transport-free part: one hosted loop serves the wire's gain and
+// experiment requests, persists commits, and hands them to the loop thread. The DDS node routes
+// each request to its loop, adds what only it knows (its id, the step a commit took effect), and
+// calls step() on its timer.
 //
 // Threads: "command side" (handle_*, state, experiment_event) may be called from any thread; it
 // is serialised by a mutex the loop side never takes. "Loop side" (step) is called by the loop's
@@ -10,7 +11,6 @@
 
 #include <atomic>
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -23,46 +23,15 @@
 #include "sintonia/controller/gain_store.h"
 #include "sintonia/controller/lease.h"
 #include "sintonia/controller/loop_core.h"
+#include "sintonia/wire/types.h"
 
 namespace sintonia::controller {
-
-// Mirrors the wire's ReplyStatus.
-enum class ReplyCode : std::uint8_t { kOk, kRejected, kInvalid, kNotFound, kBusy, kUnauthorized, kError };
-std::string_view reply_code_name(ReplyCode c);
 
 struct HostedLoopConfig {
   LoopSpec spec;
   std::vector<double> initial_values;       // version 1 when the store has no history
   ExperimentBounds experiment_bounds;       // safety bounds of every experiment on this loop
   std::vector<std::string> allowed_requesters;  // empty: anyone may change this loop's gains
-};
-
-// kLease takes or renews the loop's lease for job_id; kRelease gives it back.
-enum class GainAction : std::uint8_t { kStage, kCommit, kRollback, kDiscard, kLease, kRelease };
-
-struct GainCommand {
-  std::string requester;
-  std::string request_id;             // commit, rollback: recorded durably with the version made
-                                      // active; a resent id is answered with that version again
-  LeaseClaim lease;
-  std::string loop_id;
-  GainAction action = GainAction::kStage;
-  std::string gains_loop_id;          // the loop the candidate set names (must equal loop_id)
-  std::vector<double> values;         // kStage
-  std::vector<std::string> names;     // kStage, optional: must match the declaration's order
-  std::optional<Structure> structure; // kStage, optional: must match the loop's structure
-  std::uint64_t expected_version = 0; // the active version the requester saw
-  std::uint64_t target_version = 0;   // kRollback
-  StagedIdentity staged;              // kCommit: the staged set it commits (the stage reply's)
-};
-
-struct CommandReply {
-  ReplyCode code = ReplyCode::kOk;
-  std::string reason;                 // names the field when code != kOk
-  std::uint64_t active_version = 0;   // committed active version after the command
-  std::uint64_t active_hash = 0;
-  StagedIdentity staged;              // what a commit of the staged set must name; {0, 0}: none
-  std::string lease_job_id;           // the lease's holder after the command ("" none)
 };
 
 // The current gain state, for the reliable transient-local GainState topic.
@@ -76,15 +45,6 @@ struct GainStateSnapshot {
   std::string lease_job_id;                  // as of the last command ("" none)
 };
 
-struct ExperimentCommandCore {
-  std::string requester;
-  LeaseClaim lease;                          // a start needs the lease's holder (or no lease)
-  std::string loop_id;
-  std::string experiment_id;
-  bool start = true;  // false: stop (abort) the running experiment
-  ExperimentDesign design;
-};
-
 class LoopHost {
  public:
   // Restores the committed history from `store` (if given and the loop has a file), else starts
@@ -92,15 +52,18 @@ class LoopHost {
   // or StoreError (corrupt or unwritable store), naming the field or file.
   LoopHost(HostedLoopConfig config, const GainStore* store);
 
-  // ---- command side
+  // ---- command side (now_ns: the monotonic clock, for leases)
   // Stage validates (and holds) a candidate; commit persists the new history atomically before
   // it becomes active, then hands it to the loop (applied at its next step); rollback commits an
-  // earlier version's values as a new version; discard drops the staged set. A rejected command
-  // changes nothing, not even the store.
-  CommandReply handle_gain(const GainCommand& command);
-  // Start validates the design into a plan and hands it to the loop (kBusy if one is pending or
-  // running); stop requests an abort at the next step (anyone's: stopping is always safe).
-  CommandReply handle_experiment(const ExperimentCommandCore& command);
+  // earlier version's values as a new version; discard drops the staged set; lease and release
+  // take and give back the loop's lease (LeaseClaim). A refused request changes nothing, not
+  // even the store. The reply answers the request's id with the loop's versions, hashes and
+  // lease after it; rep.responder and effective_step are left to the node.
+  wire::GainReply handle_gain(const wire::GainRequest& request, std::int64_t now_ns);
+  // Start validates the design into a plan and hands it to the loop (STATUS_BUSY if one is pending
+  // or running); stop requests an abort at the next step (anyone's: stopping is always safe). The
+  // ack carries the outcome; rep.responder, start_step and incarnation are left to the node.
+  wire::ExperimentAck handle_experiment(const wire::ExperimentCommand& command, std::int64_t now_ns);
   GainStateSnapshot state() const;
   // The job holding the lease at now_ns, or "".
   std::string lease_holder(std::int64_t now_ns) const;
@@ -123,14 +86,17 @@ class LoopHost {
   bool authorized(const std::string& requester) const;
 
  private:
-  CommandReply reply(ReplyCode code, std::string reason) const;
+  // A reply with the loop's versions, hashes and lease as they are now.
+  wire::GainReply reply(wire::ReplyStatus status, std::string reason) const;
+  wire::GainReply serve_gain(const wire::GainRequest& r, const LeaseClaim& claim);
+  wire::ReplyHeader serve_experiment(const wire::ExperimentCommand& c, const LeaseClaim& claim);
   // The lease rule (LeaseClaim) for a command; nullopt: allowed. `breaks`: an operator's rollback.
-  std::optional<CommandReply> refuse_by_lease(const LeaseClaim& claim, bool breaks) const;
+  std::optional<wire::GainReply> refuse_by_lease(const LeaseClaim& claim, bool breaks) const;
   // After an allowed command: renew the holder's lease, or break it (an operator's rollback).
   void update_lease(const LeaseClaim& claim, bool breaks);
   // Commit or rollback on a copy of the book, persisted with the request id before it is made
   // the book and handed to the loop.
-  CommandReply commit_durably(const GainCommand& c);
+  wire::GainReply commit_durably(const wire::GainRequest& r);
 
   struct Lease {
     std::string job_id;
@@ -158,23 +124,6 @@ class LoopHost {
   std::atomic<std::int64_t> live_since_step_{0};
 
   LoopCore core_;  // loop side only
-};
-
-// Many loops, routed by loop id.
-class ControllerHost {
- public:
-  explicit ControllerHost(const GainStore* store) : store_(store) {}
-  // Throws std::invalid_argument naming loop_id if it is already hosted (and the LoopHost errors).
-  LoopHost& add_loop(HostedLoopConfig config);
-  LoopHost* find(const std::string& loop_id) noexcept;
-  // Routes; kNotFound naming the loop id when it is not hosted.
-  CommandReply handle_gain(const GainCommand& command);
-  CommandReply handle_experiment(const ExperimentCommandCore& command);
-  std::vector<std::string> loop_ids() const;
-
- private:
-  const GainStore* store_;
-  std::map<std::string, std::unique_ptr<LoopHost>> loops_;
 };
 
 }  // namespace sintonia::controller

@@ -19,7 +19,7 @@ constexpr bool mode_runs(FlightMode mode, int depth) noexcept { return depth <= 
 
 class QuadRollHost {
  public:
-  // The levels are borrowed (the ControllerHost owns them) and must outlive this object.
+  // The levels are borrowed (the controller node owns them) and must outlive this object.
   QuadRollHost(LoopHost& rate, LoopHost& angle, LoopHost& velocity, FlightMode initial) noexcept
       : rate_(rate), angle_(angle), velocity_(velocity), requested_(static_cast<std::uint8_t>(initial)),
         live_(pack(initial, -1)) {}

@@ -82,8 +82,6 @@ struct AssetConfig {
   int batch = 100;                  // samples per SampleBatch, 1..10000
 };
 
-std::string core_loop_id(const std::string& asset_id, const std::string& loop_id);
-
 // The [asset <asset>] and [loop <asset> <loop>] sections (format in deploy/fleet/README.md).
 // Every loop is validated here (its spec and initial gains). Throws fleet::ConfigError naming
 // the file, line and key.
@@ -144,7 +142,6 @@ class ControllerNode {
 
   transport::Transport& transport_;
   std::string service_id_;
-  ControllerHost host_;
   std::vector<std::unique_ptr<Asset>> assets_;
   std::map<std::string, Asset*, std::less<>> by_asset_;
 
