@@ -20,7 +20,7 @@ add_library(sintonia_recorder_core STATIC
   core/recording_reader.cc
 )
 target_include_directories(sintonia_recorder_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
-target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto protobuf::libprotobuf
+target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto sintonia_wire protobuf::libprotobuf
   PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB} sintonia_json)
 sintonia_strict(sintonia_recorder_core)
 

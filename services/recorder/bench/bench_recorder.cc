@@ -33,6 +33,7 @@
 #include "recorder.h"
 
 using namespace sintonia::recorder;
+namespace wire = sintonia::wire;
 
 namespace {
 
@@ -105,7 +106,7 @@ int main(int argc, char** argv) {
   // Pre-built batches (the DDS side delivers them ready): only the recorder is timed.
   std::mt19937_64 rng(42);
   std::normal_distribution<double> noise(0.0, 0.01);
-  std::vector<SampleBatch> proto(static_cast<std::size_t>(streams));
+  std::vector<wire::SampleBatch> proto(static_cast<std::size_t>(streams));
   for (int s = 0; s < streams; ++s) {
     auto& b = proto[static_cast<std::size_t>(s)];
     b.asset_id = "asset" + std::to_string(s / 4);

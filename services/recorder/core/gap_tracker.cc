@@ -8,11 +8,14 @@ std::string samples_topic(const std::string& a, const std::string& l) { return "
 std::string experiment_topic(const std::string& a, const std::string& l) { return "/" + a + "/" + l + "/experiment"; }
 std::string gain_commit_topic(const std::string& a, const std::string& l) { return "/" + a + "/" + l + "/gain_commit"; }
 
-const char* phase_name(ExperimentPhase p) {
+int recorded_phase(wire::ExperimentPhase p) { return static_cast<int>(p) + 1; }
+wire::ExperimentPhase phase_of_record(int recorded) { return static_cast<wire::ExperimentPhase>(recorded - 1); }
+
+const char* phase_name(wire::ExperimentPhase p) {
   switch (p) {
-    case ExperimentPhase::kStarted: return "STARTED";
-    case ExperimentPhase::kFinished: return "FINISHED";
-    case ExperimentPhase::kAborted: return "ABORTED";
+    case wire::ExperimentPhase::EXPERIMENT_STARTED: return "STARTED";
+    case wire::ExperimentPhase::EXPERIMENT_FINISHED: return "FINISHED";
+    case wire::ExperimentPhase::EXPERIMENT_ABORTED: return "ABORTED";
   }
   return "?";
 }

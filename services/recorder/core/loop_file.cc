@@ -57,12 +57,12 @@ IoStatus LoopFile::write_sample(const SampleRow& r) {
                                log_time(r.stamp_ns), view(scratch_));
 }
 
-IoStatus LoopFile::write_experiment(const ExperimentEvent& e) {
+IoStatus LoopFile::write_experiment(const wire::ExperimentEvent& e) {
   recording::ExperimentEvent m;
   m.set_asset_id(e.asset_id);
   m.set_loop_id(e.loop_id);
   m.set_experiment_id(e.experiment_id);
-  m.set_phase(static_cast<recording::ExperimentEvent::Phase>(static_cast<int>(e.phase)));
+  m.set_phase(static_cast<recording::ExperimentEvent::Phase>(recorded_phase(e.phase)));
   m.set_step(e.step);
   m.set_stamp_ns(e.stamp_ns);
   m.set_reason(e.reason);

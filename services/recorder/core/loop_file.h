@@ -30,7 +30,7 @@ class LoopFile {
 
   /// log_time = publish_time = row.stamp_ns; MCAP sequence = low 32 bits of row.seq.
   IoStatus write_sample(const SampleRow& row);
-  IoStatus write_experiment(const ExperimentEvent& e);
+  IoStatus write_experiment(const wire::ExperimentEvent& e);
   IoStatus write_gain_commit(const GainCommitEvent& g);
   IoStatus write_gap(const SeqAnomaly& a, std::int64_t detected_stamp_ns);
 

@@ -212,7 +212,7 @@ void Recorder::after_write(Loop& l, std::int64_t now_ns) {
   }
 }
 
-IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
+IngestStatus Recorder::ingest(const wire::SampleBatch& b, std::int64_t now_ns) {
   IngestStatus st;
   const std::size_t n = b.measurement.size();
   std::string e;
@@ -284,10 +284,15 @@ IngestStatus Recorder::ingest(const SampleBatch& b, std::int64_t now_ns) {
   return st;
 }
 
-IngestStatus Recorder::ingest(const ExperimentEvent& ev, std::int64_t now_ns) {
+IngestStatus Recorder::ingest(const wire::ExperimentEvent& ev, std::int64_t now_ns) {
   IngestStatus st;
   if (ev.stamp_ns < 0) return {IngestResult::kRejected, "stamp_ns must be >= 0"};
   if (ev.experiment_id.empty()) return {IngestResult::kRejected, "experiment_id must not be empty"};
+  if (ev.phase != wire::ExperimentPhase::EXPERIMENT_STARTED && ev.phase != wire::ExperimentPhase::EXPERIMENT_FINISHED &&
+      ev.phase != wire::ExperimentPhase::EXPERIMENT_ABORTED) {
+    return {IngestResult::kRejected, "phase must be EXPERIMENT_STARTED, EXPERIMENT_FINISHED or EXPERIMENT_ABORTED (got " +
+                                         std::to_string(static_cast<int>(ev.phase)) + ")"};
+  }
   Loop* l = loop_for(ev.asset_id, ev.loop_id, now_ns, st);
   if (l == nullptr || !l->file) return st;
   l->file->write_experiment(ev);

@@ -95,8 +95,12 @@ class Recorder {
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  IngestStatus ingest(const SampleBatch& batch, std::int64_t now_ns);
-  IngestStatus ingest(const ExperimentEvent& event, std::int64_t now_ns);
+  /// Sample i (0-based) of a batch has seq first_seq + i, step first_step + i and stamp
+  /// first_stamp_ns + round(i * ts_s * 1e9). Rejected with the field named unless asset_id and
+  /// loop_id match [A-Za-z0-9_.-]{1,64}, ts_s is finite and > 0, first_stamp_ns >= 0, and
+  /// reference, measurement and control have one length n >= 1 and schedule n or 0 (recorded as 0).
+  IngestStatus ingest(const wire::SampleBatch& batch, std::int64_t now_ns);
+  IngestStatus ingest(const wire::ExperimentEvent& event, std::int64_t now_ns);
   IngestStatus ingest(const GainCommitEvent& event, std::int64_t now_ns);
 
   /// Periodic housekeeping: flushes chunks open longer than chunk_flush_period_ns, rotates files

@@ -269,9 +269,8 @@ class LoopsVisitor : public mcap::RecordVisitor {
                                      s.schedule(), s.switched_off()});
     } else if (ch.schema == "sintonia.recording.ExperimentEvent") {
       const auto e = parse_proto<recording::ExperimentEvent>(m, ch.topic);
-      lr.experiments.push_back(ExperimentEvent{e.asset_id(), e.loop_id(), e.experiment_id(),
-                                               static_cast<ExperimentPhase>(static_cast<int>(e.phase())),
-                                               e.step(), e.stamp_ns(), e.reason()});
+      lr.experiments.push_back(wire::ExperimentEvent{e.asset_id(), e.loop_id(), e.experiment_id(),
+                                                     phase_of_record(e.phase()), e.step(), e.stamp_ns(), e.reason()});
     } else if (ch.schema == "sintonia.recording.GainCommitEvent") {
       const auto g = parse_proto<recording::GainCommitEvent>(m, ch.topic);
       lr.gain_commits.push_back(GainCommitEvent{g.asset_id(), g.loop_id(), g.version(), g.hash(),
@@ -329,17 +328,17 @@ Dataset extract_dataset(const std::map<std::string, LoopRecording>& loops, const
 
   std::vector<SampleRow> rows;
   if (!req.experiment_id.empty()) {
-    const ExperimentEvent* start = nullptr;
-    const ExperimentEvent* end = nullptr;
+    const wire::ExperimentEvent* start = nullptr;
+    const wire::ExperimentEvent* end = nullptr;
     for (const auto& e : lr.experiments) {
       if (e.experiment_id != req.experiment_id) continue;
-      if (start == nullptr && e.phase == ExperimentPhase::kStarted) start = &e;
-      else if (start != nullptr && end == nullptr && e.phase != ExperimentPhase::kStarted) end = &e;
+      if (start == nullptr && e.phase == wire::ExperimentPhase::EXPERIMENT_STARTED) start = &e;
+      else if (start != nullptr && end == nullptr && e.phase != wire::ExperimentPhase::EXPERIMENT_STARTED) end = &e;
     }
     if (start == nullptr) {
       std::string known;
       for (const auto& e : lr.experiments) {
-        if (e.phase == ExperimentPhase::kStarted) known += (known.empty() ? "" : ", ") + e.experiment_id;
+        if (e.phase == wire::ExperimentPhase::EXPERIMENT_STARTED) known += (known.empty() ? "" : ", ") + e.experiment_id;
       }
       throw DatasetError("loop " + key + " has no STARTED marker for experiment \"" + req.experiment_id +
                          "\" (experiments: " + (known.empty() ? "none" : known) + ")");

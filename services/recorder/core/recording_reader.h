@@ -75,7 +75,7 @@ struct LoopRecording {
   std::string asset_id;
   std::string loop_id;
   std::vector<SampleRow> samples;
-  std::vector<ExperimentEvent> experiments;
+  std::vector<wire::ExperimentEvent> experiments;
   std::vector<GainCommitEvent> gain_commits;
 };
 
@@ -111,7 +111,7 @@ struct LossFigures {
 struct Dataset {
   DatasetRequest request;
   std::vector<SampleRow> samples;             // ordered by stamp (then seq), each sample once
-  std::vector<ExperimentEvent> markers;       // the experiment's STARTED and end markers
+  std::vector<wire::ExperimentEvent> markers;       // the experiment's STARTED and end markers
   std::vector<GainCommitEvent> gain_commits;  // the one in force at the start, and those inside
   std::string outcome;                        // "FINISHED", "ABORTED", or "" for a time range
   std::int64_t start_step = 0;                // experiment: marker steps, inclusive

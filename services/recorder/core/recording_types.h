@@ -1,45 +1,19 @@
-// The recorder's plain input and output types: the streams as they arrive from the loops (the
-// daemon converts the transport's structs into these) and the rows a recording yields back.
+// The recorder's own types: the gain commits it derives from GainState, and the rows a recording
+// yields back. The streams it records are the wire's structs.
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "sintonia/wire/types.h"
+
 namespace sintonia::recorder {
 
-/// A batch of consecutive samples of one loop. Sample i (0-based) has seq first_seq + i, step
-/// first_step + i and stamp first_stamp_ns + round(i * ts_s * 1e9).
-/// Preconditions (checked by Recorder::ingest): asset_id and loop_id match [A-Za-z0-9_.-]{1,64};
-/// ts_s finite and > 0; first_stamp_ns >= 0; reference, measurement and control of equal length
-/// n >= 1; schedule of length n or empty (empty: no scheduling signal, recorded as 0).
-struct SampleBatch {
-  std::string asset_id;
-  std::string loop_id;
-  std::uint64_t first_seq = 0;
-  std::int64_t first_step = 0;
-  std::int64_t first_stamp_ns = 0;
-  double ts_s = 0.0;
-  std::uint64_t gain_version = 0;
-  std::string experiment_id;  // empty outside experiments
-  std::vector<double> reference;
-  std::vector<double> measurement;  // plant output y
-  std::vector<double> control;      // plant input u
-  std::vector<double> schedule;     // scheduling signal theta
-  bool switched_off = false;        // the level was switched off (flight mode) for the whole batch
-};
-
-enum class ExperimentPhase { kStarted = 1, kFinished = 2, kAborted = 3 };
-
-struct ExperimentEvent {
-  std::string asset_id;
-  std::string loop_id;
-  std::string experiment_id;
-  ExperimentPhase phase = ExperimentPhase::kStarted;
-  std::int64_t step = 0;
-  std::int64_t stamp_ns = 0;
-  std::string reason;
-};
+// The streams arrive as the wire's structs (wire::SampleBatch, wire::ExperimentEvent); a
+// recording stores the phase as sintonia.recording.ExperimentEvent.Phase (STARTED = 1, ...).
+int recorded_phase(wire::ExperimentPhase p);
+wire::ExperimentPhase phase_of_record(int recorded);
 
 struct GainCommitEvent {
   std::string asset_id;
@@ -90,7 +64,7 @@ std::string experiment_topic(const std::string& asset_id, const std::string& loo
 std::string gain_commit_topic(const std::string& asset_id, const std::string& loop_id);
 inline constexpr const char* kGapsTopic = "/sintonia/gaps";
 
-const char* phase_name(ExperimentPhase p);
+const char* phase_name(wire::ExperimentPhase p);
 const char* gap_kind_name(GapKind k);
 
 }  // namespace sintonia::recorder

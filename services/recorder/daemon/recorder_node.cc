@@ -20,18 +20,6 @@ std::int64_t wall_ns() {
       .count();
 }
 
-SampleBatch from_wire(const wire::SampleBatch& b) {
-  return SampleBatch{b.asset_id, b.loop_id, b.first_seq, b.first_step, b.first_stamp_ns, b.ts_s, b.gain_version,
-                     b.experiment_id, b.reference, b.measurement, b.control, b.schedule, b.switched_off};
-}
-
-ExperimentEvent from_wire(const wire::ExperimentEvent& e) {
-  ExperimentPhase phase = ExperimentPhase::kStarted;
-  if (e.phase == wire::ExperimentPhase::EXPERIMENT_FINISHED) phase = ExperimentPhase::kFinished;
-  if (e.phase == wire::ExperimentPhase::EXPERIMENT_ABORTED) phase = ExperimentPhase::kAborted;
-  return ExperimentEvent{e.asset_id, e.loop_id, e.experiment_id, phase, e.step, e.stamp_ns, e.reason};
-}
-
 std::string hex(std::uint64_t v) {
   char text[17];
   std::snprintf(text, sizeof text, "%016" PRIx64, v);
@@ -68,10 +56,10 @@ RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
   }
   worker_ = std::thread([this] { run(); });
   samples_ = std::make_unique<transport::Subscription<wire::SampleBatch>>(
-      transport, transport::topics::loop_samples(), [this](const wire::SampleBatch& b) { enqueue(from_wire(b)); });
+      transport, transport::topics::loop_samples(), [this](const wire::SampleBatch& b) { enqueue(b); });
   experiments_ = std::make_unique<transport::Subscription<wire::ExperimentEvent>>(
       transport, transport::topics::experiment_events(),
-      [this](const wire::ExperimentEvent& e) { enqueue(from_wire(e)); });
+      [this](const wire::ExperimentEvent& e) { enqueue(e); });
   gains_ = std::make_unique<transport::Subscription<wire::GainState>>(
       transport, transport::topics::gain_state(), [this](const wire::GainState& s) { on_gain_state(s); });
   // A dataset reads the loop's recording: few may wait, so that the last of them is answered
@@ -150,12 +138,12 @@ void RecorderNode::run() {
 }
 
 void RecorderNode::handle(Work& work, std::int64_t now_ns) {
-  if (auto* b = std::get_if<SampleBatch>(&work)) {
+  if (auto* b = std::get_if<wire::SampleBatch>(&work)) {
     const IngestStatus st = recorder_.ingest(*b, now_ns);
     if (st.result == IngestResult::kRejected || st.result == IngestResult::kFailed) {
       std::fprintf(stderr, "recorder: %s/%s: %s\n", b->asset_id.c_str(), b->loop_id.c_str(), st.error.c_str());
     }
-  } else if (auto* e = std::get_if<ExperimentEvent>(&work)) {
+  } else if (auto* e = std::get_if<wire::ExperimentEvent>(&work)) {
     recorder_.ingest(*e, now_ns);
   } else if (auto* g = std::get_if<GainCommitEvent>(&work)) {
     recorder_.ingest(*g, now_ns);

@@ -43,7 +43,7 @@ class RecorderNode {
     wire::DatasetRequest request;
     std::function<void(wire::DatasetReply)> done;
   };
-  using Work = std::variant<SampleBatch, ExperimentEvent, GainCommitEvent, DatasetJob>;
+  using Work = std::variant<wire::SampleBatch, wire::ExperimentEvent, GainCommitEvent, DatasetJob>;
 
   void enqueue(Work work);
   void run();

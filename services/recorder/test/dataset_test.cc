@@ -24,23 +24,23 @@ class DatasetTest : public ::testing::Test {
     c.output_dir = "/rec";
     c.rotate_bytes = 64 * 1024;  // several files: datasets span rotations
     Recorder rec(c, fs_);
-    auto marker = [&](const char* id, ExperimentPhase p, std::int64_t step) {
-      rec.ingest(ExperimentEvent{"quad", "roll", id, p, step, gen_.stamp_ns(static_cast<std::uint64_t>(step - 1000)),
-                                 p == ExperimentPhase::kAborted ? "operator abort" : ""},
+    auto marker = [&](const char* id, wire::ExperimentPhase p, std::int64_t step) {
+      rec.ingest(wire::ExperimentEvent{"quad", "roll", id, p, step, gen_.stamp_ns(static_cast<std::uint64_t>(step - 1000)),
+                                 p == wire::ExperimentPhase::EXPERIMENT_ABORTED ? "operator abort" : ""},
                  kT0);
     };
     for (std::uint64_t b = 0; b < 100; ++b) {
       const std::int64_t step = 1000 + static_cast<std::int64_t>(b) * 10;
       if (step == 1100) rec.ingest(GainCommitEvent{"quad", "roll", 2, "h2", {1.0, 2.0}, 1100, gen_.stamp_ns(100)}, kT0);
-      if (step == 1200) marker("A", ExperimentPhase::kStarted, 1200);
-      if (step == 1300) marker("C", ExperimentPhase::kStarted, 1300);
-      if (step == 1500) marker("B", ExperimentPhase::kStarted, 1500);
+      if (step == 1200) marker("A", wire::ExperimentPhase::EXPERIMENT_STARTED, 1200);
+      if (step == 1300) marker("C", wire::ExperimentPhase::EXPERIMENT_STARTED, 1300);
+      if (step == 1500) marker("B", wire::ExperimentPhase::EXPERIMENT_STARTED, 1500);
       if (step == 1520) rec.ingest(GainCommitEvent{"quad", "roll", 3, "h3", {1.5, 2.5}, 1520, gen_.stamp_ns(520)}, kT0);
-      if (step == 1600) marker("D", ExperimentPhase::kStarted, 1600);
+      if (step == 1600) marker("D", wire::ExperimentPhase::EXPERIMENT_STARTED, 1600);
       if (b != 30) rec.ingest(gen_.batch(b), kT0);
-      if (step == 1310) marker("C", ExperimentPhase::kFinished, 1319);
-      if (step == 1390) marker("A", ExperimentPhase::kFinished, 1399);
-      if (step == 1540) marker("B", ExperimentPhase::kAborted, 1549);
+      if (step == 1310) marker("C", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1319);
+      if (step == 1390) marker("A", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1399);
+      if (step == 1540) marker("B", wire::ExperimentPhase::EXPERIMENT_ABORTED, 1549);
     }
     rec.close();
     std::vector<mcap::ByteView> files;
@@ -194,11 +194,11 @@ TEST(AnswerDatasetRequest, ReadsTheFileBeingWrittenAfterAFlushAndReportsLoss) {
   Recorder rec(c, fs);
   const testing::StreamGenerator g("quad", "roll", 3);
   const std::int64_t t0 = 1'700'000'000'000'000'000LL;
-  rec.ingest(ExperimentEvent{"quad", "roll", "x", ExperimentPhase::kStarted, 1000, g.stamp_ns(0), ""}, t0);
+  rec.ingest(wire::ExperimentEvent{"quad", "roll", "x", wire::ExperimentPhase::EXPERIMENT_STARTED, 1000, g.stamp_ns(0), ""}, t0);
   for (std::uint64_t b = 0; b < 30; ++b) {
     if (b != 7) rec.ingest(g.batch(b), t0);
   }
-  rec.ingest(ExperimentEvent{"quad", "roll", "x", ExperimentPhase::kFinished, 1299, g.stamp_ns(299), ""}, t0);
+  rec.ingest(wire::ExperimentEvent{"quad", "roll", "x", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1299, g.stamp_ns(299), ""}, t0);
   // Still recording: the data is in the open chunk until flushed.
   ASSERT_TRUE(rec.flush("quad", "roll").ok);
   EXPECT_FALSE(rec.flush("quad", "nope").ok);

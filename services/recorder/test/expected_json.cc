@@ -35,7 +35,7 @@ ExpectedMessage expect_sample(const std::string& asset, const std::string& loop,
   return {samples_topic(asset, loop), static_cast<std::uint64_t>(r.stamp_ns), o.str()};
 }
 
-ExpectedMessage expect_experiment(const ExperimentEvent& e) {
+ExpectedMessage expect_experiment(const wire::ExperimentEvent& e) {
   std::ostringstream o;
   o << "{\"asset_id\":" << q(e.asset_id) << ",\"loop_id\":" << q(e.loop_id) << ",\"experiment_id\":"
     << q(e.experiment_id) << ",\"phase\":" << q(phase_name(e.phase)) << ",\"step\":" << i64(e.step)

@@ -18,7 +18,7 @@ struct ExpectedMessage {
 };
 
 ExpectedMessage expect_sample(const std::string& asset, const std::string& loop, const SampleRow& r);
-ExpectedMessage expect_experiment(const ExperimentEvent& e);
+ExpectedMessage expect_experiment(const wire::ExperimentEvent& e);
 ExpectedMessage expect_gain_commit(const GainCommitEvent& g);
 ExpectedMessage expect_gap(const std::string& asset, const std::string& loop, const SeqAnomaly& a,
                            std::int64_t detected_stamp_ns);

@@ -188,9 +188,9 @@ class CliTest : public IoTest {
     PosixFileSystem pfs;
     Recorder rec(cfg, pfs);
     for (std::uint64_t b = 0; b < 100; ++b) {
-      if (b == 20) rec.ingest(ExperimentEvent{"quad", "roll", "e1", ExperimentPhase::kStarted, 1200, gen_.stamp_ns(200), ""}, kT0);
+      if (b == 20) rec.ingest(wire::ExperimentEvent{"quad", "roll", "e1", wire::ExperimentPhase::EXPERIMENT_STARTED, 1200, gen_.stamp_ns(200), ""}, kT0);
       if (b != 40) rec.ingest(gen_.batch(b), kT0);
-      if (b == 59) rec.ingest(ExperimentEvent{"quad", "roll", "e1", ExperimentPhase::kFinished, 1599, gen_.stamp_ns(599), ""}, kT0);
+      if (b == 59) rec.ingest(wire::ExperimentEvent{"quad", "roll", "e1", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1599, gen_.stamp_ns(599), ""}, kT0);
     }
     rec.close();
     file_ = files_in(dir_ + "/rec/quad/roll").at(0);

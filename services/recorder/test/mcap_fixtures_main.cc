@@ -18,6 +18,7 @@
 #include "test_streams.h"
 
 using namespace sintonia::recorder;
+namespace wire = sintonia::wire;
 using sintonia::recorder::testing::ExpectedMessage;
 using sintonia::recorder::testing::StreamGenerator;
 
@@ -47,8 +48,8 @@ int main(int argc, char** argv) {
   const StreamGenerator roll("quad", "roll", 11, 10, 0.001);
   const StreamGenerator vout("ups", "vout", 12, 7, 0.0002);
   const GainCommitEvent gain{"quad", "roll", 7, "9f86d081", {0.5, -1.25, 2e-3}, 1050, roll.stamp_ns(50)};
-  const ExperimentEvent started{"quad", "roll", "exp-9", ExperimentPhase::kStarted, 2000, roll.stamp_ns(1000), ""};
-  const ExperimentEvent finished{"quad", "roll", "exp-9", ExperimentPhase::kFinished, 2499, roll.stamp_ns(1499), "done"};
+  const wire::ExperimentEvent started{"quad", "roll", "exp-9", wire::ExperimentPhase::EXPERIMENT_STARTED, 2000, roll.stamp_ns(1000), ""};
+  const wire::ExperimentEvent finished{"quad", "roll", "exp-9", wire::ExperimentPhase::EXPERIMENT_FINISHED, 2499, roll.stamp_ns(1499), "done"};
 
   for (const auto comp : {mcap::Compression::kNone, mcap::Compression::kZstd, mcap::Compression::kLz4}) {
     const std::string name = comp == mcap::Compression::kNone ? "none" : mcap::compression_name(comp);

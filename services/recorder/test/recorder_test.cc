@@ -45,7 +45,7 @@ TEST(Recorder, HoldsWhatTheLoopsPublishedSampleForSample) {
   MemoryFileSystem fs;
   Recorder rec(config(), fs);
   const StreamGenerator a("quad", "roll", 1), b("quad", "pitch", 2), c("ups", "vout", 3, 7, 0.0002);
-  const ExperimentEvent start{"quad", "roll", "exp-1", ExperimentPhase::kStarted, 1200, kT0 + 200'000'000, ""};
+  const wire::ExperimentEvent start{"quad", "roll", "exp-1", wire::ExperimentPhase::EXPERIMENT_STARTED, 1200, kT0 + 200'000'000, ""};
   const GainCommitEvent gain{"quad", "roll", 4, "abc123", {1.5, -0.25, 3e-7}, 1100, kT0 + 100'000'000};
   for (std::uint64_t i = 0; i < 300; ++i) {
     ASSERT_EQ(rec.ingest(a.batch(i), kT0).result, IngestResult::kRecorded);
@@ -232,6 +232,11 @@ TEST(Recorder, RejectsMalformedInputWithAClearErrorAndKeepsRecordingOthers) {
   bad = a.batch(0);
   bad.ts_s = 0;
   EXPECT_EQ(rec.ingest(bad, kT0).error, "quad/roll: ts_s must be finite and > 0 (got 0)");
+  // A phase outside the enum (a rogue writer's) is refused, not recorded as some other marker.
+  const wire::ExperimentEvent rogue{"quad", "roll", "exp-1", static_cast<wire::ExperimentPhase>(7), 1, kT0, ""};
+  st = rec.ingest(rogue, kT0);
+  EXPECT_EQ(st.result, IngestResult::kRejected);
+  EXPECT_EQ(st.error, "phase must be EXPERIMENT_STARTED, EXPERIMENT_FINISHED or EXPERIMENT_ABORTED (got 7)");
   for (std::uint64_t i = 0; i < 50; ++i) EXPECT_EQ(rec.ingest(a.batch(i), kT0).result, IngestResult::kRecorded);
   rec.close();
   EXPECT_EQ(load_loops(files_of(fs)).at("quad/roll").samples, expected_rows(a, 50));

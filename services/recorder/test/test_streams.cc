@@ -14,10 +14,10 @@ std::int64_t StreamGenerator::stamp_ns(std::uint64_t seq) const {
   return t0_ns_ + std::llround(static_cast<double>(seq) * ts_s_ * 1e9);
 }
 
-SampleBatch StreamGenerator::batch(std::uint64_t index) const {
+wire::SampleBatch StreamGenerator::batch(std::uint64_t index) const {
   std::mt19937_64 rng(seed_ * 1'000'003ULL + index);
   std::uniform_real_distribution<double> u(-10.0, 10.0);
-  SampleBatch b;
+  wire::SampleBatch b;
   b.asset_id = asset_;
   b.loop_id = loop_;
   b.first_seq = index * batch_size_;
@@ -37,7 +37,7 @@ SampleBatch StreamGenerator::batch(std::uint64_t index) const {
 }
 
 std::vector<SampleRow> StreamGenerator::rows(std::uint64_t index) const {
-  const SampleBatch b = batch(index);
+  const wire::SampleBatch b = batch(index);
   std::vector<SampleRow> out;
   for (std::size_t i = 0; i < batch_size_; ++i) {
     const std::uint64_t seq = b.first_seq + i;

@@ -20,7 +20,7 @@ class StreamGenerator {
  public:
   StreamGenerator(std::string asset, std::string loop, std::uint64_t seed, std::size_t batch_size = 10,
                   double ts_s = 0.001, std::int64_t t0_ns = 1'700'000'000'000'000'000LL);
-  SampleBatch batch(std::uint64_t index) const;
+  wire::SampleBatch batch(std::uint64_t index) const;
   /// The rows the recorder should hold for batch `index`.
   std::vector<SampleRow> rows(std::uint64_t index) const;
   std::int64_t stamp_ns(std::uint64_t seq) const;

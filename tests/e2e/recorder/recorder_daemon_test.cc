@@ -189,7 +189,7 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   fs::create_directories(check / "ds");
   fs::copy_file(full->path, check / "ds" / "ds-1.mcap");
   std::vector<testing::ExpectedMessage> expected;
-  expected.push_back(testing::expect_experiment(ExperimentEvent{"quad-1", "rate", "exp-1", ExperimentPhase::kStarted, 0, stamp(0), ""}));
+  expected.push_back(testing::expect_experiment(wire::ExperimentEvent{"quad-1", "rate", "exp-1", wire::ExperimentPhase::EXPERIMENT_STARTED, 0, stamp(0), ""}));
   for (std::uint64_t s = 0; s < 1000; s += 100) {
     const auto b = batch(s, 100, "exp-1");
     for (std::size_t i = 0; i < 100; ++i) {
@@ -206,7 +206,7 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
       expected.push_back(testing::expect_sample("quad-1", "rate", r));
     }
   }
-  expected.push_back(testing::expect_experiment(ExperimentEvent{"quad-1", "rate", "exp-1", ExperimentPhase::kFinished, 999, stamp(999), ""}));
+  expected.push_back(testing::expect_experiment(wire::ExperimentEvent{"quad-1", "rate", "exp-1", wire::ExperimentPhase::EXPERIMENT_FINISHED, 999, stamp(999), ""}));
   std::ofstream(check / "expected" / "ds-1.json") << testing::expected_loop_json("ds", "quad-1", "rate", 1, expected);
   sintonia::testing::ChildProcess node({SINTONIA_NODE, SINTONIA_MCAP_CHECK, check.string()});
   EXPECT_EQ(node.wait(60s), 0) << node.out() << node.err();
