@@ -45,6 +45,7 @@ endfunction()
 
 add_subdirectory(idl)
 add_subdirectory(services/common)
+add_subdirectory(services/cli)
 add_subdirectory(services/controller)
 add_subdirectory(services/plantsim)
 add_subdirectory(services/tuner)

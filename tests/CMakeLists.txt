@@ -5,6 +5,10 @@ target_compile_definitions(sintonia_test_support PUBLIC SINTONIA_TEST_BIN_DIR="$
 target_link_libraries(sintonia_test_support PUBLIC sintonia_wire)
 sintonia_strict(sintonia_test_support)
 
+sintonia_gtest(deploy_fleet_test unit fleet/deploy_fleet_test.cc)
+target_link_libraries(deploy_fleet_test PRIVATE sintonia_plantsim_node sintonia_controller_config)
+target_compile_definitions(deploy_fleet_test PRIVATE SINTONIA_FLEET_CONF="${PROJECT_SOURCE_DIR}/deploy/fleet/fleet.conf")
+
 sintonia_gtest(transport_contract_test unit transport/transport_contract_test.cc)
 target_link_libraries(transport_contract_test PRIVATE sintonia_transport_core)
 
@@ -30,8 +34,7 @@ if(SINTONIA_WITH_DDS)
   # The recorder daemon as a process, fed over DDS; its files also read by npm's @mcap/core.
   sintonia_gtest(recorder_daemon_test e2e e2e/recorder/recorder_daemon_test.cc
                  ${PROJECT_SOURCE_DIR}/services/recorder/test/expected_json.cc)
-  target_include_directories(recorder_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/services/recorder/test
-                             ${PROJECT_SOURCE_DIR}/services/recorder)
+  target_include_directories(recorder_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/services/recorder/test)
   target_link_libraries(recorder_daemon_test PRIVATE sintonia_recorder_io sintonia_transport sintonia_test_support)
   target_compile_definitions(recorder_daemon_test PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
                              SINTONIA_NODE="${SINTONIA_NODE}" SINTONIA_MCAP_CHECK="${PROJECT_SOURCE_DIR}/tests/mcap/check_mcap.js")

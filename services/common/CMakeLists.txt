@@ -1,6 +1,8 @@
-# Shared libraries: pure signal math and controller classes, JSON text, the transport, the daemons' mains.
+# Shared libraries: pure signal math and controller classes, JSON text, the fleet file, the
+# transport, the daemons' mains.
 add_subdirectory(signal)
 add_subdirectory(control)
 add_subdirectory(json)
+add_subdirectory(fleet)
 add_subdirectory(transport)
 add_subdirectory(daemon)

@@ -2,30 +2,30 @@
 #   sintonia_recorder_core  pure: MCAP writer/reader/recover, drop accounting, recorder, datasets
 #                           (std + protobuf + zstd + lz4; no DDS, no clocks, no threads)
 #   sintonia_recorder_io    POSIX files: a ByteSink on a file with fdatasync, a FileSystem
-#   sintonia-record         the user commands (info, export, recover)
-# The DDS daemon is a thin shell over these, added with the transport.
+#   sintonia-record         the user commands (cli/: info, export, recover, dataset)
+#   sintonia_recorder_node  (DDS) the thin shell over these (node/); sintonia-recorder its daemon (daemon/)
 find_library(SINTONIA_ZSTD_LIB zstd REQUIRED)
 find_library(SINTONIA_LZ4_LIB lz4 REQUIRED)
 
 add_library(sintonia_recorder_core STATIC
-  core/mcap_format.cc
-  core/compression.cc
-  core/mcap_writer.cc
-  core/mcap_reader.cc
-  core/recover.cc
-  core/protobuf_schema.cc
-  core/gap_tracker.cc
-  core/loop_file.cc
-  core/recorder.cc
-  core/recording_reader.cc
+  core/src/mcap_format.cc
+  core/src/compression.cc
+  core/src/mcap_writer.cc
+  core/src/mcap_reader.cc
+  core/src/recover.cc
+  core/src/protobuf_schema.cc
+  core/src/gap_tracker.cc
+  core/src/loop_file.cc
+  core/src/recorder.cc
+  core/src/recording_reader.cc
 )
-target_include_directories(sintonia_recorder_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
+target_include_directories(sintonia_recorder_core PUBLIC core/include)
 target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto sintonia_wire protobuf::libprotobuf
   PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB} sintonia_json)
 sintonia_strict(sintonia_recorder_core)
 
-add_library(sintonia_recorder_io STATIC io/posix_file.cc)
-target_include_directories(sintonia_recorder_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/io)
+add_library(sintonia_recorder_io STATIC io/src/posix_file.cc)
+target_include_directories(sintonia_recorder_io PUBLIC io/include)
 target_link_libraries(sintonia_recorder_io PUBLIC sintonia_recorder_core)
 sintonia_strict(sintonia_recorder_io)
 
@@ -38,5 +38,6 @@ sintonia_strict(sintonia-record)
 add_subdirectory(test)
 add_subdirectory(bench)
 if(SINTONIA_WITH_DDS)
+  add_subdirectory(node)
   add_subdirectory(daemon)
 endif()

@@ -10,7 +10,7 @@
 #include "domain.h"
 #include "process.h"
 #include "sintonia/wire/types.h"
-#include "typed.h"
+#include "sintonia/transport/typed.h"
 
 namespace sintonia::testing {
 namespace {

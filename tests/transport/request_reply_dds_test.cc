@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "domain.h"
-#include "request_reply.h"
+#include "sintonia/transport/request_reply.h"
 
 namespace sintonia::transport {
 namespace {

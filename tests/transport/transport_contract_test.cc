@@ -5,9 +5,9 @@
 #include <map>
 #include <mutex>
 
-#include "inproc/inproc_transport.h"
-#include "request_reply.h"
-#include "typed.h"
+#include "sintonia/transport/inproc_transport.h"
+#include "sintonia/transport/request_reply.h"
+#include "sintonia/transport/typed.h"
 
 namespace sintonia::transport {
 namespace {

@@ -6,8 +6,8 @@
 #include <string>
 
 #include "domain.h"
-#include "flags.h"
-#include "typed.h"
+#include "sintonia/transport/flags.h"
+#include "sintonia/transport/typed.h"
 
 namespace sintonia::transport {
 namespace {

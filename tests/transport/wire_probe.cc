@@ -18,9 +18,9 @@
 #include <thread>
 #include <vector>
 
-#include "flags.h"
+#include "sintonia/transport/flags.h"
 #include "samples.h"
-#include "typed.h"
+#include "sintonia/transport/typed.h"
 
 namespace st = sintonia::transport;
 namespace sw = sintonia::wire;

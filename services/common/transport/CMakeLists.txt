@@ -1,7 +1,8 @@
 # The transport: a narrow typed interface (pure std, with the in-process backend for unit tests)
-# and, with DDS, the Fast DDS and Cyclone DDS backends. Vendor headers stay in fast/ and cyclone/.
-add_library(sintonia_transport_core STATIC transport.cc flags.cc topic_registry.cc inproc/inproc_transport.cc)
-target_include_directories(sintonia_transport_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# and, with DDS, the Fast DDS and Cyclone DDS backends. Vendor headers stay in fast/ and cyclone/;
+# include/sintonia/transport/ is what services see.
+add_library(sintonia_transport_core STATIC src/transport.cc src/flags.cc src/topic_registry.cc src/inproc_transport.cc)
+target_include_directories(sintonia_transport_core PUBLIC include)
 target_link_libraries(sintonia_transport_core PUBLIC sintonia_wire)
 sintonia_strict(sintonia_transport_core)
 
@@ -15,7 +16,8 @@ if(SINTONIA_WITH_DDS)
   sintonia_strict(sintonia_transport_cyclone)
 
   # What services link: make_transport() and the command-line flags.
-  add_library(sintonia_transport STATIC factory.cc)
+  add_library(sintonia_transport STATIC src/factory.cc)
+  target_include_directories(sintonia_transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # the backends' headers
   target_link_libraries(sintonia_transport PUBLIC sintonia_transport_core
                         PRIVATE sintonia_transport_fast sintonia_transport_cyclone)
   target_compile_definitions(sintonia_transport PRIVATE SINTONIA_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")

@@ -28,9 +28,9 @@
 #include <string>
 #include <vector>
 
-#include "mcap_reader.h"
-#include "posix_file.h"
-#include "recorder.h"
+#include "sintonia/recorder/mcap_reader.h"
+#include "sintonia/recorder/posix_file.h"
+#include "sintonia/recorder/recorder.h"
 
 using namespace sintonia::recorder;
 namespace wire = sintonia::wire;

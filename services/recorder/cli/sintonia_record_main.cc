@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "posix_file.h"
-#include "recorder.h"
-#include "recording_reader.h"
-#include "recover.h"
+#include "sintonia/recorder/posix_file.h"
+#include "sintonia/recorder/recorder.h"
+#include "sintonia/recorder/recording_reader.h"
+#include "sintonia/recorder/recover.h"
 
 namespace {
 

@@ -15,9 +15,9 @@
 #include <sstream>
 
 #include "expected_json.h"
-#include "posix_file.h"
-#include "recording_reader.h"
-#include "recover.h"
+#include "sintonia/recorder/posix_file.h"
+#include "sintonia/recorder/recording_reader.h"
+#include "sintonia/recorder/recover.h"
 #include "test_streams.h"
 
 namespace sintonia::recorder {

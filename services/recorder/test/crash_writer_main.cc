@@ -18,8 +18,8 @@
 #include <map>
 #include <string>
 
-#include "posix_file.h"
-#include "recorder.h"
+#include "sintonia/recorder/posix_file.h"
+#include "sintonia/recorder/recorder.h"
 #include "test_streams.h"
 
 using namespace sintonia::recorder;

@@ -2,8 +2,8 @@
 
 #include <sstream>
 
-#include "recorder.h"
-#include "recording_reader.h"
+#include "sintonia/recorder/recorder.h"
+#include "sintonia/recorder/recording_reader.h"
 #include "test_streams.h"
 
 namespace sintonia::recorder {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "recording_types.h"
+#include "sintonia/recorder/recording_types.h"
 
 namespace sintonia::recorder::testing {
 

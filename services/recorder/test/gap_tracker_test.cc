@@ -1,4 +1,4 @@
-#include "gap_tracker.h"
+#include "sintonia/recorder/gap_tracker.h"
 
 #include <gtest/gtest.h>
 

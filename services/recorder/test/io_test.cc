@@ -13,10 +13,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "posix_file.h"
-#include "recorder.h"
-#include "recording_reader.h"
-#include "recover.h"
+#include "sintonia/recorder/posix_file.h"
+#include "sintonia/recorder/recorder.h"
+#include "sintonia/recorder/recording_reader.h"
+#include "sintonia/recorder/recover.h"
 #include "test_streams.h"
 
 namespace sintonia::recorder {

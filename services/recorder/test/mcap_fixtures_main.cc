@@ -10,11 +10,11 @@
 #include <set>
 
 #include "expected_json.h"
-#include "loop_file.h"
-#include "posix_file.h"
-#include "recorder.h"
-#include "recording_reader.h"
-#include "recover.h"
+#include "sintonia/recorder/loop_file.h"
+#include "sintonia/recorder/posix_file.h"
+#include "sintonia/recorder/recorder.h"
+#include "sintonia/recorder/recording_reader.h"
+#include "sintonia/recorder/recover.h"
 #include "test_streams.h"
 
 using namespace sintonia::recorder;

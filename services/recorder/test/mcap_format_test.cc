@@ -1,4 +1,4 @@
-#include "mcap_format.h"
+#include "sintonia/recorder/mcap_format.h"
 
 #include <gtest/gtest.h>
 
@@ -136,7 +136,7 @@ TEST(ByteReader, ThrowsFormatErrorOnOverrun) {
 #include <google/protobuf/api.pb.h>
 #include <google/protobuf/descriptor.pb.h>
 
-#include "protobuf_schema.h"
+#include "sintonia/recorder/protobuf_schema.h"
 #include "recording.pb.h"
 
 namespace sintonia::recorder {

@@ -3,10 +3,10 @@
 #include <cstring>
 #include <random>
 
-#include "byte_sink.h"
-#include "mcap_reader.h"
-#include "mcap_writer.h"
-#include "recover.h"
+#include "sintonia/recorder/byte_sink.h"
+#include "sintonia/recorder/mcap_reader.h"
+#include "sintonia/recorder/mcap_writer.h"
+#include "sintonia/recorder/recover.h"
 
 namespace sintonia::recorder::mcap {
 namespace {

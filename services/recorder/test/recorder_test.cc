@@ -1,10 +1,10 @@
-#include "recorder.h"
+#include "sintonia/recorder/recorder.h"
 
 #include <gtest/gtest.h>
 
-#include "mcap_reader.h"
-#include "recording_reader.h"
-#include "recover.h"
+#include "sintonia/recorder/mcap_reader.h"
+#include "sintonia/recorder/recording_reader.h"
+#include "sintonia/recorder/recover.h"
 #include "test_streams.h"
 
 namespace sintonia::recorder {

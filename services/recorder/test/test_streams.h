@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "recorder.h"
-#include "recording_types.h"
+#include "sintonia/recorder/recorder.h"
+#include "sintonia/recorder/recording_types.h"
 
 namespace sintonia::recorder::testing {
 

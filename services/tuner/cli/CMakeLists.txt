@@ -1,13 +1,17 @@
-# `sintonia` offline CLI: design and evaluate subcommands; other subcommands exec sintonia-<name>.
+# The offline commands `sintonia design` and `sintonia evaluate` (sintonia-design, sintonia-evaluate).
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json)
 sintonia_strict(sintonia_tuner_cli)
 
-add_executable(sintonia src/main.cc)
-target_link_libraries(sintonia PRIVATE sintonia_tuner_cli)
-set_target_properties(sintonia PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
-sintonia_strict(sintonia)
+foreach(_cmd design evaluate)
+  add_executable(sintonia-${_cmd} src/command_main.cc)
+  target_link_libraries(sintonia-${_cmd} PRIVATE sintonia_tuner_cli)
+  target_compile_definitions(sintonia-${_cmd} PRIVATE SINTONIA_TUNER_CMD="${_cmd}")
+  set_target_properties(sintonia-${_cmd} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
+  sintonia_strict(sintonia-${_cmd})
+  install(TARGETS sintonia-${_cmd} RUNTIME DESTINATION bin)
+endforeach()
 
 sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
 target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli)

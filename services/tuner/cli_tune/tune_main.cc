@@ -13,9 +13,9 @@
 #include <mutex>
 #include <thread>
 
-#include "flags.h"
-#include "request_reply.h"
-#include "topics.h"
+#include "sintonia/transport/flags.h"
+#include "sintonia/transport/request_reply.h"
+#include "sintonia/transport/topics.h"
 #include "tune_args.h"
 
 namespace {

@@ -19,7 +19,7 @@
 #include <regex>
 #include <thread>
 
-#include "daemon.h"
+#include "sintonia/daemon/daemon.h"
 #include "harness.h"
 #include "pingpong.h"
 

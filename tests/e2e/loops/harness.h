@@ -17,8 +17,8 @@
 
 #include "domain.h"
 #include "process.h"
-#include "request_reply.h"
-#include "topics.h"
+#include "sintonia/transport/request_reply.h"
+#include "sintonia/transport/topics.h"
 
 namespace sintonia::testing::loops {
 

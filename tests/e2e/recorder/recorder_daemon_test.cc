@@ -11,11 +11,11 @@
 
 #include "domain.h"
 #include "expected_json.h"
-#include "io/posix_file.h"
+#include "sintonia/recorder/posix_file.h"
 #include "process.h"
-#include "recording_reader.h"
-#include "request_reply.h"
-#include "topics.h"
+#include "sintonia/recorder/recording_reader.h"
+#include "sintonia/transport/request_reply.h"
+#include "sintonia/transport/topics.h"
 
 namespace sintonia::recorder {
 namespace {

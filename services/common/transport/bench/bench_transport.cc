@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "domain.h"
-#include "flags.h"
+#include "sintonia/transport/flags.h"
 #include "process.h"
 #include "pingpong.h"
-#include "typed.h"
+#include "sintonia/transport/typed.h"
 
 namespace st = sintonia::transport;
 namespace sw = sintonia::wire;

@@ -10,7 +10,7 @@
 #include <thread>
 #include <vector>
 
-#include "typed.h"
+#include "sintonia/transport/typed.h"
 
 namespace sintonia::transport::bench {
 

@@ -9,7 +9,7 @@
 #include <mutex>
 #include <sstream>
 
-#include "../topic_registry.h"
+#include "sintonia/transport/topic_registry.h"
 #include "cyclone_convert.h"
 
 namespace sintonia::transport {

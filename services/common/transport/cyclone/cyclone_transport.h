@@ -2,7 +2,7 @@
 // Cyclone DDS 0.10 backend (C API).
 #include <memory>
 
-#include "../transport.h"
+#include "sintonia/transport/transport.h"
 
 namespace sintonia::transport {
 

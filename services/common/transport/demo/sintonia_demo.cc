@@ -10,8 +10,8 @@
 #include <string>
 #include <thread>
 
-#include "flags.h"
-#include "topics.h"
+#include "sintonia/transport/flags.h"
+#include "sintonia/transport/topics.h"
 
 namespace st = sintonia::transport;
 namespace sw = sintonia::wire;

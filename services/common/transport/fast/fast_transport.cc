@@ -16,7 +16,7 @@
 #include <map>
 #include <mutex>
 
-#include "../topic_registry.h"
+#include "sintonia/transport/topic_registry.h"
 #include "fast_convert.h"
 #include "sintoniaPubSubTypes.h"
 

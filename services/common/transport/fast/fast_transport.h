@@ -2,7 +2,7 @@
 // Fast DDS 2.9 backend.
 #include <memory>
 
-#include "../transport.h"
+#include "sintonia/transport/transport.h"
 
 namespace sintonia::transport {
 

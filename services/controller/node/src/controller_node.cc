@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "sintonia/controller/wire_design.h"
-#include "topics.h"
+#include "sintonia/transport/topics.h"
 
 namespace sintonia::controller {
 namespace {

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "topics.h"
+#include "sintonia/transport/topics.h"
 
 namespace sintonia::plantsim {
 namespace {

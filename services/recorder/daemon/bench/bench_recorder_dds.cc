@@ -18,7 +18,7 @@
 
 #include "domain.h"
 #include "process.h"
-#include "topics.h"
+#include "sintonia/transport/topics.h"
 
 namespace st = sintonia::transport;
 namespace sw = sintonia::wire;

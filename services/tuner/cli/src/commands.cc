@@ -260,16 +260,6 @@ std::vector<double> repeat_to(const std::vector<double>& pattern, std::size_t n)
 
 }  // namespace
 
-void print_main_help(std::ostream& out) {
-  out << "usage: sintonia <command> [options]\n"
-         "commands:\n"
-         "  design     VRFT design from CSV data and a design spec (sintonia design --help)\n"
-         "  evaluate   closed-loop J_MR of a design against a plantsim plant (sintonia evaluate --help)\n"
-         "  <other>    runs sintonia-<other> from the directory of this executable (git-style)\n"
-         "exit codes: 0 ok, 1 design failed/rejected, 2 usage or input error, 3 closed loop diverged,\n"
-         "            4 internal error, 127 unknown command\n";
-}
-
 int cmd_design(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   try {
     const Args args = parse_args(argv, {"--spec", "--data", "--iv-data", "--set"}, {"--json", "--help", "-h"});

@@ -1,5 +1,6 @@
 #pragma once
-// Subcommands of the `sintonia` CLI, as functions (testable without a process).
+// The offline commands `sintonia design` and `sintonia evaluate` (the programs sintonia-design
+// and sintonia-evaluate), as functions testable without a process.
 //
 // Exit codes (documented in services/tuner/README.md):
 //   0  success
@@ -7,7 +8,6 @@
 //   2  usage or input error (bad flag, spec, data file, invalid value: the message names the field)
 //   3  evaluate: the closed loop diverged
 //   4  internal error (unexpected exception)
-//   127 unknown subcommand (no sintonia-<name> executable next to sintonia)
 #include <ostream>
 #include <string>
 #include <vector>
@@ -19,10 +19,8 @@ constexpr int kExitDesignFailed = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitDiverged = 3;
 constexpr int kExitInternal = 4;
-constexpr int kExitUnknownCommand = 127;
 
 int cmd_design(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int cmd_evaluate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
-void print_main_help(std::ostream& out);
 
 }  // namespace sintonia::tuner

@@ -24,7 +24,7 @@
 #include "sintonia/plantsim/lockstep_stepper.h"
 #include "sintonia/plantsim/plant_host.h"
 #include "sintonia/plantsim/real_time_schedule.h"
-#include "typed.h"
+#include "sintonia/transport/typed.h"
 
 namespace sintonia::plantsim {
 

@@ -1,0 +1,236 @@
+#include "sintonia/recorder/recorder_node.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+#include <future>
+
+#include "sintonia/recorder/recording_reader.h"
+
+namespace sintonia::recorder {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::string hex(std::uint64_t v) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016" PRIx64, v);
+  return text;
+}
+
+// Dataset files are named after the request id: keep it a plain file name.
+bool plain_name(const std::string& s) {
+  return !s.empty() && s.size() <= 64 && s != "." && s != ".." &&
+         std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
+}
+
+wire::DatasetReply refuse(const wire::DatasetRequest& r, wire::ReplyStatus status, std::string reason) {
+  wire::DatasetReply reply;
+  reply.asset_id = r.asset_id;
+  reply.loop_id = r.loop_id;
+  reply.experiment_id = r.experiment_id;
+  reply.rep.status = status;
+  reply.rep.reason = std::move(reason);
+  return reply;
+}
+
+}  // namespace
+
+RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
+    : config_(std::move(config)),
+      fs_(config_.sync),
+      recorder_(config_.recorder, fs_),
+      started_ns_(wall_ns()),
+      heartbeat_(transport, transport::topics::heartbeats()) {
+  if (config_.dataset_dir.empty()) config_.dataset_dir = config_.recorder.output_dir + "/datasets";
+  if (auto st = fs_.make_directories(config_.dataset_dir); !st.ok) {
+    throw std::invalid_argument("dataset_dir: " + st.error);
+  }
+  worker_ = std::thread([this] { run(); });
+  samples_ = std::make_unique<transport::Subscription<wire::SampleBatch>>(
+      transport, transport::topics::loop_samples(), [this](const wire::SampleBatch& b) { enqueue(b); });
+  experiments_ = std::make_unique<transport::Subscription<wire::ExperimentEvent>>(
+      transport, transport::topics::experiment_events(),
+      [this](const wire::ExperimentEvent& e) { enqueue(e); });
+  gains_ = std::make_unique<transport::Subscription<wire::GainState>>(
+      transport, transport::topics::gain_state(), [this](const wire::GainState& s) { on_gain_state(s); });
+  // A dataset reads the loop's recording: few may wait, so that the last of them is answered
+  // within seconds and a burst is answered OVERLOADED at once.
+  datasets_ = std::make_unique<transport::Replier<wire::DatasetRequest, wire::DatasetReply>>(
+      transport, transport::topics::kServiceDatasets, config_.service_id,
+      [this](const wire::DatasetRequest& request) {
+        auto reply = std::make_shared<std::promise<wire::DatasetReply>>();
+        auto answered = reply->get_future();
+        enqueue(DatasetJob{request, [reply](wire::DatasetReply r) { reply->set_value(std::move(r)); }});
+        return answered.get();
+      },
+      kDatasetsWaiting);
+}
+
+RecorderNode::~RecorderNode() { stop(); }
+
+void RecorderNode::stop() {
+  // Stop the inputs first, so nothing arrives after the files are closed.
+  datasets_.reset();
+  gains_.reset();
+  experiments_.reset();
+  samples_.reset();
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_) return;
+    stopping_ = true;
+  }
+  ready_.notify_all();
+  room_.notify_all();
+  if (worker_.joinable()) worker_.join();
+  recorder_.close();
+}
+
+void RecorderNode::enqueue(Work work) {
+  {
+    std::unique_lock lock(mutex_);
+    room_.wait(lock, [&] { return stopping_ || queue_.size() < kQueueCapacity; });
+    if (stopping_) return;
+    queue_.push_back(std::move(work));
+  }
+  ready_.notify_one();
+}
+
+void RecorderNode::on_gain_state(const wire::GainState& s) {
+  const std::string loop = s.asset_id + "/" + s.loop_id;
+  {
+    std::lock_guard lock(mutex_);
+    auto [it, fresh] = last_gain_version_.try_emplace(loop, s.active.version);
+    if (!fresh && it->second == s.active.version) return;  // republished state, no new commit
+    it->second = s.active.version;
+  }
+  enqueue(GainCommitEvent{s.asset_id, s.loop_id, s.active.version, hex(s.active.hash), s.active.values,
+                          s.active_since_step, s.stamp_ns});
+}
+
+void RecorderNode::run() {
+  std::int64_t next_heartbeat = 0;
+  for (;;) {
+    std::deque<Work> batch;
+    {
+      std::unique_lock lock(mutex_);
+      ready_.wait_for(lock, 100ms, [&] { return stopping_ || !queue_.empty(); });
+      batch.swap(queue_);
+      if (stopping_ && batch.empty()) return;
+    }
+    room_.notify_all();
+    const std::int64_t now = wall_ns();
+    for (auto& work : batch) handle(work, now);
+    recorder_.tick(now);
+    if (now >= next_heartbeat) {
+      publish_heartbeat(now);
+      next_heartbeat = now + 1'000'000'000;
+    }
+  }
+}
+
+void RecorderNode::handle(Work& work, std::int64_t now_ns) {
+  if (auto* b = std::get_if<wire::SampleBatch>(&work)) {
+    const IngestStatus st = recorder_.ingest(*b, now_ns);
+    if (st.result == IngestResult::kRejected || st.result == IngestResult::kFailed) {
+      std::fprintf(stderr, "recorder: %s/%s: %s\n", b->asset_id.c_str(), b->loop_id.c_str(), st.error.c_str());
+    }
+  } else if (auto* e = std::get_if<wire::ExperimentEvent>(&work)) {
+    recorder_.ingest(*e, now_ns);
+  } else if (auto* g = std::get_if<GainCommitEvent>(&work)) {
+    recorder_.ingest(*g, now_ns);
+  } else if (auto* d = std::get_if<DatasetJob>(&work)) {
+    d->done(answer(d->request));
+  }
+}
+
+wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
+  if (!plain_name(r.req.request_id)) {
+    return refuse(r, wire::ReplyStatus::STATUS_INVALID,
+                  "request_id must match [A-Za-z0-9_.-]{1,64} (it names the dataset file)");
+  }
+  for (auto [field, value] : {std::pair{"asset_id", &r.asset_id}, std::pair{"loop_id", &r.loop_id}}) {
+    if (auto err = check_id(field, *value); !err.empty()) return refuse(r, wire::ReplyStatus::STATUS_INVALID, err);
+  }
+  recorder_.flush(r.asset_id, r.loop_id);  // an unknown loop is reported by the extraction below
+  const fs::path dir = fs::path(config_.recorder.output_dir) / r.asset_id / r.loop_id;
+  std::vector<std::string> paths;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.path().extension() == ".mcap") paths.push_back(entry.path().string());
+  }
+  if (paths.empty()) {
+    return refuse(r, wire::ReplyStatus::STATUS_NOT_FOUND, "no recording of loop " + r.asset_id + "/" + r.loop_id);
+  }
+  std::sort(paths.begin(), paths.end());  // <start_ns>_<index>: time order
+  std::vector<mcap::Bytes> contents(paths.size());
+  std::vector<mcap::ByteView> files;
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    std::string error;
+    if (!read_file(paths[i], contents[i], error)) return refuse(r, wire::ReplyStatus::STATUS_ERROR, error);
+    files.emplace_back(contents[i]);
+  }
+  const std::string final_path = config_.dataset_dir + "/" + r.req.request_id + ".mcap";
+  const std::string tmp_path = final_path + ".tmp";
+  IoStatus st;
+  auto sink = fs_.create(tmp_path, st);
+  if (!sink) return refuse(r, wire::ReplyStatus::STATUS_ERROR, st.error);
+  const DatasetReply d = answer_dataset_request(
+      files, DatasetRequest{r.asset_id, r.loop_id, r.experiment_id, r.from_ns, r.to_ns}, *sink);
+  sink->close();
+  if (!d.ok) {
+    fs::remove(tmp_path, ec);
+    return refuse(r, wire::ReplyStatus::STATUS_REJECTED, d.error);  // the reason names what exists
+  }
+  fs::rename(tmp_path, final_path, ec);
+  if (ec) return refuse(r, wire::ReplyStatus::STATUS_ERROR, "rename " + tmp_path + ": " + ec.message());
+  wire::DatasetReply reply = refuse(r, wire::ReplyStatus::STATUS_OK, "");
+  reply.rep.responder = config_.service_id;
+  reply.outcome = d.outcome;
+  reply.start_ns = d.start_ns;
+  reply.end_ns = d.end_ns;
+  reply.expected_samples = d.loss.expected;
+  reply.received_samples = d.loss.received;
+  reply.missing_samples = d.loss.missing;
+  reply.duplicate_samples = d.loss.duplicates;
+  for (const auto& g : d.loss.gaps) reply.gaps.push_back({g.first_seq, g.count});
+  reply.path = final_path;
+  return reply;
+}
+
+void RecorderNode::publish_heartbeat(std::int64_t now_ns) {
+  wire::Heartbeat hb;
+  hb.service_id = config_.service_id;
+  hb.service_kind = "recorder";
+  hb.vendor = config_.vendor;
+  hb.seq = ++heartbeat_seq_;
+  hb.stamp_ns = now_ns;
+  hb.started_ns = started_ns_;
+  std::uint64_t recorded = 0, missing = 0, lost_io = 0, failed = 0;
+  for (const auto& s : recorder_.status()) {
+    recorded += s.samples_recorded;
+    missing += s.samples_missing;
+    lost_io += s.samples_lost_io;
+    if (s.failed) {
+      ++failed;
+      hb.message += s.loop + ": " + s.error + "; ";
+    }
+  }
+  for (const auto& unseen : recorder_.selected_but_unseen()) hb.message += "no data from selected loop " + unseen + "; ";
+  hb.state = failed > 0 ? wire::HealthState::HEALTH_DEGRADED : wire::HealthState::HEALTH_OK;
+  hb.counters = {{"samples_recorded", static_cast<double>(recorded)},
+                 {"samples_missing", static_cast<double>(missing)},
+                 {"samples_lost_io", static_cast<double>(lost_io)},
+                 {"loops_failed", static_cast<double>(failed)}};
+  heartbeat_.write(hb);
+}
+
+}  // namespace sintonia::recorder
