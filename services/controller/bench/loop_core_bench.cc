@@ -52,7 +52,7 @@ void BM_StepApplyingACommit(benchmark::State& state) {
   GainBook book(s, {1.0, 0.1, 0.01});
   LoopCore core(s, book.active());
   // Versions prepared up front; each iteration offers the next one and steps.
-  std::vector<std::shared_ptr<const GainSet>> sets;
+  std::vector<std::shared_ptr<const GainVersion>> sets;
   for (int i = 0; i < 4096; ++i) {
     book.stage({"bench", book.active()->version, {1.0 + 1e-4 * i, 0.1, 0.01}});
     book.commit();

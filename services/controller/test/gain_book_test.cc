@@ -42,7 +42,7 @@ Snapshot snap(const GainBook& b) {
 class GainBookTest : public ::testing::Test {
  protected:
   GainBook book_{pi_spec(), {0.1809, 0.0}};
-  GainRequest request(std::vector<double> v) const { return {"quad.roll.velocity", book_.active()->version, std::move(v)}; }
+  Candidate request(std::vector<double> v) const { return {"quad.roll.velocity", book_.active()->version, std::move(v)}; }
 };
 
 TEST_F(GainBookTest, InitialSetIsVersionOneWithItsHash) {
@@ -68,7 +68,7 @@ TEST_F(GainBookTest, RejectionsNameTheReasonAndChangeNothing) {
   ASSERT_TRUE(book_.stage(request({0.2, 0.001})).ok());  // something staged, to see it kept
   const Snapshot before = snap(book_);
   struct Case {
-    GainRequest req;
+    Candidate req;
     GainError code;
     const char* text;
   };
@@ -162,11 +162,11 @@ TEST_F(GainBookTest, RestoreReplacesHistoryAndRejectsCorruptSets) {
   GainBook other(pi_spec(), {0.1809, 0.0});
   ASSERT_TRUE(other.stage({"quad.roll.velocity", 1, {0.25, 0.002}}).ok());
   ASSERT_TRUE(other.commit().ok());
-  std::vector<GainSet> hist;
+  std::vector<GainVersion> hist;
   for (const auto& h : other.history()) hist.push_back(*h);
 
   // A flipped value with the old hash is corrupt: nothing changes.
-  std::vector<GainSet> bad = hist;
+  std::vector<GainVersion> bad = hist;
   bad[1].values[0] = 0.26;
   const Snapshot before = snap(book_);
   GainStatus s = book_.restore(bad, 2);

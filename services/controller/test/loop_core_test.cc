@@ -40,7 +40,7 @@ class LoopCoreTest : public ::testing::Test {
   GainBook book_{pi_spec(), {0.5, 0.05}};
   LoopCore core_{pi_spec(), book_.active()};
 
-  std::shared_ptr<const GainSet> commit(std::vector<double> v) {
+  std::shared_ptr<const GainVersion> commit(std::vector<double> v) {
     EXPECT_TRUE(book_.stage({"quad.roll.velocity", book_.active()->version, std::move(v)}).ok());
     EXPECT_TRUE(book_.commit().ok());
     return book_.active();
@@ -74,23 +74,23 @@ TEST_F(LoopCoreTest, LatestOfSeveralOffersWinsAndOldOnesAreRefused) {
 }
 
 TEST_F(LoopCoreTest, OfferRefusesSetsOfAnotherLoopOrShape) {
-  auto other = std::make_shared<GainSet>(*commit({0.6, 0.06}));
+  auto other = std::make_shared<GainVersion>(*commit({0.6, 0.06}));
   other->loop_id = "quad.roll.angle";
   EXPECT_FALSE(core_.offer(other));
-  auto shape = std::make_shared<GainSet>(*book_.active());
+  auto shape = std::make_shared<GainVersion>(*book_.active());
   shape->values = {0.6};
   shape->version = 99;
   EXPECT_FALSE(core_.offer(shape));
-  auto structure = std::make_shared<GainSet>(*book_.active());
+  auto structure = std::make_shared<GainVersion>(*book_.active());
   structure->structure = Structure::kPid;
   structure->version = 99;
   EXPECT_FALSE(core_.offer(structure));
   EXPECT_FALSE(core_.offer(nullptr));
-  auto nan = std::make_shared<GainSet>(*book_.active());
+  auto nan = std::make_shared<GainVersion>(*book_.active());
   nan->values = {NAN, 0.05};
   nan->version = 99;
   EXPECT_FALSE(core_.offer(nan));
-  auto out_of_bounds = std::make_shared<GainSet>(*book_.active());
+  auto out_of_bounds = std::make_shared<GainVersion>(*book_.active());
   out_of_bounds->values = {50.0, 0.05};
   out_of_bounds->version = 99;
   EXPECT_FALSE(core_.offer(out_of_bounds));

@@ -65,7 +65,7 @@ TEST(RealTime, StepNeverAllocatesAcrossCommitsAndExperiments) {
     LoopCore core(c.spec, book.active());
     GainMailbox mailbox;
     // Everything allocating happens here, before counting: sets, signals, plans.
-    std::vector<std::shared_ptr<const GainSet>> sets;
+    std::vector<std::shared_ptr<const GainVersion>> sets;
     for (int i = 0; i < 20; ++i) {
       ASSERT_TRUE(book.stage({c.spec.loop_id, book.active()->version, i % 2 ? c.a : c.b}).ok());
       ASSERT_TRUE(book.commit().ok());

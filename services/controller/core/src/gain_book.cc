@@ -67,9 +67,9 @@ GainBook::GainBook(LoopSpec spec, std::vector<double> initial_values) : spec_(st
   history_.push_back(active_);
 }
 
-std::shared_ptr<const GainSet> GainBook::make_set(std::vector<double> values, std::uint64_t version,
+std::shared_ptr<const GainVersion> GainBook::make_set(std::vector<double> values, std::uint64_t version,
                                                   std::uint64_t rollback_of) const {
-  auto set = std::make_shared<GainSet>();
+  auto set = std::make_shared<GainVersion>();
   set->loop_id = spec_.loop_id;
   set->structure = spec_.structure;
   set->names = spec_.gain_names;
@@ -80,8 +80,8 @@ std::shared_ptr<const GainSet> GainBook::make_set(std::vector<double> values, st
   return set;
 }
 
-GainStatus GainBook::check_request(const GainRequest& r) const {
-  // Identity first: a request for another loop must not even be value-checked against ours.
+GainStatus GainBook::validate(const Candidate& r) const {
+  // Identity first: a candidate for another loop must not even be value-checked against ours.
   if (r.loop_id != spec_.loop_id) {
     return error(GainError::kWrongLoopId,
                  "loop_id must be '" + spec_.loop_id + "' (got '" + r.loop_id + "')");
@@ -106,18 +106,16 @@ GainStatus GainBook::check_request(const GainRequest& r) const {
   return check_values(spec_, r.values);
 }
 
-GainStatus GainBook::validate(const GainRequest& request) const { return check_request(request); }
-
-GainStatus GainBook::stage(const GainRequest& request) {
-  GainStatus s = check_request(request);
+GainStatus GainBook::stage(const Candidate& candidate) {
+  GainStatus s = validate(candidate);
   if (!s.ok()) return s;
-  GainSet staged;
+  GainVersion staged;
   staged.loop_id = spec_.loop_id;
   staged.structure = spec_.structure;
   staged.names = spec_.gain_names;
-  staged.values = request.values;
+  staged.values = candidate.values;
   staged_ = std::move(staged);
-  staged_base_ = request.expected_version;
+  staged_base_ = candidate.expected_version;
   return s;
 }
 
@@ -177,13 +175,13 @@ GainStatus GainBook::rollback(std::uint64_t target_version, std::uint64_t expect
   return {};
 }
 
-GainStatus GainBook::restore(const std::vector<GainSet>& history, std::uint64_t active_version) {
+GainStatus GainBook::restore(const std::vector<GainVersion>& history, std::uint64_t active_version) {
   if (history.empty()) return error(GainError::kCorrupt, "history must hold at least one committed set (got 0)");
-  std::vector<std::shared_ptr<const GainSet>> restored;
-  std::shared_ptr<const GainSet> active;
+  std::vector<std::shared_ptr<const GainVersion>> restored;
+  std::shared_ptr<const GainVersion> active;
   std::uint64_t previous = 0;
   for (std::size_t i = 0; i < history.size(); ++i) {
-    const GainSet& h = history[i];
+    const GainVersion& h = history[i];
     std::ostringstream os;
     os << "history[" << i << "] (version " << h.version << "): ";
     if (h.loop_id != spec_.loop_id) {
@@ -211,7 +209,7 @@ GainStatus GainBook::restore(const std::vector<GainSet>& history, std::uint64_t 
       return error(GainError::kCorrupt, os.str());
     }
     previous = h.version;
-    auto set = std::make_shared<const GainSet>(h);
+    auto set = std::make_shared<const GainVersion>(h);
     if (h.version == active_version) active = set;
     restored.push_back(std::move(set));
   }
@@ -226,7 +224,7 @@ GainStatus GainBook::restore(const std::vector<GainSet>& history, std::uint64_t 
   return {};
 }
 
-std::shared_ptr<const GainSet> GainBook::find(std::uint64_t version) const noexcept {
+std::shared_ptr<const GainVersion> GainBook::find(std::uint64_t version) const noexcept {
   for (const auto& h : history_) {
     if (h->version == version) return h;
   }

@@ -66,7 +66,7 @@ std::uint64_t gain_set_hash(std::string_view loop_id, Structure structure, std::
   return h;
 }
 
-std::uint64_t gain_set_hash(const GainSet& set) {
+std::uint64_t gain_set_hash(const GainVersion& set) {
   return gain_set_hash(set.loop_id, set.structure, set.version, set.values);
 }
 

@@ -11,7 +11,7 @@
 
 namespace sintonia::controller {
 
-LoopCore::LoopCore(LoopSpec spec, std::shared_ptr<const GainSet> initial) : spec_(std::move(spec)) {
+LoopCore::LoopCore(LoopSpec spec, std::shared_ptr<const GainVersion> initial) : spec_(std::move(spec)) {
   validate_loop_spec(spec_);
   if (!initial) throw std::invalid_argument("initial gain set must be given (got null)");
   if (initial->loop_id != spec_.loop_id) {
@@ -28,7 +28,7 @@ LoopCore::LoopCore(LoopSpec spec, std::shared_ptr<const GainSet> initial) : spec
   current_ = std::move(initial);
 }
 
-bool LoopCore::offer(std::shared_ptr<const GainSet> set) noexcept {
+bool LoopCore::offer(std::shared_ptr<const GainVersion> set) noexcept {
   if (!set || set->loop_id != spec_.loop_id || set->structure != spec_.structure ||
       set->values.size() != controller_->num_params()) {
     return false;

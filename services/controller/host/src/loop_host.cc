@@ -173,8 +173,12 @@ wire::GainReply LoopHost::serve_gain(const wire::GainRequest& c, const LeaseClai
   wire::GainReply r;
   switch (c.action) {
     case GainAction::GAIN_STAGE:
-      s = book_.stage({core_loop_id(c.gains.asset_id, c.gains.loop_id), c.expected_version, c.gains.values,
-                       c.gains.names});
+      if (!c.gains.names.empty() && c.gains.names != spec_.gain_names) {
+        std::string want;
+        for (const auto& n : spec_.gain_names) want += (want.empty() ? "" : " ") + n;
+        return reply(ReplyStatus::STATUS_INVALID, "gains.names must be empty or exactly [" + want + "]");
+      }
+      s = book_.stage({core_loop_id(c.gains.asset_id, c.gains.loop_id), c.expected_version, c.gains.values});
       if (!s.ok()) return reply(status_for(s.code), s.message);
       r = reply(ReplyStatus::STATUS_OK, "");
       break;

@@ -89,7 +89,7 @@ std::string encode_history(const GainHistory& h) {
   out += "loop_id " + h.loop_id + "\n";
   out += "structure " + std::string(structure_name(h.structure)) + "\n";
   out += "active " + std::to_string(h.active_version) + "\n";
-  for (const GainSet& s : h.sets) {
+  for (const GainVersion& s : h.sets) {
     out += "set " + std::to_string(s.version) + " " + std::to_string(s.rollback_of) + " " + hex64(s.hash) + " " +
            std::to_string(s.values.size());
     for (std::size_t i = 0; i < s.values.size(); ++i) {
@@ -159,7 +159,7 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
       have_active = true;
     } else if (key == "set") {
       if (!have_loop || !have_structure) parse_fail(file, n, "set before loop_id and structure");
-      GainSet s;
+      GainVersion s;
       s.loop_id = h.loop_id;
       s.structure = h.structure;
       std::string version, rollback, hash, count;

@@ -13,7 +13,7 @@
 
 namespace sintonia::tuner::testing {
 
-inline wire::GainSet wire_set(const std::string& asset, const controller::GainSet& s, wire::ControllerClass c) {
+inline wire::GainSet wire_set(const std::string& asset, const controller::GainVersion& s, wire::ControllerClass c) {
   wire::GainSet w;
   w.asset_id = asset;
   w.loop_id = s.loop_id;

@@ -93,7 +93,7 @@ std::vector<LoopConfig> loops_from_fleet_file(const std::string& path) {
       c.descriptor.allowed_requesters = l.hosted.allowed_requesters;
       c.spec = spec;
       const controller::GainBook book(spec, l.hosted.initial_values);
-      const controller::GainSet& s = *book.active();
+      const controller::GainVersion& s = *book.active();
       c.active.asset_id = a.asset_id;
       c.active.loop_id = l.loop_id;
       c.active.controller_class = c.descriptor.controller_class;

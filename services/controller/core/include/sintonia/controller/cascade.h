@@ -54,7 +54,7 @@ struct QuadRollStep {
 //   bool prepare_resume(double u0);          // LoopCore::prepare_resume
 //   void abort_experiment(AbortReason);      // LoopCore::abort_experiment
 //   bool experiment_running() const;
-//   const std::shared_ptr<const GainSet>& active() const;
+//   const std::shared_ptr<const GainVersion>& active() const;
 // One definition of the switching logic, so the daemon runs exactly what the core is tested for.
 class QuadRollSwitch {
  public:

@@ -42,13 +42,13 @@ struct GainStatus {
   bool ok() const noexcept { return code == GainError::kOk; }
 };
 
-// A request to change one loop's gains. It may change only its own loop (loop_id) and must be
-// based on the active version (expected_version), so concurrent editors cannot overwrite each
-// other silently.
-struct GainRequest {
-  GainRequest() = default;
-  GainRequest(std::string loop_id_in, std::uint64_t expected_version_in, std::vector<double> values_in,
-              std::vector<std::string> names_in = {}, std::optional<Structure> structure_in = std::nullopt)
+// A candidate set to stage on one loop (what a stage request carries). It may change only its own
+// loop (loop_id) and must be based on the active version (expected_version), so concurrent editors
+// cannot overwrite each other silently.
+struct Candidate {
+  Candidate() = default;
+  Candidate(std::string loop_id_in, std::uint64_t expected_version_in, std::vector<double> values_in,
+            std::vector<std::string> names_in = {}, std::optional<Structure> structure_in = std::nullopt)
       : loop_id(std::move(loop_id_in)),
         expected_version(expected_version_in),
         values(std::move(values_in)),
@@ -85,9 +85,9 @@ class GainBook {
   GainBook(LoopSpec spec, std::vector<double> initial_values);
 
   // Dry run of stage(): no state change in any case.
-  GainStatus validate(const GainRequest& request) const;
+  GainStatus validate(const Candidate& candidate) const;
   // Validates and holds the request as the staged set (replacing an earlier staged set).
-  GainStatus stage(const GainRequest& request);
+  GainStatus stage(const Candidate& candidate);
   // Drops the staged set, if any.
   void discard_staged() noexcept;
   // Commits the staged set as version last_version() + 1, which becomes active; clears the
@@ -99,34 +99,33 @@ class GainBook {
   std::optional<StagedIdentity> staged_identity() const;
   // Makes the values of an earlier committed version active again, as a new version
   // last_version() + 1 with rollback_of = target_version (versions never go backwards, so
-  // late joiners and the stale check stay consistent). expected_version as in GainRequest.
+  // late joiners and the stale check stay consistent). expected_version as in Candidate.
   GainStatus rollback(std::uint64_t target_version, std::uint64_t expected_version);
 
   // Replaces the whole book with a persisted history (oldest first, versions strictly
   // increasing) and its active version. Every set is checked (loop, structure, values, hash);
   // on any failure kCorrupt/other and nothing changes. Drops any staged set on success.
-  GainStatus restore(const std::vector<GainSet>& history, std::uint64_t active_version);
+  GainStatus restore(const std::vector<GainVersion>& history, std::uint64_t active_version);
 
   const LoopSpec& spec() const noexcept { return spec_; }
   // The active set: immutable, shared so a loop core can keep using it after later commits.
-  std::shared_ptr<const GainSet> active() const noexcept { return active_; }
-  const std::optional<GainSet>& staged() const noexcept { return staged_; }
+  std::shared_ptr<const GainVersion> active() const noexcept { return active_; }
+  const std::optional<GainVersion>& staged() const noexcept { return staged_; }
   std::uint64_t staged_base_version() const noexcept { return staged_base_; }
-  const std::vector<std::shared_ptr<const GainSet>>& history() const noexcept { return history_; }
+  const std::vector<std::shared_ptr<const GainVersion>>& history() const noexcept { return history_; }
   std::uint64_t last_version() const noexcept { return history_.back()->version; }
   // The committed set of a version, or nullptr.
-  std::shared_ptr<const GainSet> find(std::uint64_t version) const noexcept;
+  std::shared_ptr<const GainVersion> find(std::uint64_t version) const noexcept;
 
  private:
-  GainStatus check_request(const GainRequest& request) const;
-  std::shared_ptr<const GainSet> make_set(std::vector<double> values, std::uint64_t version,
+  std::shared_ptr<const GainVersion> make_set(std::vector<double> values, std::uint64_t version,
                                           std::uint64_t rollback_of) const;
 
   LoopSpec spec_;
-  std::shared_ptr<const GainSet> active_;
-  std::optional<GainSet> staged_;
+  std::shared_ptr<const GainVersion> active_;
+  std::optional<GainVersion> staged_;
   std::uint64_t staged_base_ = 0;
-  std::vector<std::shared_ptr<const GainSet>> history_;
+  std::vector<std::shared_ptr<const GainVersion>> history_;
 };
 
 }  // namespace sintonia::controller

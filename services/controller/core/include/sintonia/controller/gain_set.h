@@ -25,8 +25,9 @@ std::string_view structure_name(Structure s);
 // Inverse of structure_name; throws std::invalid_argument naming "structure" on an unknown name.
 Structure structure_from_name(std::string_view name);
 
-// One keyed sample per loop carries the complete set.
-struct GainSet {
+// One version of a loop's complete gain set, as the gain book holds it (committed, or staged as the
+// next version) and the loop runs it. The wire's GainSet carries it to and from other services.
+struct GainVersion {
   std::string loop_id;
   Structure structure = Structure::kP;
   std::vector<std::string> names;  // one per value, fixed by the loop's declaration
@@ -47,7 +48,7 @@ struct GainSet {
 // The result is independent of host endianness and of the process.
 std::uint64_t gain_set_hash(std::string_view loop_id, Structure structure, std::uint64_t version,
                             const std::vector<double>& values);
-std::uint64_t gain_set_hash(const GainSet& set);
+std::uint64_t gain_set_hash(const GainVersion& set);
 
 // FNV-1a 64 over raw bytes, continuing from `state` (the offset basis by default).
 std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t state = 0xcbf29ce484222325ULL);

@@ -82,7 +82,7 @@ class LoopCore {
   // Builds the controller from the declaration and the initial committed set (allocates).
   // Throws std::invalid_argument naming the field if the spec is invalid or the set does not
   // belong to the loop (loop_id, structure, length) or its values are rejected by check_values.
-  LoopCore(LoopSpec spec, std::shared_ptr<const GainSet> initial);
+  LoopCore(LoopSpec spec, std::shared_ptr<const GainVersion> initial);
 
   // Hands over a committed set; it takes effect at the start of the next step(). A set offered
   // before an earlier one was applied supersedes it (latest wins). Returns false (and changes
@@ -90,7 +90,7 @@ class LoopCore {
   // not finite or outside its declared bound, or is not newer than the set in use or pending.
   // Never throws, never allocates. The caller keeps the set referenced elsewhere too (the
   // GainBook's history does), so releasing it here never frees memory.
-  bool offer(std::shared_ptr<const GainSet> set) noexcept;
+  bool offer(std::shared_ptr<const GainVersion> set) noexcept;
 
   // One sample: reference r(k), measurement y(k), scheduling value p(k) (LPV only).
   //   1. a pending set is applied: the controller's gains change with bumpless = true (the DF-I
@@ -102,7 +102,7 @@ class LoopCore {
   //      unclamped u in their history and offer no hook to feed the clamped one back.
   // A commit arriving during an experiment aborts it (reason kGainsCommitted) at that step.
   // The gain change is in place (Controller::set_gains, noexcept, no allocation) together with
-  // the swap of the immutable GainSet the step reports: the classes have no state transfer
+  // the swap of the immutable GainVersion the step reports: the classes have no state transfer
   // between two instances, which swapping a second, pre-built controller would need.
   // Never throws, never allocates.
   LoopStep step(double reference, double measurement, double schedule = 0.0) noexcept;
@@ -135,8 +135,8 @@ class LoopCore {
 
   const LoopSpec& spec() const noexcept { return spec_; }
   // The set used by the last step (or the initial one before any step).
-  const std::shared_ptr<const GainSet>& active() const noexcept { return current_; }
-  const std::shared_ptr<const GainSet>& pending() const noexcept { return pending_; }
+  const std::shared_ptr<const GainVersion>& active() const noexcept { return current_; }
+  const std::shared_ptr<const GainVersion>& pending() const noexcept { return pending_; }
   const control::Controller& controller() const noexcept { return *controller_; }
   std::int64_t steps() const noexcept { return k_; }
 
@@ -145,8 +145,8 @@ class LoopCore {
 
   LoopSpec spec_;
   std::unique_ptr<control::Controller> controller_;
-  std::shared_ptr<const GainSet> current_;
-  std::shared_ptr<const GainSet> pending_;
+  std::shared_ptr<const GainVersion> current_;
+  std::shared_ptr<const GainVersion> pending_;
   std::int64_t k_ = 0;
   double last_u_ = 0.0;
 

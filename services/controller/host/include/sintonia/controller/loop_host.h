@@ -36,7 +36,7 @@ struct HostedLoopConfig {
 
 // The current gain state, for the reliable transient-local GainState topic.
 struct GainStateSnapshot {
-  std::shared_ptr<const GainSet> committed;  // the book's active set
+  std::shared_ptr<const GainVersion> committed;  // the book's active set
   std::uint64_t live_version = 0;            // the version the loop is running
   std::int64_t live_since_step = 0;          // the step from which it runs it
   std::uint64_t staged_version = 0;
@@ -81,7 +81,7 @@ class LoopHost {
   bool prepare_resume(double u0) noexcept { return core_.prepare_resume(u0); }
   void abort_experiment(AbortReason reason) noexcept;
   bool experiment_running() const noexcept { return core_.experiment_running(); }
-  const std::shared_ptr<const GainSet>& active() const noexcept { return core_.active(); }
+  const std::shared_ptr<const GainVersion>& active() const noexcept { return core_.active(); }
   // Whether `requester` may command this loop (allowed_requesters; empty: anyone).
   bool authorized(const std::string& requester) const;
 

@@ -59,7 +59,7 @@ bool storable_request_id(std::string_view id);
 struct GainHistory {
   std::string loop_id;
   Structure structure = Structure::kP;
-  std::vector<GainSet> sets;  // committed sets, oldest first
+  std::vector<GainVersion> sets;  // committed sets, oldest first
   std::uint64_t active_version = 0;
   std::vector<AnsweredRequest> answered;  // oldest first, at most kAnsweredKept
 };
