@@ -8,7 +8,8 @@ sintonia_strict(sintonia_test_support)
 sintonia_gtest(transport_contract_test unit transport/transport_contract_test.cc)
 target_link_libraries(transport_contract_test PRIVATE sintonia_transport_core)
 
-# The pure cores reach neither DDS nor threads nor clocks (style.md): checked on the real include graph.
+# The pure cores reach neither DDS nor threads nor clocks (docs/architecture.md): checked on the
+# real include graph.
 add_test(NAME purity_of_cores
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/check_purity.py ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} services/common/signal services/common/control services/tuner/core

@@ -38,7 +38,7 @@ QuadRollCascade thesis_cascade() {
                                    {0.2361, 0.001273}));
 }
 
-// Roll-axis model of methods.md §2: τ' = (u − τ)/T_m, φ'' = b τ, v' = g φ − (k_drag/m) v,
+// Roll-axis model of docs/methods.md §2: τ' = (u − τ)/T_m, φ'' = b τ, v' = g φ − (k_drag/m) v,
 // integrated with 41 Euler sub-steps per sample.
 struct RollPlant {
   double tau = 0, rate = 0, angle = 0, vel = 0;

@@ -40,7 +40,7 @@ LoopCore core_of(const HostedLoopConfig& c) {
   return LoopCore(c.spec, book.active());
 }
 
-// Roll-axis model of methods.md §2 (as in cascade_test.cc): 41 Euler sub-steps per sample.
+// Roll-axis model of docs/methods.md §2 (as in cascade_test.cc): 41 Euler sub-steps per sample.
 struct RollPlant {
   double tau = 0, rate = 0, angle = 0, vel = 0;
   void step(double u) {

@@ -1,5 +1,6 @@
-// The real-time contract of LoopCore::step (style.md): no allocation after configuration. The
-// global operator new is replaced to count allocations made while `counting` is set.
+// The real-time contract of LoopCore::step (docs/architecture.md, "Real-time paths"): no
+// allocation after configuration. The global operator new is replaced to count allocations made
+// while `counting` is set.
 
 #include <atomic>
 #include <cstdlib>

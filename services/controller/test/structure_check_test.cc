@@ -44,7 +44,7 @@ TEST(StructureCheck, ResonantPairOnF0IsAccepted) {
 }
 
 TEST(StructureCheck, ResonantDenominatorOfTheUpsThesis) {
-  // methods.md §4: Ω = 2π·60/21600, z² − 2cos(Ω) z + 1 = z² − 1.99970 z + 1.
+  // docs/methods.md §4: Ω = 2π·60/21600, z² − 2cos(Ω) z + 1 = z² − 1.99970 z + 1.
   const auto den = control::ResonantController::denominator(2, 60.0, 21600.0);
   ASSERT_EQ(den.size(), 3u);
   EXPECT_NEAR(den[1], -1.99970, 5e-6);

@@ -19,7 +19,7 @@ namespace sintonia::testing::loops {
 namespace {
 
 // The roll-axis cascade (velocity PI -> angle P -> rate P) with the thesis's tuned inner loops
-// (methods.md: C1 = 0.0897, C2 = 5.10) and the P-only velocity loop C3i = 0.1809 the thesis tunes
+// (docs/methods.md §2: C1 = 0.0897, C2 = 5.10) and the P-only velocity loop C3i = 0.1809 the thesis tunes
 // from. The PI bounds admit a negative integral gain, so that the candidate checks pass it and
 // the independent verification has to catch it.
 constexpr const char* kCascadeConf = R"(

@@ -170,7 +170,7 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
 }
 
 // The demo fleet's quadcopter cascade (deploy/fleet/fleet.conf: velocity PI -> angle P -> rate P) on
-// the thesis's initial gains (methods.md: C1i = 0.04, C2i = 2.0, C3i = 0.1809, P only).
+// the thesis's initial gains (docs/methods.md §2: C1i = 0.04, C2i = 2.0, C3i = 0.1809, P only).
 constexpr const char* kCascadeConf = R"(
 [plant quad-c]
 kind = quadcopter
@@ -248,7 +248,7 @@ void quadcopter_cascade_end_to_end(const std::string& loop_vendor, const std::st
   }
   // Issue 6's figures from the report: the angle loop's J_MR measured before and after improves at
   // least 10x, and the committed rate and angle gains land within 10 % of the thesis's simulated
-  // C1 = 0.0897 and C2 = 5.10 (methods.md).
+  // C1 = 0.0897 and C2 = 5.10 (docs/methods.md §2).
   const std::string json = slurp(sys.dir.path() + "/reports/job-c/report.json");
   const std::string angle = step_json(json, "2 angle loop");
   ASSERT_FALSE(angle.empty()) << json;

@@ -1,6 +1,6 @@
 // Quadcopter roll axis (quadcopter thesis §3.3 / §4.1): sequential flexible VRFT of the rate loop
 // C1 and then the angle loop C2 from closed-loop cascade trials, on the plantsim roll-axis model
-// with methods.md's calibration (b = 176 rad/s^2, T_m = 0.0136 s, T = 0.0041 s).
+// with the calibration of docs/methods.md §2 (b = 176 rad/s^2, T_m = 0.0136 s, T = 0.0041 s).
 #include <iostream>
 #include <vector>
 

@@ -129,7 +129,7 @@ TEST(LpvRecipe, TunesTheCase1LpvPidAndPassesTheGuardedTrial) {
     for (std::size_t i = 0; i < 6; ++i)
       EXPECT_NEAR(st.new_gains.values[i], direct.rho(static_cast<Eigen::Index>(i)), 1e-12) << i;
   }
-  // The thesis's Theta (methods.md §3) is [[4.391, -0.3075], [-8.600, 1.487], [4.384, -1.178]]: the
+  // The thesis's Theta (docs/methods.md §3) is [[4.391, -0.3075], [-8.600, 1.487], [4.384, -1.178]]: the
   // constant column agrees within 1 %; the p column does not (a VRFT-core figure, reported as is).
   const std::vector<double> thesis_const{4.391, -8.600, 4.384};
   for (std::size_t i = 0; i < 3; ++i)

@@ -1,5 +1,5 @@
 #pragma once
-// The quadcopter roll-axis cascade as a fake shell's world (plantsim QuadRollAxis, methods.md §2
+// The quadcopter roll-axis cascade as a fake shell's world (plantsim QuadRollAxis, docs/methods.md §2
 // calibration): rate (P), angle (P), velocity (PI) loops, trials on the angle reference (pulse
 // train) or the velocity reference (x5 pulse train), and the cascade recipe's request.
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Recipes: reference models from the request (numbers of methods.md), rejections by field.
+// Recipes: reference models from the request (numbers of docs/methods.md), rejections by field.
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -48,7 +48,7 @@ TEST(ReferenceModelFromSpec, MissingParameterNamesIt) {
 }  // namespace sintonia::tuner
 
 // ---------------------------------------------------------------------------------------------
-// The quadcopter cascade recipe end to end on the plantsim roll axis (methods.md §2 calibration).
+// The quadcopter cascade recipe end to end on the plantsim roll axis (docs/methods.md §2 calibration).
 #include "quad_world.h"
 
 namespace sintonia::tuner {
@@ -76,7 +76,7 @@ TEST(QuadcopterCascadeRecipe, TunesRateAngleThenVelocityWithGuardedCommits) {
               << " predicted " << s.jmr_predicted << " (current " << s.jmr_predicted_current << ") pe " << s.quality.pe_order
               << " cond " << s.quality.regressor_condition_number << " arx " << s.arx_order << "\n";
   }
-  // methods.md: C1 = 0.08970 (k1 = 1.0269), C2 = 5.1049 (k2 = 1.0156) in simulation.
+  // docs/methods.md §2: C1 = 0.08970 (k1 = 1.0269), C2 = 5.1049 (k2 = 1.0156) in simulation.
   EXPECT_NEAR(f.h->book("rate").active()->values[0], 0.0897, 0.1 * 0.0897);
   EXPECT_NEAR(f.h->book("angle").active()->values[0], 5.10, 0.1 * 5.10);
   EXPECT_NEAR(rep.steps[0].k_flexible, 1.0, 0.1);

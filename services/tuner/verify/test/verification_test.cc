@@ -1,5 +1,5 @@
 // Independent verification: ARX identification, closed-loop prediction, and the refusal of a
-// destabilising candidate on the quadcopter's velocity loop (methods.md §1: on a cascade's slow
+// destabilising candidate on the quadcopter's velocity loop (docs/methods.md §1: on a cascade's slow
 // outer loop L = Td(1-Td) can give an unstable PI where L = 1 gives a good one).
 #include <cmath>
 #include <iostream>

@@ -1,5 +1,5 @@
 #pragma once
-// Reference-model designers (methods.md §2 and §4). All models in positive powers of z.
+// Reference-model designers (docs/methods.md §2, §4 and §6). All models in positive powers of z.
 #include <optional>
 
 #include "sintonia/signal/transfer_function.h"

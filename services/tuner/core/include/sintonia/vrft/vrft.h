@@ -1,5 +1,5 @@
 #pragma once
-// Virtual Reference Feedback Tuning: every method of shared/docs/methods.md.
+// Virtual Reference Feedback Tuning: every method of docs/methods.md (equations and conventions there).
 //
 // Conventions
 //  - Transfer functions are in POSITIVE powers of z, coefficients highest power first
@@ -50,7 +50,7 @@ struct Experiment {
   std::string name;        // for messages; "experiment <i>" if empty
 };
 
-/// Prefilter L(z) choices (methods.md §1).
+/// Prefilter L(z) choices (docs/methods.md §1).
 struct Prefilter {
   enum class Kind {
     kTdOneMinusTd,         // L = Td (1 - Td)   (default)
@@ -99,7 +99,7 @@ void validate_reference_model(const TransferFunction& td, const std::string& fie
 void validate_coefficient_count(const TransferFunction& tf, const std::string& field);
 
 // ---------------------------------------------------------------------------------------------
-/// Standard VRFT (methods.md §1): rho = argmin (1/N) sum [L(u - beta^T rho ebar)]^2,
+/// Standard VRFT (docs/methods.md §1): rho = argmin (1/N) sum [L(u - beta^T rho ebar)]^2,
 /// ebar = (1 - Td)/Td y. beta: the controller basis C = beta^T rho (e.g. LinearController::basis()).
 /// With iv = true, every experiment must carry y2: Phi is built from y, the instrument Z from y2,
 /// and rho = (Z^T Phi)^-1 Z^T u_L (solved by column-pivoted QR of the p x p matrix).
@@ -146,7 +146,7 @@ VrftResult design_lpv(const std::vector<Experiment>& experiments, const Transfer
                       const LpvStructure& structure, const Prefilter& l = {}, const Options& opt = {});
 control::LpvController make_lpv_controller(const VrftResult& r, const LpvStructure& structure);
 
-/// Joint single-experiment estimate for the UPS (the thesis's open problem, methods.md §5): the
+/// Joint single-experiment estimate for the UPS (the thesis's open problem, docs/methods.md §5): the
 /// plant input is u = C_v(z, rho) (r - v) - K i_L. With the virtual reference rbar = Td^-1 v,
 /// u = beta_v^T rho (rbar - v) - K i_L is linear in (rho, K):
 ///   L u = sum_i rho_i [L beta_i (Td^-1 - 1) v] - K [L i_L],
