@@ -21,7 +21,7 @@ enum class QosClass {
   kStreamReliable,     // reliable, volatile, keep-all up to `depth` unacknowledged samples per key:
                        // a full history blocks the writer (back-pressure), up to 200 ms, then the write fails
   kStreamBestEffort,   // best effort, volatile, keep-last `depth` per key
-  kCommand,            // reliable, volatile, keep-last `depth`: requests, plant I/O
+  kCommand,            // reliable, volatile, keep-last `depth`: plant I/O (requests are kStreamReliable)
   kReply,              // reliable, transient-local, keep-last `depth` per key: replies, so that a
                        // requester whose reader the service's writer matched only after the reply
                        // was written still receives it (discovery is not symmetric in time)

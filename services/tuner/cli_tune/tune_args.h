@@ -1,7 +1,7 @@
 #pragma once
 // `sintonia tune` and the job commands (watch, jobs, abort, approve, reject): the pure part —
 // flags to a TuningRequest, and the text/JSON renderings of JobStatus and JobResult. The DDS part
-// is tune_commands.cc.
+// is tune_main.cc.
 #include <string>
 #include <vector>
 
