@@ -86,12 +86,6 @@ void LinearController::initialize_output(double u0) noexcept {
   std::fill(u_hist_.begin(), u_hist_.end(), u0);
 }
 
-void LinearController::saturated(double u_applied) noexcept {
-  // Only u(k-1) is replaced: older outputs were already the applied ones if the caller fed every
-  // clamped step back.
-  if (!u_hist_.empty()) u_hist_[0] = u_applied;
-}
-
 std::vector<TransferFunction> LinearController::basis() const {
   std::vector<TransferFunction> b;
   for (const auto& n : basis_) b.emplace_back(n, den_);

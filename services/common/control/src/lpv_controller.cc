@@ -75,10 +75,6 @@ void LpvController::reset() noexcept {
   out_of_range_ = 0;
 }
 
-void LpvController::saturated(double u_applied) noexcept {
-  if (!u_hist_.empty()) u_hist_[0] = u_applied;
-}
-
 std::vector<double> LpvController::coefficients_at(double p) const {
   if (!range_.contains(p))
     throw std::out_of_range("p = " + std::to_string(p) + " is outside the schedule range [" +

@@ -55,6 +55,9 @@ struct UpsWorld {
   std::int64_t k = 0;
   std::map<std::string, std::map<std::string, Dataset>> done;  // experiment -> loop -> dataset
   double max_abs_bridge_v = 0.0;
+  // Per trial, from the end of the previous one (the loop running as usual, settling, the trial):
+  // samples, and samples at which the voltage level's output was clamped to its +-260 V limit.
+  std::map<std::string, std::int64_t> samples, voltage_clamped;
 
   void sync(std::unique_ptr<controller::LoopCore>& core, const std::string& loop) {
     const auto active = h->book(loop).active();
@@ -99,6 +102,7 @@ struct UpsWorld {
         const double m = y[i == 0 ? 0 : 1];
         const controller::LoopStep s = levels[i]->step(i == 0 && held ? m : r, m);
         r = s.control;
+        if (i == 0 && s.saturated) ++voltage_clamped[id];
         load += s.load_admittance_s * y[0];
         if (levels[i] == &ex && s.experiment == controller::ExperimentState::kRunning) recording = true;
         if (recording) {
@@ -111,6 +115,7 @@ struct UpsWorld {
         if (levels[i] == &ex && recording && s.experiment != controller::ExperimentState::kRunning) ended = true;
       }
       max_abs_bridge_v = std::max(max_abs_bridge_v, std::abs(r));
+      ++samples[id];
       const double u[2] = {r, load};
       plant.advance(u);
       if (ended) {
@@ -256,6 +261,53 @@ TEST(UpsRecipe, CommitsKilAndTheTwoPoleResonantInsideBothEnvelopes) {
   EXPECT_EQ(f.h->book("current").active()->values, (std::vector<double>{steps[1].new_gains.values[0]}));
   EXPECT_EQ(f.h->book("voltage").active()->values, c);
   EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 0u);
+}
+
+// Three poles at the thesis's p0 = 0.60: the resonant VRFT gives zeros 0.940 +- 0.062j and 0.396
+// (all accepted) with rho0 = 56.8 V/V. The loop cores have no anti-windup (loop_core.h): a
+// controller keeps its unclamped output in its history. When the open-loop identification trial on
+// the voltage level ends, the voltage controller resumes from its frozen history against a plant
+// the multisine moved, and with this gain its output runs into the +-260 V limit and stays there:
+// the commit lands on a wound-up loop, and the guarded trial rolls it back at its first sample.
+TEST(UpsRecipe, ThreePoleResonantAtP060WindsUpAfterTheOpenLoopTrialAndIsRolledBack) {
+  UpsFixture f({0.5, -0.95, 0.45125, 0.0}, 3.955, 500.0);  // the fleet's C, written with three poles
+  const auto o = f.h->request(ups_request(0.60));
+  ASSERT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
+  const auto results = f.h->all<PublishResult>();
+  ASSERT_EQ(results.size(), 1u);
+  const auto reports = f.h->all<WriteReport>();
+  ASSERT_EQ(reports.size(), 1u);
+  print_steps(reports[0].report);
+  const auto& r = results[0].result;
+  EXPECT_EQ(r.final_phase, wire::JobPhase::PHASE_ROLLED_BACK);
+  EXPECT_EQ(r.reason.rfind("guarded trial: divergence: ", 0), 0u) << r.reason;
+  EXPECT_NE(r.reason.find("(sample 0)"), std::string::npos) << r.reason;
+  const auto& steps = reports[0].report.steps;
+  ASSERT_EQ(steps.size(), 3u);
+  EXPECT_NEAR(steps[1].new_gains.values.at(0), 3.9309, 1e-4);
+  ASSERT_EQ(steps[2].new_gains.values.size(), 4u);
+  EXPECT_NEAR(steps[2].new_gains.values[0], 56.7559, 1e-4);
+  EXPECT_NEAR(figure(steps[2], "max_zero_modulus"), 0.94238, 1e-5);
+  EXPECT_NEAR(figure(steps[2], "min_zero_real_part"), 0.395778, 1e-6);
+  // Up to the end of the open-loop trial the voltage level is clamped at 20 of 21708 samples; from
+  // then on (5 ms of the loop's own sine, the commit, one period of settling, the guarded trial) at
+  // 11302 of 11304.
+  const auto& w = f.world;
+  for (const auto& [id, n] : w.samples) {
+    const std::int64_t c = w.voltage_clamped.count(id) ? w.voltage_clamped.at(id) : 0;
+    std::printf("trial %s: %lld samples, voltage level clamped at %lld\n", id.c_str(), static_cast<long long>(n),
+                static_cast<long long>(c));
+  }
+  const std::string guard = "u1-s2-guard-4";
+  ASSERT_TRUE(w.samples.count(guard));
+  ASSERT_TRUE(w.voltage_clamped.count(guard));
+  EXPECT_GT(static_cast<double>(w.voltage_clamped.at(guard)), 0.99 * static_cast<double>(w.samples.at(guard)));
+  ASSERT_TRUE(w.samples.count("u1-s2-3"));
+  EXPECT_LT(static_cast<double>(w.voltage_clamped.count("u1-s2-3") ? w.voltage_clamped.at("u1-s2-3") : 0),
+            0.01 * static_cast<double>(w.samples.at("u1-s2-3")));
+  // Both loops end on their pre-job values.
+  EXPECT_EQ(f.h->book("current").active()->values, (std::vector<double>{3.955}));
+  EXPECT_EQ(f.h->book("voltage").active()->values, (std::vector<double>{0.5, -0.95, 0.45125, 0.0}));
 }
 
 // Closed-loop poles of the UPS loops: the exact ZOH half-bridge (state [i_L, v_C]), u = u_c - K i_L,

@@ -36,25 +36,8 @@ class Controller {
   virtual double step(double e, double p = 0.0) noexcept = 0;
   /// Back to rest (zero history).
   virtual void reset() noexcept = 0;
-
-  /// Anti-windup hook: call right after step() when the actuator applied u_applied instead of the
-  /// value step() returned (saturation, rate limit, manual override). The controller's stored last
-  /// output u(k-1) becomes u_applied, so the next step continues from what the plant really got.
-  /// For the velocity forms (PI, PID, LPV with Q = 1 - z^-1: u(k) = u(k-1) + delta(k)) this is
-  /// exactly conditional integration / back-calculation with tracking gain 1: the integrator never
-  /// runs past the limit. Calling it with the value step() returned changes nothing. Controllers
-  /// without output history (P, FeedbackGain) ignore it. No allocation, no exceptions.
-  virtual void saturated(double u_applied) noexcept { (void)u_applied; }
-  /// step(e, p) clamped to [u_min, u_max] (precondition u_min <= u_max) with the clamped value fed
-  /// back through saturated() when the limit is hit; returns the clamped (applied) output. When the
-  /// limits are not hit it returns exactly step(e, p) and the state is unchanged. No allocation,
-  /// no exceptions.
-  double step_clamped(double e, double u_min, double u_max, double p = 0.0) noexcept {
-    const double u = step(e, p);
-    const double c = u < u_min ? u_min : (u > u_max ? u_max : u);
-    if (c != u) saturated(c);
-    return c;
-  }
+  // No anti-windup: the history holds the outputs step() returned, whatever the actuator applied
+  // (services/controller/core/include/sintonia/controller/loop_core.h says what that means).
 };
 
 /// C(z, rho) = sum_i rho_i n_i(z) / D(z): numerator basis polynomials n_i with a common, known
@@ -76,12 +59,6 @@ class LinearController : public Controller {
   /// Initialises the history as if the controller had held the output u0 with zero error (for a
   /// bumpless hand-over from another controller whose last output was u0).
   void initialize_output(double u0) noexcept;
-  /// Anti-windup: the stored u(k-1) becomes u_applied (see Controller::saturated). No-op for a
-  /// static controller (deg D = 0).
-  void saturated(double u_applied) noexcept override;
-  /// The stored last output u(k-1) (the integrator state of a velocity-form PI/PID); 0 for a static
-  /// controller.
-  double last_output() const noexcept { return u_hist_.empty() ? 0.0 : u_hist_[0]; }
 
   /// beta(z): the VRFT regressor basis, C = beta^T rho.
   std::vector<TransferFunction> basis() const;

@@ -52,11 +52,6 @@ class LpvController : public Controller {
   /// (the basis is evaluated, which extrapolates) and counted in out_of_range_count(): step() cannot throw.
   double step(double e, double p) noexcept override;
   void reset() noexcept override;
-  /// Anti-windup: the stored u(t-1) becomes u_applied (see Controller::saturated); with Q = 1 - z^-1
-  /// this is conditional integration. No-op when Q = 1.
-  void saturated(double u_applied) noexcept override;
-  /// The stored last output u(t-1); 0 when Q = 1.
-  double last_output() const noexcept { return u_hist_.empty() ? 0.0 : u_hist_[0]; }
 
   /// b_i(p) for i = 0..n-1. Throws std::out_of_range naming "p" and the range if p is outside range().
   std::vector<double> coefficients_at(double p) const;

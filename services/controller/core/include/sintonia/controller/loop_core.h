@@ -98,8 +98,12 @@ class LoopCore {
   //   2. during an experiment the supervisor checks y(k) and the saturation of the previous
   //      experiment sample; on abort the loop is restored before computing u(k);
   //   3. e = r − y and u = C(e, p) (FeedbackGain: u = r − K·y); open loop: u = signal(k);
-  //   4. u is clamped to [u_min, u_max]. There is no anti-windup: the control classes keep the
-  //      unclamped u in their history and offer no hook to feed the clamped one back.
+  //   4. u is clamped to [u_min, u_max]. There is no anti-windup: the controller's history keeps
+  //      the unclamped u, so a loop held at a limit winds up (an integrator or a resonant mode
+  //      keeps growing behind the clamp) and leaves the limit late or not at all. Feeding the
+  //      clamped u back would also give a PI with a zero integral gain a lasting offset after each
+  //      saturation. A measured case, the three-pole UPS design: services/tuner/job/README.md,
+  //      "Known gaps".
   // A commit arriving during an experiment aborts it (reason kGainsCommitted) at that step.
   // The gain change is in place (Controller::set_gains, noexcept, no allocation) together with
   // the swap of the immutable GainSet the step reports: the classes have no state transfer
