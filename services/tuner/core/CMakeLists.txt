@@ -3,6 +3,9 @@ add_library(sintonia_vrft STATIC
   src/streaming_least_squares.cc
   src/kernels_select.cc
   src/vrft.cc
+  src/design.cc
+  src/engine.cc
+  src/lane_pair.cc
   src/reference_models.cc)
 target_include_directories(sintonia_vrft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sintonia_vrft PUBLIC sintonia_signal sintonia_control Eigen3::Eigen)

@@ -17,7 +17,7 @@ inline constexpr int kMaxOrder = 4;
 /// of lanes * lane_len samples (lane_len a multiple of lanes, see Ops). Lane c filters samples
 /// [c lane_len, (c+1) lane_len) from rest; the exact response to its true initial state is added
 /// afterwards, so the result equals the sequential filter up to rounding, amplified where that sum
-/// cancels (poles repeated near 1; the engine probes for it, see LanePair in vrft.cc).
+/// cancels (poles repeated near 1; the engine probes for it, see LanePair in lane_pair.h).
 struct LaneFilter {
   int n = 0;
   long lane_len = 0;

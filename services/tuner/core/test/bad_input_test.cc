@@ -72,7 +72,7 @@ TEST(BadInput, NanOrInfAnywhereInALongRecordNamesTheFirstOne) {
   Experiment iv = base;
   iv.y2 = base.y;
   iv.y2[99999] = std::nan("");
-  EXPECT_THAT(message_of([&] { design_iv(iv, iv.y2, kTd, basis); }), HasSubstr("y2[99999] is NaN"));
+  EXPECT_THAT(message_of([&] { design_iv({iv}, kTd, basis); }), HasSubstr("y2[99999] is NaN"));
 }
 
 TEST(BadInput, LengthMismatchNamesField) {
@@ -134,7 +134,7 @@ TEST(BadInput, TransferFunctionsBeyondTheCoefficientBoundNameTheirPolynomial) {
             "td.den: 5003 coefficients, at most 64");
   EXPECT_EQ(message_of([&] { design_standard({good()}, kTd, control::PiController().basis(), Prefilter::custom(big)); }),
             "prefilter.den: 5003 coefficients, at most 64");
-  EXPECT_EQ(message_of([&] { design_feedback_path({good()}, kTd, control::FeedbackGain().basis(), big); }),
+  EXPECT_EQ(message_of([&] { design_feedback_path({good()}, kTd, control::FeedbackGain().basis(), Prefilter::custom(big)); }),
             "prefilter.den: 5003 coefficients, at most 64");
   LpvStructure s;
   s.q.assign(65, 0.0);
@@ -160,10 +160,12 @@ TEST(BadInput, DataThatOverflowTheFiltersNameTheExperiment) {
   for (auto& v : e.y) v = std::clamp(v * 1e308, -1.7e308, 1.7e308);
   e.name = "big";
   const auto pi = control::PiController().basis();
+  Experiment instrumented = e;
+  instrumented.y2 = e.y;
   for (const auto& m : {message_of([&] { design_standard({e}, kTd, pi); }),
                         message_of([&] { design_standard({e}, kTd, pi, Prefilter::unity()); }),
                         message_of([&] { design_flexible({e}, kTd, pi, Prefilter::unity()); }),
-                        message_of([&] { design_iv(e, e.y, kTd, pi); })})
+                        message_of([&] { design_iv({instrumented}, kTd, pi); })})
     EXPECT_THAT(m, HasSubstr("big: the samples are finite but too large to filter (|u| up to ")) << m;
 }
 

@@ -108,7 +108,7 @@ TEST(JointVrft, RecoversVoltageControllerAndCurrentGainFromOneExperiment) {
   const TransferFunction loop = cv.transfer_function() * gv;
   const TransferFunction td = (loop * (TransferFunction() + loop + k0 * gi).inverse()).minreal(1e-9);
   auto e = lti_experiment(gv, random_steps(3000, 6));
-  e.p = signal::filter(gi, e.u);
+  e.i_l = signal::filter(gi, e.u);
   const VrftResult r = design_joint_voltage_current({e}, td, control::PiController().basis(), Prefilter::unity());
   ASSERT_TRUE(r.ok()) << r.reason;
   ASSERT_EQ(r.rho.size(), 3);
@@ -137,7 +137,9 @@ TEST(InstrumentalVariables, UnbiasedWhereLeastSquaresIsBiasedOver60NoisyRuns) {
       y2[k] = y0[k] + noise(gen);
     }
     const VrftResult a = design_standard({e}, td, basis);
-    const VrftResult b = design_iv(e, y2, td, basis);
+    Experiment instrumented = e;
+    instrumented.y2 = y2;
+    const VrftResult b = design_iv({instrumented}, td, basis);
     ASSERT_TRUE(a.ok() && b.ok());
     ls.row(run) = a.rho.transpose();
     iv.row(run) = b.rho.transpose();

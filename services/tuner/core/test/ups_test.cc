@@ -55,7 +55,7 @@ double k_il(plantsim::UpsInverter& plant, const std::vector<double>& u, double p
   e.u = u;
   e.y = out[kIl];
   const auto ti = ups_current_model_as_printed(ups_reference_model(p0, 60.0, kFs).td, 300e-6, 0.2);
-  const VrftResult r = design_feedback_path({e}, ti, control::FeedbackGain().basis(), std::nullopt, opt);
+  const VrftResult r = design_feedback_path({e}, ti, control::FeedbackGain().basis(), Prefilter::td_squared(), opt);
   EXPECT_TRUE(r.ok()) << r.reason;
   return r.rho(0);
 }

@@ -22,7 +22,7 @@
 //    missing schedule. A constant input returns Status::kRankDeficient with reason naming "u".
 //  - Data-dependent failures (rank deficiency) return a VrftResult with status and reason.
 #include <cstddef>
-#include <optional>
+#include <initializer_list>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,16 +38,25 @@ namespace sintonia::vrft {
 
 using signal::TransferFunction;
 
-/// One experiment: plant input u, plant output y (same length), optional scheduling signal p,
-/// optional reference r (used by the spectral prefilter), optional instrument output y2 (a second
-/// run with the same u and independent noise, for IV).
+/// One experiment: plant input u, plant output y (same length) and the signals some methods need
+/// besides them. Each field means one thing.
 struct Experiment {
   std::vector<double> u;
-  std::vector<double> y;
-  std::vector<double> p;   // LPV scheduling variable (empty if unused)
-  std::vector<double> r;   // reference of the intended use (optional, spectral L)
-  std::vector<double> y2;  // IV instrument run (optional)
-  std::string name;        // for messages; "experiment <i>" if empty
+  std::vector<double> y;    // the loop's output (joint: the capacitor voltage v)
+  std::vector<double> p;    // LPV: the scheduling signal (empty if unused)
+  std::vector<double> r;    // reference of the intended use (optional, spectral L)
+  std::vector<double> y2;   // IV: the instrument run (same u, independent noise)
+  std::vector<double> i_l;  // joint: the inductor current
+  std::string name;         // for messages; "experiment <i>" if empty
+};
+
+/// The experiments a design reads, as a view: a vector's, an array's, or a braced list's at the
+/// call site (`design_standard({e}, ...)`), never copied by the designers.
+class Experiments : public std::span<const Experiment> {
+ public:
+  using std::span<const Experiment>::span;
+  Experiments(std::span<const Experiment> s) : std::span<const Experiment>(s) {}
+  Experiments(std::initializer_list<Experiment> l) : std::span<const Experiment>(l.begin(), l.size()) {}
 };
 
 /// Prefilter L(z) choices (methods.md §1).
@@ -58,17 +67,22 @@ struct Prefilter {
     kTdSquaredNormalized,  // L = Td^2 / Td(1)^2
     kUser,                 // L = user
     kSpectral,             // |L|^2 = |Td|^2 |1-Td|^2 Phi_r / Phi_u, Phi from AR(ar_order) fits
+    kTdSquared,            // L = Td^2   (the feedback method's default, UPS eq. 27)
   };
   Kind kind = Kind::kTdOneMinusTd;
   TransferFunction user;   // kUser only; must be proper and stable
-  int ar_order = 8;        // kSpectral: Yule-Walker AR order for Phi_u (and Phi_r if r is given)
+  int ar_order = kDefaultArOrder;  // kSpectral: Yule-Walker AR order for Phi_u (and Phi_r if r is given)
+  static constexpr int kDefaultArOrder = 8;
 
   static Prefilter td_one_minus_td() { return {}; }
   static Prefilter unity() { return {Kind::kUnity, TransferFunction(), 8}; }
   static Prefilter td_squared_normalized() { return {Kind::kTdSquaredNormalized, TransferFunction(), 8}; }
   static Prefilter custom(TransferFunction l) { return {Kind::kUser, std::move(l), 8}; }
   static Prefilter spectral(int ar_order = 8) { return {Kind::kSpectral, TransferFunction(), ar_order}; }
+  static Prefilter td_squared() { return {Kind::kTdSquared, TransferFunction(), 8}; }
 };
+/// The kind's word, the same in the spec file, `tune --filter` and the IDL (FILTER_<WORD>):
+/// td_one_minus_td, unity, td_squared_normalized, user, spectral, td_squared.
 std::string to_string(Prefilter::Kind k);
 
 struct Options {
@@ -88,8 +102,7 @@ struct Options {
 };
 
 /// The L(z) actually used (resolves the kind; kSpectral estimates from the experiments' u and r).
-TransferFunction resolve_prefilter(const Prefilter& l, const TransferFunction& td,
-                                   const std::vector<Experiment>& experiments);
+TransferFunction resolve_prefilter(const Prefilter& l, const TransferFunction& td, Experiments experiments);
 
 /// Validates td: at most kMaxTfCoefficients (limits.h) in num and den, nonzero, proper, stable.
 /// Throws std::invalid_argument naming field_name.
@@ -101,16 +114,15 @@ void validate_coefficient_count(const TransferFunction& tf, const std::string& f
 // ---------------------------------------------------------------------------------------------
 /// Standard VRFT (methods.md §1): rho = argmin (1/N) sum [L(u - beta^T rho ebar)]^2,
 /// ebar = (1 - Td)/Td y. beta: the controller basis C = beta^T rho (e.g. LinearController::basis()).
-/// With iv = true, every experiment must carry y2: Phi is built from y, the instrument Z from y2,
-/// and rho = (Z^T Phi)^-1 Z^T u_L (solved by column-pivoted QR of the p x p matrix).
-VrftResult design_standard(const std::vector<Experiment>& experiments, const TransferFunction& td,
+VrftResult design_standard(Experiments experiments, const TransferFunction& td,
                            const std::vector<TransferFunction>& beta, const Prefilter& l = {},
-                           const Options& opt = {}, bool iv = false);
+                           const Options& opt = {});
 
-/// Instrumental-variable VRFT from two experiments with the same excitation: Phi from (u, y),
-/// the instrument from (u, y_instrument). Equivalent to design_standard(iv = true) with y2 set.
-VrftResult design_iv(const Experiment& trial, const std::vector<double>& y_instrument, const TransferFunction& td,
-                     const std::vector<TransferFunction>& beta, const Prefilter& l = {}, const Options& opt = {});
+/// Instrumental-variable VRFT from two runs with the same excitation: every experiment carries
+/// y2, the output of the second run. Phi is built from y, the instrument Z from y2, and
+/// rho = (Z^T Phi)^-1 Z^T u_L (solved by column-pivoted QR of the p x p matrix).
+VrftResult design_iv(Experiments experiments, const TransferFunction& td, const std::vector<TransferFunction>& beta,
+                     const Prefilter& l = {}, const Options& opt = {});
 
 /// Flexible VRFT, non-iterative variant (quadcopter §3.2.1): Td(k, z) = k * td_shape(z) with the
 /// static gain k free and C = beta^T rho. With L independent of k (default Td^2/Td(1)^2, or unity,
@@ -118,15 +130,16 @@ VrftResult design_iv(const Experiment& trial, const std::vector<double>& y_instr
 ///   L u = sum_i (rho_i/k) [L beta_i td_shape^-1 y] - rho_i [L beta_i y].
 /// Returns rho and k (k = theta2.theta1/theta1.theta1; exact for one parameter, the thesis's case).
 /// Throws std::invalid_argument naming "prefilter" for the k-dependent kinds (td_one_minus_td, spectral).
-VrftResult design_flexible(const std::vector<Experiment>& experiments, const TransferFunction& td_shape,
+VrftResult design_flexible(Experiments experiments, const TransferFunction& td_shape,
                            const std::vector<TransferFunction>& beta,
                            const Prefilter& l = Prefilter::td_squared_normalized(), const Options& opt = {});
 
 /// Feedback-path VRFT (UPS §3.4): the plant input is u = r - C(z, rho) y. With w = Td^-1 y - u,
 /// rho = argmin mean[L (w - beta^T rho y)]^2; default L = Td^2 (eq. 27). Used for K_iL with
-/// y = i_L and Td = T_diL (ups_current_model) and beta = {1}.
-VrftResult design_feedback_path(const std::vector<Experiment>& experiments, const TransferFunction& td,
-                                const std::vector<TransferFunction>& beta, std::optional<TransferFunction> l = {},
+/// y = i_L and Td = T_diL (ups_current_model) and beta = {1}. The prefilter is td_squared,
+/// td_squared_normalized, unity or user; the others throw std::invalid_argument naming "prefilter".
+VrftResult design_feedback_path(Experiments experiments, const TransferFunction& td,
+                                const std::vector<TransferFunction>& beta, const Prefilter& l = Prefilter::td_squared(),
                                 const Options& opt = {});
 
 /// Structure of an LPV controller (control::LpvController): Q(z^-1) ascending with q[0] = 1,
@@ -142,7 +155,7 @@ struct LpvStructure {
 /// multiplication by f_j(p)), so Td's numerator must have its zeros inside the unit circle.
 /// Every experiment needs p. The result carries theta, rho (= Theta row-major) and the schedule range
 /// of the data; make_lpv_controller() turns it into a controller.
-VrftResult design_lpv(const std::vector<Experiment>& experiments, const TransferFunction& td,
+VrftResult design_lpv(Experiments experiments, const TransferFunction& td,
                       const LpvStructure& structure, const Prefilter& l = {}, const Options& opt = {});
 control::LpvController make_lpv_controller(const VrftResult& r, const LpvStructure& structure);
 
@@ -150,8 +163,8 @@ control::LpvController make_lpv_controller(const VrftResult& r, const LpvStructu
 /// plant input is u = C_v(z, rho) (r - v) - K i_L. With the virtual reference rbar = Td^-1 v,
 /// u = beta_v^T rho (rbar - v) - K i_L is linear in (rho, K):
 ///   L u = sum_i rho_i [L beta_i (Td^-1 - 1) v] - K [L i_L],
-/// experiments carry y = v and p = i_L. Returns rho (voltage controller) followed by K in rho.
-VrftResult design_joint_voltage_current(const std::vector<Experiment>& experiments, const TransferFunction& td,
+/// experiments carry y = v and i_l = i_L. Returns rho (voltage controller) followed by K in rho.
+VrftResult design_joint_voltage_current(Experiments experiments, const TransferFunction& td,
                                         const std::vector<TransferFunction>& beta_v, const Prefilter& l = {},
                                         const Options& opt = {});
 
