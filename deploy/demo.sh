@@ -45,7 +45,7 @@ echo; echo "== gains before the job"
 "$build/bin/sintonia" gains "${flags[@]}" --timeout 15
 echo; echo "== sintonia tune: the quadcopter roll cascade (thesis recipe, guarded trials)"
 "$build/bin/sintonia" tune --asset quad-1 --loop rate,angle,velocity --recipe quadcopter_cascade \
-  --reference quad_rate --param t_m_s=0.0136 --amplitude 0.2 --filter td2_normalised --policy guarded \
+  --reference quadcopter_rate --param t_m_s=0.0136 --amplitude 0.2 --filter td_squared_normalized --policy guarded \
   --experiment-timeout-s 240 --job-timeout-s 900 --job-id demo-cascade "${flags[@]}"
 echo; echo "== gains after the job"
 "$build/bin/sintonia" gains --history "${flags[@]}" --timeout 15

@@ -2,7 +2,7 @@
 # a TuningRequest, renderings of JobStatus/JobResult) and, with DDS, one binary per command.
 add_library(sintonia_tune_args STATIC tune_args.cc)
 target_include_directories(sintonia_tune_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire PRIVATE sintonia_json)
+target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire PRIVATE sintonia_json sintonia_vrft)
 sintonia_strict(sintonia_tune_args)
 
 sintonia_gtest(tune_args_test unit test/tune_args_test.cc)

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 #include "sintonia/json/json_text.h"
+#include "sintonia/vrft/design.h"
+#include "sintonia/vrft/limits.h"
 
 namespace sintonia::tuner::cli {
 namespace {
@@ -17,7 +19,7 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-// Wire enum names without their prefix, lower case: METHOD_VRFT_IV -> vrft_iv.
+// Wire enum names without their prefix, lower case: METHOD_IV -> iv.
 template <class E>
 std::string enum_value(E e, std::string_view prefix) {
   const auto& names = wire::EnumInfo<E>::kNames;
@@ -176,14 +178,14 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
   TuneArgs t;
   wire::TuningRequest& r = t.request;
   r.recipe = "generic";
-  r.method = wire::TuningMethod::METHOD_VRFT;
-  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.method = wire::TuningMethod::METHOD_STANDARD;
+  r.filter = wire::FilterKind::FILTER_TD_ONE_MINUS_TD;
   r.policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
   r.experiment.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
   r.experiment.amplitude = 1.0;
   r.experiment_timeout_s = 60.0;
   r.job_timeout_s = 600.0;
-  bool have_class = false, have_reference = false, have_wait = false;
+  bool have_class = false, have_reference = false, have_wait = false, have_filter = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") {
@@ -224,6 +226,13 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
       r.reference_model.params.push_back({v.substr(0, eq), parse_number("--param " + v.substr(0, eq), v.substr(eq + 1))});
     } else if (a == "--filter") {
       r.filter = parse_enum<wire::FilterKind>(a, v, "FILTER_");
+      have_filter = true;
+    } else if (a == "--ar-order") {
+      const double n = parse_number(a, v);
+      if (n < 1 || n > vrft::kMaxSpectralArOrder || n != std::floor(n))
+        throw std::invalid_argument("--ar-order must be an integer 1.." + std::to_string(vrft::kMaxSpectralArOrder) +
+                                    " (got " + v + ")");
+      r.spectral_ar_order = static_cast<std::int32_t>(n);
     } else if (a == "--user-num") {
       r.user_filter.num = parse_list(a, v);
     } else if (a == "--user-den") {
@@ -269,6 +278,10 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
   if (r.reference_model.kind == wire::ReferenceModelKind::REF_EXPLICIT &&
       (r.reference_model.model.num.empty() || r.reference_model.model.den.empty())) {
     throw std::invalid_argument("--reference explicit needs --num LIST and --den LIST");
+  }
+  if (!have_filter) {  // the method's own default, by its word (the same in the wire enums and the core)
+    const auto method = vrft::method_from_string(enum_value(r.method, "METHOD_"));
+    if (method) r.filter = parse_enum<wire::FilterKind>("--filter", vrft::to_string(vrft::default_prefilter(*method)), "FILTER_");
   }
   if (r.job_id.empty()) r.job_id = default_job_id;
   if (r.req.requester.empty()) r.req.requester = default_requester;

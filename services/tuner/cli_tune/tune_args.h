@@ -12,11 +12,12 @@ namespace sintonia::tuner::cli {
 /// Flags of `sintonia tune` (each names one TuningRequest field; lists are comma- or
 /// space-separated; a flag given twice: the last wins, except --loop and --param, which add):
 ///   --asset ID --loop ID[,ID...] --recipe generic|quadcopter_cascade|ups|lpv
-///   --method vrft|vrft_iv|flexible_vrft|lpv_vrft|feedback_vrft
+///   --method standard|iv|flexible|lpv|feedback|joint
 ///   --class p|pi|pid|linear_tf|resonant|lpv_pid|feedback_gain
-///   --reference explicit|quad_rate|quad_angle|quad_velocity|ups_resonant|second_order
+///   --reference explicit|quadcopter_rate|quadcopter_angle|quadcopter_velocity|ups|second_order
 ///   --num LIST --den LIST (explicit model)   --param NAME=VALUE (designer parameters)
-///   --filter td_1_minus_td|none|td2_normalised|user|spectral  --user-num LIST --user-den LIST
+///   --filter td_one_minus_td|unity|td_squared_normalized|user|spectral|td_squared (default: the method's,
+///     sintonia/vrft/design.h default_prefilter)  --user-num LIST --user-den LIST  --ar-order N (spectral)
 ///   --excitation multisine|square|prbs|steps|pulse_train|pulse_train_x5|sine|ref_steps
 ///   --amplitude A --offset O --duration-s S --period-s S --tones-hz LIST --seed N
 ///   --levels LIST (steps, ref_steps: offset + amplitude * each level, held period-s, in order)

@@ -524,7 +524,7 @@ TEST(CommitProtocol, APoisonedRequestIsRefusedAtOnceWhileAJobRunsOnAnotherLoop) 
   r.asset_id = "quad-2";
   r.loop_ids = {"rate"};
   r.recipe = "generic";
-  r.method = wire::TuningMethod::METHOD_VRFT;
+  r.method = wire::TuningMethod::METHOD_STANDARD;
   r.controller_class = wire::ControllerClass::CTRL_P;
   r.reference_model.kind = wire::ReferenceModelKind::REF_EXPLICIT;
   r.reference_model.model.num = {0.2};

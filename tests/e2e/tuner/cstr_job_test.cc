@@ -78,9 +78,9 @@ std::vector<double> identification_levels() {
 }
 
 std::vector<std::string> cstr_job(const std::string& asset, const std::string& job_id) {
-  return {"tune", "--asset", asset, "--loop", "y", "--recipe", "lpv", "--method", "lpv_vrft", "--class", "lpv_pid",
+  return {"tune", "--asset", asset, "--loop", "y", "--recipe", "lpv", "--method", "lpv", "--class", "lpv_pid",
           "--reference", "explicit", "--num", "0.0172,0.015136", "--den", "1,-1.64,0.6724", "--filter",
-          "td_1_minus_td", "--excitation", "steps", "--amplitude", "1", "--period-s", "6", "--levels",
+          "td_one_minus_td", "--excitation", "steps", "--amplitude", "1", "--period-s", "6", "--levels",
           list(identification_levels()), "--output-limit", "0.6",
           "--trial-excitation", "ref_steps", "--trial-amplitude", "1", "--trial-period-s", "10", "--trial-levels",
           list(levels_of(plantsim::cstr_test_reference(), 100)), "--policy", "guarded",

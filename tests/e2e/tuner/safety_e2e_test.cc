@@ -120,10 +120,10 @@ void dangerous_velocity_job_is_refused(const std::string& loop_vendor, const std
   ASSERT_EQ(before.version, 1u);
   ASSERT_EQ(before.values, (std::vector<double>{0.1809, 0.0}));
 
-  const auto run = sys.sintonia({"tune", "--asset", "quad-s", "--loop", "velocity", "--class", "pi", "--method", "vrft",
-                                 "--reference", "quad_velocity", "--param", "t_m_s=0.0136", "--param", "overshoot=5",
+  const auto run = sys.sintonia({"tune", "--asset", "quad-s", "--loop", "velocity", "--class", "pi", "--method", "standard",
+                                 "--reference", "quadcopter_velocity", "--param", "t_m_s=0.0136", "--param", "overshoot=5",
                                  "--excitation", "pulse_train_x5", "--amplitude", "0.5", "--output-limit", "5",
-                                 "--filter", "td_1_minus_td", "--policy", "guarded", "--experiment-timeout-s", "200",
+                                 "--filter", "td_one_minus_td", "--policy", "guarded", "--experiment-timeout-s", "200",
                                  "--job-timeout-s", "300", "--job-id", "job-danger", "--json"},
                                 330s);
   EXPECT_EQ(run.code, 1) << run.out << run.err << "\ntuner:\n" << sys.tuner->err();
@@ -411,11 +411,11 @@ void bad_requests_change_nothing(const std::string& vendor) {
   raw.asset_id = "quad-t";
   raw.loop_ids = {"rate"};
   raw.recipe = "generic";
-  raw.method = wire::TuningMethod::METHOD_FLEXIBLE_VRFT;
+  raw.method = wire::TuningMethod::METHOD_FLEXIBLE;
   raw.controller_class = wire::ControllerClass::CTRL_P;
-  raw.reference_model.kind = wire::ReferenceModelKind::REF_QUAD_RATE;
+  raw.reference_model.kind = wire::ReferenceModelKind::REF_QUADCOPTER_RATE;
   raw.reference_model.params = {{"t_m_s", std::numeric_limits<double>::quiet_NaN()}};
-  raw.filter = wire::FilterKind::FILTER_TD2_NORMALISED;
+  raw.filter = wire::FilterKind::FILTER_TD_SQUARED_NORMALIZED;
   raw.experiment.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
   raw.experiment.amplitude = 1.0;
   raw.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;

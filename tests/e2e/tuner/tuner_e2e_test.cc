@@ -234,8 +234,8 @@ void quadcopter_cascade_end_to_end(const std::string& loop_vendor, const std::st
   System sys(loop_vendor, tuner_vendor, cli_vendor, o);
 
   const auto tune = sys.sintonia({"tune", "--asset", "quad-c", "--loop", "rate,angle,velocity", "--recipe",
-                                  "quadcopter_cascade", "--reference", "quad_rate", "--param", "t_m_s=0.0136",
-                                  "--amplitude", "0.2", "--filter", "td2_normalised", "--policy", "guarded",
+                                  "quadcopter_cascade", "--reference", "quadcopter_rate", "--param", "t_m_s=0.0136",
+                                  "--amplitude", "0.2", "--filter", "td_squared_normalized", "--policy", "guarded",
                                   "--experiment-timeout-s", "240", "--job-timeout-s", "900", "--job-id", "job-c",
                                   "--json"},
                                  900s);

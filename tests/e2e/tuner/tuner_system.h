@@ -146,14 +146,14 @@ struct System {
   }
 };
 
-// Flexible VRFT of the rate P gain against Td = k (1-a)^2/(z-a)^2 (REF_QUAD_RATE), from a
+// Flexible VRFT of the rate P gain against Td = k (1-a)^2/(z-a)^2 (REF_QUADCOPTER_RATE), from a
 // closed-loop pulse train of amplitude 1 rad/s; guarded trial with the committed gain.
 inline std::vector<std::string> generic_job(const std::string& job_id, const std::string& loop = "rate") {
   return {"tune",        "--asset",      "quad-t",      "--loop",    loop,           "--class",
-          "p",           "--method",     "flexible_vrft", "--reference", "quad_rate", "--param",
+          "p",           "--method",     "flexible", "--reference", "quadcopter_rate", "--param",
           "t_m_s=0.05",  "--excitation", "pulse_train", "--amplitude", "1",          "--output-limit",
           "20",          "--policy",     "guarded",     "--experiment-timeout-s", "120", "--job-timeout-s",
-          "200",         "--filter",     "td2_normalised", "--job-id", job_id, "--json"};
+          "200",         "--filter",     "td_squared_normalized", "--job-id", job_id, "--json"};
 }
 
 // The demo's fleet (deploy/fleet/demo_tuning.conf: the quadcopter roll cascade quad-1 with flight
@@ -174,8 +174,8 @@ inline SystemOptions demo_fleet(int copies) {
 // The demo's cascade job (deploy/demo.sh) on one asset of demo_fleet().
 inline std::vector<std::string> cascade_job(const std::string& asset, const std::string& job_id) {
   return {"tune", "--asset", asset, "--loop", "rate,angle,velocity", "--recipe", "quadcopter_cascade",
-          "--reference", "quad_rate", "--param", "t_m_s=0.0136", "--amplitude", "0.2", "--filter",
-          "td2_normalised", "--policy", "guarded", "--experiment-timeout-s", "240", "--job-timeout-s", "900",
+          "--reference", "quadcopter_rate", "--param", "t_m_s=0.0136", "--amplitude", "0.2", "--filter",
+          "td_squared_normalized", "--policy", "guarded", "--experiment-timeout-s", "240", "--job-timeout-s", "900",
           "--job-id", job_id, "--json"};
 }
 

@@ -98,7 +98,7 @@ void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner
   const std::uint64_t v_cur = sys.states->get("ups-t/current")->active.version;
 
   const auto tune = sys.sintonia({"tune", "--asset", "ups-t", "--loop", "current,voltage", "--recipe", "ups",
-                                  "--reference", "ups_resonant", "--param", "p0=0.9", "--filter", "td_1_minus_td",
+                                  "--reference", "ups", "--param", "p0=0.9", "--filter", "td_one_minus_td",
                                   "--output-limit", "400", "--policy", "guarded", "--experiment-timeout-s", "600",
                                   "--job-timeout-s", "1700", "--job-id", "job-ups", "--json"},
                                  1800s);

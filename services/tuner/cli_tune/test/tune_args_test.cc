@@ -16,21 +16,21 @@ using V = std::vector<std::string>;
 TEST(TuneArgs, BuildsTheRequestFromFlags) {
   const TuneArgs t = parse_tune_args(
       V{"--asset", "quad-a", "--loop", "rate", "--loop", "angle,velocity", "--recipe", "quadcopter_cascade",
-        "--method", "flexible_vrft", "--class", "p", "--reference", "quad_rate", "--param", "t_m_s=0.25", "--filter",
-        "none", "--excitation", "pulse_train_x5", "--amplitude", "0.5", "--duration-s", "12", "--output-limit", "3",
+        "--method", "flexible", "--class", "p", "--reference", "quadcopter_rate", "--param", "t_m_s=0.25", "--filter",
+        "unity", "--excitation", "pulse_train_x5", "--amplitude", "0.5", "--duration-s", "12", "--output-limit", "3",
         "--policy", "guarded", "--experiment-timeout-s", "20", "--job-timeout-s", "100", "--json"},
       "job-1", "alice");
   const wire::TuningRequest& r = t.request;
   EXPECT_EQ(r.asset_id, "quad-a");
   EXPECT_EQ(r.loop_ids, (V{"rate", "angle", "velocity"}));
   EXPECT_EQ(r.recipe, "quadcopter_cascade");
-  EXPECT_EQ(r.method, wire::TuningMethod::METHOD_FLEXIBLE_VRFT);
+  EXPECT_EQ(r.method, wire::TuningMethod::METHOD_FLEXIBLE);
   EXPECT_EQ(r.controller_class, wire::ControllerClass::CTRL_P);
-  EXPECT_EQ(r.reference_model.kind, wire::ReferenceModelKind::REF_QUAD_RATE);
+  EXPECT_EQ(r.reference_model.kind, wire::ReferenceModelKind::REF_QUADCOPTER_RATE);
   ASSERT_EQ(r.reference_model.params.size(), 1u);
   EXPECT_EQ(r.reference_model.params[0].name, "t_m_s");
   EXPECT_EQ(r.reference_model.params[0].value, 0.25);
-  EXPECT_EQ(r.filter, wire::FilterKind::FILTER_NONE);
+  EXPECT_EQ(r.filter, wire::FilterKind::FILTER_UNITY);
   EXPECT_EQ(r.experiment.excitation, wire::ExcitationKind::EXC_PULSE_TRAIN_X5);
   EXPECT_EQ(r.experiment.amplitude, 0.5);
   EXPECT_EQ(r.experiment.duration_s, 12.0);
@@ -46,7 +46,7 @@ TEST(TuneArgs, BuildsTheRequestFromFlags) {
 
 TEST(TuneArgs, LevelsAndAGuardedTrialOfItsOwn) {
   const TuneArgs t = parse_tune_args(
-      V{"--asset", "cstr", "--loop", "y", "--recipe", "lpv", "--method", "lpv_vrft", "--class", "lpv_pid",
+      V{"--asset", "cstr", "--loop", "y", "--recipe", "lpv", "--method", "lpv", "--class", "lpv_pid",
         "--reference", "explicit", "--num", "0.0172,0.015136", "--den", "1,-1.64,0.6724", "--excitation", "steps",
         "--levels", "6.4,4.5,6.4", "--period-s", "6", "--output-limit", "0.6", "--max-saturation-s", "2",
         "--trial-excitation", "ref_steps", "--trial-amplitude", "1", "--trial-period-s", "10", "--trial-levels",
@@ -84,7 +84,7 @@ TEST(TuneArgs, ExplicitModelAndSpecFileWithCommandLineOverride) {
   EXPECT_EQ(t.request.policy, wire::ApplyPolicy::APPLY_ON_APPROVAL);
   EXPECT_EQ(t.request.job_id, "j7");
   EXPECT_EQ(t.request.recipe, "generic");
-  EXPECT_EQ(t.request.method, wire::TuningMethod::METHOD_VRFT);
+  EXPECT_EQ(t.request.method, wire::TuningMethod::METHOD_STANDARD);
 }
 
 struct BadCase {
@@ -102,7 +102,7 @@ TEST(TuneArgs, BadFlagsNameTheFlagAndTheAllowedValues) {
   const std::vector<BadCase> cases{
       {with({"--policy", "maybe"}), "--policy must be log, approve or guarded (got \"maybe\")"},
       {with({"--method", "magic"}),
-       "--method must be vrft, vrft_iv, flexible_vrft, lpv_vrft or feedback_vrft (got \"magic\")"},
+       "--method must be standard, iv, flexible, lpv, feedback or joint (got \"magic\")"},
       {with({"--amplitude", "nan"}), "--amplitude must be a finite number (got \"nan\")"},
       {with({"--job-timeout-s", "-1"}), "--job-timeout-s must be > 0 (got -1)"},
       {with({"--param", "t_m_s"}), "--param must be NAME=VALUE (got \"t_m_s\")"},

@@ -147,26 +147,32 @@ Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfi
                                 enum_name(req.controller_class));
   if (lpv) {
     expect_class(loop, ControllerClass::CTRL_LPV_PID, "controller_class");
-    if (req.method != TuningMethod::METHOD_LPV_VRFT)
-      throw std::invalid_argument("method: the lpv recipe uses METHOD_LPV_VRFT (got " + enum_name(req.method) + ")");
+    if (req.method != TuningMethod::METHOD_LPV)
+      throw std::invalid_argument("method: the lpv recipe uses METHOD_LPV (got " + enum_name(req.method) + ")");
     if (loop.descriptor.schedule_signal.empty())
       throw std::invalid_argument("loop_ids[0]: loop '" + loop.descriptor.loop_id + "' has no schedule_signal");
   }
   switch (req.method) {
-    case TuningMethod::METHOD_VRFT_IV:
-      throw std::invalid_argument("method: METHOD_VRFT_IV needs two trials with the same excitation; no recipe runs it yet");
-    case TuningMethod::METHOD_LPV_VRFT:
+    case TuningMethod::METHOD_IV:
+      throw std::invalid_argument("method: METHOD_IV needs two trials with the same excitation; no recipe runs it yet");
+    case TuningMethod::METHOD_LPV:
       if (loop.descriptor.controller_class != ControllerClass::CTRL_LPV_PID)
-        throw std::invalid_argument("method: METHOD_LPV_VRFT needs a CTRL_LPV_PID loop");
+        throw std::invalid_argument("method: METHOD_LPV needs a CTRL_LPV_PID loop");
       break;
-    case TuningMethod::METHOD_FEEDBACK_VRFT:
+    case TuningMethod::METHOD_JOINT:
+      throw std::invalid_argument("method: METHOD_JOINT needs the voltage and the inductor current of one trial; no "
+                                  "recipe runs it yet");
+    case TuningMethod::METHOD_FEEDBACK:
       if (loop.descriptor.controller_class != ControllerClass::CTRL_FEEDBACK_GAIN)
-        throw std::invalid_argument("method: METHOD_FEEDBACK_VRFT needs a CTRL_FEEDBACK_GAIN loop");
+        throw std::invalid_argument("method: METHOD_FEEDBACK needs a CTRL_FEEDBACK_GAIN loop");
+      if (req.filter == wire::FilterKind::FILTER_TD_ONE_MINUS_TD || req.filter == wire::FilterKind::FILTER_SPECTRAL)
+        throw std::invalid_argument("filter: the feedback method needs FILTER_TD_SQUARED, FILTER_TD_SQUARED_NORMALIZED, "
+                                    "FILTER_UNITY or FILTER_USER (got " + enum_name(req.filter) + ")");
       break;
-    case TuningMethod::METHOD_FLEXIBLE_VRFT:
-      if (req.filter == wire::FilterKind::FILTER_TD_1_MINUS_TD || req.filter == wire::FilterKind::FILTER_SPECTRAL)
-        throw std::invalid_argument("filter: flexible VRFT needs a filter independent of k (FILTER_TD2_NORMALISED, "
-                                    "FILTER_NONE or FILTER_USER)");
+    case TuningMethod::METHOD_FLEXIBLE:
+      if (req.filter == wire::FilterKind::FILTER_TD_ONE_MINUS_TD || req.filter == wire::FilterKind::FILTER_SPECTRAL)
+        throw std::invalid_argument("filter: flexible VRFT needs a filter independent of k (FILTER_TD_SQUARED_NORMALIZED, "
+                                    "FILTER_UNITY or FILTER_USER)");
       break;
     default:
       break;
@@ -177,7 +183,7 @@ Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfi
   if (has_trial(req)) s.guard_experiment = own_trial(req);
   s.method = req.method;
   s.td = reference_model_from_spec(req.reference_model, loop.descriptor.ts_s);
-  s.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  s.prefilter = prefilter_from_request(req);
   r.steps.push_back(std::move(s));
   return r;
 }
@@ -209,11 +215,11 @@ Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopCo
   x5.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN_X5;
 
   RecipeStep s1 = base_step("1 rate loop: flexible VRFT", 0, 1, trial);
-  s1.method = TuningMethod::METHOD_FLEXIBLE_VRFT;
+  s1.method = TuningMethod::METHOD_FLEXIBLE;
   s1.td = m.t1d_shape;
   s1.prefilter = vrft::Prefilter::td_squared_normalized();
   RecipeStep s2 = base_step("2 angle loop: flexible VRFT", 1, 1, trial);
-  s2.method = TuningMethod::METHOD_FLEXIBLE_VRFT;
+  s2.method = TuningMethod::METHOD_FLEXIBLE;
   s2.td = m.t2d_shape;
   s2.prefilter = vrft::Prefilter::td_squared_normalized();
   RecipeStep s3 = base_step("3 validation trial", 1, 1, trial);
@@ -221,9 +227,9 @@ Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopCo
   s3.validates_step = 1;
   s3.td = m.t2d_shape;
   RecipeStep s4 = base_step("4 velocity loop: VRFT (PI) from the x5 pulse-train trial", 2, 2, x5);
-  s4.method = TuningMethod::METHOD_VRFT;
+  s4.method = TuningMethod::METHOD_STANDARD;
   s4.td = m.t3d;
-  s4.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  s4.prefilter = prefilter_from_request(req);
   r.steps = {s1, s2, s3, s4};
   return r;
 }
@@ -289,13 +295,14 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   // 0.58 +- 0.21j to -0.28 (services/tuner/core/test/ups_test.cc).
   const double skip_s = 0.1;
   RecipeStep s1 = base_step("1-2 open-loop multisine trial, K_iL by feedback-path VRFT", 0, 0, ms);
-  s1.method = TuningMethod::METHOD_FEEDBACK_VRFT;
+  s1.method = TuningMethod::METHOD_FEEDBACK;
   // T_diL as the thesis prints it (eq. 41, without the f_s of the backward difference): only it
   // reproduces the thesis's gains from our plant (K_iL(0.60) = 3.949 against 3.955, K_iL(0.85) =
   // 3.09 against 3.37); the physical [C_f f_s (z-1)/z + Y0] Td gives 0.057 and 1.13. The thesis's
   // gain is also the physically sensible one: u = r - K i_L damps the LC (290 Hz) with
   // zeta = (L_f Y0 + K C_f) / (2 sqrt(L_f C_f)), 1.27 at K = 3.95 against 0.2 at K = 0.06.
   s1.td = vrft::ups_current_model_as_printed(model.td, c_f, y0);
+  s1.prefilter = vrft::Prefilter::td_squared();  // UPS eq. 27
   s1.skip_initial_s = skip_s;
   // The multisine is PE of order 12 in exact arithmetic, but at 21.6 kHz its tones (<= 300 Hz)
   // leave every lag direction beyond the third below the gate's rank tolerance: the gate asks
@@ -305,9 +312,9 @@ Recipe ups(const wire::TuningRequest& req, const std::vector<const LoopConfig*>&
   // it: by step 4's guarded trial and step 5's validation, which roll both loops back.
   s1.guarded = false;
   RecipeStep s2 = base_step("3-4 second trial with the current loop closed, resonant VRFT", 1, 1, ms);
-  s2.method = TuningMethod::METHOD_VRFT;
+  s2.method = TuningMethod::METHOD_STANDARD;
   s2.td = model.td;
-  s2.prefilter = prefilter_from_request(req.filter, req.user_filter);
+  s2.prefilter = prefilter_from_request(req);
   s2.skip_initial_s = skip_s;
   s2.quality.required_pe_order = 3;  // what the tones give at 21.6 kHz (see above)
   s2.zeros_in_right_half_disc = true;
@@ -395,17 +402,17 @@ signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpe
     case ReferenceModelKind::REF_EXPLICIT:
       td = checked_tf(spec.model, "reference_model.model");
       break;
-    case ReferenceModelKind::REF_QUAD_RATE:
-    case ReferenceModelKind::REF_QUAD_ANGLE:
-    case ReferenceModelKind::REF_QUAD_VELOCITY: {
+    case ReferenceModelKind::REF_QUADCOPTER_RATE:
+    case ReferenceModelKind::REF_QUADCOPTER_ANGLE:
+    case ReferenceModelKind::REF_QUADCOPTER_VELOCITY: {
       const auto m =
           vrft::quadcopter_reference_models(horizon_param(spec, "t_m_s", ts_s), ts_s, param(spec, "overshoot", 5.0));
-      td = spec.kind == ReferenceModelKind::REF_QUAD_RATE    ? m.t1d_shape
-           : spec.kind == ReferenceModelKind::REF_QUAD_ANGLE ? m.t2d_shape
+      td = spec.kind == ReferenceModelKind::REF_QUADCOPTER_RATE    ? m.t1d_shape
+           : spec.kind == ReferenceModelKind::REF_QUADCOPTER_ANGLE ? m.t2d_shape
                                                              : m.t3d;
       break;
     }
-    case ReferenceModelKind::REF_UPS_RESONANT:
+    case ReferenceModelKind::REF_UPS:
       td = vrft::ups_reference_model(param(spec, "p0"), param(spec, "f0_hz", 60.0), 1.0 / ts_s).td;
       break;
     case ReferenceModelKind::REF_SECOND_ORDER: {
@@ -428,19 +435,27 @@ signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpe
   return td;
 }
 
-vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::TransferFunction& user) {
-  switch (kind) {
-    case wire::FilterKind::FILTER_TD_1_MINUS_TD: return vrft::Prefilter::td_one_minus_td();
-    case wire::FilterKind::FILTER_NONE: return vrft::Prefilter::unity();
-    case wire::FilterKind::FILTER_TD2_NORMALISED: return vrft::Prefilter::td_squared_normalized();
-    case wire::FilterKind::FILTER_SPECTRAL: return vrft::Prefilter::spectral();
-    case wire::FilterKind::FILTER_USER: {
-      const TransferFunction l = checked_tf(user, "user_filter");
+vrft::Prefilter prefilter_from_request(const wire::TuningRequest& request) {
+  using wire::FilterKind;
+  switch (request.filter) {
+    case FilterKind::FILTER_TD_ONE_MINUS_TD: return vrft::Prefilter::td_one_minus_td();
+    case FilterKind::FILTER_UNITY: return vrft::Prefilter::unity();
+    case FilterKind::FILTER_TD_SQUARED_NORMALIZED: return vrft::Prefilter::td_squared_normalized();
+    case FilterKind::FILTER_TD_SQUARED: return vrft::Prefilter::td_squared();
+    case FilterKind::FILTER_SPECTRAL: {
+      const int n = request.spectral_ar_order == 0 ? vrft::Prefilter::kDefaultArOrder : request.spectral_ar_order;
+      if (n < 1 || n > vrft::kMaxSpectralArOrder)
+        throw std::invalid_argument("spectral_ar_order must be in [1, " + std::to_string(vrft::kMaxSpectralArOrder) +
+                                    "] (got " + std::to_string(n) + ")");
+      return vrft::Prefilter::spectral(n);
+    }
+    case FilterKind::FILTER_USER: {
+      const TransferFunction l = checked_tf(request.user_filter, "user_filter");
       if (!l.is_proper() || !l.is_stable()) throw std::invalid_argument("user_filter must be proper and stable");
       return vrft::Prefilter::custom(l);
     }
   }
-  throw std::invalid_argument("filter: unknown value " + std::to_string(static_cast<int>(kind)));
+  throw std::invalid_argument("filter: unknown value " + std::to_string(static_cast<int>(request.filter)));
 }
 
 std::string request_bounds_problem(const wire::TuningRequest& r) {

@@ -87,11 +87,11 @@ wire::TuningRequest request(const std::string& job, const std::string& loop,
   r.asset_id = "a";
   r.loop_ids = {loop};
   r.recipe = "generic";
-  r.method = wire::TuningMethod::METHOD_VRFT;
+  r.method = wire::TuningMethod::METHOD_STANDARD;
   r.controller_class = wire::ControllerClass::CTRL_P;
   r.reference_model.kind = wire::ReferenceModelKind::REF_EXPLICIT;
   r.reference_model.model = {{0.4}, {1.0, -0.5}};  // Td = 0.4/(z - 0.5): met exactly by kp = 0.8
-  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.filter = wire::FilterKind::FILTER_TD_ONE_MINUS_TD;
   r.experiment.excitation = wire::ExcitationKind::EXC_PULSE_TRAIN;
   r.experiment.amplitude = 1.0;
   r.policy = policy;

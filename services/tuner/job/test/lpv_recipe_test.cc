@@ -93,10 +93,10 @@ TEST(LpvRecipe, TunesTheCase1LpvPidAndPassesTheGuardedTrial) {
   r.asset_id = "lpv1";
   r.loop_ids = {"y"};
   r.recipe = "lpv";
-  r.method = wire::TuningMethod::METHOD_LPV_VRFT;
+  r.method = wire::TuningMethod::METHOD_LPV;
   r.controller_class = wire::ControllerClass::CTRL_LPV_PID;
   r.reference_model.model = {{0.0615, 0.0615 * 0.77}, {1.0, -1.34, 0.4489}};  // 0.0615(z+0.77)/(z-0.67)^2
-  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.filter = wire::FilterKind::FILTER_TD_ONE_MINUS_TD;
   r.experiment.excitation = wire::ExcitationKind::EXC_SQUARE;
   r.experiment.amplitude = 1.0;
   r.experiment.period_s = 20.0;

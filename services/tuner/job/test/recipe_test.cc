@@ -13,13 +13,13 @@ namespace {
 
 TEST(ReferenceModelFromSpec, QuadcopterModelsFromTmAndT) {
   wire::ReferenceModelSpec s;
-  s.kind = wire::ReferenceModelKind::REF_QUAD_RATE;
+  s.kind = wire::ReferenceModelKind::REF_QUADCOPTER_RATE;
   s.params = {{"t_m_s", 0.0136}};
   const auto rate = reference_model_from_spec(s, 0.0041);
   EXPECT_NEAR(rate.poles()(0).real(), 0.8699, 5e-5);  // a1 = (1 + p_m)/2
-  s.kind = wire::ReferenceModelKind::REF_QUAD_ANGLE;
+  s.kind = wire::ReferenceModelKind::REF_QUADCOPTER_ANGLE;
   EXPECT_NEAR(reference_model_from_spec(s, 0.0041).poles()(0).real(), 0.9566, 5e-5);
-  s.kind = wire::ReferenceModelKind::REF_QUAD_VELOCITY;
+  s.kind = wire::ReferenceModelKind::REF_QUADCOPTER_VELOCITY;
   const auto t3 = reference_model_from_spec(s, 0.0041);
   EXPECT_NEAR(t3.zeros()(0).real(), 0.99462, 5e-6);
   EXPECT_NEAR(t3.dc_gain(), 1.0, 1e-9);
@@ -27,7 +27,7 @@ TEST(ReferenceModelFromSpec, QuadcopterModelsFromTmAndT) {
 
 TEST(ReferenceModelFromSpec, UpsModelHasUnitGainAt60Hz) {
   wire::ReferenceModelSpec s;
-  s.kind = wire::ReferenceModelKind::REF_UPS_RESONANT;
+  s.kind = wire::ReferenceModelKind::REF_UPS;
   s.params = {{"p0", 0.75}};
   const auto td = reference_model_from_spec(s, 1.0 / 21600.0);
   EXPECT_NEAR(std::abs(td.freq_response_hz(60.0, 21600.0)), 1.0, 1e-9);
@@ -35,7 +35,7 @@ TEST(ReferenceModelFromSpec, UpsModelHasUnitGainAt60Hz) {
 
 TEST(ReferenceModelFromSpec, MissingParameterNamesIt) {
   wire::ReferenceModelSpec s;
-  s.kind = wire::ReferenceModelKind::REF_QUAD_RATE;
+  s.kind = wire::ReferenceModelKind::REF_QUADCOPTER_RATE;
   try {
     reference_model_from_spec(s, 0.0041);
     FAIL();
@@ -59,7 +59,7 @@ using testing::quad_request;
 
 TEST(QuadcopterCascadeRecipe, TunesRateAngleThenVelocityWithGuardedCommits) {
   QuadFixture f;
-  const auto o = f.h->request(quad_request(wire::FilterKind::FILTER_NONE));
+  const auto o = f.h->request(quad_request(wire::FilterKind::FILTER_UNITY));
   ASSERT_EQ(o.reply.rep.status, wire::ReplyStatus::STATUS_OK) << o.reply.rep.reason;
   const auto& res = f.h->engine().results().at("q1");
   ASSERT_EQ(res.final_phase, wire::JobPhase::PHASE_DONE) << res.reason;
@@ -100,7 +100,7 @@ TEST(QuadcopterCascadeRecipe, EveryTrialLetsTheCascadeSettleFirst) {
       testing::quad_loop("velocity", ControllerClass::CTRL_PI, Structure::kPi, {"rho", "varrho"},
                          {{-1.0, 1.0}, {-1.0, 1.0}}, {0.1809, 0.0})};
   const std::vector<const LoopConfig*> ptrs{&loops[0], &loops[1], &loops[2]};
-  wire::TuningRequest req = quad_request(wire::FilterKind::FILTER_NONE);
+  wire::TuningRequest req = quad_request(wire::FilterKind::FILTER_UNITY);
   for (const auto& [asked, want] : {std::pair{0.0, 3.0}, std::pair{0.5, 0.5}}) {
     req.experiment.settle_s = asked;
     const Recipe r = make_recipe(req, ptrs);
@@ -114,7 +114,7 @@ TEST(QuadcopterCascadeRecipe, EveryTrialLetsTheCascadeSettleFirst) {
 
 TEST(QuadcopterCascadeRecipe, TdOneMinusTdOnTheVelocityLoopIsRefusedAndTheInnerLoopsRestored) {
   QuadFixture f;
-  f.h->request(quad_request(wire::FilterKind::FILTER_TD_1_MINUS_TD));
+  f.h->request(quad_request(wire::FilterKind::FILTER_TD_ONE_MINUS_TD));
   const auto& res = f.h->engine().results().at("q1");
   EXPECT_EQ(res.final_phase, wire::JobPhase::PHASE_FAILED);
   EXPECT_EQ(res.reason.rfind("verification: predicted closed loop unstable", 0), 0u) << res.reason;
@@ -153,7 +153,7 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   r.recipe = "ups";
   r.loop_ids = {"current", "voltage"};
   r.reference_model.params = {{"p0", 0.6}};
-  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.filter = wire::FilterKind::FILTER_TD_ONE_MINUS_TD;
   const Recipe rec = make_recipe(r, {&cur, &volt});
   ASSERT_EQ(rec.steps.size(), 4u);
   // 0: baseline of the voltage loop on the nominal sine 127 sqrt(2) sin(2 pi 60 t), 0.5 s.
@@ -169,7 +169,7 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   // feedback-path VRFT against T_diL = [C_f (z-1)/z + Y0] Td as the thesis prints it (eq. 41);
   // not guarded on its own. The first 0.1 s of both identification trials are not solved.
   const auto& s1 = rec.steps[1];
-  EXPECT_EQ(s1.method, wire::TuningMethod::METHOD_FEEDBACK_VRFT);
+  EXPECT_EQ(s1.method, wire::TuningMethod::METHOD_FEEDBACK);
   EXPECT_EQ(s1.experiment.excitation, wire::ExcitationKind::EXC_MULTISINE);
   EXPECT_EQ(s1.experiment.amplitude, 10.0);
   EXPECT_EQ(s1.experiment.duration_s, 1.0);
@@ -187,7 +187,7 @@ TEST(UpsRecipe, ChainsTheThesisStepsWithItsModels) {
   EXPECT_EQ(s1.skip_initial_s, 0.1);
   // 3-4: second trial with the current loop closed, resonant VRFT with Td = k z (z-z0)^2/(z-p0)^4.
   const auto& s2 = rec.steps[2];
-  EXPECT_EQ(s2.method, wire::TuningMethod::METHOD_VRFT);
+  EXPECT_EQ(s2.method, wire::TuningMethod::METHOD_STANDARD);
   EXPECT_EQ(s2.loop_index, 1u);
   EXPECT_TRUE(s2.zeros_in_right_half_disc);
   EXPECT_NEAR(std::abs(s2.td.freq_response(w)), 1.0, 1e-9);
@@ -316,7 +316,7 @@ wire::TuningRequest bounded_request() {
   r.job_id = "job-1";
   r.recipe = "generic";
   r.loop_ids = {"y"};
-  r.method = wire::TuningMethod::METHOD_VRFT;
+  r.method = wire::TuningMethod::METHOD_STANDARD;
   r.controller_class = wire::ControllerClass::CTRL_PI;
   r.reference_model.kind = wire::ReferenceModelKind::REF_EXPLICIT;
   r.reference_model.model = {{0.4}, {1.0, -0.6}};
@@ -465,7 +465,7 @@ TEST(RequestBounds, DesignerHorizonsAndDatasetSamplesAtTheLoopsTs) {
   EXPECT_EQ(recipe_error(r, loop), "reference_model.params.settling_time_s: 2e+06 samples of ts_s, at most 1e+06");
   r.reference_model.params = {{"settling_time_s", 1.0}, {"delay_samples", 61.0}};
   EXPECT_EQ(recipe_error(r, loop), "");
-  r.reference_model.kind = wire::ReferenceModelKind::REF_QUAD_RATE;
+  r.reference_model.kind = wire::ReferenceModelKind::REF_QUADCOPTER_RATE;
   r.reference_model.params = {{"t_m_s", 1e9}};
   EXPECT_EQ(recipe_error(r, loop), "reference_model.params.t_m_s: 1e+10 samples of ts_s, at most 1e+06");
   // A live dataset of at most 10^6 samples: 3600 s at 1 ms is 3.6e6.
@@ -475,7 +475,7 @@ TEST(RequestBounds, DesignerHorizonsAndDatasetSamplesAtTheLoopsTs) {
   EXPECT_EQ(recipe_error(r, fast), "");
   r.experiment.duration_s = 3600.0;
   EXPECT_EQ(recipe_error(r, fast),
-            "experiment.duration_s: step 'y: METHOD_VRFT' at ts_s 0.001: 3.6e+06 samples, at most 1e+06");
+            "experiment.duration_s: step 'y: METHOD_STANDARD' at ts_s 0.001: 3.6e+06 samples, at most 1e+06");
   // The UPS's sine trials run at the period 1/f0_hz.
   const LoopConfig cur = simple_loop("current", wire::ControllerClass::CTRL_FEEDBACK_GAIN, 1.0 / 21600.0);
   const LoopConfig volt = simple_loop("voltage", wire::ControllerClass::CTRL_RESONANT, 1.0 / 21600.0);

@@ -156,7 +156,7 @@ wire::TuningRequest ups_request(double p0) {
   r.loop_ids = {"current", "voltage"};
   r.recipe = "ups";
   r.reference_model.params = {{"p0", p0}};
-  r.filter = wire::FilterKind::FILTER_TD_1_MINUS_TD;
+  r.filter = wire::FilterKind::FILTER_TD_ONE_MINUS_TD;
   r.experiment.output_limit = 2000.0;
   r.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
   r.experiment_timeout_s = 120.0;

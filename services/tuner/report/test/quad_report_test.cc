@@ -21,7 +21,7 @@ namespace {
 TEST(QuadcopterJobReport, HoldsTheEngineFiguresAndOnePngPerTrial) {
   namespace fs = std::filesystem;
   testing::QuadFixture f;
-  f.h->request(testing::quad_request(wire::FilterKind::FILTER_NONE));
+  f.h->request(testing::quad_request(wire::FilterKind::FILTER_UNITY));
   const auto reports = f.h->all<WriteReport>();
   ASSERT_EQ(reports.size(), 1u);
   const JobReport& rep = reports[0].report;

@@ -46,9 +46,9 @@ JobReport sample_report() {
   r.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
   r.final_phase = wire::JobPhase::PHASE_DONE;
   StepReport s;
-  s.name = "L1: METHOD_VRFT";
+  s.name = "L1: METHOD_STANDARD";
   s.loop_id = "L1";
-  s.method = "METHOD_VRFT";
+  s.method = "METHOD_STANDARD";
   s.outcome = "committed (guarded trial passed)";
   s.old_gains.names = {"kp"};
   s.old_gains.values = {0.2};

@@ -31,8 +31,8 @@ struct RecipeStep {
   /// request's trial if it names one, else the step's own one when it is closed loop, else reference
   /// steps of the same amplitude).
   wire::ExperimentDesign guard_experiment;
-  wire::TuningMethod method = wire::TuningMethod::METHOD_VRFT;
-  /// Td (METHOD_FLEXIBLE_VRFT: the shape, Td = k * td).
+  wire::TuningMethod method = wire::TuningMethod::METHOD_STANDARD;
+  /// Td (METHOD_FLEXIBLE: the shape, Td = k * td).
   signal::TransferFunction td;
   vrft::Prefilter prefilter;
   /// kValidate: measure against the Td of this earlier step (its flexible k applied).
@@ -89,18 +89,19 @@ std::string request_bounds_problem(const wire::TuningRequest& request);
 
 /// The reference model a request names, for a loop of sampling period ts_s:
 ///   REF_EXPLICIT       model (finite, proper, stable, nonzero, relative degree >= 1)
-///   REF_QUAD_RATE      params t_m_s [, overshoot (5)]  -> (1-a1)^2/(z-a1)^2 (flexible shape)
-///   REF_QUAD_ANGLE     params t_m_s                    -> (1-a2)^2/(z-a2)^2
-///   REF_QUAD_VELOCITY  params t_m_s [, overshoot]      -> T3d (eq. 12)
-///   REF_UPS_RESONANT   params p0 [, f0_hz (60)]        -> k z (z-z0)^2/(z-p0)^4, fs = 1/ts_s
+///   REF_QUADCOPTER_RATE      params t_m_s [, overshoot (5)]  -> (1-a1)^2/(z-a1)^2 (flexible shape)
+///   REF_QUADCOPTER_ANGLE     params t_m_s                    -> (1-a2)^2/(z-a2)^2
+///   REF_QUADCOPTER_VELOCITY  params t_m_s [, overshoot]      -> T3d (eq. 12)
+///   REF_UPS   params p0 [, f0_hz (60)]        -> k z (z-z0)^2/(z-p0)^4, fs = 1/ts_s
 ///   REF_SECOND_ORDER   params settling_time_s (>= 4 ts_s), overshoot [0, 1) [, delay_samples (0)]
 /// t_m_s and settling_time_s are at most vrft::kMaxModelHorizonSamples ts_s, delay_samples an
 /// integer in [0, vrft::kMaxDesignerDelaySamples].
 /// Throws std::invalid_argument naming "reference_model.<field>" and the range.
 signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpec& spec, double ts_s);
 
-/// The prefilter a request names (FILTER_USER: user_filter, finite, proper, stable).
-vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::TransferFunction& user);
+/// The prefilter a request names (FILTER_USER: user_filter, finite, proper, stable; FILTER_SPECTRAL:
+/// spectral_ar_order in [1, vrft::kMaxSpectralArOrder], 0 for the default 8).
+vrft::Prefilter prefilter_from_request(const wire::TuningRequest& request);
 
 /// Builds the recipe named by request.recipe for the loops given (loops[i] is request.loop_ids[i]):
 ///   "generic"            one loop (any class; the request's method, model, filter, experiment);
@@ -118,7 +119,7 @@ vrft::Prefilter prefilter_from_request(wire::FilterKind kind, const wire::Transf
 ///                        0.1 s), 5 load-step validation: 0 -> load_admittance_s at 0.5 s and
 ///                        back 2.2 s later, both RMS envelopes after each step, no
 ///                        sample of the bridge voltage at the bus limits;
-///   "lpv"                one loop of class CTRL_LPV_PID, METHOD_LPV_VRFT, scheduled on the loop's
+///   "lpv"                one loop of class CTRL_LPV_PID, METHOD_LPV, scheduled on the loop's
 ///                        schedule signal (CSTR: its output; LPV plant: p).
 /// First request_bounds_problem(request), then the recipe; each step's experiment and trial must
 /// hold at most vrft::kMaxLiveDatasetSamples samples at the ts_s of the loop the step measures.
