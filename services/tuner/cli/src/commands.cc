@@ -114,10 +114,10 @@ std::vector<vrft::Experiment> load_experiments(const Args& args, const DesignSet
   const auto files = args.all("--data");
   const auto iv = args.all("--iv-data");
   if (files.empty()) throw UsageError("--data FILE is required (repeat it for several experiments)");
-  if (d.method == "iv" && iv.size() != files.size())
+  if (d.design.method == vrft::Method::kIv && iv.size() != files.size())
     throw UsageError("method iv needs one --iv-data FILE per --data FILE (got " + std::to_string(iv.size()) + " for " +
                      std::to_string(files.size()) + ")");
-  if (d.method != "iv" && !iv.empty()) throw UsageError("--iv-data is only used by method = iv");
+  if (d.design.method != vrft::Method::kIv && !iv.empty()) throw UsageError("--iv-data is only used by method = iv");
   std::vector<vrft::Experiment> out;
   // The rows of the --data files together, and of the --iv-data files, at most kMaxDatasetSamples.
   std::size_t rows_left = vrft::kMaxDatasetSamples, iv_rows_left = vrft::kMaxDatasetSamples;
@@ -127,16 +127,17 @@ std::vector<vrft::Experiment> load_experiments(const Args& args, const DesignSet
     e.name = files[i];
     e.u = t.column(d.col_u);
     e.y = t.column(d.col_y);
-    if (d.method == "lpv" || d.method == "joint") e.p = t.column(d.col_p);
+    if (d.design.method == vrft::Method::kLpv) e.p = t.column(d.col_p);
+    if (d.design.method == vrft::Method::kJoint) e.i_l = t.column(d.col_i_l);
     if (t.has(d.col_r)) e.r = t.column(d.col_r);
-    if (d.method == "iv") {
+    if (d.design.method == vrft::Method::kIv) {
       const CsvTable t2 = read_csv(iv[i], iv_rows_left);
       e.y2 = t2.column(d.col_y);
       iv_rows_left -= e.y2.size();
     }
     rows_left -= e.u.size();
-    if (d.options.skip_initial_rows >= e.u.size())
-      throw UsageError("spec: options.skip_initial_rows = " + std::to_string(d.options.skip_initial_rows) +
+    if (d.design.options.skip_initial_rows >= e.u.size())
+      throw UsageError("spec: options.skip_initial_rows = " + std::to_string(d.design.options.skip_initial_rows) +
                        " skips every row of " + files[i] + " (" + std::to_string(e.u.size()) + " rows)");
     out.push_back(std::move(e));
   }
@@ -154,14 +155,14 @@ void print_result(std::ostream& out, const DesignSetup& d, const vrft::VrftResul
   const auto& dg = r.diagnostics;
   if (json) {
     out << "{\n  \"status\": " << json::quote(vrft::to_string(r.status)) << ",\n  \"reason\": " << json::quote(r.reason)
-        << ",\n  \"method\": " << json::quote(d.method) << ",\n  \"controller\": " << json::quote(d.controller_kind)
-        << ",\n  \"reference\": " << json::quote(d.td.to_string()) << ",\n  \"gains\": {";
+        << ",\n  \"method\": " << json::quote(vrft::to_string(d.design.method)) << ",\n  \"controller\": " << json::quote(d.controller_kind)
+        << ",\n  \"reference\": " << json::quote(d.design.td.to_string()) << ",\n  \"gains\": {";
     for (std::size_t i = 0; i < d.param_names.size() && static_cast<Eigen::Index>(i) < r.rho.size(); ++i)
       out << (i ? ", " : "") << json::quote(d.param_names[i]) << ": " << json::number(r.rho(static_cast<Eigen::Index>(i)));
     out << "},\n  \"gain_vector\": [";
     for (Eigen::Index i = 0; i < r.rho.size(); ++i) out << (i ? ", " : "") << json::number(r.rho(i));
     out << "],\n  \"k\": " << json::number(r.k);
-    if (d.method == "lpv")
+    if (d.design.method == vrft::Method::kLpv)
       out << ",\n  \"schedule_range\": [" << json::number(r.schedule_range.min) << ", " << json::number(r.schedule_range.max) << "]";
     out << ",\n  \"diagnostics\": {\"j_vr\": " << json::number(dg.j_vr) << ", \"condition_number\": "
         << json::number(dg.condition_number) << ", \"rank\": " << dg.rank << ", \"num_params\": " << dg.num_params
@@ -176,9 +177,9 @@ void print_result(std::ostream& out, const DesignSetup& d, const vrft::VrftResul
     out << "]\n}\n";
     return;
   }
-  out << "method:      " << d.method << "\ncontroller:  " << d.controller_kind << "\nreference:   " << d.td_description
-      << "  Td = " << d.td.to_string() << (d.method == "flexible" ? " (times k)" : "") << "\nprefilter:   "
-      << (d.method == "feedback" ? (d.feedback_prefilter ? "user" : "td_squared") : vrft::to_string(d.prefilter.kind))
+  out << "method:      " << vrft::to_string(d.design.method) << "\ncontroller:  " << d.controller_kind << "\nreference:   " << d.td_description
+      << "  Td = " << d.design.td.to_string() << (d.design.method == vrft::Method::kFlexible ? " (times k)" : "")
+      << "\nprefilter:   " << vrft::to_string(d.design.prefilter.kind)
       << "\nstatus:      " << vrft::to_string(r.status) << (r.reason.empty() ? "" : " (" + r.reason + ")") << "\n";
   out << std::setprecision(10);
   if (r.rho.size() > 0) {
@@ -187,7 +188,7 @@ void print_result(std::ostream& out, const DesignSetup& d, const vrft::VrftResul
       out << "  " << std::left << std::setw(14) << d.param_names[i] << " = " << r.rho(static_cast<Eigen::Index>(i)) << "\n";
   }
   if (std::isfinite(r.k)) out << "static gain k of Td(k, z): " << r.k << "\n";
-  if (d.method == "lpv") out << "schedule range of the data: [" << r.schedule_range.min << ", " << r.schedule_range.max << "]\n";
+  if (d.design.method == vrft::Method::kLpv) out << "schedule range of the data: [" << r.schedule_range.min << ", " << r.schedule_range.max << "]\n";
   out << std::setprecision(6) << "diagnostics:\n  J_VR = " << dg.j_vr << "\n  condition number = " << dg.condition_number
       << "\n  rank = " << dg.rank << " of " << dg.num_params << "\n  samples used = " << dg.samples_used
       << " (last " << dg.rows_dropped_per_experiment << " row(s) of each experiment dropped for reldeg)\n";
@@ -281,7 +282,7 @@ int cmd_design(const std::vector<std::string>& argv, std::ostream& out, std::ost
     const DesignSetup d = make_setup(spec);
     spec.check_all_used();
     const auto exps = load_experiments(args, d);
-    const vrft::VrftResult r = run_design(d, exps);
+    const vrft::VrftResult r = vrft::design(d.design, exps);
     print_result(out, d, r, args.has_bool("--json"));
     return r.ok() ? kExitOk : kExitDesignFailed;
   } catch (const std::invalid_argument& e) {
@@ -315,7 +316,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     if (!args.one("--gains").empty()) {
       gains = parse_list(args.one("--gains"), "--gains");
     } else if (!args.all("--data").empty()) {
-      const vrft::VrftResult r = run_design(d, load_experiments(args, d));
+      const vrft::VrftResult r = vrft::design(d.design, load_experiments(args, d));
       if (!r.ok()) {
         err << "sintonia evaluate: design failed: " << r.reason << "\n";
         return kExitDesignFailed;
@@ -328,7 +329,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     }
     const std::string plant_name = args.one("--plant");
     double k_il = args.number("--k-il", 0.0);
-    if (d.method == "joint") {  // the gains are the voltage controller's, then K_iL
+    if (d.design.method == vrft::Method::kJoint) {  // the gains are the voltage controller's, then K_iL
       if (plant_name != "ups")
         throw UsageError("method joint designs a UPS voltage controller and K_iL: evaluate it with --plant ups");
       if (!args.one("--k-il").empty()) throw UsageError("method joint designs K_iL (its last gain): drop --k-il");
@@ -340,7 +341,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     }
     k = args.number("--k", k);
     auto controller = make_controller(d, gains, range);
-    const signal::TransferFunction td = k * d.td;
+    const signal::TransferFunction td = k * d.design.td;
     std::unique_ptr<plantsim::Plant> plant;
     std::vector<vrft::Loop> loops;
     vrft::SimulationOptions opt;

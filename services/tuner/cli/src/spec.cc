@@ -188,7 +188,7 @@ TransferFunction coefficients_tf(const Spec& s, const std::string& prefix) {
   return keyed({{"num", n}, {"den", d}}, [&] { return TransferFunction(num, den); });
 }
 
-TransferFunction read_reference(const Spec& s, const std::string& method, std::string& desc) {
+TransferFunction read_reference(const Spec& s, vrft::Method method, std::string& desc) {
   const std::string kind = s.get("reference", "explicit");
   if (kind == "explicit") {
     desc = "explicit";
@@ -202,7 +202,7 @@ TransferFunction read_reference(const Spec& s, const std::string& method, std::s
                          [&] { return vrft::quadcopter_reference_models(t_m, ts, os); });
     desc = kind;
     if (kind == "quadcopter_velocity") return m.t3d;
-    if (method != "flexible")
+    if (method != vrft::Method::kFlexible)
       throw std::invalid_argument("spec: reference " + kind + " is Td(k, z) with k free: use method = flexible");
     return kind == "quadcopter_rate" ? m.t1d_shape : m.t2d_shape;
   }
@@ -242,88 +242,87 @@ TransferFunction read_reference(const Spec& s, const std::string& method, std::s
 
 DesignSetup make_setup(const Spec& s) {
   DesignSetup d;
-  d.method = s.get("method", "standard");
-  const std::set<std::string> methods{"standard", "iv", "flexible", "lpv", "feedback", "joint"};
-  if (!methods.count(d.method))
-    throw std::invalid_argument("spec: method must be standard, iv, flexible, lpv, feedback or joint (got '" + d.method + "')");
-  d.controller_kind = s.get("controller", d.method == "lpv" ? "lpv_pid" : (d.method == "feedback" ? "feedback_gain" : "pi"));
+  using vrft::Method;
+  const std::string method = s.get("method", "standard");
+  const auto m = vrft::method_from_string(method);
+  if (!m)
+    throw std::invalid_argument("spec: method must be standard, iv, flexible, lpv, feedback or joint (got '" + method + "')");
+  d.design.method = *m;
+  d.controller_kind = s.get("controller", *m == Method::kLpv ? "lpv_pid" : (*m == Method::kFeedback ? "feedback_gain" : "pi"));
   const std::string& c = d.controller_kind;
+  auto& beta = d.design.beta;
+  auto& lpv = d.design.lpv;
   if (c == "p") {
-    d.beta = control::PController().basis();
+    beta = control::PController().basis();
     d.param_names = {"kp"};
   } else if (c == "pi") {
-    d.beta = control::PiController().basis();
+    beta = control::PiController().basis();
     d.param_names = {"rho", "varrho"};
   } else if (c == "pid") {
-    d.beta = control::PidController().basis();
+    beta = control::PidController().basis();
     d.param_names = {"kp", "ki", "kd"};
   } else if (c == "resonant") {
     d.resonant_poles = s.get_int("resonant.poles", 2, 2, 4);  // before the basis of that many monomials
     d.resonant_f0_hz = s.get_double("resonant.f0_hz", 60.0);
     d.resonant_fs_hz = s.get_double("resonant.fs_hz", 21600.0);
-    d.beta = keyed({{"num_poles", "resonant.poles"}, {"f0_hz", "resonant.f0_hz"}, {"fs_hz", "resonant.fs_hz"}}, [&] {
+    beta = keyed({{"num_poles", "resonant.poles"}, {"f0_hz", "resonant.f0_hz"}, {"fs_hz", "resonant.fs_hz"}}, [&] {
       return control::ResonantController(d.resonant_poles, d.resonant_f0_hz, d.resonant_fs_hz).basis();
     });
     for (int i = 0; i <= d.resonant_poles; ++i) d.param_names.push_back("rho_z^" + std::to_string(d.resonant_poles - i));
   } else if (c == "feedback_gain") {
-    d.beta = control::FeedbackGain().basis();
+    beta = control::FeedbackGain().basis();
     d.param_names = {"k"};
   } else if (c == "lpv_pid" || c == "lpv") {
-    if (d.method != "lpv") throw std::invalid_argument("spec: controller " + c + " needs method = lpv");
+    if (*m != Method::kLpv) throw std::invalid_argument("spec: controller " + c + " needs method = lpv");
     const int max_p = static_cast<int>(vrft::kMaxControllerParameters);
     const int deg = s.get_int("lpv.basis_degree", 1, 0, max_p - 1);
     if (c == "lpv") {
-      d.lpv.q = s.get_list("lpv.q", vrft::kMaxTfCoefficients);
-      if (d.lpv.q[0] != 1.0) throw std::invalid_argument("spec: lpv.q must start with q0 = 1 (Q(z^-1) monic)");
-      d.lpv.n = static_cast<std::size_t>(s.get_int("lpv.n", 3, 1, max_p));
+      lpv.q = s.get_list("lpv.q", vrft::kMaxTfCoefficients);
+      if (lpv.q[0] != 1.0) throw std::invalid_argument("spec: lpv.q must start with q0 = 1 (Q(z^-1) monic)");
+      lpv.n = static_cast<std::size_t>(s.get_int("lpv.n", 3, 1, max_p));
     }
     // Theta is n x (deg + 1): the regression's parameters.
-    if (d.lpv.n * static_cast<std::size_t>(deg + 1) > vrft::kMaxControllerParameters)
-      throw std::invalid_argument("spec: lpv.n x (lpv.basis_degree + 1) = " + std::to_string(d.lpv.n) + " x " +
+    if (lpv.n * static_cast<std::size_t>(deg + 1) > vrft::kMaxControllerParameters)
+      throw std::invalid_argument("spec: lpv.n x (lpv.basis_degree + 1) = " + std::to_string(lpv.n) + " x " +
                                   std::to_string(deg + 1) + " parameters, at most " + std::to_string(max_p));
-    d.lpv.basis = control::ScheduleBasis::monomials(deg);
-    for (std::size_t i = 0; i < d.lpv.n; ++i)
-      for (std::size_t j = 0; j < d.lpv.basis.size(); ++j)
-        d.param_names.push_back("theta_" + std::to_string(i) + "_" + d.lpv.basis.names[j]);
+    lpv.basis = control::ScheduleBasis::monomials(deg);
+    for (std::size_t i = 0; i < lpv.n; ++i)
+      for (std::size_t j = 0; j < lpv.basis.size(); ++j)
+        d.param_names.push_back("theta_" + std::to_string(i) + "_" + lpv.basis.names[j]);
   } else {
     throw std::invalid_argument("spec: controller must be p, pi, pid, resonant, feedback_gain, lpv_pid or lpv (got '" + c + "')");
   }
-  if (d.method == "lpv" && c != "lpv_pid" && c != "lpv") throw std::invalid_argument("spec: method lpv needs controller lpv_pid or lpv");
-  if (d.method == "joint") d.param_names.push_back("k_il");
+  if (*m == Method::kLpv && c != "lpv_pid" && c != "lpv") throw std::invalid_argument("spec: method lpv needs controller lpv_pid or lpv");
+  if (*m == Method::kJoint) d.param_names.push_back("k_il");
 
-  d.td = read_reference(s, d.method, d.td_description);
-  const std::string pf = s.get("prefilter", d.method == "flexible" ? "td_squared_normalized" : (d.method == "feedback" ? "td_squared" : "td_one_minus_td"));
-  using K = vrft::Prefilter::Kind;
-  if (pf == "td_one_minus_td") d.prefilter = {K::kTdOneMinusTd, TransferFunction(), 8};
-  else if (pf == "unity") d.prefilter = vrft::Prefilter::unity();
-  else if (pf == "td_squared_normalized") d.prefilter = vrft::Prefilter::td_squared_normalized();
-  else if (pf == "spectral") d.prefilter = vrft::Prefilter::spectral(s.get_int("prefilter.ar_order", 8, 1, vrft::kMaxSpectralArOrder));
-  else if (pf == "user") d.prefilter = vrft::Prefilter::custom(coefficients_tf(s, "prefilter"));
-  else if (pf == "td_squared" && d.method == "feedback") d.feedback_prefilter.reset();
-  else
-    throw std::invalid_argument("spec: prefilter must be td_one_minus_td, unity, td_squared_normalized, spectral or user"
-                                " (or td_squared for method feedback) (got '" + pf + "')");
-  if (d.method == "feedback" && pf != "td_squared") {
-    if (d.prefilter.kind == K::kUnity) d.feedback_prefilter = TransferFunction();
-    else if (d.prefilter.kind == K::kUser) d.feedback_prefilter = d.prefilter.user;
-    else if (d.prefilter.kind == K::kTdSquaredNormalized) d.feedback_prefilter = (1.0 / (d.td.dc_gain() * d.td.dc_gain())) * (d.td * d.td);
-    else throw std::invalid_argument("spec: prefilter for method feedback must be td_squared, td_squared_normalized, unity or user");
-  }
+  d.design.td = read_reference(s, *m, d.td_description);
+  const std::string pf = s.get("prefilter", vrft::to_string(vrft::default_prefilter(*m)));
+  const auto kind = vrft::prefilter_kind_from_string(pf);
+  if (!kind)
+    throw std::invalid_argument("spec: prefilter must be td_one_minus_td, unity, td_squared_normalized, td_squared, "
+                                "spectral or user (got '" + pf + "')");
+  vrft::Prefilter& l = d.design.prefilter;
+  l.kind = *kind;
+  if (*kind == vrft::Prefilter::Kind::kSpectral)
+    l.ar_order = s.get_int("prefilter.ar_order", vrft::Prefilter::kDefaultArOrder, 1, vrft::kMaxSpectralArOrder);
+  if (*kind == vrft::Prefilter::Kind::kUser) l.user = coefficients_tf(s, "prefilter");
   // Checked against each experiment's rows when the data are read (load_experiments).
-  d.options.skip_initial_rows = static_cast<std::size_t>(
+  vrft::Options& o = d.design.options;
+  o.skip_initial_rows = static_cast<std::size_t>(
       s.get_int("options.skip_initial_rows", 0, 0, static_cast<int>(vrft::kMaxDatasetSamples)));
-  d.options.reject_bad_zeros = s.get_bool("options.reject_bad_zeros", false);
-  d.options.rank_tolerance = s.get_double("options.rank_tolerance", 1e-10);
+  o.reject_bad_zeros = s.get_bool("options.reject_bad_zeros", false);
+  o.rank_tolerance = s.get_double("options.rank_tolerance", 1e-10);
   d.col_u = s.get("columns.u", "u");
   d.col_y = s.get("columns.y", "y");
-  d.col_p = s.get("columns.p", d.method == "joint" ? "i_l" : "p");
+  if (*m == Method::kLpv) d.col_p = s.get("columns.p", "p");
+  if (*m == Method::kJoint) d.col_i_l = s.get("columns.i_l", "i_l");
   d.col_r = s.get("columns.r", "r");
   return d;
 }
 
 std::unique_ptr<control::Controller> make_controller(const DesignSetup& s, const std::vector<double>& g,
                                                      const control::ScheduleRange& range) {
-  const std::size_t need = s.param_names.size() - (s.method == "joint" ? 1 : 0);
+  const std::size_t need = s.param_names.size() - (s.design.method == vrft::Method::kJoint ? 1 : 0);
   if (g.size() != need)
     throw std::invalid_argument("gains must have " + std::to_string(need) + " values for controller " +
                                 s.controller_kind + " (got " + std::to_string(g.size()) + ")");
@@ -334,20 +333,11 @@ std::unique_ptr<control::Controller> make_controller(const DesignSetup& s, const
   if (c == "resonant")
     return std::make_unique<control::ResonantController>(s.resonant_poles, s.resonant_f0_hz, s.resonant_fs_hz, g);
   if (c == "feedback_gain") return std::make_unique<control::FeedbackGain>(g[0]);
-  const std::size_t m = s.lpv.basis.size();
-  Eigen::MatrixXd th(static_cast<Eigen::Index>(s.lpv.n), static_cast<Eigen::Index>(m));
-  for (std::size_t i = 0; i < s.lpv.n; ++i)
+  const std::size_t m = s.design.lpv.basis.size();
+  Eigen::MatrixXd th(static_cast<Eigen::Index>(s.design.lpv.n), static_cast<Eigen::Index>(m));
+  for (std::size_t i = 0; i < s.design.lpv.n; ++i)
     for (std::size_t j = 0; j < m; ++j) th(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = g[i * m + j];
-  return std::make_unique<control::LpvController>(s.lpv.q, s.lpv.n, s.lpv.basis, th, range);
-}
-
-vrft::VrftResult run_design(const DesignSetup& s, const std::vector<vrft::Experiment>& e) {
-  if (s.method == "standard") return vrft::design_standard(e, s.td, s.beta, s.prefilter, s.options);
-  if (s.method == "iv") return vrft::design_standard(e, s.td, s.beta, s.prefilter, s.options, true);
-  if (s.method == "flexible") return vrft::design_flexible(e, s.td, s.beta, s.prefilter, s.options);
-  if (s.method == "lpv") return vrft::design_lpv(e, s.td, s.lpv, s.prefilter, s.options);
-  if (s.method == "feedback") return vrft::design_feedback_path(e, s.td, s.beta, s.feedback_prefilter, s.options);
-  return vrft::design_joint_voltage_current(e, s.td, s.beta, s.prefilter, s.options);
+  return std::make_unique<control::LpvController>(s.design.lpv.q, s.design.lpv.n, s.design.lpv.basis, th, range);
 }
 
 }  // namespace sintonia::tuner

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "sintonia/control/controller.h"
-#include "sintonia/vrft/vrft.h"
+#include "sintonia/vrft/design.h"
 
 namespace sintonia::tuner {
 
@@ -48,19 +48,14 @@ class Spec {
   mutable std::set<std::string> used_;
 };
 
-/// Everything `design` needs, resolved from a Spec.
+/// Everything `design` needs, resolved from a Spec: the design itself and what the CLI reads and
+/// prints around it.
 struct DesignSetup {
-  std::string method;           // standard | iv | flexible | lpv | feedback | joint
+  vrft::DesignSpec design;      // design.td is the flexible method's unit-gain shape
   std::string controller_kind;  // p | pi | pid | resonant | lpv_pid | lpv | feedback_gain
-  std::vector<signal::TransferFunction> beta;
   std::vector<std::string> param_names;
-  signal::TransferFunction td;  // flexible: the unit-gain shape
   std::string td_description;
-  vrft::Prefilter prefilter;
-  std::optional<signal::TransferFunction> feedback_prefilter;  // feedback method (default Td^2)
-  vrft::LpvStructure lpv;
-  vrft::Options options;
-  std::string col_u = "u", col_y = "y", col_p = "p", col_r = "r";
+  std::string col_u = "u", col_y = "y", col_p = "p", col_r = "r", col_i_l = "i_l";
   // LTI controller instance with the class's structure (gains set after the design).
   int resonant_poles = 2;
   double resonant_f0_hz = 60.0, resonant_fs_hz = 21600.0;
@@ -76,8 +71,5 @@ DesignSetup make_setup(const Spec& spec);
 /// Throws std::invalid_argument naming "gains" on a size mismatch.
 std::unique_ptr<control::Controller> make_controller(const DesignSetup& s, const std::vector<double>& gains,
                                                      const control::ScheduleRange& range = {});
-
-/// Runs the setup's method.
-vrft::VrftResult run_design(const DesignSetup& s, const std::vector<vrft::Experiment>& experiments);
 
 }  // namespace sintonia::tuner

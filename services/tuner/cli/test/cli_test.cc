@@ -284,7 +284,10 @@ TEST_F(CliTest, IvUsesTheSecondTrialAsTheInstrument) {
   e1.u = e2.u = u;
   e1.y = y1;
   e2.y = y2;
-  const vrft::VrftResult want = vrft::design_iv(e1, y2, td, beta), swapped = vrft::design_iv(e2, y1, td, beta);
+  vrft::Experiment i1 = e1, i2 = e2;
+  i1.y2 = y2;
+  i2.y2 = y1;
+  const vrft::VrftResult want = vrft::design_iv({i1}, td, beta), swapped = vrft::design_iv({i2}, td, beta);
   const vrft::VrftResult ls = vrft::design_standard({e1}, td, beta);
   ASSERT_TRUE(want.ok() && swapped.ok() && ls.ok());
   for (int i = 0; i < 2; ++i) {
