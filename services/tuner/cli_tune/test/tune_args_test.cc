@@ -87,6 +87,24 @@ TEST(TuneArgs, ExplicitModelAndSpecFileWithCommandLineOverride) {
   EXPECT_EQ(t.request.method, wire::TuningMethod::METHOD_STANDARD);
 }
 
+// Without --filter the request names the method's own prefilter (the spec file's default, by the
+// same word); FILTER_SPECTRAL's AR order travels in the request.
+TEST(TuneArgs, FilterDefaultsToTheMethodsPrefilter) {
+  const V base{"--asset", "a", "--loop", "L1", "--class", "p", "--reference", "second_order"};
+  auto filter_of = [&](V extra) {
+    V v = base;
+    v.insert(v.end(), extra.begin(), extra.end());
+    return parse_tune_args(v, "j", "u").request;
+  };
+  EXPECT_EQ(filter_of({}).filter, wire::FilterKind::FILTER_TD_ONE_MINUS_TD);
+  EXPECT_EQ(filter_of({"--method", "feedback"}).filter, wire::FilterKind::FILTER_TD_SQUARED);
+  EXPECT_EQ(filter_of({"--method", "flexible"}).filter, wire::FilterKind::FILTER_TD_SQUARED_NORMALIZED);
+  EXPECT_EQ(filter_of({"--method", "feedback", "--filter", "user"}).filter, wire::FilterKind::FILTER_USER);
+  const auto spectral = filter_of({"--filter", "spectral", "--ar-order", "3"});
+  EXPECT_EQ(spectral.filter, wire::FilterKind::FILTER_SPECTRAL);
+  EXPECT_EQ(spectral.spectral_ar_order, 3);
+}
+
 struct BadCase {
   V args;
   std::string message;

@@ -198,9 +198,23 @@ class Stream {
       }
   }
 
+  /// Streams experiment ei, from rest, block by block into the QR.
   void experiment(const Experiment& e, std::size_t ei);
 
  private:
+  /// The validation message of e's first sample that is not finite; if every sample is finite, the
+  /// lane filters' check (a sum of samples) or their outputs overflowed.
+  [[noreturn]] void reject_values(const Experiment& e, std::size_t ei) const;
+  /// The shared signals of the block [start, start + len) (with the target, when paired); true when
+  /// the lane pair checked its inputs.
+  bool filter_shared(const Experiment& e, std::size_t ei, std::size_t start, std::size_t len);
+  /// Every column of the block (and the instruments), into the QR buffer.
+  void filter_columns(const Experiment& e, std::size_t start, std::size_t len);
+  /// Filters one column over [start, start+len) into dst (a contiguous column of length len).
+  void fill(const Experiment& e, std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst);
+  /// The block's rows from `first` on (the stream index of the first row kept) into the QR.
+  void commit(std::size_t start, std::size_t len, std::size_t first);
+
   Plan& pl_;
   const std::vector<Shared>& shared_;
   const bool instruments_;
@@ -220,150 +234,162 @@ class Stream {
 };
 
 void Stream::experiment(const Experiment& e, std::size_t ei) {
+  for (auto& c : pl_.cf)
+    for (auto& f : c) f.f.reset();
+  for (auto& c : pl_.zf)
+    for (auto& f : c) f.f.reset();
+  for (auto& f : pl_.sf) f.reset();
+  for (auto& w : wext_) std::fill(w.begin(), w.end(), 0.0);
+  const std::size_t n = e.u.size();
+  const std::size_t first = pl_.d + opt_.skip_initial_rows;  // first row kept (stream index)
+  for (std::size_t start = 0; start < n; start += bsz_) {
+    const std::size_t len = std::min(bsz_, n - start);
+    const bool lane_checked = filter_shared(e, ei, start, len);
+    for (Sig sg : pl_.read)  // the lane pair checks its two inputs itself
+      if (!(lane_checked && (sg == shared_[0].src || sg == pl_.cf[p_][0].sig)) &&
+          !kernels::ops().all_finite(signal_of(e, sg).data() + start, static_cast<long>(len)))
+        reject_values(e, ei);
+    filter_columns(e, start, len);
+    commit(start, len, first);
+  }
+}
+
+void Stream::reject_values(const Experiment& e, std::size_t ei) const {
+  for (Sig sg : pl_.read) check_values(signal_of(e, sg), exp_name(e, ei), field_of(sg));
+  reject_overflow(e, ei, pl_.read);
+}
+
+bool Stream::filter_shared(const Experiment& e, std::size_t ei, std::size_t start, std::size_t len) {
+  auto& cf = pl_.cf;
+  auto& sf = pl_.sf;
+  const std::size_t hist = pl_.hist, p = p_, bsz = bsz_;
+  const auto& shared = shared_;
+  auto source = [&e](Sig s) -> const std::vector<double>& { return signal_of(e, s); };
+  double* const target_col = buf_.col(static_cast<Eigen::Index>(p)).data();
+  auto& lanes = lanes_;
+  bool lane_checked = false;  // the lane pair checks its two inputs itself
+  for (std::size_t s_i = 0; s_i < shared.size(); ++s_i) {
+    auto& w = wext_[s_i];
+    // Keep the last `hist` samples of the previous block as history.
+    if (hist > 0 && start > 0) std::copy(w.begin() + static_cast<std::ptrdiff_t>(bsz), w.begin() + static_cast<std::ptrdiff_t>(bsz + hist), w.begin());
+    const double* src = source(shared[s_i].src).data() + start;
+    const std::span<double> ws(w.data() + hist, len);
+    if (s_i == 0 && lanes && len == bsz) {
+      Filter& ft = cf[p][0].f;
+      std::copy(sf[0].state().begin(), sf[0].state().end(), lanes->w.s);
+      std::copy(ft.state().begin(), ft.state().end(), lanes->t.s);
+      if (!kernels::ops().filter_pair(lanes->w, src, ws.data(), lanes->t, source(cf[p][0].sig).data() + start,
+                                      target_col, lanes->scratch.data()))
+        reject_values(e, ei);
+      sf[0].set_state(std::span<const double>(lanes->w.s, sf[0].order()));
+      ft.set_state(std::span<const double>(lanes->t.s, ft.order()));
+      lane_checked = true;
+      continue;
+    }
+    std::copy(src, src + len, ws.begin());
+    if (s_i == 0 && pair_target_) {
+      const double* usrc = source(cf[p][0].sig).data() + start;
+      std::copy(usrc, usrc + len, target_col);
+      sf[s_i].process_with(ws, cf[p][0].f, std::span<double>(target_col, len));
+    } else {
+      sf[s_i].process(ws);
+    }
+  }
+  return lane_checked;
+}
+
+void Stream::filter_columns(const Experiment& e, std::size_t start, std::size_t len) {
   auto& cf = pl_.cf;
   auto& zf = pl_.zf;
-  auto& sf = pl_.sf;
-  const auto& read = pl_.read;
-  const std::size_t d = pl_.d, hist = pl_.hist, p = p_, bsz = bsz_;
-  const auto& shared = shared_;
-  const bool instruments = instruments_, pair_target = pair_target_;
-  const Options& opt = opt_;
-  EngineResult& out = out_;
+  const std::size_t p = p_;
+  auto& buf = buf_;
+  auto source = [&e](Sig s) -> const std::vector<double>& { return signal_of(e, s); };
+  // Columns that are single IIR filters of a data signal (no shared denominator) are filtered
+  // two at a time, interleaved: p independent latency-bound recursions.
+  const std::size_t ncols = pair_target_ ? p : p + 1;
+  for (std::size_t j = 0; j < ncols;) {
+    double* const dj = buf.col(static_cast<Eigen::Index>(j)).data();
+    if (j < p && view_delay_[j] >= 0) {
+      ++j;  // a view, see below
+    } else if (j + 1 < ncols && single_iir(cf[j]) && single_iir(cf[j + 1])) {
+      double* const dn = buf.col(static_cast<Eigen::Index>(j + 1)).data();
+      const double* sj = source(cf[j][0].sig).data() + start;
+      const double* sn = source(cf[j + 1][0].sig).data() + start;
+      std::copy(sj, sj + len, dj);
+      std::copy(sn, sn + len, dn);
+      cf[j][0].f.process_with(std::span<double>(dj, len), cf[j + 1][0].f, std::span<double>(dn, len));
+      j += 2;
+    } else {
+      fill(e, cf[j], start, len, dj);
+      ++j;
+    }
+  }
+  for (std::size_t j = 0; j < zf.size(); ++j) fill(e, zf[j], start, len, zbuf_.col(static_cast<Eigen::Index>(j)).data());
+}
+
+void Stream::fill(const Experiment& e, std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst) {
+  const std::size_t hist = pl_.hist;
+  auto source = [&e](Sig s) -> const std::vector<double>& { return signal_of(e, s); };
+  for (std::size_t t = 0; t < c.size(); ++t) {
+    double* w = (t == 0) ? dst : tmp_.data();
+    if (c[t].sig == Sig::kW0 || c[t].sig == Sig::kW1) {
+      const double* x = wext_[c[t].sig == Sig::kW0 ? 0 : 1].data() + hist;
+      const auto& b = c[t].fir;
+      // The first nonzero tap writes w (no zero fill and re-read); a basis monomial is one tap.
+      bool written = false;
+      for (std::size_t j = 0; j < b.size(); ++j) {
+        if (b[j] == 0.0) continue;
+        const double bj = b[j];
+        const double* xs = x - j;
+        if (!written) {
+          if (bj == 1.0) std::copy(xs, xs + len, w);
+          else for (std::size_t k = 0; k < len; ++k) w[k] = bj * xs[k];
+          written = true;
+        } else {
+          for (std::size_t k = 0; k < len; ++k) w[k] += bj * xs[k];
+        }
+      }
+      if (!written) std::fill(w, w + len, 0.0);
+    } else {
+      const double* src = source(c[t].sig).data() + start;
+      std::copy(src, src + len, w);
+      c[t].f.process(std::span<double>(w, len));
+    }
+    if (t > 0)
+      for (std::size_t k = 0; k < len; ++k) dst[k] += w[k];
+  }
+  if (c.empty()) std::fill(dst, dst + len, 0.0);
+}
+
+void Stream::commit(std::size_t start, std::size_t len, std::size_t first) {
+  const std::size_t hist = pl_.hist, p = p_;
   auto& buf = buf_;
   auto& zbuf = zbuf_;
-  auto& tmp = tmp_;
-  auto& wext = wext_;
-  auto& lanes = lanes_;
-  const auto& view_delay = view_delay_;
-  auto& views = views_;
-  for (auto& c : cf)
-    for (auto& f : c) f.f.reset();
-  for (auto& c : zf)
-    for (auto& f : c) f.f.reset();
-  for (auto& f : sf) f.reset();
-  for (auto& w : wext) std::fill(w.begin(), w.end(), 0.0);
-  auto source = [&e](Sig s) -> const std::vector<double>& { return signal_of(e, s); };
-  // Throws the validation message of the first sample that is not finite. If every sample is
-  // finite, the lane filters' check (a sum of samples) or their outputs overflowed.
-  auto reject_values = [&]() {
-    for (Sig sg : read) check_values(source(sg), exp_name(e, ei), field_of(sg));
-    reject_overflow(e, ei, read);
-  };
-  // Filters one column over [start, start+len) into dst (a contiguous column of length len).
-  auto fill = [&](std::vector<Fl>& c, std::size_t start, std::size_t len, double* dst) {
-    for (std::size_t t = 0; t < c.size(); ++t) {
-      double* w = (t == 0) ? dst : tmp.data();
-      if (c[t].sig == Sig::kW0 || c[t].sig == Sig::kW1) {
-        const double* x = wext[c[t].sig == Sig::kW0 ? 0 : 1].data() + hist;
-        const auto& b = c[t].fir;
-        // The first nonzero tap writes w (no zero fill and re-read); a basis monomial is one tap.
-        bool written = false;
-        for (std::size_t j = 0; j < b.size(); ++j) {
-          if (b[j] == 0.0) continue;
-          const double bj = b[j];
-          const double* xs = x - j;
-          if (!written) {
-            if (bj == 1.0) std::copy(xs, xs + len, w);
-            else for (std::size_t k = 0; k < len; ++k) w[k] = bj * xs[k];
-            written = true;
-          } else {
-            for (std::size_t k = 0; k < len; ++k) w[k] += bj * xs[k];
-          }
-        }
-        if (!written) std::fill(w, w + len, 0.0);
-      } else {
-        const double* src = source(c[t].sig).data() + start;
-        std::copy(src, src + len, w);
-        c[t].f.process(std::span<double>(w, len));
-      }
-      if (t > 0)
-        for (std::size_t k = 0; k < len; ++k) dst[k] += w[k];
+  auto& out = out_;
+  const std::size_t off = first > start ? std::min(len, first - start) : 0;
+  const std::size_t kept = len - off;
+  if (kept == 0) return;
+  const auto ko = static_cast<Eigen::Index>(off), kk = static_cast<Eigen::Index>(kept);
+  for (std::size_t j = 0; j < p; ++j) views_[j] = view_delay_[j] >= 0 ? wext_[0].data() + hist - view_delay_[j] : buf.col(static_cast<Eigen::Index>(j)).data();
+  views_[p] = buf.col(static_cast<Eigen::Index>(p)).data();  // the target
+  if (off > 0) {
+    // Only the first block of an experiment: materialize the views, move the kept rows to the top.
+    for (std::size_t j = 0; j < p; ++j)
+      if (view_delay_[j] >= 0) std::copy(views_[j], views_[j] + len, buf.col(static_cast<Eigen::Index>(j)).data());
+    Eigen::MatrixXd keep = buf.middleRows(ko, kk);
+    buf.topRows(kk) = keep;
+    if (instruments_) {
+      Eigen::MatrixXd zk = zbuf.middleRows(ko, kk);
+      zbuf.topRows(kk) = zk;
     }
-    if (c.empty()) std::fill(dst, dst + len, 0.0);
-  };
-  const std::size_t n = e.u.size();
-  const std::size_t first = d + opt.skip_initial_rows;  // first row kept (stream index)
-  for (std::size_t start = 0; start < n; start += bsz) {
-    const std::size_t len = std::min(bsz, n - start);
-    double* const target_col = buf.col(static_cast<Eigen::Index>(p)).data();
-    bool lane_checked = false;  // the lane pair checks its two inputs itself
-    for (std::size_t s_i = 0; s_i < shared.size(); ++s_i) {
-      auto& w = wext[s_i];
-      // Keep the last `hist` samples of the previous block as history.
-      if (hist > 0 && start > 0) std::copy(w.begin() + static_cast<std::ptrdiff_t>(bsz), w.begin() + static_cast<std::ptrdiff_t>(bsz + hist), w.begin());
-      const double* src = source(shared[s_i].src).data() + start;
-      const std::span<double> ws(w.data() + hist, len);
-      if (s_i == 0 && lanes && len == bsz) {
-        Filter& ft = cf[p][0].f;
-        std::copy(sf[0].state().begin(), sf[0].state().end(), lanes->w.s);
-        std::copy(ft.state().begin(), ft.state().end(), lanes->t.s);
-        if (!kernels::ops().filter_pair(lanes->w, src, ws.data(), lanes->t, source(cf[p][0].sig).data() + start,
-                                        target_col, lanes->scratch.data()))
-          reject_values();
-        sf[0].set_state(std::span<const double>(lanes->w.s, sf[0].order()));
-        ft.set_state(std::span<const double>(lanes->t.s, ft.order()));
-        lane_checked = true;
-        continue;
-      }
-      std::copy(src, src + len, ws.begin());
-      if (s_i == 0 && pair_target) {
-        const double* usrc = source(cf[p][0].sig).data() + start;
-        std::copy(usrc, usrc + len, target_col);
-        sf[s_i].process_with(ws, cf[p][0].f, std::span<double>(target_col, len));
-      } else {
-        sf[s_i].process(ws);
-      }
-    }
-    for (Sig sg : read)
-      if (!(lane_checked && (sg == shared[0].src || sg == cf[p][0].sig)) &&
-          !kernels::ops().all_finite(source(sg).data() + start, static_cast<long>(len)))
-        reject_values();
-    // Columns that are single IIR filters of a data signal (no shared denominator) are filtered
-    // two at a time, interleaved: p independent latency-bound recursions.
-    const std::size_t ncols = pair_target ? p : p + 1;
-    for (std::size_t j = 0; j < ncols;) {
-      double* const dj = buf.col(static_cast<Eigen::Index>(j)).data();
-      if (j < p && view_delay[j] >= 0) {
-        ++j;  // a view, see below
-      } else if (j + 1 < ncols && single_iir(cf[j]) && single_iir(cf[j + 1])) {
-        double* const dn = buf.col(static_cast<Eigen::Index>(j + 1)).data();
-        const double* sj = source(cf[j][0].sig).data() + start;
-        const double* sn = source(cf[j + 1][0].sig).data() + start;
-        std::copy(sj, sj + len, dj);
-        std::copy(sn, sn + len, dn);
-        cf[j][0].f.process_with(std::span<double>(dj, len), cf[j + 1][0].f, std::span<double>(dn, len));
-        j += 2;
-      } else {
-        fill(cf[j], start, len, dj);
-        ++j;
-      }
-    }
-    for (std::size_t j = 0; j < zf.size(); ++j) fill(zf[j], start, len, zbuf.col(static_cast<Eigen::Index>(j)).data());
-    const std::size_t off = first > start ? std::min(len, first - start) : 0;
-    const std::size_t kept = len - off;
-    if (kept == 0) continue;
-    const auto ko = static_cast<Eigen::Index>(off), kk = static_cast<Eigen::Index>(kept);
-    for (std::size_t j = 0; j < p; ++j) views[j] = view_delay[j] >= 0 ? wext[0].data() + hist - view_delay[j] : buf.col(static_cast<Eigen::Index>(j)).data();
-    views[p] = target_col;
-    if (off > 0) {
-      // Only the first block of an experiment: materialize the views, move the kept rows to the top.
-      for (std::size_t j = 0; j < p; ++j)
-        if (view_delay[j] >= 0) std::copy(views[j], views[j] + len, buf.col(static_cast<Eigen::Index>(j)).data());
-      Eigen::MatrixXd keep = buf.middleRows(ko, kk);
-      buf.topRows(kk) = keep;
-      if (instruments) {
-        Eigen::MatrixXd zk = zbuf.middleRows(ko, kk);
-        zbuf.topRows(kk) = zk;
-      }
-    }
-    if (instruments) {
-      out.ztphi.noalias() += zbuf.topRows(kk).transpose() * buf.topLeftCorner(kk, static_cast<Eigen::Index>(p));
-      out.ztb.noalias() += zbuf.topRows(kk).transpose() * buf.col(static_cast<Eigen::Index>(p)).head(kk);
-    }
-    if (off > 0) out.ls.commit(kept);
-    else out.ls.commit_columns(views, kept);
-    out.rows += kept;
   }
+  if (instruments_) {
+    out.ztphi.noalias() += zbuf.topRows(kk).transpose() * buf.topLeftCorner(kk, static_cast<Eigen::Index>(p));
+    out.ztb.noalias() += zbuf.topRows(kk).transpose() * buf.col(static_cast<Eigen::Index>(p)).head(kk);
+  }
+  if (off > 0) out.ls.commit(kept);
+  else out.ls.commit_columns(views_, kept);
+  out.rows += kept;
 }
 
 }  // namespace

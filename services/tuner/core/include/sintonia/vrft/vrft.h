@@ -51,7 +51,8 @@ struct Experiment {
 };
 
 /// The experiments a design reads, as a view: a vector's, an array's, or a braced list's at the
-/// call site (`design_standard({e}, ...)`), never copied by the designers.
+/// call site (`design_standard({e}, ...)`: a parameter only, the list lives for the call), never
+/// copied by the designers.
 class Experiments : public std::span<const Experiment> {
  public:
   using std::span<const Experiment>::span;

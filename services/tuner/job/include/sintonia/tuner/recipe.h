@@ -88,12 +88,12 @@ struct Recipe {
 std::string request_bounds_problem(const wire::TuningRequest& request);
 
 /// The reference model a request names, for a loop of sampling period ts_s:
-///   REF_EXPLICIT       model (finite, proper, stable, nonzero, relative degree >= 1)
+///   REF_EXPLICIT             model (finite, proper, stable, nonzero, relative degree >= 1)
 ///   REF_QUADCOPTER_RATE      params t_m_s [, overshoot (5)]  -> (1-a1)^2/(z-a1)^2 (flexible shape)
 ///   REF_QUADCOPTER_ANGLE     params t_m_s                    -> (1-a2)^2/(z-a2)^2
 ///   REF_QUADCOPTER_VELOCITY  params t_m_s [, overshoot]      -> T3d (eq. 12)
-///   REF_UPS   params p0 [, f0_hz (60)]        -> k z (z-z0)^2/(z-p0)^4, fs = 1/ts_s
-///   REF_SECOND_ORDER   params settling_time_s (>= 4 ts_s), overshoot [0, 1) [, delay_samples (0)]
+///   REF_UPS                  params p0 [, f0_hz (60)]        -> k z (z-z0)^2/(z-p0)^4, fs = 1/ts_s
+///   REF_SECOND_ORDER         params settling_time_s (>= 4 ts_s), overshoot [0, 1) [, delay_samples (0)]
 /// t_m_s and settling_time_s are at most vrft::kMaxModelHorizonSamples ts_s, delay_samples an
 /// integer in [0, vrft::kMaxDesignerDelaySamples].
 /// Throws std::invalid_argument naming "reference_model.<field>" and the range.
