@@ -37,9 +37,9 @@ start() {  # name, ready pattern, command...
 }
 
 start recorder "recording into" "$build/services/recorder/daemon/sintonia-recorder" --output "$work/recordings" "${flags[@]}"
-start controller "^READY" "$build/services/controller/node/sintonia-controller" --config "$fleet" --state-dir "$work/gains" "${flags[@]}"
+start controller "^READY" "$build/services/controller/daemon/sintonia-controller" --config "$fleet" --state-dir "$work/gains" "${flags[@]}"
 start tuner "^READY tuner" "$build/services/tuner/daemon/sintonia-tuner" --config "$fleet" --state-dir "$work/tuner" --report-dir "$work/reports" --wait-gains-s 25 "${flags[@]}"
-start plantsim "^READY" "$build/services/plantsim/node/sintonia-plantsim" --config "$fleet" --steps 100000000 "${flags[@]}"
+start plantsim "^READY" "$build/services/plantsim/daemon/sintonia-plantsim" --config "$fleet" --steps 100000000 "${flags[@]}"
 
 echo; echo "== gains before the job"
 "$build/bin/sintonia" gains "${flags[@]}" --timeout 15

@@ -10,9 +10,9 @@ domain=${3:-7}
 clock=${4:-lockstep}
 state=${SINTONIA_STATE_DIR:-/tmp/sintonia-fleet-gains}
 common="--config $here/fleet.conf --vendor $vendor --domain $domain --clock $clock"
-"$build/services/controller/node/sintonia-controller" $common --state-dir "$state" &
+"$build/services/controller/daemon/sintonia-controller" $common --state-dir "$state" &
 ctrl=$!
-"$build/services/plantsim/node/sintonia-plantsim" $common &
+"$build/services/plantsim/daemon/sintonia-plantsim" $common &
 plant=$!
 trap 'kill -TERM $plant $ctrl 2>/dev/null; wait $plant $ctrl' INT TERM
 wait $plant $ctrl
