@@ -1,6 +1,6 @@
 # Recorder: crash-safe MCAP recordings of every loop (issue 5).
 #   sintonia_recorder_core  pure: MCAP writer/reader/recover, drop accounting, recorder, datasets
-#                           (std + protobuf + zstd + lz4; no DDS, no clocks, no threads)
+#                           (std + protobuf + zstd + lz4 + zlib's CRC-32; no DDS, no clocks, no threads)
 #   sintonia_recorder_io    POSIX files: a ByteSink on a file with fdatasync, a FileSystem
 #   sintonia-record         the user commands (info, export, recover)
 # The DDS daemon is a thin shell over these, added with the transport.
@@ -21,7 +21,7 @@ add_library(sintonia_recorder_core STATIC
 )
 target_include_directories(sintonia_recorder_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto protobuf::libprotobuf
-  PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB} sintonia_json)
+  PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB} ZLIB::ZLIB sintonia_json)
 sintonia_strict(sintonia_recorder_core)
 
 add_library(sintonia_recorder_io STATIC io/posix_file.cc)
@@ -30,7 +30,7 @@ target_link_libraries(sintonia_recorder_io PUBLIC sintonia_recorder_core)
 sintonia_strict(sintonia_recorder_io)
 
 add_executable(sintonia-record cli/sintonia_record_main.cc)
-target_link_libraries(sintonia-record PRIVATE sintonia_recorder_io)
+target_link_libraries(sintonia-record PRIVATE sintonia_recorder_io sintonia_json)
 set_target_properties(sintonia-record PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
 install(TARGETS sintonia-record RUNTIME DESTINATION bin)
 sintonia_strict(sintonia-record)

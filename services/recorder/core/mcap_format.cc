@@ -1,91 +1,18 @@
 #include "mcap_format.h"
 
+#include <zlib.h>
+
 #include <cstring>
 
 namespace sintonia::recorder::mcap {
-namespace {
 
-// Slicing-by-8 tables: chunk CRCs are on the ingest path, a bytewise CRC would cost ~3x more.
-struct CrcTables {
-  std::uint32_t t[8][256];
-  CrcTables() {
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1U) ? (0xEDB88320U ^ (c >> 1)) : (c >> 1);
-      t[0][i] = c;
-    }
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      for (int s = 1; s < 8; ++s) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFFU];
-    }
-  }
-};
-
-const CrcTables& crc_tables() {
-  static const CrcTables tables;
-  return tables;
-}
-
-}  // namespace
-
+// zlib's CRC-32 is the same polynomial and bit order; crc32_z takes a size_t length.
 std::uint32_t crc32(ByteView data, std::uint32_t previous) {
-  const auto& t = crc_tables().t;
-  std::uint32_t c = previous ^ 0xFFFFFFFFU;
-  const std::uint8_t* p = data.data();
-  std::size_t n = data.size();
-  while (n >= 8) {
-    std::uint32_t lo = 0;
-    std::uint32_t hi = 0;
-    std::memcpy(&lo, p, 4);  // little-endian host assumed (x86-64, aarch64)
-    std::memcpy(&hi, p + 4, 4);
-    lo ^= c;
-    c = t[7][lo & 0xFFU] ^ t[6][(lo >> 8) & 0xFFU] ^ t[5][(lo >> 16) & 0xFFU] ^ t[4][lo >> 24] ^
-        t[3][hi & 0xFFU] ^ t[2][(hi >> 8) & 0xFFU] ^ t[1][(hi >> 16) & 0xFFU] ^ t[0][hi >> 24];
-    p += 8;
-    n -= 8;
-  }
-  while (n-- > 0) c = t[0][(c ^ *p++) & 0xFFU] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFU;
+  return static_cast<std::uint32_t>(::crc32_z(previous, data.data(), data.size()));
 }
-
-namespace {
-
-std::uint32_t gf2_times(const std::uint32_t* mat, std::uint32_t vec) {
-  std::uint32_t sum = 0;
-  for (; vec != 0; vec >>= 1, ++mat) {
-    if ((vec & 1U) != 0) sum ^= *mat;
-  }
-  return sum;
-}
-
-void gf2_square(std::uint32_t* square, const std::uint32_t* mat) {
-  for (int n = 0; n < 32; ++n) square[n] = gf2_times(mat, mat[n]);
-}
-
-}  // namespace
 
 std::uint32_t crc32_combine(std::uint32_t crc_a, std::uint32_t crc_b, std::uint64_t len_b) {
-  if (len_b == 0) return crc_a;
-  // Operators that append one zero bit (odd), then 2, 4, ... zero bytes by repeated squaring.
-  std::uint32_t even[32];
-  std::uint32_t odd[32];
-  odd[0] = 0xEDB88320U;
-  std::uint32_t row = 1;
-  for (int n = 1; n < 32; ++n) {
-    odd[n] = row;
-    row <<= 1;
-  }
-  gf2_square(even, odd);  // 2 zero bits
-  gf2_square(odd, even);  // 4 zero bits
-  do {
-    gf2_square(even, odd);
-    if ((len_b & 1U) != 0) crc_a = gf2_times(even, crc_a);
-    len_b >>= 1;
-    if (len_b == 0) break;
-    gf2_square(odd, even);
-    if ((len_b & 1U) != 0) crc_a = gf2_times(odd, crc_a);
-    len_b >>= 1;
-  } while (len_b != 0);
-  return crc_a ^ crc_b;
+  return static_cast<std::uint32_t>(::crc32_combine64(crc_a, crc_b, static_cast<z_off64_t>(len_b)));
 }
 
 // ---- encoding ----

@@ -56,7 +56,7 @@ class FormatError : public std::runtime_error {
 /// crc32("123456789") == 0xCBF43926.
 std::uint32_t crc32(ByteView data, std::uint32_t previous = 0);
 
-/// crc32(a ++ b) from crc32(a), crc32(b) and the length of b, in O(log len_b) (zlib's method).
+/// crc32(a ++ b) from crc32(a), crc32(b) and the length of b, in O(log len_b). Both are zlib's.
 std::uint32_t crc32_combine(std::uint32_t crc_a, std::uint32_t crc_b, std::uint64_t len_b);
 
 struct Header {
