@@ -1,8 +1,8 @@
 # Cross-service tests and the test support library. Each service's own unit tests live beside it.
-add_library(sintonia_test_support STATIC support/process.cc support/domain.cc)
+add_library(sintonia_test_support STATIC support/process.cc support/domain.cc support/json_out.cc)
 target_include_directories(sintonia_test_support PUBLIC support)
 target_compile_definitions(sintonia_test_support PUBLIC SINTONIA_TEST_BIN_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-target_link_libraries(sintonia_test_support PUBLIC sintonia_wire)
+target_link_libraries(sintonia_test_support PUBLIC sintonia_wire sintonia_json)
 sintonia_strict(sintonia_test_support)
 
 sintonia_gtest(transport_contract_test unit transport/transport_contract_test.cc)

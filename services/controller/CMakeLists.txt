@@ -15,7 +15,8 @@ add_library(sintonia_controller_core STATIC
   core/src/experiment_design.cc
   core/src/wire_design.cc)
 target_include_directories(sintonia_controller_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
-target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal sintonia_control sintonia_wire)
+target_link_libraries(sintonia_controller_core PUBLIC Eigen3::Eigen sintonia_signal sintonia_control sintonia_wire
+  PRIVATE sintonia_text)
 sintonia_strict(sintonia_controller_core)
 
 # The node's hand-over of committed sets to the loop thread (std::atomic; not part of the core).
@@ -27,7 +28,7 @@ target_link_libraries(sintonia_controller_mailbox INTERFACE sintonia_controller_
 add_library(sintonia_controller_store STATIC
   store/src/gain_store.cc)
 target_include_directories(sintonia_controller_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/store/include)
-target_link_libraries(sintonia_controller_store PUBLIC sintonia_controller_core)
+target_link_libraries(sintonia_controller_store PUBLIC sintonia_controller_core PRIVATE sintonia_text)
 sintonia_strict(sintonia_controller_store)
 
 sintonia_gtest(controller_core_test unit

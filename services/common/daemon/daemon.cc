@@ -23,11 +23,6 @@ void install_stop_signals() {
 
 bool stop_requested() { return g_stop; }
 
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 std::optional<std::map<std::string, std::string>> parse_flags(const std::vector<std::string>& args,
                                                               const std::vector<std::string>& known) {
   if (std::find(args.begin(), args.end(), "--help") != args.end() ||
@@ -65,7 +60,7 @@ Heartbeat::Heartbeat(transport::Transport& transport, const std::string& service
   sample_.service_id = service_id;
   sample_.service_kind = kind;
   sample_.vendor = vendor;
-  sample_.started_ns = wall_ns();
+  sample_.started_ns = text::wall_ns();
 }
 
 CpuLatencyRequest::CpuLatencyRequest(std::int32_t microseconds, const std::string& device) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "sintonia/text/wall_clock.h"
 #include "topics.h"
 
 namespace sintonia::daemon {
@@ -15,8 +16,6 @@ namespace sintonia::daemon {
 // SIGINT and SIGTERM set stop_requested().
 void install_stop_signals();
 bool stop_requested();
-
-std::int64_t wall_ns();
 
 // `--flag value` pairs, each flag among `known`. nullopt when --help or -h is among the args.
 // Throws std::invalid_argument naming a stray argument, an unknown flag or a missing value.
@@ -60,7 +59,7 @@ class Heartbeat {
     const auto now = std::chrono::steady_clock::now();
     if (now < next_) return;
     sample_.counters = collect();
-    sample_.stamp_ns = wall_ns();
+    sample_.stamp_ns = text::wall_ns();
     writer_.write(sample_);
     ++sample_.seq;
     next_ += std::chrono::seconds(1);

@@ -1,6 +1,7 @@
-# sintonia_json: JSON string literals and numbers for machine output (pure std).
-add_library(sintonia_json STATIC json_text.cc)
+# sintonia_json: nlohmann-json, the one way to write (and read) JSON in the project.
+add_library(sintonia_json STATIC json.cc)
 target_include_directories(sintonia_json PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sintonia_json PUBLIC nlohmann_json::nlohmann_json)
 sintonia_strict(sintonia_json)
-sintonia_gtest(json_text_test unit json_text_test.cc)
-target_link_libraries(json_text_test PRIVATE sintonia_json)
+sintonia_gtest(json_test unit json_test.cc)
+target_link_libraries(json_test PRIVATE sintonia_json)

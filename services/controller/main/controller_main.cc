@@ -12,6 +12,7 @@
 
 #include "daemon.h"
 #include "flags.h"
+#include "sintonia/log/log.h"
 #include "sintonia/controller/controller_node.h"
 
 namespace {
@@ -58,10 +59,10 @@ int main(int argc, char** argv) {
     assets = sc::controller_assets_from(sintonia::fleet::read_fleet_file(config_path));
     if (!state_dir.empty()) store.emplace(state_dir);
   } catch (const sc::StoreError& e) {
-    std::cerr << "sintonia-controller: --state-dir " << e.file().string() << ": " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-controller: --state-dir ") + e.file().string() + ": " + e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "sintonia-controller: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-controller: ") + e.what());
     return 2;
   }
   sd::install_stop_signals();
@@ -72,7 +73,7 @@ int main(int argc, char** argv) {
     try {
       node.emplace(*transport, assets, store ? &*store : nullptr, service_id);
     } catch (const sc::StoreError& e) {
-      std::cerr << "sintonia-controller: gain store " << e.file().string() << ": " << e.what() << "\n";
+      sintonia::log::error(std::string("sintonia-controller: gain store ") + e.file().string() + ": " + e.what());
       return 2;
     }
     sd::Heartbeat heartbeat(*transport, service_id, "controller", std::string(st::to_string(tconfig.backend)));
@@ -99,10 +100,10 @@ int main(int argc, char** argv) {
               << " gain_requests=" << c.gain_requests << " failed_writes=" << c.failed_writes
               << " retried_writes=" << c.retried_writes << std::endl;
   } catch (const st::TransportError& e) {
-    std::cerr << "sintonia-controller: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-controller: ") + e.what());
     return 1;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "sintonia-controller: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-controller: ") + e.what());
     return 2;
   }
   return 0;

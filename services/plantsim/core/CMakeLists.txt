@@ -12,7 +12,7 @@ add_library(sintonia_plantsim_core STATIC
   src/lockstep_stepper.cc
   src/plant_host.cc)
 target_include_directories(sintonia_plantsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sintonia_plantsim_core PUBLIC Eigen3::Eigen sintonia_signal)
+target_link_libraries(sintonia_plantsim_core PUBLIC Eigen3::Eigen sintonia_signal PRIVATE sintonia_text)
 sintonia_strict(sintonia_plantsim_core)
 
 sintonia_gtest(plantsim_core_test unit

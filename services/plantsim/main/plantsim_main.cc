@@ -10,6 +10,7 @@
 
 #include "daemon.h"
 #include "flags.h"
+#include "sintonia/log/log.h"
 #include "sintonia/plantsim/plant_node.h"
 
 namespace {
@@ -57,7 +58,7 @@ int main(int argc, char** argv) {
     if (options.duration_s < 0) throw std::invalid_argument("--duration-s must be >= 0");
     specs = ps::plant_specs_from(sintonia::fleet::read_fleet_file(config_path));
   } catch (const std::exception& e) {
-    std::cerr << "sintonia-plantsim: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-plantsim: ") + e.what());
     return 2;
   }
   sd::install_stop_signals();
@@ -84,10 +85,10 @@ int main(int argc, char** argv) {
     for (const auto& r : node.reports()) std::cout << ps::format_report(r, options.clock) << "\n";
     std::cout << "STOPPED plantsim" << std::endl;
   } catch (const st::TransportError& e) {
-    std::cerr << "sintonia-plantsim: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-plantsim: ") + e.what());
     return 1;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "sintonia-plantsim: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-plantsim: ") + e.what());
     return 2;
   }
   return 0;

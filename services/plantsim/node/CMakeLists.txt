@@ -1,6 +1,7 @@
 # The fleet file reader (shared by both daemons) and the plantsim node + daemon.
 add_library(sintonia_fleet_config STATIC src/fleet_file.cc)
 target_include_directories(sintonia_fleet_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(sintonia_fleet_config PRIVATE sintonia_text)
 sintonia_strict(sintonia_fleet_config)
 
 # The node: transport interface only (works over the in-process bus too).
@@ -11,7 +12,7 @@ sintonia_strict(sintonia_plantsim_node)
 
 if(SINTONIA_WITH_DDS)
   add_executable(sintonia-plantsim ${CMAKE_CURRENT_SOURCE_DIR}/../main/plantsim_main.cc)
-  target_link_libraries(sintonia-plantsim PRIVATE sintonia_plantsim_node sintonia_transport sintonia_daemon)
+  target_link_libraries(sintonia-plantsim PRIVATE sintonia_plantsim_node sintonia_transport sintonia_daemon sintonia_log)
   sintonia_strict(sintonia-plantsim)
   install(TARGETS sintonia-plantsim RUNTIME DESTINATION bin)
 endif()

@@ -20,6 +20,7 @@
 #include "recorder.h"
 #include "recording_reader.h"
 #include "recover.h"
+#include "sintonia/json/json.h"
 
 namespace {
 
@@ -211,17 +212,14 @@ Selection selection_of(const Args& a, const std::map<std::string, LoopRecording>
 }
 
 std::string loss_json(const Dataset& d) {
-  std::ostringstream o;
-  o << "{\"loop\":\"" << d.request.asset_id << "/" << d.request.loop_id << "\",\"experiment_id\":\""
-    << d.request.experiment_id << "\",\"outcome\":\"" << d.outcome << "\",\"start_ns\":" << d.start_ns
-    << ",\"end_ns\":" << d.end_ns << ",\"expected\":" << d.loss.expected << ",\"received\":" << d.loss.received
-    << ",\"missing\":" << d.loss.missing << ",\"duplicates\":" << d.loss.duplicates << ",\"complete\":"
-    << (d.loss.complete() ? "true" : "false") << ",\"gaps\":[";
-  for (std::size_t i = 0; i < d.loss.gaps.size(); ++i) {
-    o << (i ? "," : "") << "{\"first_seq\":" << d.loss.gaps[i].first_seq << ",\"count\":" << d.loss.gaps[i].count << "}";
-  }
-  o << "]}";
-  return o.str();
+  sintonia::json::Json gaps = sintonia::json::Json::array();
+  for (const auto& g : d.loss.gaps) gaps.push_back({{"first_seq", g.first_seq}, {"count", g.count}});
+  return sintonia::json::dump({{"loop", d.request.asset_id + "/" + d.request.loop_id},
+                               {"experiment_id", d.request.experiment_id}, {"outcome", d.outcome},
+                               {"start_ns", d.start_ns}, {"end_ns", d.end_ns}, {"expected", d.loss.expected},
+                               {"received", d.loss.received}, {"missing", d.loss.missing},
+                               {"duplicates", d.loss.duplicates}, {"complete", d.loss.complete()},
+                               {"gaps", std::move(gaps)}});
 }
 
 // Shared by export and dataset: loads the files, returns nullopt-like rc on failure.

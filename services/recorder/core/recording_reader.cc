@@ -8,7 +8,7 @@
 
 #include "loop_file.h"
 #include "recording.pb.h"
-#include "sintonia/json/json_text.h"
+#include "sintonia/json/json.h"
 
 namespace sintonia::recorder {
 namespace {
@@ -76,8 +76,6 @@ class InfoVisitor : public mcap::RecordVisitor {
   std::map<std::uint16_t, mcap::Schema> schemas_;
   std::map<std::uint16_t, std::size_t> index_;
 };
-
-std::string q(const std::string& s) { return json::quote(s); }
 
 std::string format_ns(std::uint64_t ns) {
   char b[64];
@@ -193,49 +191,40 @@ std::string info_text(const std::string& path, const FileInfo& info) {
 }
 
 std::string info_json(const std::string& path, const FileInfo& info) {
-  std::ostringstream o;
   const auto& s = info.scan;
-  o << "{\"file\":" << q(path) << ",\"closed\":" << (s.complete ? "true" : "false")
-    << ",\"problem\":" << q(s.problem) << ",\"index_problem\":" << q(info.index_problem)
-    << ",\"profile\":" << q(s.header.profile) << ",\"library\":" << q(s.header.library)
-    << ",\"size_bytes\":" << s.file_size << ",\"intact_bytes\":" << (s.complete ? s.file_size : s.valid_end)
-    << ",\"chunks\":" << s.chunk_count << ",\"messages\":" << info.message_count
-    << ",\"start_ns\":" << info.first_log_time_ns << ",\"end_ns\":" << info.last_log_time_ns
-    << ",\"channels\":[";
-  for (std::size_t i = 0; i < info.channels.size(); ++i) {
-    const auto& c = info.channels[i];
-    o << (i ? "," : "") << "{\"id\":" << c.id << ",\"topic\":" << q(c.topic) << ",\"schema\":" << q(c.schema_name)
-      << ",\"schema_encoding\":" << q(c.schema_encoding) << ",\"message_encoding\":" << q(c.message_encoding)
-      << ",\"messages\":" << c.message_count << ",\"start_ns\":" << c.first_log_time_ns
-      << ",\"end_ns\":" << c.last_log_time_ns << "}";
+  json::Json channels = json::Json::array();
+  for (const auto& c : info.channels) {
+    channels.push_back({{"id", c.id}, {"topic", c.topic}, {"schema", c.schema_name},
+                        {"schema_encoding", c.schema_encoding}, {"message_encoding", c.message_encoding},
+                        {"messages", c.message_count}, {"start_ns", c.first_log_time_ns},
+                        {"end_ns", c.last_log_time_ns}});
   }
-  o << "],\"streams\":[";
-  for (std::size_t i = 0; i < info.streams.size(); ++i) {
-    const auto& st = info.streams[i];
-    o << (i ? "," : "") << "{\"topic\":" << q(st.topic) << ",\"samples\":" << st.samples
-      << ",\"gap_events\":" << st.gap_events << ",\"gap_samples\":" << st.gap_samples
-      << ",\"late_samples\":" << st.late_samples << ",\"duplicate_samples\":" << st.duplicate_samples
-      << ",\"restarts\":" << st.restarts
-      << ",\"net_missing\":" << st.net_missing() << "}";
+  json::Json streams = json::Json::array();
+  for (const auto& st : info.streams) {
+    streams.push_back({{"topic", st.topic}, {"samples", st.samples}, {"gap_events", st.gap_events},
+                       {"gap_samples", st.gap_samples}, {"late_samples", st.late_samples},
+                       {"duplicate_samples", st.duplicate_samples}, {"restarts", st.restarts},
+                       {"net_missing", st.net_missing()}});
   }
-  o << "],\"gaps\":[";
-  for (std::size_t i = 0; i < info.gaps.size(); ++i) {
-    const auto& g = info.gaps[i];
-    o << (i ? "," : "") << "{\"topic\":" << q(g.topic) << ",\"kind\":" << q(gap_kind_name(g.anomaly.kind))
-      << ",\"first_seq\":" << g.anomaly.range.first_seq << ",\"count\":" << g.anomaly.range.count
-      << ",\"next_expected_seq\":" << g.anomaly.next_expected_seq
-      << ",\"detected_stamp_ns\":" << g.detected_stamp_ns << "}";
+  json::Json gaps = json::Json::array();
+  for (const auto& g : info.gaps) {
+    gaps.push_back({{"topic", g.topic}, {"kind", gap_kind_name(g.anomaly.kind)},
+                    {"first_seq", g.anomaly.range.first_seq}, {"count", g.anomaly.range.count},
+                    {"next_expected_seq", g.anomaly.next_expected_seq}, {"detected_stamp_ns", g.detected_stamp_ns}});
   }
-  o << "],\"metadata\":[";
-  for (std::size_t i = 0; i < info.metadata.size(); ++i) {
-    const auto& m = info.metadata[i];
-    o << (i ? "," : "") << "{\"name\":" << q(m.name) << ",\"values\":{";
-    std::size_t j = 0;
-    for (const auto& [k, v] : m.metadata) o << (j++ ? "," : "") << q(k) << ":" << q(v);
-    o << "}}";
+  json::Json metadata = json::Json::array();
+  for (const auto& m : info.metadata) {
+    json::Json values = json::Json::object();
+    for (const auto& [k, v] : m.metadata) values[k] = v;
+    metadata.push_back({{"name", m.name}, {"values", std::move(values)}});
   }
-  o << "]}";
-  return o.str();
+  return json::dump({{"file", path}, {"closed", s.complete}, {"problem", s.problem},
+                     {"index_problem", info.index_problem}, {"profile", s.header.profile},
+                     {"library", s.header.library}, {"size_bytes", s.file_size},
+                     {"intact_bytes", s.complete ? s.file_size : s.valid_end}, {"chunks", s.chunk_count},
+                     {"messages", info.message_count}, {"start_ns", info.first_log_time_ns},
+                     {"end_ns", info.last_log_time_ns}, {"channels", std::move(channels)},
+                     {"streams", std::move(streams)}, {"gaps", std::move(gaps)}, {"metadata", std::move(metadata)}});
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include "../core/compression.h"
 #include "daemon.h"
 #include "flags.h"
+#include "sintonia/log/log.h"
 #include "recorder_node.h"
 
 namespace {
@@ -98,10 +99,10 @@ int main(int argc, char** argv) {
     std::cout << "sintonia-recorder: files closed" << std::endl;
     return 0;
   } catch (const st::TransportError& e) {
-    std::cerr << "sintonia-recorder: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-recorder: ") + e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "sintonia-recorder: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-recorder: ") + e.what());
     return 2;
   }
 }

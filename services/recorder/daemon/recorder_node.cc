@@ -2,23 +2,20 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cinttypes>
-#include <cstdio>
 #include <filesystem>
 #include <future>
 
 #include "../core/recording_reader.h"
+#include "sintonia/log/log.h"
+#include "sintonia/text/text.h"
+#include "sintonia/text/wall_clock.h"
 
 namespace sintonia::recorder {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+using text::wall_ns;
 
 SampleBatch from_wire(const wire::SampleBatch& b) {
   return SampleBatch{b.asset_id, b.loop_id, b.first_seq, b.first_step, b.first_stamp_ns, b.ts_s, b.gain_version,
@@ -30,12 +27,6 @@ ExperimentEvent from_wire(const wire::ExperimentEvent& e) {
   if (e.phase == wire::ExperimentPhase::EXPERIMENT_FINISHED) phase = ExperimentPhase::kFinished;
   if (e.phase == wire::ExperimentPhase::EXPERIMENT_ABORTED) phase = ExperimentPhase::kAborted;
   return ExperimentEvent{e.asset_id, e.loop_id, e.experiment_id, phase, e.step, e.stamp_ns, e.reason};
-}
-
-std::string hex(std::uint64_t v) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, v);
-  return text;
 }
 
 // Dataset files are named after the request id: keep it a plain file name.
@@ -124,7 +115,7 @@ void RecorderNode::on_gain_state(const wire::GainState& s) {
     if (!fresh && it->second == s.active.version) return;  // republished state, no new commit
     it->second = s.active.version;
   }
-  enqueue(GainCommitEvent{s.asset_id, s.loop_id, s.active.version, hex(s.active.hash), s.active.values,
+  enqueue(GainCommitEvent{s.asset_id, s.loop_id, s.active.version, text::hex(s.active.hash), s.active.values,
                           s.active_since_step, s.stamp_ns});
 }
 
@@ -153,7 +144,7 @@ void RecorderNode::handle(Work& work, std::int64_t now_ns) {
   if (auto* b = std::get_if<SampleBatch>(&work)) {
     const IngestStatus st = recorder_.ingest(*b, now_ns);
     if (st.result == IngestResult::kRejected || st.result == IngestResult::kFailed) {
-      std::fprintf(stderr, "recorder: %s/%s: %s\n", b->asset_id.c_str(), b->loop_id.c_str(), st.error.c_str());
+      log::error("recorder: " + b->asset_id + "/" + b->loop_id + ": " + st.error);
     }
   } else if (auto* e = std::get_if<ExperimentEvent>(&work)) {
     recorder_.ingest(*e, now_ns);

@@ -6,15 +6,16 @@
 #include <vector>
 
 #include "recording_types.h"
+#include "sintonia/json/json.h"
 
 namespace sintonia::recorder::testing {
 
 /// One expected message: topic, log time, MCAP sequence, and the decoded protobuf fields as JSON
-/// (proto field names; 64-bit integers as strings, doubles with 17 digits, enums by name).
+/// (proto field names; 64-bit integers as strings, doubles read back exactly, enums by name).
 struct ExpectedMessage {
   std::string topic;
   std::uint64_t log_time_ns = 0;
-  std::string fields_json;
+  json::Json fields;
 };
 
 ExpectedMessage expect_sample(const std::string& asset, const std::string& loop, const SampleRow& r);

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "json_out.h"
 #include "posix_file.h"
 #include "recorder.h"
 #include "recording_reader.h"
@@ -23,6 +24,9 @@ namespace sintonia::recorder {
 namespace {
 
 namespace fsys = std::filesystem;
+using ::sintonia::testing::at;
+using ::sintonia::testing::document;
+using ::sintonia::testing::Json;
 constexpr std::int64_t kT0 = 1'700'000'000'000'000'000LL;
 
 class IoTest : public ::testing::Test {
@@ -220,8 +224,8 @@ TEST_F(CliTest, InfoShowsStreamsCountsSpanAndGaps) {
   EXPECT_NE(r.out.find("GAP seq 400 +10"), std::string::npos) << r.out;
   r = run("info --json " + dir_ + "/rec", dir_);  // a directory: searched for .mcap
   EXPECT_EQ(r.code, 0);
-  EXPECT_NE(r.out.find("\"net_missing\":10"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\"closed\":true"), std::string::npos);
+  EXPECT_EQ(at(document(r.out), "net_missing"), 10) << r.out;
+  EXPECT_EQ(at(document(r.out), "closed"), true);
   EXPECT_EQ(run("info --fail-on-gaps " + file_, dir_).code, 1);
   // Every line of --json is one valid JSON object (checked by node's JSON.parse).
   std::ofstream(dir_ + "/info.json") << r.out;
@@ -245,7 +249,10 @@ TEST_F(CliTest, InfoOnAFileThatIsNotMcapExitsOneWithAClearError) {
 TEST_F(CliTest, ExportWritesCsvOfAnExperimentAndRefusesGapsOnRequest) {
   auto r = run("export --loop quad/roll --experiment e1 --out " + dir_ + "/e1.csv " + file_, dir_);
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("\"expected\":400,\"received\":390,\"missing\":10"), std::string::npos) << r.err;
+  const Json loss = document(r.err.substr(std::min(r.err.size(), r.err.find("loss: ") + 6)));
+  EXPECT_EQ(loss.value("expected", -1), 400) << r.err;
+  EXPECT_EQ(loss.value("received", -1), 390) << r.err;
+  EXPECT_EQ(loss.value("missing", -1), 10) << r.err;
   std::ifstream csv(dir_ + "/e1.csv");
   std::string header;
   std::getline(csv, header);
@@ -288,9 +295,11 @@ TEST_F(CliTest, RecoverRepairsATornFileThatInfoThenAccepts) {
 TEST_F(CliTest, DatasetWritesAnMcapAndPrintsItsLossFigures) {
   const auto r = run("dataset --loop quad/roll --experiment e1 --out " + dir_ + "/ds.mcap " + file_, dir_);
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("\"missing\":10,\"duplicates\":0,\"complete\":false,\"gaps\":[{\"first_seq\":400,\"count\":10}]"),
-            std::string::npos)
-      << r.out;
+  const Json loss = document(r.out);
+  EXPECT_EQ(loss.value("missing", -1), 10) << r.out;
+  EXPECT_EQ(loss.value("duplicates", -1), 0) << r.out;
+  EXPECT_EQ(loss.value("complete", true), false) << r.out;
+  EXPECT_EQ(loss.value("gaps", Json()), Json::parse(R"([{"first_seq":400,"count":10}])")) << r.out;
   const auto info = inspect_file(read(dir_ + "/ds.mcap"));
   EXPECT_TRUE(info.scan.complete);
   EXPECT_EQ(load_loops({read(dir_ + "/ds.mcap")}).at("quad/roll").samples.size(), 390U);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "json_out.h"
 #include "mcap_reader.h"
 #include "recording_reader.h"
 #include "recover.h"
@@ -107,7 +108,7 @@ TEST(Recorder, RecordsGapsInsideTheFileAndInfoShowsThem) {
   EXPECT_TRUE(info.has_gaps());
   const auto text = info_text("f.mcap", info);
   EXPECT_NE(text.find("2 gap(s), 30 samples skipped"), std::string::npos) << text;
-  EXPECT_NE(info_json("f.mcap", info).find("\"net_missing\":30"), std::string::npos);
+  EXPECT_EQ(sintonia::testing::at(sintonia::testing::document(info_json("f.mcap", info)), "net_missing"), 30);
   const auto s = rec.status().at(0);
   EXPECT_EQ(s.samples_expected, 1000U);
   EXPECT_EQ(s.samples_recorded, 970U);

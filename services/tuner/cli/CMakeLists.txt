@@ -1,7 +1,7 @@
 # `sintonia` offline CLI: design and evaluate subcommands; other subcommands exec sintonia-<name>.
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json)
+target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json sintonia_text)
 sintonia_strict(sintonia_tuner_cli)
 
 add_executable(sintonia src/main.cc)
@@ -10,5 +10,5 @@ set_target_properties(sintonia PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_CO
 sintonia_strict(sintonia)
 
 sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
-target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli)
+target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli sintonia_test_support)
 target_include_directories(tuner_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/services/tuner/core/test)  # test_util.h

@@ -6,10 +6,17 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include "sintonia/json/json_text.h"
+
+#include "sintonia/json/json.h"
+#include "sintonia/text/text.h"
+#include "sintonia/tuner/gain_text.h"
 
 namespace sintonia::tuner::cli {
 namespace {
+
+// The summary's numbers to 10 significant digits.
+std::string num(double v) { return text::num(v, 10); }
+using text::trim;
 
 std::string lower(std::string_view s) {
   std::string out(s);
@@ -96,13 +103,6 @@ bool design_flag(const std::string& flag, const std::string& name, const std::st
   return true;
 }
 
-std::string trim(const std::string& s) {
-  std::size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
-}
-
 // "flag = value" lines to {"--flag", "value"}.
 std::vector<std::string> spec_flags(const std::string& path) {
   std::ifstream in(path);
@@ -132,33 +132,15 @@ std::vector<std::string> spec_flags(const std::string& path) {
   return out;
 }
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  char text[32];
-  std::snprintf(text, sizeof text, "%.10g", v);
-  return text;
+// "v2 kp=0.8 ki=0.1".
+std::string versioned_gains_text(const wire::GainSet& g) {
+  return "v" + std::to_string(g.version) + (g.values.empty() ? "" : " " + gains_text(g));
 }
 
-std::string gains_text(const wire::GainSet& g) {
-  std::ostringstream o;
-  o << "v" << g.version;
-  for (std::size_t i = 0; i < g.values.size(); ++i) {
-    o << " " << (i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << "=" << num(g.values[i]);
-  }
-  return o.str();
-}
-
-std::string gains_json(const wire::GainSet& g) {
-  std::ostringstream o;
-  char hash[17];
-  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(g.hash));
-  o << "{\"version\": " << g.version << ", \"hash\": \"" << hash << "\", \"values\": {";
-  for (std::size_t i = 0; i < g.values.size(); ++i) {
-    o << (i ? ", " : "") << json::quote(i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << ": "
-      << json::number(g.values[i]);
-  }
-  o << "}}";
-  return o.str();
+json::Json gains_json(const wire::GainSet& g) {
+  json::Json values = json::Json::object();
+  for (std::size_t i = 0; i < g.values.size(); ++i) values[gain_name(g, i)] = g.values[i];
+  return {{"version", g.version}, {"hash", text::hex(g.hash)}, {"values", std::move(values)}};
 }
 
 }  // namespace
@@ -341,7 +323,7 @@ std::string result_text(const wire::JobResult& r) {
   std::ostringstream o;
   o << "job " << r.job_id << " " << r.asset_id << "/" << r.loop_id << ": " << phase_text(r.final_phase) << "\n";
   if (!r.reason.empty()) o << "  reason: " << r.reason << "\n";
-  o << "  gains: " << gains_text(r.old_gains) << " -> " << gains_text(r.new_gains) << "\n";
+  o << "  gains: " << versioned_gains_text(r.old_gains) << " -> " << versioned_gains_text(r.new_gains) << "\n";
   o << "  J_MR before " << num(r.jmr_before) << ", after " << num(r.jmr_after) << ", predicted "
     << num(r.jmr_predicted) << "; J_VR " << num(r.jvr) << "; condition number " << num(r.condition_number) << "\n";
   for (const auto& f : r.figures) o << "  " << f.name << " = " << num(f.value) << "\n";
@@ -350,18 +332,14 @@ std::string result_text(const wire::JobResult& r) {
 }
 
 std::string result_json(const wire::JobResult& r) {
-  std::ostringstream o;
-  o << "{\"job_id\": " << json::quote(r.job_id) << ", \"asset_id\": " << json::quote(r.asset_id)
-    << ", \"loop_id\": " << json::quote(r.loop_id) << ", \"final_phase\": " << json::quote(phase_text(r.final_phase))
-    << ", \"reason\": " << json::quote(r.reason) << ", \"old_gains\": " << gains_json(r.old_gains)
-    << ", \"new_gains\": " << gains_json(r.new_gains) << ", \"jmr_before\": " << json::number(r.jmr_before)
-    << ", \"jmr_after\": " << json::number(r.jmr_after) << ", \"jmr_predicted\": " << json::number(r.jmr_predicted)
-    << ", \"jvr\": " << json::number(r.jvr) << ", \"condition_number\": " << json::number(r.condition_number) << ", \"figures\": {";
-  for (std::size_t i = 0; i < r.figures.size(); ++i) {
-    o << (i ? ", " : "") << json::quote(r.figures[i].name) << ": " << json::number(r.figures[i].value);
-  }
-  o << "}, \"report_path\": " << json::quote(r.report_path) << "}";
-  return o.str();
+  json::Json figures = json::Json::object();
+  for (const auto& f : r.figures) figures[f.name] = f.value;
+  return json::dump({{"job_id", r.job_id}, {"asset_id", r.asset_id}, {"loop_id", r.loop_id},
+                     {"final_phase", phase_text(r.final_phase)}, {"reason", r.reason},
+                     {"old_gains", gains_json(r.old_gains)}, {"new_gains", gains_json(r.new_gains)},
+                     {"jmr_before", r.jmr_before}, {"jmr_after", r.jmr_after}, {"jmr_predicted", r.jmr_predicted},
+                     {"jvr", r.jvr}, {"condition_number", r.condition_number}, {"figures", std::move(figures)},
+                     {"report_path", r.report_path}});
 }
 
 }  // namespace sintonia::tuner::cli

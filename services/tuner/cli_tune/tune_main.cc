@@ -15,6 +15,8 @@
 
 #include "flags.h"
 #include "request_reply.h"
+#include "sintonia/json/json.h"
+#include "sintonia/text/wall_clock.h"
 #include "topics.h"
 #include "tune_args.h"
 
@@ -23,14 +25,11 @@ namespace {
 namespace st = sintonia::transport;
 namespace wire = sintonia::wire;
 namespace cli = sintonia::tuner::cli;
+namespace json = sintonia::json;
 using namespace std::chrono_literals;
+using sintonia::text::wall_ns;
 
 constexpr const char* kCmd = SINTONIA_TUNE_CMD;
-
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string user() {
   const char* u = std::getenv("USER");
@@ -174,8 +173,9 @@ int tune(st::Transport& t, const cli::TuneArgs& a) {
   }
   if (reply->rep.status != wire::ReplyStatus::STATUS_OK) {
     if (a.json) {
-      std::cout << "{\"job_id\": \"" << r.job_id << "\", \"rejected\": \"" << cli::status_text(reply->rep.status)
-                << "\", \"reason\": \"" << reply->rep.reason << "\"}" << std::endl;
+      std::cout << json::dump({{"job_id", r.job_id}, {"rejected", cli::status_text(reply->rep.status)},
+                               {"reason", reply->rep.reason}})
+                << std::endl;
     }
     std::cerr << "sintonia tune: rejected (" << cli::status_text(reply->rep.status) << "): " << reply->rep.reason << "\n";
     return 1;
@@ -189,14 +189,11 @@ int jobs(st::Transport& t, const cli::JobArgs& a) {
   std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<long>(std::min(a.wait_s, 2.0) * 1000)));
   const auto all = watch.all();
   if (a.json) {
-    std::cout << "[";
-    bool first = true;
+    json::Json jobs = json::Json::array();
     for (const auto& [id, s] : all) {
-      std::cout << (first ? "" : ", ") << "{\"job_id\": \"" << id << "\", \"phase\": \"" << cli::phase_text(s.phase)
-                << "\", \"progress_pct\": " << s.progress_pct << "}";
-      first = false;
+      jobs.push_back({{"job_id", id}, {"phase", cli::phase_text(s.phase)}, {"progress_pct", s.progress_pct}});
     }
-    std::cout << "]" << std::endl;
+    std::cout << json::dump(jobs) << std::endl;
   } else {
     if (all.empty()) std::cout << "no jobs\n";
     for (const auto& [id, s] : all) std::cout << cli::status_line(s) << "\n";

@@ -10,6 +10,7 @@
 
 #include "daemon.h"
 #include "flags.h"
+#include "sintonia/log/log.h"
 #include "tuner_node.h"
 
 namespace {
@@ -56,7 +57,7 @@ int main(int argc, char** argv) {
     config.loops = tu::loops_from_fleet_file(config_path);
     if (config.loops.empty()) throw std::invalid_argument(config_path + ": no [loop] sections: nothing to tune");
   } catch (const std::exception& e) {
-    std::cerr << "sintonia-tuner: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-tuner: ") + e.what());
     return 2;
   }
   sd::install_stop_signals();
@@ -80,13 +81,13 @@ int main(int argc, char** argv) {
     std::cout << "STOPPED tuner requests=" << c.requests << " accepted=" << c.accepted << " controls=" << c.controls
               << " calls_failed=" << c.calls_failed << std::endl;
   } catch (const st::TransportError& e) {
-    std::cerr << "sintonia-tuner: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-tuner: ") + e.what());
     return 1;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "sintonia-tuner: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-tuner: ") + e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "sintonia-tuner: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-tuner: ") + e.what());
     return 1;
   }
   return 0;

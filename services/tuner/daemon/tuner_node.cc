@@ -11,6 +11,8 @@
 #include "recording_reader.h"
 #include "sintonia/controller/controller_node.h"
 #include "sintonia/controller/gain_book.h"
+#include "sintonia/log/log.h"
+#include "sintonia/text/wall_clock.h"
 #include "sintonia/tuner/journal_replay.h"
 #include "sintonia/tuner/report_writer.h"
 
@@ -18,11 +20,7 @@ namespace sintonia::tuner {
 namespace {
 
 using namespace std::chrono_literals;
-
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+using text::wall_ns;
 
 std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<std::int64_t>(s * 1000.0)); }
 
@@ -127,8 +125,8 @@ TunerNode::TunerNode(transport::Transport& transport, TunerNodeConfig config)
     std::uint64_t next_seq = 1;
     for (const auto& r : journal_->existing().records) next_seq = std::max(next_seq, r.seq + 1);
     for (auto& rec : replay_journal(journal_->existing().records, next_seq)) {
-      std::fprintf(stderr, "tuner: job %s interrupted in %s: %s\n", rec.job_id.c_str(),
-                   phase_name(rec.interrupted_phase).c_str(), rec.reason.c_str());
+      log::warning("tuner: job " + rec.job_id + " interrupted in " + phase_name(rec.interrupted_phase) + ": " +
+                   rec.reason);
       ++counters_.jobs_recovered;
       for (auto& a : rec.actions) recovery_.push_back(std::move(a));
     }
@@ -239,7 +237,7 @@ void TunerNode::run() {
       try {
         w();
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "tuner: %s\n", e.what());
+        log::error(std::string("tuner: ") + e.what());
       }
     }
     const auto now = std::chrono::steady_clock::now();
@@ -247,7 +245,7 @@ void TunerNode::run() {
       try {
         carry_out(engine_.on_time(now_s()));
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "tuner: on_time: %s\n", e.what());
+        log::error(std::string("tuner: on_time: ") + e.what());
       }
       next_tick = now + 100ms;
     }
@@ -335,22 +333,22 @@ void TunerNode::carry_out(std::vector<Action> actions) {
       status_.write(status);
     } else if (auto* pr = std::get_if<PublishResult>(&a)) {
       results_.write(pr->result);
-      std::fprintf(stderr, "tuner: job %s %s%s%s\n", pr->result.job_id.c_str(),
-                   phase_name(pr->result.final_phase).c_str(), pr->result.reason.empty() ? "" : ": ",
-                   pr->result.reason.c_str());
+      log::write(pr->result.final_phase == wire::JobPhase::PHASE_DONE ? log::Level::kInfo : log::Level::kWarning,
+                 "tuner: job " + pr->result.job_id + " " + phase_name(pr->result.final_phase) +
+                     (pr->result.reason.empty() ? "" : ": " + pr->result.reason));
     } else if (auto* j = std::get_if<WriteJournal>(&a)) {
       if (!journal_) continue;
       try {
         journal_->append(j->record);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "tuner: journal of job %s: %s\n", j->record.job_id.c_str(), e.what());
+        log::error("tuner: journal of job " + j->record.job_id + ": " + e.what());
         for (auto& f : engine_.on_journal_failure(j->record.job_id, e.what(), now_s())) failed_journal.push_back(std::move(f));
       }
     } else if (auto* w = std::get_if<WriteReport>(&a)) {
       try {
         write_report(w->report, config_.report_dir);
       } catch (const std::exception& e) {  // the job's outcome stands; the operator sees why its report is short
-        std::fprintf(stderr, "tuner: report of job %s: %s\n", w->report.job_id.c_str(), e.what());
+        log::error("tuner: report of job " + w->report.job_id + ": " + e.what());
       }
     }
   }
@@ -408,8 +406,7 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
     if (!ack || ack->rep.status != wire::ReplyStatus::STATUS_OK) {
       // The engine does not wait for the stop: the controller ends the experiment by itself, or
       // it was over already.
-      std::fprintf(stderr, "tuner: stop of experiment %s: %s\n", cmd.experiment_id.c_str(),
-                   ack ? ack->rep.reason.c_str() : "no reply");
+      log::warning("tuner: stop of experiment " + cmd.experiment_id + ": " + (ack ? ack->rep.reason : "no reply"));
     }
   });
 }
@@ -445,12 +442,12 @@ void TunerNode::request_dataset(const RequestDataset& d) {
       const auto rep = datasets_.call(req, ms(config_.call_timeout_s));
       if (!rep) {
         problem = "no DatasetReply from the recorder";
-        std::fprintf(stderr, "tuner: dataset %s: no reply (attempt %d)\n", d.experiment_id.c_str(), attempt + 1);
+        log::warning("tuner: dataset " + d.experiment_id + ": no reply (attempt " + std::to_string(attempt + 1) + ")");
         continue;
       }
       if (rep->rep.status != wire::ReplyStatus::STATUS_OK) {
         problem = "recorder: " + rep->rep.reason;
-        std::fprintf(stderr, "tuner: dataset %s: %s (attempt %d)\n", d.experiment_id.c_str(), problem.c_str(), attempt + 1);
+        log::warning("tuner: dataset " + d.experiment_id + ": " + problem + " (attempt " + std::to_string(attempt + 1) + ")");
         continue;
       }
       recorder::mcap::Bytes bytes;
@@ -483,8 +480,7 @@ void TunerNode::request_dataset(const RequestDataset& d) {
       break;
     }
     if (!problem.empty()) {
-      std::fprintf(stderr, "tuner: dataset of %s (%s): %s\n", key(d.asset_id, d.loop_id).c_str(),
-                   d.experiment_id.c_str(), problem.c_str());
+      log::error("tuner: dataset of " + key(d.asset_id, d.loop_id) + " (" + d.experiment_id + "): " + problem);
       {
         std::lock_guard lock(mutex_);
         ++counters_.calls_failed;

@@ -6,7 +6,7 @@ add_library(sintonia_tuner_job STATIC
   src/journal_replay.cc)
 target_include_directories(sintonia_tuner_job PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sintonia_tuner_job PUBLIC sintonia_tuner_verify sintonia_vrft sintonia_controller_core
-                      sintonia_wire)
+                      sintonia_wire PRIVATE sintonia_text)
 sintonia_strict(sintonia_tuner_job)
 
 # sintonia_tuner_journal: the journal file (length-delimited protobuf records, fsync). Not pure.

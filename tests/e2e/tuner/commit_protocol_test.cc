@@ -543,7 +543,7 @@ TEST(CommitProtocol, APoisonedRequestIsRefusedAtOnceWhileAJobRunsOnAnotherLoop) 
   EXPECT_NE(reply->rep.reason.find("reference_model.model.den"), std::string::npos) << reply->rep.reason;
   EXPECT_LT(ms, 100.0);
   ASSERT_TRUE(job->wait(600s).has_value());
-  EXPECT_NE(job->out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << job->out();
+  EXPECT_EQ(at(document(job->out()), "final_phase"), "PHASE_DONE") << job->out();
   sys.stop_all();
 }
 

@@ -87,23 +87,14 @@ std::vector<std::string> cstr_job(const std::string& asset, const std::string& j
           "--experiment-timeout-s", "900", "--job-timeout-s", "1800", "--job-id", job_id, "--json"};
 }
 
-// The number after "key": in JSON text (NaN when absent).
-double number_after(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
-}
+// The number named `key` in a command's JSON output (NaN when absent).
+double number_after(const std::string& json, const std::string& key) { return number_at(document(json), key); }
 
 // The values of the result's new_gains, {"t00": v, "t01": v, ...}, in order.
 std::vector<double> new_gains(const std::string& json) {
+  const Json values = at(at(document(json), "new_gains"), "values");
   std::vector<double> v;
-  auto at = json.find("\"new_gains\"");
-  if (at == std::string::npos) return v;
-  at = json.find("\"values\": {", at);
-  if (at == std::string::npos) return v;
-  const auto end = json.find('}', at);
-  for (auto colon = json.find(": ", at + 10); colon < end; colon = json.find(": ", colon + 2))
-    v.push_back(std::strtod(json.c_str() + colon + 2, nullptr));
+  for (const auto& [name, value] : values.items()) v.push_back(value.get<double>());
   return v;
 }
 
@@ -174,14 +165,14 @@ void cstr_jobs_end_to_end(const std::string& loop_vendor, const std::string& tun
   ASSERT_EQ(lpv_code, 0) << lpv << lpv_cli->err() << "\ntuner:\n" << sys.tuner->err();
   ASSERT_EQ(lti_code, 0) << lti << lti_cli->err() << "\ntuner:\n" << sys.tuner->err();
   for (const std::string* r : {&lpv, &lti}) {
-    EXPECT_NE(r->find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << *r;
-    EXPECT_NE(r->find("\"y.committed\": 1"), std::string::npos) << *r;
+    EXPECT_EQ(at(document(*r), "final_phase"), "PHASE_DONE") << *r;
+    EXPECT_EQ(at(document(*r), "y.committed"), 1) << *r;
   }
   const std::string reports = sys.dir.path() + "/reports/";
   for (const char* job : {"job-cstr-lpv", "job-cstr-lti"}) {
     const std::string json = slurp(reports + job + "/report.json");
-    EXPECT_NE(json.find("\"verified\": true"), std::string::npos) << json;
-    EXPECT_NE(json.find("\"outcome\": \"committed (guarded trial passed)\""), std::string::npos) << json;
+    EXPECT_EQ(at(document(json), "verified"), true) << json;
+    EXPECT_EQ(at(document(json), "outcome"), "committed (guarded trial passed)") << json;
   }
   // The same validation trial: the guarded trials (each report's trial 2) ran the same reference,
   // the thesis's test reference.

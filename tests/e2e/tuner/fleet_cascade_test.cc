@@ -43,7 +43,7 @@ std::vector<CascadeGains> tune_fleet(const std::string& vendor, int copies) {
     auto& job = *jobs[static_cast<std::size_t>(i - 1)];
     const auto code = job.wait(1200s);
     EXPECT_EQ(code.value_or(-1), 0) << "quad-" << i << ": " << job.out() << job.err();
-    EXPECT_NE(job.out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << job.out();
+    EXPECT_EQ(at(document(job.out()), "final_phase"), "PHASE_DONE") << job.out();
   }
   std::this_thread::sleep_for(500ms);  // the last GainStates
   for (int i = 1; i <= copies; ++i) out.push_back(gains_of(sys, "quad-" + std::to_string(i)));

@@ -83,25 +83,12 @@ LiveGains live_gains(System& sys, const std::string& asset, const std::string& l
   const auto g = sys.sintonia({"gains", "--asset", asset, "--loop", loop, "--json"}, 30s);
   EXPECT_EQ(g.code, 0) << g.out << g.err;
   LiveGains out;
-  std::smatch m;
-  if (std::regex_search(g.out, m, std::regex(R"re("version":(\d+))re"))) out.version = std::stoull(m[1]);
+  const Json doc = document(g.out);
+  if (const Json v = at(doc, "version"); v.is_number()) out.version = v.get<std::uint64_t>();
   else ADD_FAILURE() << "no version in " << g.out;
-  if (std::regex_search(g.out, m, std::regex(R"re("values":\[([^\]]*)\])re"))) {
-    const std::string list = m[1];
-    std::stringstream s(list);
-    std::string item;
-    while (std::getline(s, item, ',')) out.values.push_back(std::stod(item));
-  } else {
-    ADD_FAILURE() << "no values in " << g.out;
-  }
+  if (const Json v = at(doc, "values"); v.is_array()) out.values = v.get<std::vector<double>>();
+  else ADD_FAILURE() << "no values in " << g.out;
   return out;
-}
-
-// A number after "key": in a JSON text, NaN if absent.
-double json_number_after(const std::string& text, const std::string& key) {
-  std::smatch m;
-  if (!std::regex_search(text, m, std::regex("\"" + key + R"re(":\s*(-?[0-9.eE+-]+))re"))) return std::nan("");
-  return std::stod(m[1]);
 }
 
 // ------------------------------------------------------------------------------ dangerous job
@@ -130,23 +117,21 @@ void dangerous_velocity_job_is_refused(const std::string& loop_vendor, const std
   EXPECT_NE(run.err.find("job job-danger PHASE_FAILED: verification: predicted closed loop unstable"),
             std::string::npos)
       << run.err;
-  EXPECT_NE(run.out.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << run.out;
+  EXPECT_EQ(at(document(run.out), "final_phase"), "PHASE_FAILED") << run.out;
   // The refused candidate, as the result names it: the negative integral gain.
-  const std::string candidate = run.out.substr(std::min(run.out.size(), run.out.find("\"new_gains\"")));
-  const double rho = json_number_after(candidate, "rho"), varrho = json_number_after(candidate, "varrho");
+  const Json candidate = at(document(run.out), "new_gains");
+  const double rho = number_at(candidate, "rho"), varrho = number_at(candidate, "varrho");
   std::printf("refused candidate C3 = %.6g + %.6g z/(z-1)\n", rho, varrho);
   EXPECT_LT(varrho, 0.0) << run.out;
 
   // The report says why: the step's outcome, the verification's verdict and the pole.
   const std::string json = slurp(sys.dir.path() + "/reports/job-danger/report.json");
-  EXPECT_NE(json.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"reason\": \"verification: predicted closed loop unstable"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"outcome\": \"refused: verification\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"verified\": false"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"verification\": \"predicted closed loop unstable"), std::string::npos) << json;
-  std::smatch verdict;
-  if (std::regex_search(json, verdict, std::regex(R"re("verification": "([^"]*)")re")))
-    std::printf("report.json verification: %s\n", verdict[1].str().c_str());
+  EXPECT_EQ(at(document(json), "final_phase"), "PHASE_FAILED") << json;
+  EXPECT_EQ(at(document(json), "reason").get<std::string>().rfind("verification: predicted closed loop unstable", 0), 0u) << json;
+  EXPECT_EQ(at(document(json), "outcome"), "refused: verification") << json;
+  EXPECT_EQ(at(document(json), "verified"), false) << json;
+  EXPECT_EQ(at(document(json), "verification").get<std::string>().rfind("predicted closed loop unstable", 0), 0u) << json;
+  std::printf("report.json verification: %s\n", at(document(json), "verification").dump().c_str());
 
   // Every loop is on the gains it had: same versions, same values, nothing staged.
   const LiveGains after = live_gains(sys, "quad-s", "velocity");
@@ -189,14 +174,14 @@ void guarded_trial_rolls_back_an_overshooting_commit(const std::string& loop_ven
     if (a == "t_m_s=0.05") a = "t_m_s=0.005";
   const auto run = sys.sintonia(job, 120s);
   EXPECT_EQ(run.code, 1) << run.out << run.err << "\ntuner:\n" << sys.tuner->err();
-  EXPECT_NE(run.out.find("\"final_phase\": \"PHASE_ROLLED_BACK\""), std::string::npos) << run.out;
+  EXPECT_EQ(at(document(run.out), "final_phase"), "PHASE_ROLLED_BACK") << run.out;
   const std::string json = slurp(sys.dir.path() + "/reports/job-g/report.json");
-  const std::string step = step_json(json, "rate");
-  std::smatch outcome;
-  ASSERT_TRUE(std::regex_search(step, outcome, std::regex(R"re("outcome": "([^"]*)")re"))) << json;
-  std::printf("outcome: %s\n", outcome[1].str().c_str());
-  EXPECT_EQ(outcome[1].str().rfind("rolled back", 0), 0u) << outcome[1];
-  EXPECT_NE(step.find("outside envelope"), std::string::npos) << step;
+  const Json step = step_json(document(json), "rate");
+  const Json outcome = at(step, "outcome");
+  ASSERT_TRUE(outcome.is_string()) << json;
+  std::printf("outcome: %s\n", outcome.get<std::string>().c_str());
+  EXPECT_EQ(outcome.get<std::string>().rfind("rolled back", 0), 0u) << outcome;
+  EXPECT_NE(json::dump(step).find("outside envelope"), std::string::npos) << step;
   const LiveGains after = live_gains(sys, "quad-t", "rate");
   std::printf("gains: v%llu kp %g before, v%llu kp %g after\n", static_cast<unsigned long long>(before.version),
               before.values.at(0), static_cast<unsigned long long>(after.version), after.values.at(0));
@@ -280,8 +265,8 @@ void abort_mid_experiment(const std::string& loop_vendor, const std::string& tun
   EXPECT_EQ(g.version, before.active.version);
   EXPECT_EQ(g.values, before.active.values);
   const std::string json = slurp(sys.dir.path() + "/reports/job-ab/report.json");
-  EXPECT_NE(json.find("\"final_phase\": \"PHASE_ABORTED\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"reason\": \"aborted by 'erin' in PHASE_EXPERIMENT\""), std::string::npos) << json;
+  EXPECT_EQ(at(document(json), "final_phase"), "PHASE_ABORTED") << json;
+  EXPECT_EQ(at(document(json), "reason"), "aborted by 'erin' in PHASE_EXPERIMENT") << json;
   sys.stop_all();
 }
 
@@ -322,10 +307,10 @@ void recorder_refusal_fails_the_job(const std::string& vendor) {
   const std::string err = tune->err();
   if (std::regex_search(err, line, std::regex("job job-nd PHASE_FAILED: [^\n]*"))) std::printf("%s\n", line.str().c_str());
   const std::string json = slurp(sys.dir.path() + "/reports/job-nd/report.json");
-  EXPECT_NE(json.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"reason\": \"dataset of rate (experiment job-nd-s0-1): recorder: "), std::string::npos)
+  EXPECT_EQ(at(document(json), "final_phase"), "PHASE_FAILED") << json;
+  EXPECT_EQ(at(document(json), "reason").get<std::string>().rfind("dataset of rate (experiment job-nd-s0-1): recorder: ", 0), 0u)
       << json;
-  EXPECT_NE(json.find("\"outcome\": \"refused: dataset\""), std::string::npos) << json;
+  EXPECT_EQ(at(document(json), "outcome"), "refused: dataset") << json;
   const LiveGains g = live_gains(sys, "quad-t", "rate");
   EXPECT_EQ(g.version, before.active.version);
   EXPECT_EQ(g.values, before.active.values);
@@ -369,7 +354,7 @@ void bad_requests_change_nothing(const std::string& vendor) {
   EXPECT_NE(busy.err.find("rejected (STATUS_BUSY): loop_ids[0]: loop 'rate' is busy with job 'job-hold'"),
             std::string::npos)
       << busy.err;
-  EXPECT_NE(busy.out.find("\"rejected\": \"STATUS_BUSY\""), std::string::npos) << busy.out;
+  EXPECT_EQ(at(document(busy.out), "rejected"), "STATUS_BUSY") << busy.out;
   const auto reject = sys.sintonia({"reject", "job-hold"}, 30s);
   EXPECT_EQ(reject.code, 0) << reject.out << reject.err;
   EXPECT_EQ(hold->wait(60s).value_or(-1), 1) << hold->out() << hold->err();

@@ -31,7 +31,7 @@ void generic_job_end_to_end(const std::string& loop_vendor, const std::string& t
 
   const auto run = sys.sintonia(generic_job("job-1"));
   ASSERT_EQ(run.code, 0) << "stdout:\n" << run.out << "\nstderr:\n" << run.err << "\ntuner:\n" << sys.tuner->err();
-  EXPECT_NE(run.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << run.out;
+  EXPECT_EQ(at(document(run.out), "final_phase"), "PHASE_DONE") << run.out;
   EXPECT_NE(run.err.find("job job-1 accepted"), std::string::npos) << run.err;
   // The commit shows in the controller's live state: one new version, the candidate's value.
   ASSERT_TRUE(st::wait_until([&] { return sys.states->get("quad-t/rate")->active.version > v0; }, 10s));
@@ -44,16 +44,16 @@ void generic_job_end_to_end(const std::string& loop_vendor, const std::string& t
   std::printf("tuned kp = %.6g (was 0.0897)\n", g.active.values[0]);
   // The result names the same set, and the report files exist.
   const std::string reports = sys.dir.path() + "/reports/job-1";
-  EXPECT_NE(run.out.find("\"report_path\": \"" + reports + "\""), std::string::npos) << run.out;
+  EXPECT_EQ(at(document(run.out), "report_path"), reports) << run.out;
   for (const char* f : {"/report.json", "/report.md", "/trial_1.csv", "/trial_1.png"}) {
     EXPECT_TRUE(std::filesystem::exists(reports + f)) << reports << f;
   }
   const std::string json = slurp(reports + "/report.json");
-  EXPECT_NE(json.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"outcome\": \"committed (guarded trial passed)\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"verified\": true"), std::string::npos) << json;
+  EXPECT_EQ(at(document(json), "final_phase"), "PHASE_DONE") << json;
+  EXPECT_EQ(at(document(json), "outcome"), "committed (guarded trial passed)") << json;
+  EXPECT_EQ(at(document(json), "verified"), true) << json;
   // The JobResult carries the committed set's version.
-  EXPECT_NE(run.out.find("\"new_gains\": {\"version\": " + std::to_string(v0 + 1)), std::string::npos) << run.out;
+  EXPECT_EQ(at(at(document(run.out), "new_gains"), "version"), v0 + 1) << run.out;
 
   // `sintonia jobs` lists it as done; `watch` on a finished job prints the result at once.
   const auto jobs = sys.sintonia({"jobs"}, 30s);
@@ -61,7 +61,7 @@ void generic_job_end_to_end(const std::string& loop_vendor, const std::string& t
   EXPECT_NE(jobs.out.find("job job-1 quad-t/rate PHASE_DONE"), std::string::npos) << jobs.out;
   const auto watch = sys.sintonia({"watch", "job-1", "--json"}, 30s);
   EXPECT_EQ(watch.code, 0) << watch.err;
-  EXPECT_NE(watch.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << watch.out;
+  EXPECT_EQ(at(document(watch.out), "final_phase"), "PHASE_DONE") << watch.out;
   // Control of a finished job: approve is refused (not awaiting approval) with exit 1.
   const auto approve = sys.sintonia({"approve", "job-1"}, 30s);
   EXPECT_EQ(approve.code, 1) << approve.out << approve.err;
@@ -109,7 +109,7 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
   const auto approve = sys.sintonia({"approve", "job-a"}, 30s);
   EXPECT_EQ(approve.code, 0) << approve.out << approve.err;
   EXPECT_EQ(tune->wait(60s).value_or(-1), 0) << tune->out() << tune->err();
-  EXPECT_NE(tune->out().find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune->out();
+  EXPECT_EQ(at(document(tune->out()), "final_phase"), "PHASE_DONE") << tune->out();
   ASSERT_TRUE(st::wait_until([&] { return sys.states->get("quad-t/rate")->active.version == v0 + 1; }, 10s));
   const std::vector<double> committed = sys.states->get("quad-t/rate")->active.values;
 
@@ -157,7 +157,7 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
               static_cast<long long>(stopped->step), stopped->reason.c_str());
   const auto watch = sys.sintonia({"watch", "job-k", "--json"}, 30s);
   EXPECT_EQ(watch.code, 1) << watch.err;
-  EXPECT_NE(watch.out.find("\"final_phase\": \"PHASE_FAILED\""), std::string::npos) << watch.out;
+  EXPECT_EQ(at(document(watch.out), "final_phase"), "PHASE_FAILED") << watch.out;
   // Log-only and interrupted before any gain command: the gains are the ones before the job.
   const wire::GainState after = *sys.states->get("quad-t/rate");
   EXPECT_EQ(after.active.values, before.active.values);
@@ -241,7 +241,7 @@ void quadcopter_cascade_end_to_end(const std::string& loop_vendor, const std::st
                                  900s);
   std::printf("%s", slurp(sys.dir.path() + "/reports/job-c/report.md").c_str());
   ASSERT_EQ(tune.code, 0) << tune.out << tune.err << "\ntuner:\n" << sys.tuner->err();
-  EXPECT_NE(tune.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out;
+  EXPECT_EQ(at(document(tune.out), "final_phase"), "PHASE_DONE") << tune.out;
   for (const char* loop : {"quad-c/rate", "quad-c/angle", "quad-c/velocity"}) {
     ASSERT_TRUE(sys.states->get(loop).has_value()) << loop;
     EXPECT_GE(sys.states->get(loop)->active.version, 2u) << loop << " committed";
@@ -250,8 +250,8 @@ void quadcopter_cascade_end_to_end(const std::string& loop_vendor, const std::st
   // least 10x, and the committed rate and angle gains land within 10 % of the thesis's simulated
   // C1 = 0.0897 and C2 = 5.10 (methods.md).
   const std::string json = slurp(sys.dir.path() + "/reports/job-c/report.json");
-  const std::string angle = step_json(json, "2 angle loop");
-  ASSERT_FALSE(angle.empty()) << json;
+  const Json angle = step_json(document(json), "2 angle loop");
+  ASSERT_FALSE(angle.is_null()) << json;
   const double before = json_figure(angle, "jmr_before"), after = json_figure(angle, "jmr_after");
   std::printf("angle loop J_MR %.4g -> %.4g (%.1fx)\n", before, after, before / after);
   EXPECT_GE(before / after, 10.0) << angle;

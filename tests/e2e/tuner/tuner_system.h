@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "harness.h"
+#include "json_out.h"
 
 namespace sintonia::testing::loops {
 
@@ -52,21 +53,15 @@ inline std::string slurp(const std::string& path) {
   return s.str();
 }
 
-// The number after "name": in a job's JSON (result or report.json); NaN when absent.
-inline double json_figure(const std::string& json, const std::string& name) {
-  const std::string key = "\"" + name + "\": ";
-  const auto at = json.find(key);
-  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  return std::strtod(json.c_str() + at + key.size(), nullptr);
-}
+// The number named `name` in a job's JSON (result, report.json or one of its steps); NaN when absent.
+inline double json_figure(const Json& json, const std::string& name) { return number_at(json, name); }
 
-// The text of the report.json step whose name starts with `prefix`, up to the next step ("" when
-// there is none).
-inline std::string step_json(const std::string& json, const std::string& prefix) {
-  const auto at = json.find("\"name\": \"" + prefix);
-  if (at == std::string::npos) return "";
-  const auto next = json.find("\"name\": ", at + 1);
-  return json.substr(at, next == std::string::npos ? std::string::npos : next - at);
+// The report.json step whose name starts with `prefix`; null when there is none.
+inline Json step_json(const Json& report, const std::string& prefix) {
+  for (const Json& s : report.value("steps", Json::array())) {
+    if (s.value("name", "").rfind(prefix, 0) == 0) return s;
+  }
+  return Json();
 }
 
 struct SystemOptions {

@@ -69,21 +69,13 @@ experiment_max_amplitude = 60
 )";
 
 // The "values" list of loop `loop` in `sintonia gains --json` output.
-std::vector<double> json_values(const std::string& json, const std::string& loop) {
-  std::vector<double> v;
-  auto at = json.find("\"" + loop + "\"");
-  if (at == std::string::npos) return v;
-  at = json.find("\"values\"", at);
-  if (at == std::string::npos) return v;
-  const char* p = json.c_str() + json.find('[', at) + 1;
-  while (*p != ']' && *p != '\0') {
-    char* end = nullptr;
-    v.push_back(std::strtod(p, &end));
-    if (end == p) break;
-    p = end;
-    while (*p == ',' || *p == ' ') ++p;
+std::vector<double> json_values(const std::string& out, const std::string& loop) {
+  const Json doc = document(out);
+  if (doc.is_discarded()) return {};
+  for (const Json& l : doc.value("loops", Json::array())) {
+    if (l.value("loop_id", "") == loop) return l.value("values", std::vector<double>{});
   }
-  return v;
+  return {};
 }
 
 // vendors: controller+plantsim, recorder+tuner, cli/test participant.
@@ -105,44 +97,39 @@ void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner
   std::printf("%s\n", slurp(sys.dir.path() + "/reports/job-ups/summary.txt").c_str());
   std::printf("sintonia tune --json:\n%s\n", tune.out.c_str());
   EXPECT_EQ(tune.code, 0) << tune.out << tune.err << "\ntuner:\n" << sys.tuner->err();
-  EXPECT_NE(tune.out.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << tune.out;
+  EXPECT_EQ(at(document(tune.out), "final_phase"), "PHASE_DONE") << tune.out;
   const std::string json = slurp(sys.dir.path() + "/reports/job-ups/report.json");
+  const Json report = document(json);
   // The steps in order: baseline, K_iL, resonant, load-step validation.
-  const auto step_at = [&](const std::string& name) { return json.find("\"name\": \"" + name); };
-  const auto s_kil = step_at("1-2 "), s_res = step_at("3-4 "), s_val = step_at("5 ");
-  ASSERT_NE(s_kil, std::string::npos) << json;
-  ASSERT_NE(s_res, std::string::npos) << json;
-  ASSERT_NE(s_val, std::string::npos) << json;
-  const auto in_step = [&](std::size_t from, std::size_t to, const std::string& name) {
-    return json_figure(json.substr(from, to - from), name);
-  };
-  EXPECT_NE(json.substr(s_kil, s_res - s_kil).find("\"outcome\": \"committed\""), std::string::npos) << json;
-  EXPECT_NE(json.substr(s_res, s_val - s_res).find("\"outcome\": \"committed (guarded trial passed)\""),
-            std::string::npos)
-      << json;
-  EXPECT_NE(json.substr(s_val).find("\"outcome\": \"validated\""), std::string::npos) << json;
+  const Json s_kil = step_json(report, "1-2 "), s_res = step_json(report, "3-4 "), s_val = step_json(report, "5 ");
+  ASSERT_FALSE(s_kil.is_null()) << json;
+  ASSERT_FALSE(s_res.is_null()) << json;
+  ASSERT_FALSE(s_val.is_null()) << json;
+  EXPECT_EQ(at(s_kil, "outcome"), "committed") << json;
+  EXPECT_EQ(at(s_res, "outcome"), "committed (guarded trial passed)") << json;
+  EXPECT_EQ(at(s_val, "outcome"), "validated") << json;
 
   // 1. Every zero of the committed controller inside the unit circle with a positive real part.
-  const double max_zero = in_step(s_res, s_val, "max_zero_modulus");
-  const double min_re = in_step(s_res, s_val, "min_zero_real_part");
+  const double max_zero = json_figure(s_res, "max_zero_modulus");
+  const double min_re = json_figure(s_res, "min_zero_real_part");
   std::printf("resonant zeros: max |z| = %.6g, min Re z = %.6g; zero_0 = %.6g %+.6gj\n", max_zero, min_re,
-              in_step(s_res, s_val, "zero_0_re"), in_step(s_res, s_val, "zero_0_im"));
+              json_figure(s_res, "zero_0_re"), json_figure(s_res, "zero_0_im"));
   EXPECT_LT(max_zero, 1.0);
   EXPECT_GT(min_re, 0.0);
   // 2. The DC bus never saturates during the load-step validation: max |u_bridge| < Vcc/2.
-  const double max_u = in_step(s_val, json.size(), "bus.max_abs_u");
+  const double max_u = json_figure(s_val, "bus.max_abs_u");
   std::printf("load-step validation: max |u_bridge| = %.6g V (bus %.6g V), samples at the limit %.0f of %.0f\n", max_u,
-              in_step(s_val, json.size(), "bus.limit"), in_step(s_val, json.size(), "bus.samples_at_limit"),
-              in_step(s_val, json.size(), "bus.samples"));
+              json_figure(s_val, "bus.limit"), json_figure(s_val, "bus.samples_at_limit"),
+              json_figure(s_val, "bus.samples"));
   EXPECT_LT(max_u, 260.0);
-  EXPECT_EQ(in_step(s_val, json.size(), "bus.samples_at_limit"), 0.0);
-  EXPECT_GT(in_step(s_val, json.size(), "bus.samples"), 100000.0);  // the whole 4.9 s trial
+  EXPECT_EQ(json_figure(s_val, "bus.samples_at_limit"), 0.0);
+  EXPECT_GT(json_figure(s_val, "bus.samples"), 100000.0);  // the whole 4.9 s trial
   // 3. The RMS voltage on the load steps inside both envelopes.
   for (const std::string step : {"load_on.", "load_off."}) {
-    const double first = in_step(s_val, json.size(), step + "rms_worst_deviation_first_100ms_pct");
-    const double after = in_step(s_val, json.size(), step + "rms_worst_deviation_after_100ms_pct");
-    const double lo = in_step(s_val, json.size(), step + "rms_min_pct_after_2s");
-    const double hi = in_step(s_val, json.size(), step + "rms_max_pct_after_2s");
+    const double first = json_figure(s_val, step + "rms_worst_deviation_first_100ms_pct");
+    const double after = json_figure(s_val, step + "rms_worst_deviation_after_100ms_pct");
+    const double lo = json_figure(s_val, step + "rms_min_pct_after_2s");
+    const double hi = json_figure(s_val, step + "rms_max_pct_after_2s");
     std::printf("%s RMS deviation %.4g %% in the first 100 ms (IEC 62040-3: 30 %%), %.4g %% after (10 %%); "
                 "%.4f..%.4f %% of 127 V after 2 s (IEEE 944: 87..106 %%)\n",
                 step.c_str(), first, after, lo, hi);
@@ -152,8 +139,8 @@ void ups_job_end_to_end(const std::string& loop_vendor, const std::string& tuner
     EXPECT_LE(hi, 106.0) << step;
   }
   std::printf("J_MR on the nominal sine: before %.6g V^2, after %.6g V^2 (guarded trial), %.6g V^2 (load-step trial)\n",
-              in_step(s_res, s_val, "jmr_before"), in_step(s_res, s_val, "jmr_after"),
-              in_step(s_val, json.size(), "jmr_after"));
+              json_figure(s_res, "jmr_before"), json_figure(s_res, "jmr_after"),
+              json_figure(s_val, "jmr_after"));
 
   const auto gains = sys.sintonia({"gains", "--asset", "ups-t", "--json"}, 30s);
   ASSERT_EQ(gains.code, 0) << gains.err;

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sintonia/text/text.h"
+
 namespace sintonia::controller {
 namespace {
 
@@ -17,11 +19,8 @@ namespace {
   throw std::invalid_argument(os.str());
 }
 
-std::string num(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
+// Numbers in messages as an ostream prints them (6 significant digits).
+std::string num(double v) { return text::num(v, 6); }
 
 void check_ts(double ts_s) {
   if (!std::isfinite(ts_s) || ts_s <= 0.0) fail("ts_s", "finite and > 0", ts_s);

@@ -2,22 +2,20 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <stdexcept>
 
 #include "sintonia/controller/wire_design.h"
+#include "sintonia/log/log.h"
+#include "sintonia/text/wall_clock.h"
 #include "topics.h"
 
 namespace sintonia::controller {
 namespace {
 
+using text::wall_ns;
+
 std::int64_t mono_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
@@ -193,8 +191,8 @@ void ControllerNode::stop() {
     // Written is not delivered: the last batches are lost if the writer goes before the readers acked.
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(drain_deadline_ - std::chrono::steady_clock::now());
     if (!samples_.wait_for_acks(std::max(left, std::chrono::milliseconds(0)))) {
-      std::fprintf(stderr, "controller: sample batches not acknowledged by every reader within %lld s of stop\n",
-                   static_cast<long long>(kDrainOnStop.count()));
+      log::warning("controller: sample batches not acknowledged by every reader within " +
+                   std::to_string(kDrainOnStop.count()) + " s of stop");
     }
   }
 }

@@ -5,21 +5,18 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
 
+#include "sintonia/text/text.h"
+
 namespace sintonia::controller {
 namespace {
 
-std::string hex64(std::uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
-  return buf;
-}
+using text::hex;
 
 std::string hexfloat(double v) {
   char buf[64];
@@ -90,7 +87,7 @@ std::string encode_history(const GainHistory& h) {
   out += "structure " + std::string(structure_name(h.structure)) + "\n";
   out += "active " + std::to_string(h.active_version) + "\n";
   for (const GainSet& s : h.sets) {
-    out += "set " + std::to_string(s.version) + " " + std::to_string(s.rollback_of) + " " + hex64(s.hash) + " " +
+    out += "set " + std::to_string(s.version) + " " + std::to_string(s.rollback_of) + " " + hex(s.hash) + " " +
            std::to_string(s.values.size());
     for (std::size_t i = 0; i < s.values.size(); ++i) {
       out += " " + (i < s.names.size() ? s.names[i] : std::string("?")) + " " + hexfloat(s.values[i]);
@@ -98,7 +95,7 @@ std::string encode_history(const GainHistory& h) {
     out += "\n";
   }
   for (const AnsweredRequest& a : h.answered) out += "request " + a.request_id + " " + std::to_string(a.version) + "\n";
-  out += "checksum " + hex64(fnv1a64(out)) + "\n";
+  out += "checksum " + hex(fnv1a64(out)) + "\n";
   return out;
 }
 
@@ -119,7 +116,7 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
   const std::uint64_t computed = fnv1a64(body);
   if (stored != computed) {
     throw StoreError(file, "gain store file '" + file.string() + "' is corrupt: checksum mismatch (stored " +
-                               hex64(stored) + ", computed " + hex64(computed) + ")");
+                               hex(stored) + ", computed " + hex(computed) + ")");
   }
 
   GainHistory h;
@@ -181,7 +178,7 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
       if (ls >> extra) parse_fail(file, n, "unexpected text after " + count + " values");
       if (gain_set_hash(s) != s.hash) {
         parse_fail(file, n, "hash of version " + version + " does not match its values (stored " + hash +
-                                ", computed " + hex64(gain_set_hash(s)) + ")");
+                                ", computed " + hex(gain_set_hash(s)) + ")");
       }
       if (!h.sets.empty() && s.version <= h.sets.back().version) {
         parse_fail(file, n, "versions must increase (" + version + " after " + std::to_string(h.sets.back().version) + ")");

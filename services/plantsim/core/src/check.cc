@@ -1,22 +1,17 @@
 #include "sintonia/plantsim/check.h"
 
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
 
+#include "sintonia/text/text.h"
+
 namespace sintonia::plantsim::detail {
 namespace {
 
-// Shortest text that reads back as the same double: 1.6 prints "1.6", not 1.6000000000000001,
-// and the value in the message is still exact.
-std::string num(double v) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, res.ptr);
-}
+using text::num;  // shortest text that reads back as the same double: 1.6, not 1.6000000000000001
 
 [[noreturn]] void fail(std::string_view field, std::string_view condition, double value) {
   throw std::invalid_argument(std::string(field) + " must be " + std::string(condition) +

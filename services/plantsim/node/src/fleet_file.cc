@@ -6,15 +6,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "sintonia/text/text.h"
+
 namespace sintonia::fleet {
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
+using text::trim;
 
 std::vector<std::string> split_words(const std::string& s) {
   std::vector<std::string> out;

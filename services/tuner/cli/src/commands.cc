@@ -18,7 +18,7 @@
 #include "sintonia/vrft/closed_loop.h"
 #include "sintonia/vrft/limits.h"
 #include "spec.h"
-#include "sintonia/json/json_text.h"
+#include "sintonia/json/json.h"
 
 namespace sintonia::tuner {
 namespace {
@@ -153,27 +153,21 @@ std::string cplx(std::complex<double> z) {
 void print_result(std::ostream& out, const DesignSetup& d, const vrft::VrftResult& r, bool json) {
   const auto& dg = r.diagnostics;
   if (json) {
-    out << "{\n  \"status\": " << json::quote(vrft::to_string(r.status)) << ",\n  \"reason\": " << json::quote(r.reason)
-        << ",\n  \"method\": " << json::quote(d.method) << ",\n  \"controller\": " << json::quote(d.controller_kind)
-        << ",\n  \"reference\": " << json::quote(d.td.to_string()) << ",\n  \"gains\": {";
+    json::Json gains = json::Json::object();
     for (std::size_t i = 0; i < d.param_names.size() && static_cast<Eigen::Index>(i) < r.rho.size(); ++i)
-      out << (i ? ", " : "") << json::quote(d.param_names[i]) << ": " << json::number(r.rho(static_cast<Eigen::Index>(i)));
-    out << "},\n  \"gain_vector\": [";
-    for (Eigen::Index i = 0; i < r.rho.size(); ++i) out << (i ? ", " : "") << json::number(r.rho(i));
-    out << "],\n  \"k\": " << json::number(r.k);
-    if (d.method == "lpv")
-      out << ",\n  \"schedule_range\": [" << json::number(r.schedule_range.min) << ", " << json::number(r.schedule_range.max) << "]";
-    out << ",\n  \"diagnostics\": {\"j_vr\": " << json::number(dg.j_vr) << ", \"condition_number\": "
-        << json::number(dg.condition_number) << ", \"rank\": " << dg.rank << ", \"num_params\": " << dg.num_params
-        << ", \"samples_used\": " << dg.samples_used << ", \"rows_dropped_per_experiment\": "
-        << dg.rows_dropped_per_experiment << ", \"iv_condition_number\": " << json::number(dg.iv_condition_number)
-        << ", \"controller_zeros\": [";
-    for (Eigen::Index i = 0; i < dg.controller_zeros.size(); ++i)
-      out << (i ? ", " : "") << "[" << json::number(dg.controller_zeros[i].real()) << ", "
-          << json::number(dg.controller_zeros[i].imag()) << "]";
-    out << "]},\n  \"warnings\": [";
-    for (std::size_t i = 0; i < dg.warnings.size(); ++i) out << (i ? ", " : "") << json::quote(dg.warnings[i]);
-    out << "]\n}\n";
+      gains[d.param_names[i]] = r.rho(static_cast<Eigen::Index>(i));
+    json::Json zeros = json::Json::array();
+    for (const auto& z : dg.controller_zeros) zeros.push_back({z.real(), z.imag()});
+    json::Json doc{{"status", vrft::to_string(r.status)}, {"reason", r.reason}, {"method", d.method},
+                   {"controller", d.controller_kind}, {"reference", d.td.to_string()}, {"gains", std::move(gains)},
+                   {"gain_vector", std::vector<double>(r.rho.begin(), r.rho.end())}, {"k", r.k}};
+    if (d.method == "lpv") doc["schedule_range"] = {r.schedule_range.min, r.schedule_range.max};
+    doc["diagnostics"] = {{"j_vr", dg.j_vr}, {"condition_number", dg.condition_number}, {"rank", dg.rank},
+                          {"num_params", dg.num_params}, {"samples_used", dg.samples_used},
+                          {"rows_dropped_per_experiment", dg.rows_dropped_per_experiment},
+                          {"iv_condition_number", dg.iv_condition_number}, {"controller_zeros", std::move(zeros)}};
+    doc["warnings"] = dg.warnings;
+    out << json::dump(doc, 2) << "\n";
     return;
   }
   out << "method:      " << d.method << "\ncontroller:  " << d.controller_kind << "\nreference:   " << d.td_description
@@ -418,12 +412,10 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       jmr = vrft::j_mr(td, rd, yd);
     }
     if (args.has_bool("--json")) {
-      out << "{\n  \"plant\": " << json::quote(plant_name) << ",\n  \"j_mr\": " << json::number(jmr)
-          << ",\n  \"samples\": " << tr.y.size() << ",\n  \"diverged\": " << (sim.diverged ? "true" : "false")
-          << ",\n  \"max_abs_u\": " << json::number(umax) << ",\n  \"schedule_out_of_range\": " << sim.schedule_out_of_range
-          << ",\n  \"k\": " << json::number(k);
-      if (plant_name == "ups") out << ",\n  \"k_il\": " << json::number(k_il);
-      out << "\n}\n";
+      json::Json doc{{"plant", plant_name}, {"j_mr", jmr}, {"samples", tr.y.size()}, {"diverged", sim.diverged},
+                     {"max_abs_u", umax}, {"schedule_out_of_range", sim.schedule_out_of_range}, {"k", k}};
+      if (plant_name == "ups") doc["k_il"] = k_il;
+      out << json::dump(doc, 2) << "\n";
     } else {
       out << std::setprecision(6) << "plant:       " << plant_name << "\ncontroller:  " << d.controller_kind << " [";
       for (std::size_t i = 0; i < gains.size(); ++i) out << (i ? ", " : "") << gains[i];

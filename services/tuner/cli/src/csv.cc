@@ -6,14 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/text/text.h"
+
 namespace sintonia::tuner {
 namespace {
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
+using text::trim;
+
 std::vector<std::string> split(const std::string& line) {
   std::vector<std::string> out;
   std::string cell;

@@ -10,21 +10,14 @@
 #include <utility>
 
 #include "sintonia/control/lpv_controller.h"
+#include "sintonia/text/text.h"
 #include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/reference_models.h"
 
 namespace sintonia::tuner {
 
 using signal::TransferFunction;
-
-namespace {
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r");
-  return s.substr(b, e - b + 1);
-}
-}  // namespace
+using text::trim;
 
 Spec Spec::parse(std::istream& in, const std::string& source) {
   Spec s;

@@ -13,6 +13,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "json_out.h"
 #include "commands.h"
 #include "csv.h"
 #include "sintonia/control/controller.h"
@@ -66,20 +67,14 @@ class CliTest : public ::testing::Test {
   }
   // The numbers of a JSON array field ("key": [a, b, ...]) and of a number field, from out_.
   std::vector<double> json_array(const std::string& key) const {
-    const std::string j = out_.str();
-    const auto at = j.find("\"" + key + "\": [");
-    EXPECT_NE(at, std::string::npos) << key << " in " << j;
-    std::vector<double> v;
-    if (at == std::string::npos) return v;
-    std::istringstream is(j.substr(at + key.size() + 5, j.find(']', at) - at - key.size() - 5));
-    for (std::string item; std::getline(is, item, ',');) v.push_back(std::stod(item));
-    return v;
+    const testing::Json v = testing::at(testing::document(out_.str()), key);
+    EXPECT_TRUE(v.is_array()) << key << " in " << out_.str();
+    return v.is_array() ? v.get<std::vector<double>>() : std::vector<double>{};
   }
   double json_number(const std::string& key) const {
-    const std::string j = out_.str();
-    const auto at = j.find("\"" + key + "\": ");
-    EXPECT_NE(at, std::string::npos) << key << " in " << j;
-    return at == std::string::npos ? 0.0 : std::stod(j.substr(at + key.size() + 4));
+    const testing::Json v = testing::at(testing::document(out_.str()), key);
+    EXPECT_TRUE(v.is_number()) << key << " in " << out_.str();
+    return v.is_number() ? v.get<double>() : 0.0;
   }
   int run(const std::vector<std::string>& args, bool evaluate = false) {
     out_.str("");
@@ -111,12 +106,12 @@ TEST_F(CliTest, JsonOutputCarriesGainsAndDiagnostics) {
   const auto spec = write("pi.spec", kPiSpec);
   EXPECT_EQ(run({"--spec", spec, "--data", pi_data(), "--json"}), kExitOk) << err_.str();
   const std::string j = out_.str();
-  EXPECT_THAT(j, HasSubstr("\"status\": \"ok\""));
+  EXPECT_EQ(testing::at(testing::document(j), "status"), "ok") << j;
   // 0.72 to rounding: JSON numbers read back exactly, and their last digits depend on the kernels'
   // summation order.
   EXPECT_NEAR(json_number("rho"), 0.72, 1e-12) << j;
-  EXPECT_THAT(j, HasSubstr("\"samples_used\": 1000"));
-  EXPECT_THAT(j, HasSubstr("\"rank\": 2"));
+  EXPECT_EQ(testing::at(testing::document(j), "samples_used"), 1000) << j;
+  EXPECT_EQ(testing::at(testing::document(j), "rank"), 2) << j;
 }
 
 TEST_F(CliTest, UnknownSpecKeyIsUsageErrorNamingTheKey) {
@@ -154,8 +149,8 @@ TEST_F(CliTest, EvaluateQuadRateLoopReportsJmr) {
   const auto spec = write("rate.spec", "method = flexible\ncontroller = p\nreference = quadcopter_rate\n");
   EXPECT_EQ(run({"--spec", spec, "--plant", "quad_roll", "--loop", "rate", "--gains", "0.09", "--json"}, true), kExitOk)
       << err_.str();
-  EXPECT_THAT(out_.str(), HasSubstr("\"diverged\": false"));
-  EXPECT_THAT(out_.str(), HasSubstr("\"j_mr\": "));
+  EXPECT_EQ(testing::at(testing::document(out_.str()), "diverged"), false) << out_.str();
+  EXPECT_TRUE(testing::at(testing::document(out_.str()), "j_mr").is_number()) << out_.str();
   EXPECT_EQ(run({"--spec", spec, "--plant", "quad_roll", "--gains", "40"}, true), kExitDiverged) << out_.str();
 }
 
@@ -260,7 +255,7 @@ TEST_F(CliTest, JointRecoversTheVoltageControllerAndTheCurrentGainFromOneCsv) {
   EXPECT_NEAR(g[0], 0.5, 1e-8);
   EXPECT_NEAR(g[1], 0.05, 1e-8);
   EXPECT_NEAR(g[2], 0.4, 1e-8);  // k_il
-  EXPECT_THAT(out_.str(), HasSubstr("\"k_il\": "));
+  EXPECT_TRUE(testing::at(testing::document(out_.str()), "k_il").is_number()) << out_.str();
 }
 
 TEST_F(CliTest, IvUsesTheSecondTrialAsTheInstrument) {

@@ -1,4 +1,5 @@
 // `sintonia tune` flags to a TuningRequest; job command flags; renderings and exit codes.
+#include "json_out.h"
 #include "tune_args.h"
 
 #include <cmath>
@@ -159,11 +160,12 @@ TEST(Renderings, ProgressBarStatusResultAndExitCodes) {
   r.jmr_before = std::numeric_limits<double>::quiet_NaN();
   r.report_path = "reports/j";
   const std::string json = result_json(r);
-  EXPECT_NE(json.find("\"final_phase\": \"PHASE_DONE\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"new_gains\": {\"version\": 2, \"hash\": \"000000000000ab12\", \"values\": {\"kp\": 0.8}}"),
-            std::string::npos)
+  const auto doc = sintonia::testing::document(json);
+  EXPECT_EQ(doc.value("final_phase", ""), "PHASE_DONE") << json;
+  EXPECT_EQ(doc.value("new_gains", sintonia::testing::Json()),
+            sintonia::testing::Json::parse(R"({"version": 2, "hash": "000000000000ab12", "values": {"kp": 0.8}})"))
       << json;
-  EXPECT_NE(json.find("\"jmr_before\": null"), std::string::npos) << json;
+  EXPECT_TRUE(doc.contains("jmr_before") && doc["jmr_before"].is_null()) << json;
   EXPECT_NE(result_text(r).find("report: reports/j"), std::string::npos);
   EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_DONE), 0);
   EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_ROLLED_BACK), 1);

@@ -12,6 +12,7 @@
 #include "sintonia/controller/controller_factory.h"
 #include "sintonia/controller/lease.h"
 #include "sintonia/signal/filter.h"
+#include "sintonia/text/text.h"
 #include "sintonia/tuner/candidate.h"
 #include "sintonia/tuner/verification.h"
 #include "sintonia/vrft/limits.h"
@@ -32,11 +33,8 @@ using wire::JobPhase;
 
 std::string key(const std::string& asset, const std::string& loop) { return asset + "/" + loop; }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+// Numbers in messages as an ostream prints them (6 significant digits).
+std::string num(double v) { return text::num(v, 6); }
 
 bool finite(double v) { return std::isfinite(v); }
 
@@ -141,12 +139,6 @@ bool experiment_in_flight(Wait w) {
 
 // Resends of a rollback that got no reply (each one is a whole call with its own timeout).
 constexpr int kRollbackAttempts = 8;
-
-std::string hex(std::uint64_t v) {
-  std::ostringstream s;
-  s << std::hex << v;
-  return s.str();
-}
 
 }  // namespace
 
@@ -1174,7 +1166,7 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
     out.push_back(std::move(g));
     m.set_phase(j, wire::JobPhase::PHASE_COMMITTING, Wait::kCommit,
                 "committing the candidate on " + loop_id + " as version " + std::to_string(r.staged_version) + " (hash " +
-                    hex(r.staged_hash) + ")",
+                    text::hex(r.staged_hash) + ")",
                 out);
     return out;
   }
@@ -1186,8 +1178,8 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
         j.wait = Wait::kNone;
         m.rollback(j, loop_id, r.ok() ? r.active_version : j.staged_version, out);
         const std::string what = r.ok() ? "the commit on '" + loop_id + "' made version " + std::to_string(r.active_version) +
-                                              " hash " + hex(r.active_hash) + ", not the staged " +
-                                              std::to_string(j.staged_version) + " hash " + hex(j.staged_hash)
+                                              " hash " + text::hex(r.active_hash) + ", not the staged " +
+                                              std::to_string(j.staged_version) + " hash " + text::hex(j.staged_hash)
                                         : "the commit on '" + loop_id + "' was not confirmed: " + why;
         m.end_job(j, wire::JobPhase::PHASE_FAILED, what + "; rolled back to the pre-job gains", now_s, out);
         return out;
@@ -1202,7 +1194,7 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
     j.reports.back().new_gains = lc.active;
     j.reports.back().outcome = "committed";
     j.wait = Wait::kNone;
-    m.journal(j, "committed version " + std::to_string(r.active_version) + " (hash " + hex(r.active_hash) + ") on " + loop_id,
+    m.journal(j, "committed version " + std::to_string(r.active_version) + " (hash " + text::hex(r.active_hash) + ") on " + loop_id,
               false, out);
     if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL && m.step_of(j).guarded) {
       GuardOptions go = m.opt.guard;

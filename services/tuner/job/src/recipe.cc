@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/text/text.h"
 #include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/reference_models.h"
 
@@ -22,11 +23,8 @@ std::string enum_name(E e) {
   return i < names.size() ? std::string(names[i]) : "#" + std::to_string(i);
 }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+// Numbers in messages as an ostream prints them (6 significant digits).
+std::string num(double v) { return text::num(v, 6); }
 
 const wire::NamedValue* find_param(const wire::ReferenceModelSpec& spec, const std::string& name) {
   for (const auto& p : spec.params)

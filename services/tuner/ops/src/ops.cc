@@ -2,9 +2,11 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
-#include "sintonia/json/json_text.h"
+
+#include "sintonia/json/json.h"
+#include "sintonia/text/text.h"
+#include "sintonia/tuner/gain_text.h"
 
 namespace sintonia::ops {
 
@@ -115,15 +117,6 @@ const std::string& value_of(const std::vector<std::string>& args, std::size_t& i
   const std::string& v = args[++i];
   if (v.empty()) throw UsageError(args[i - 1] + " must not be empty");
   return v;
-}
-
-std::string gains_text(const wire::GainSet& g) {
-  std::string out;
-  for (std::size_t i = 0; i < g.values.size(); ++i) {
-    const std::string name = i < g.names.size() ? g.names[i] : "g" + std::to_string(i);
-    out += (i ? " " : "") + name + "=" + format_double(g.values[i]);
-  }
-  return out;
 }
 
 }  // namespace
@@ -240,24 +233,23 @@ void print_mode(std::ostream& out, const ModeOutcome& o) {
 }
 
 std::string mode_json(const ModeOutcome& o) {
-  std::ostringstream j;
-  j << "{\"ok\":" << (mode_exit_code(o) == kExitOk ? "true" : "false") << ",\"asset_id\":" << json::quote(o.asset_id)
-    << ",\"requested\":" << (o.requested ? json::quote(mode_text(*o.requested)) : std::string("null"))
-    << ",\"replied\":" << (o.replied ? "true" : "false");
+  json::Json j{{"ok", mode_exit_code(o) == kExitOk},
+               {"asset_id", o.asset_id},
+               {"requested", o.requested ? json::Json(mode_text(*o.requested)) : json::Json()},
+               {"replied", o.replied}};
   if (o.replied) {
-    j << ",\"status\":" << json::quote(enum_name(o.reply.rep.status)) << ",\"reason\":" << json::quote(o.reply.rep.reason)
-      << ",\"responder\":" << json::quote(o.reply.rep.responder) << ",\"effective_step\":"
-      << (o.reply.effective_step < 0 ? std::string("null") : std::to_string(o.reply.effective_step));
+    j["status"] = enum_name(o.reply.rep.status);
+    j["reason"] = o.reply.rep.reason;
+    j["responder"] = o.reply.rep.responder;
+    j["effective_step"] = o.reply.effective_step < 0 ? json::Json() : json::Json(o.reply.effective_step);
   }
-  j << ",\"verified\":" << (o.verified ? "true" : "false") << ",\"live\":";
-  if (o.live_after) {
-    j << "{\"mode\":" << json::quote(mode_text(o.live_after->mode)) << ",\"since_step\":"
-      << (o.live_after->since_step < 0 ? std::string("null") : std::to_string(o.live_after->since_step)) << "}";
-  } else {
-    j << "null";
-  }
-  j << "}";
-  return j.str();
+  j["verified"] = o.verified;
+  j["live"] = o.live_after ? json::Json{{"mode", mode_text(o.live_after->mode)},
+                                        {"since_step", o.live_after->since_step < 0
+                                                           ? json::Json()
+                                                           : json::Json(o.live_after->since_step)}}
+                           : json::Json();
+  return json::dump(j);
 }
 
 std::string loop_key(const std::string& asset_id, const std::string& loop_id) { return asset_id + "/" + loop_id; }
@@ -268,26 +260,14 @@ bool selected(const GainsOptions& options, const wire::GainState& state) {
   return true;
 }
 
-std::string format_double(double value) {
-  if (std::isnan(value)) return "nan";
-  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
-  char buf[32];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
-  return ec == std::errc() ? std::string(buf, end) : std::string("?");
-}
-
-std::string format_hash(std::uint64_t hash) {
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "0x%016llx", static_cast<unsigned long long>(hash));
-  return buf;
-}
+std::string format_hash(std::uint64_t hash) { return "0x" + text::hex(hash); }
 
 bool history_truncated(const wire::GainState& s) { return !s.history.empty() && s.history.front() > 1; }
 
 void print_gain_states(std::ostream& out, const std::map<std::string, wire::GainState>& states, bool history) {
   for (const auto& [key, s] : states) {
     out << key << " version=" << s.active.version << " hash=" << format_hash(s.active.hash)
-        << " class=" << enum_name(s.active.controller_class) << " " << gains_text(s.active) << " since_step="
+        << " class=" << enum_name(s.active.controller_class) << " " << tuner::gains_text(s.active) << " since_step="
         << (s.active_since_step < 0 ? std::string("unknown") : std::to_string(s.active_since_step))
         << " staged=" << (s.staged_version == 0 ? std::string("none") : std::to_string(s.staged_version));
     if (history) {
@@ -298,39 +278,38 @@ void print_gain_states(std::ostream& out, const std::map<std::string, wire::Gain
   }
 }
 
-std::string gain_state_json(const wire::GainState& s, bool history) {
-  std::ostringstream o;
-  o << "{\"asset_id\":" << json::quote(s.asset_id) << ",\"loop_id\":" << json::quote(s.loop_id)
-    << ",\"controller_class\":" << json::quote(enum_name(s.active.controller_class))
-    << ",\"version\":" << s.active.version << ",\"hash\":" << json::quote(format_hash(s.active.hash)) << ",\"gains\":{";
+namespace {
+
+json::Json gain_state_object(const wire::GainState& s, bool history) {
+  json::Json gains = json::Json::object();
   for (std::size_t i = 0; i < s.active.values.size() && i < s.active.names.size(); ++i) {
-    o << (i ? "," : "") << json::quote(s.active.names[i]) << ":" << json::number(s.active.values[i]);
+    gains[s.active.names[i]] = s.active.values[i];
   }
-  o << "},\"names\":[";
-  for (std::size_t i = 0; i < s.active.names.size(); ++i) o << (i ? "," : "") << json::quote(s.active.names[i]);
-  o << "],\"values\":[";
-  for (std::size_t i = 0; i < s.active.values.size(); ++i) o << (i ? "," : "") << json::number(s.active.values[i]);
-  o << "],\"active_since_step\":"
-    << (s.active_since_step < 0 ? std::string("null") : std::to_string(s.active_since_step))
-    << ",\"staged_version\":" << (s.staged_version == 0 ? std::string("null") : std::to_string(s.staged_version));
+  json::Json j{{"asset_id", s.asset_id},
+               {"loop_id", s.loop_id},
+               {"controller_class", enum_name(s.active.controller_class)},
+               {"version", s.active.version},
+               {"hash", format_hash(s.active.hash)},
+               {"gains", std::move(gains)},
+               {"names", s.active.names},
+               {"values", s.active.values},
+               {"active_since_step", s.active_since_step < 0 ? json::Json() : json::Json(s.active_since_step)},
+               {"staged_version", s.staged_version == 0 ? json::Json() : json::Json(s.staged_version)}};
   if (history) {
-    o << ",\"history\":[";
-    for (std::size_t i = 0; i < s.history.size(); ++i) o << (i ? "," : "") << s.history[i];
-    o << "]";
-    if (history_truncated(s)) o << ",\"history_truncated\":true";
+    j["history"] = s.history;
+    if (history_truncated(s)) j["history_truncated"] = true;
   }
-  o << "}";
-  return o.str();
+  return j;
 }
 
+}  // namespace
+
+std::string gain_state_json(const wire::GainState& s, bool history) { return json::dump(gain_state_object(s, history)); }
+
 std::string gain_states_json(const std::map<std::string, wire::GainState>& states, bool history) {
-  std::string out = "{\"loops\":[";
-  bool first = true;
-  for (const auto& [key, s] : states) {
-    out += (first ? "" : ",") + gain_state_json(s, history);
-    first = false;
-  }
-  return out + "]}";
+  json::Json loops = json::Json::array();
+  for (const auto& [key, s] : states) loops.push_back(gain_state_object(s, history));
+  return json::dump({{"loops", std::move(loops)}});
 }
 
 int rollback_exit_code(const RollbackOutcome& o) {
@@ -349,7 +328,7 @@ void print_rollback(std::ostream& out, const RollbackOutcome& o) {
     out << key << ": rolled back to version " << o.target_version << " as version " << o.reply.active_version;
     if (o.reply.effective_step >= 0) out << ", effective from step " << o.reply.effective_step;
     else out << " (the loop is not stepping: applied at its next sample)";
-    if (o.live_after) out << " (live: " << gains_text(o.live_after->active) << ")";
+    if (o.live_after) out << " (live: " << tuner::gains_text(o.live_after->active) << ")";
     if (!o.verified) {
       out << "; the live state does not show version " << o.reply.active_version << " yet";
     }
@@ -365,20 +344,23 @@ void print_rollback(std::ostream& out, const RollbackOutcome& o) {
 }
 
 std::string rollback_json(const RollbackOutcome& o) {
-  std::ostringstream j;
   const bool ok = o.replied && o.reply.rep.status == wire::ReplyStatus::STATUS_OK;
-  j << "{\"ok\":" << (ok && o.verified ? "true" : "false") << ",\"asset_id\":" << json::quote(o.asset_id)
-    << ",\"loop_id\":" << json::quote(o.loop_id) << ",\"target_version\":" << o.target_version
-    << ",\"previous_version\":" << o.previous_version << ",\"replied\":" << (o.replied ? "true" : "false");
+  json::Json j{{"ok", ok && o.verified},
+               {"asset_id", o.asset_id},
+               {"loop_id", o.loop_id},
+               {"target_version", o.target_version},
+               {"previous_version", o.previous_version},
+               {"replied", o.replied}};
   if (o.replied) {
-    j << ",\"status\":" << json::quote(enum_name(o.reply.rep.status)) << ",\"reason\":" << json::quote(o.reply.rep.reason)
-      << ",\"responder\":" << json::quote(o.reply.rep.responder) << ",\"active_version\":" << o.reply.active_version
-      << ",\"effective_step\":"
-      << (o.reply.effective_step < 0 ? std::string("null") : std::to_string(o.reply.effective_step));
+    j["status"] = enum_name(o.reply.rep.status);
+    j["reason"] = o.reply.rep.reason;
+    j["responder"] = o.reply.rep.responder;
+    j["active_version"] = o.reply.active_version;
+    j["effective_step"] = o.reply.effective_step < 0 ? json::Json() : json::Json(o.reply.effective_step);
   }
-  j << ",\"verified\":" << (o.verified ? "true" : "false")
-    << ",\"live\":" << (o.live_after ? gain_state_json(*o.live_after, true) : std::string("null")) << "}";
-  return j.str();
+  j["verified"] = o.verified;
+  j["live"] = o.live_after ? gain_state_object(*o.live_after, true) : json::Json();
+  return json::dump(j);
 }
 
 }  // namespace sintonia::ops

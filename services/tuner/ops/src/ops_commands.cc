@@ -13,6 +13,7 @@
 #include "flags.h"
 #include "request_reply.h"
 #include "sintonia/ops/ops.h"
+#include "sintonia/text/wall_clock.h"
 #include "topics.h"
 
 namespace sintonia::ops {
@@ -21,17 +22,13 @@ namespace {
 namespace st = sintonia::transport;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
+using text::wall_ns;
 
 std::chrono::milliseconds to_ms(double s) { return std::chrono::milliseconds(static_cast<long long>(s * 1000.0)); }
 
 std::string where(const st::Config& c) {
   return "vendor " + std::string(st::to_string(c.backend)) + ", domain " + std::to_string(c.domain_id) +
          ", partition '" + c.partition + "'";
-}
-
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 // The latest GainState per loop key among those `keep` accepts, with the time a new key or a new

@@ -9,6 +9,7 @@
 
 #include "harness.h"
 #include "sintonia/ops/ops.h"
+#include "sintonia/text/text.h"
 
 namespace sintonia::testing::loops {
 namespace {
@@ -181,7 +182,7 @@ class OpsCommands {
 
 std::string csv(const std::vector<double>& v) {
   std::string s;
-  for (double x : v) s += (s.empty() ? "" : ",") + ops::format_double(x);
+  for (double x : v) s += (s.empty() ? "" : ",") + sintonia::text::num(x);
   return s;
 }
 
@@ -220,7 +221,7 @@ void gains_and_rollback(const std::string& cli_vendor, const std::string& daemon
   EXPECT_EQ(f["count"], "1");
   EXPECT_EQ(f["quad-a/rate.version"], "3");
   EXPECT_EQ(f["quad-a/rate.values"], csv(kV3));
-  EXPECT_EQ(f["quad-a/rate.gains"], "rho1:" + ops::format_double(kV3[0]) + ",rho2:" + ops::format_double(kV3[1]));
+  EXPECT_EQ(f["quad-a/rate.gains"], "rho1:" + sintonia::text::num(kV3[0]) + ",rho2:" + sintonia::text::num(kV3[1]));
   EXPECT_EQ(f["quad-a/rate.history"], "1,2,3");
   EXPECT_EQ(f["quad-a/rate.staged"], "None");
   EXPECT_EQ(f["quad-a/rate.hash"], ops::format_hash(v3.active.hash));

@@ -6,6 +6,8 @@
 #include <limits>
 #include <sstream>
 
+#include "sintonia/text/text.h"
+
 namespace sintonia::ops {
 namespace {
 
@@ -79,10 +81,11 @@ TEST(OpsRollbackArgs, RequiredFlagsAndVersion) {
 }
 
 TEST(OpsFormat, DoublesRoundTripAndHashIsHex) {
-  EXPECT_EQ(format_double(0.1), "0.1");
-  EXPECT_EQ(format_double(-2.5e-7), "-2.5e-07");
-  EXPECT_EQ(std::stod(format_double(1.0 / 3.0)), 1.0 / 3.0);
-  EXPECT_EQ(format_double(std::numeric_limits<double>::quiet_NaN()), "nan");
+  // The gains print as text::num writes doubles.
+  EXPECT_EQ(text::num(0.1), "0.1");
+  EXPECT_EQ(text::num(-2.5e-7), "-2.5e-07");
+  EXPECT_EQ(std::stod(text::num(1.0 / 3.0)), 1.0 / 3.0);
+  EXPECT_EQ(text::num(std::numeric_limits<double>::quiet_NaN()), "nan");
   EXPECT_EQ(format_hash(0x00abcdef01234567ULL), "0x00abcdef01234567");
 }
 

@@ -10,7 +10,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "sintonia/json/json_text.h"
+#include "sintonia/json/json.h"
+#include "sintonia/text/text.h"
+#include "sintonia/tuner/gain_text.h"
 
 namespace sintonia::tuner {
 namespace {
@@ -22,22 +24,14 @@ std::string ename(E e) {
   return i < n.size() ? std::string(n[i]) : std::to_string(i);
 }
 
-std::string gains_json(const wire::GainSet& g) {
-  std::ostringstream o;
-  char hash[17];
-  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(g.hash));
-  o << "{\"version\": " << g.version << ", \"hash\": \"" << hash << "\", \"names\": [";
-  for (std::size_t i = 0; i < g.names.size(); ++i) o << (i ? ", " : "") << json::quote(g.names[i]);
-  o << "], \"values\": [";
-  for (std::size_t i = 0; i < g.values.size(); ++i) o << (i ? ", " : "") << json::number(g.values[i]);
-  o << "]}";
-  return o.str();
+json::Json gains_json(const wire::GainSet& g) {
+  return {{"version", g.version}, {"hash", text::hex(g.hash)}, {"names", g.names}, {"values", g.values}};
 }
 
-std::string gains_text(const wire::GainSet& g) {
+// "kp = 0.8, ki = 0.1 (v2, hash 1f3a...)" for a table cell; "-" for an empty set.
+std::string gains_cell(const wire::GainSet& g) {
   std::ostringstream o;
-  for (std::size_t i = 0; i < g.values.size(); ++i)
-    o << (i ? ", " : "") << (i < g.names.size() ? g.names[i] : "g" + std::to_string(i)) << " = " << g.values[i];
+  for (std::size_t i = 0; i < g.values.size(); ++i) o << (i ? ", " : "") << gain_name(g, i) << " = " << g.values[i];
   if (g.version) o << " (v" << g.version << ", hash " << std::hex << g.hash << std::dec << ")";
   return g.values.empty() ? "-" : o.str();
 }
@@ -63,44 +57,36 @@ std::string md_num(double v) {
 }  // namespace
 
 std::string report_json(const JobReport& r, const std::vector<std::string>& plot_files) {
-  std::ostringstream o;
-  o << "{\n  \"job_id\": " << json::quote(r.job_id) << ",\n  \"asset_id\": " << json::quote(r.asset_id)
-    << ",\n  \"recipe\": " << json::quote(r.recipe) << ",\n  \"requester\": " << json::quote(r.requester)
-    << ",\n  \"policy\": " << json::quote(ename(r.policy)) << ",\n  \"final_phase\": " << json::quote(ename(r.final_phase))
-    << ",\n  \"reason\": " << json::quote(r.reason) << ",\n  \"steps\": [";
-  for (std::size_t i = 0; i < r.steps.size(); ++i) {
-    const StepReport& s = r.steps[i];
+  json::Json steps = json::Json::array();
+  for (const StepReport& s : r.steps) {
     const DataQuality& q = s.quality;
-    o << (i ? "," : "") << "\n    {\"name\": " << json::quote(s.name) << ", \"loop_id\": " << json::quote(s.loop_id)
-      << ", \"method\": " << json::quote(s.method) << ", \"outcome\": " << json::quote(s.outcome)
-      << ",\n     \"old_gains\": " << gains_json(s.old_gains) << ", \"new_gains\": " << gains_json(s.new_gains)
-      << ",\n     \"jmr_before\": " << json::number(s.jmr_before) << ", \"jmr_after\": " << json::number(s.jmr_after)
-      << ", \"jmr_predicted\": " << json::number(s.jmr_predicted)
-      << ", \"jmr_predicted_current\": " << json::number(s.jmr_predicted_current) << ", \"jvr\": " << json::number(s.jvr)
-      << ", \"condition_number\": " << json::number(s.condition_number) << ", \"k_flexible\": " << json::number(s.k_flexible)
-      << ",\n     \"verified\": " << (s.verified ? "true" : "false") << ", \"verification\": " << json::quote(s.verification)
-      << ", \"max_pole_modulus\": " << json::number(s.max_pole_modulus) << ", \"arx_order\": " << s.arx_order
-      << ",\n     \"data_quality\": {\"ok\": " << (q.ok ? "true" : "false") << ", \"reason\": " << json::quote(q.reason)
-      << ", \"samples\": " << q.samples << ", \"gap_count\": " << q.gap_count
-      << ", \"expected_samples\": " << q.expected_samples << ", \"received_samples\": " << q.received_samples
-      << ", \"pe_order\": " << q.pe_order << ", \"regressor_condition_number\": " << json::number(q.regressor_condition_number)
-      << ", \"regressor_rank\": " << q.regressor_rank << ", \"u_rms\": " << json::number(q.u_rms)
-      << ", \"y_rms\": " << json::number(q.y_rms) << "},\n     \"figures\": {";
-    for (std::size_t k = 0; k < s.figures.size(); ++k)
-      o << (k ? ", " : "") << json::quote(s.figures[k].name) << ": " << json::number(s.figures[k].value);
-    o << "}}";
+    json::Json figures = json::Json::object();
+    for (const auto& f : s.figures) figures[f.name] = f.value;
+    steps.push_back({{"name", s.name}, {"loop_id", s.loop_id}, {"method", s.method}, {"outcome", s.outcome},
+                     {"old_gains", gains_json(s.old_gains)}, {"new_gains", gains_json(s.new_gains)},
+                     {"jmr_before", s.jmr_before}, {"jmr_after", s.jmr_after}, {"jmr_predicted", s.jmr_predicted},
+                     {"jmr_predicted_current", s.jmr_predicted_current}, {"jvr", s.jvr},
+                     {"condition_number", s.condition_number}, {"k_flexible", s.k_flexible},
+                     {"verified", s.verified}, {"verification", s.verification},
+                     {"max_pole_modulus", s.max_pole_modulus}, {"arx_order", s.arx_order},
+                     {"data_quality",
+                      {{"ok", q.ok}, {"reason", q.reason}, {"samples", q.samples}, {"gap_count", q.gap_count},
+                       {"expected_samples", q.expected_samples}, {"received_samples", q.received_samples},
+                       {"pe_order", q.pe_order}, {"regressor_condition_number", q.regressor_condition_number},
+                       {"regressor_rank", q.regressor_rank}, {"u_rms", q.u_rms}, {"y_rms", q.y_rms}}},
+                     {"figures", std::move(figures)}});
   }
-  o << "\n  ],\n  \"trials\": [";
+  json::Json trials = json::Json::array();
   for (std::size_t i = 0; i < r.trials.size(); ++i) {
     const TrialTrace& t = r.trials[i];
-    o << (i ? "," : "") << "\n    {\"name\": " << json::quote(t.name) << ", \"loop_id\": " << json::quote(t.loop_id)
-      << ", \"ts_s\": " << json::number(t.ts_s) << ", \"samples\": " << t.output.size() << ", \"data\": "
-      << json::quote("trial_" + std::to_string(i + 1) + ".csv") << "}";
+    trials.push_back({{"name", t.name}, {"loop_id", t.loop_id}, {"ts_s", t.ts_s}, {"samples", t.output.size()},
+                      {"data", "trial_" + std::to_string(i + 1) + ".csv"}});
   }
-  o << "\n  ],\n  \"plots\": [";
-  for (std::size_t i = 0; i < plot_files.size(); ++i) o << (i ? ", " : "") << json::quote(plot_files[i]);
-  o << "]\n}\n";
-  return o.str();
+  return json::dump({{"job_id", r.job_id}, {"asset_id", r.asset_id}, {"recipe", r.recipe}, {"requester", r.requester},
+                     {"policy", ename(r.policy)}, {"final_phase", ename(r.final_phase)}, {"reason", r.reason},
+                     {"steps", std::move(steps)}, {"trials", std::move(trials)}, {"plots", plot_files}},
+                    2) +
+         "\n";
 }
 
 std::string report_markdown(const JobReport& r, const std::vector<std::string>& plot_files) {
@@ -118,8 +104,8 @@ std::string report_markdown(const JobReport& r, const std::vector<std::string>& 
       << "Outcome: " << s.outcome << "\n\n"
       << "| | value |\n|---|---|\n"
       << "| method | " << s.method << " |\n"
-      << "| old gains | " << gains_text(s.old_gains) << " |\n"
-      << "| new gains | " << gains_text(s.new_gains) << " |\n"
+      << "| old gains | " << gains_cell(s.old_gains) << " |\n"
+      << "| new gains | " << gains_cell(s.new_gains) << " |\n"
       << "| J_MR before (measured) | " << md_num(s.jmr_before) << " |\n"
       << "| J_MR before (predicted, gains in service) | " << md_num(s.jmr_predicted_current) << " |\n"
       << "| J_MR after (measured) | " << md_num(s.jmr_after) << " |\n"
@@ -252,11 +238,11 @@ void write_atomically(const std::string& path, const std::string& text) {
 std::string trial_csv(const TrialTrace& t) {
   std::ostringstream o;
   o << "k,t_s,reference,output,model_output,control\n";
-  const auto at = [](const std::vector<double>& v, std::size_t k) { return k < v.size() ? json::number(v[k]) : std::string(); };
+  const auto at = [](const std::vector<double>& v, std::size_t k) { return k < v.size() ? text::num(v[k]) : std::string(); };
   const std::size_t n =
       std::max({t.reference.size(), t.output.size(), t.model_output.size(), t.control.size()});
   for (std::size_t k = 0; k < n; ++k) {
-    o << k << "," << json::number(static_cast<double>(k) * t.ts_s) << "," << at(t.reference, k) << "," << at(t.output, k)
+    o << k << "," << text::num(static_cast<double>(k) * t.ts_s) << "," << at(t.reference, k) << "," << at(t.output, k)
       << "," << at(t.model_output, k) << "," << at(t.control, k) << "\n";
   }
   return o.str();

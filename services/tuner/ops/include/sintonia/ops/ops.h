@@ -74,10 +74,6 @@ std::string loop_key(const std::string& asset_id, const std::string& loop_id);
 // True when `state` is selected by the options' asset/loop filter.
 bool selected(const GainsOptions& options, const wire::GainState& state);
 
-// Shortest decimal that reads back to the same double (std::to_chars); "nan"/"inf" never reach
-// JSON: JsonWriter writes them as null.
-std::string format_double(double value);
-
 // The hash as 16 lower-case hex digits with a 0x prefix (a 64-bit integer does not fit a JSON number).
 std::string format_hash(std::uint64_t hash);
 

@@ -1,0 +1,12 @@
+#include "sintonia/text/wall_clock.h"
+
+#include <chrono>
+
+namespace sintonia::text {
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace sintonia::text
