@@ -2,7 +2,7 @@
 # with `sintonia tune` through the front end (fixture: tuner_system.h).
 function(sintonia_tuner_e2e name)
   sintonia_gtest(${name} e2e ${name}.cc)
-  target_link_libraries(${name} PRIVATE sintonia_test_support sintonia_transport)
+  target_link_libraries(${name} PRIVATE sintonia_test_support sintonia_transport sintonia_text)
   # The loop tests' process harness (TempDir, Fleet, GainStateWatch, SampleRecorder).
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/e2e/loops)
   target_compile_definitions(${name} PRIVATE

@@ -17,10 +17,10 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <regex>
 #include <set>
 #include <thread>
 
+#include "sintonia/text/text.h"
 #include "tuner_system.h"
 
 namespace sintonia::testing::loops {
@@ -41,23 +41,20 @@ struct TuneResult {
 };
 TuneResult parse_result(const std::string& out) {
   TuneResult r;
-  std::smatch m;
-  if (std::regex_search(out, m, std::regex(R"re("final_phase": "([A-Z_]+)")re"))) r.phase = m[1];
-  if (std::regex_search(out, m, std::regex(R"re("reason": "([^"]*)")re"))) r.reason = m[1];
-  if (std::regex_search(out, m,
-                        std::regex(R"re("new_gains": \{"version": (\d+), "hash": "([0-9a-f]+)", "values": \{"kp": ([-0-9.eE+]+))re"))) {
-    r.version = std::stoull(m[1]);
-    r.hash = m[2];
-    r.kp = std::stod(m[3]);
+  const Json doc = document(out);
+  if (doc.is_discarded()) return r;
+  r.phase = doc.value("final_phase", "");
+  r.reason = doc.value("reason", "");
+  const Json g = doc.value("new_gains", Json::object());
+  const Json kp = g.value("values", Json::object()).value("kp", Json());
+  if (g.contains("version") && g.contains("hash") && kp.is_number()) {
+    r.version = g["version"].get<std::uint64_t>();
+    r.hash = g["hash"].get<std::string>();
+    r.kp = kp.get<double>();
   }
-  if (std::regex_search(out, m, std::regex(R"re("rate.active_version": (\d+))re"))) r.active_version = std::stoull(m[1]);
+  const Json active = doc.value("figures", Json::object()).value("rate.active_version", Json());
+  if (active.is_number()) r.active_version = static_cast<std::uint64_t>(active.get<double>());
   return r;
-}
-
-std::string hex16(std::uint64_t v) {
-  char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
-  return b;
 }
 
 // The live GainState of quad-t/rate once it has `version` or later (the controller publishes it
@@ -147,7 +144,7 @@ void rogue_stager_never_hijacks(const std::string& loop_vendor, const std::strin
       ++done;
       EXPECT_EQ(run.code, 0) << run.out << run.err;
       EXPECT_EQ(after.active.version, r.version) << run.out;
-      EXPECT_EQ(hex16(after.active.hash), r.hash) << run.out;
+      EXPECT_EQ(text::hex(after.active.hash), r.hash) << run.out;
       EXPECT_EQ(after.active.values[0], r.kp) << run.out;
     } else {
       EXPECT_EQ(after.active.values, before.active.values) << run.out << run.err;
@@ -278,7 +275,7 @@ void kill_after_commit(const std::string& vendor, const std::string& tuner_vendo
       ++done;
       // Its trial passed on the live set, and the commit survived the kill.
       EXPECT_EQ(after.active.version, r.version) << job->out();
-      EXPECT_EQ(hex16(after.active.hash), r.hash) << job->out();
+      EXPECT_EQ(text::hex(after.active.hash), r.hash) << job->out();
     } else {
       ++rolled_back;
       EXPECT_EQ(after.active.values, before.active.values) << "left on untrialled gains: " << job->out() << job->err();
