@@ -1,6 +1,6 @@
 # The recorder daemon (the node in a process) and its sustained-ingest bench over DDS.
 add_executable(sintonia-recorder main.cc)
-target_link_libraries(sintonia-recorder PRIVATE sintonia_recorder_node sintonia_daemon)
+target_link_libraries(sintonia-recorder PRIVATE sintonia_recorder_node sintonia_daemon sintonia_log)
 sintonia_strict(sintonia-recorder)
 install(TARGETS sintonia-recorder RUNTIME DESTINATION bin)
 

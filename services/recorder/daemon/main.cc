@@ -8,10 +8,12 @@
 #include <thread>
 #include <vector>
 
-#include "sintonia/recorder/compression.h"
+#include "../core/compression.h"
 #include "sintonia/daemon/daemon.h"
-#include "sintonia/transport/flags.h"
+#include "sintonia/log/log.h"
+#include "sintonia/recorder/compression.h"
 #include "sintonia/recorder/recorder_node.h"
+#include "sintonia/transport/flags.h"
 
 namespace {
 
@@ -98,10 +100,10 @@ int main(int argc, char** argv) {
     std::cout << "sintonia-recorder: files closed" << std::endl;
     return 0;
   } catch (const st::TransportError& e) {
-    std::cerr << "sintonia-recorder: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-recorder: ") + e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "sintonia-recorder: " << e.what() << "\n";
+    sintonia::log::error(std::string("sintonia-recorder: ") + e.what());
     return 2;
   }
 }

@@ -1,7 +1,7 @@
 # The offline commands `sintonia design` and `sintonia evaluate` (sintonia-design, sintonia-evaluate).
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json)
+target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json sintonia_text)
 sintonia_strict(sintonia_tuner_cli)
 
 foreach(_cmd design evaluate)
@@ -14,5 +14,5 @@ foreach(_cmd design evaluate)
 endforeach()
 
 sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
-target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli)
+target_link_libraries(tuner_cli_test PRIVATE sintonia_tuner_cli sintonia_test_support)
 target_include_directories(tuner_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/services/tuner/core/test)  # test_util.h

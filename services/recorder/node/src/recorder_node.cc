@@ -2,29 +2,21 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cinttypes>
-#include <cstdio>
 #include <filesystem>
 #include <future>
 
+#include "../core/recording_reader.h"
+#include "sintonia/log/log.h"
 #include "sintonia/recorder/recording_reader.h"
+#include "sintonia/text/text.h"
+#include "sintonia/text/wall_clock.h"
 
 namespace sintonia::recorder {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-std::int64_t wall_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-std::string hex(std::uint64_t v) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, v);
-  return text;
-}
+using text::wall_ns;
 
 // Dataset files are named after the request id: keep it a plain file name.
 bool plain_name(const std::string& s) {
@@ -112,7 +104,7 @@ void RecorderNode::on_gain_state(const wire::GainState& s) {
     if (!fresh && it->second == s.active.version) return;  // republished state, no new commit
     it->second = s.active.version;
   }
-  enqueue(GainCommitEvent{s.asset_id, s.loop_id, s.active.version, hex(s.active.hash), s.active.values,
+  enqueue(GainCommitEvent{s.asset_id, s.loop_id, s.active.version, text::hex(s.active.hash), s.active.values,
                           s.active_since_step, s.stamp_ns});
 }
 
@@ -141,7 +133,7 @@ void RecorderNode::handle(Work& work, std::int64_t now_ns) {
   if (auto* b = std::get_if<wire::SampleBatch>(&work)) {
     const IngestStatus st = recorder_.ingest(*b, now_ns);
     if (st.result == IngestResult::kRejected || st.result == IngestResult::kFailed) {
-      std::fprintf(stderr, "recorder: %s/%s: %s\n", b->asset_id.c_str(), b->loop_id.c_str(), st.error.c_str());
+      log::error("recorder: " + b->asset_id + "/" + b->loop_id + ": " + st.error);
     }
   } else if (auto* e = std::get_if<wire::ExperimentEvent>(&work)) {
     recorder_.ingest(*e, now_ns);

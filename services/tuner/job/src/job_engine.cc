@@ -9,6 +9,10 @@
 
 #include "job_engine_impl.h"
 #include "sintonia/controller/lease.h"
+#include "sintonia/signal/filter.h"
+#include "sintonia/text/text.h"
+#include "sintonia/tuner/candidate.h"
+#include "sintonia/tuner/verification.h"
 #include "sintonia/vrft/limits.h"
 
 namespace sintonia::tuner {
@@ -388,7 +392,7 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
     out.push_back(std::move(g));
     m.set_phase(j, wire::JobPhase::PHASE_COMMITTING, Wait::kCommit,
                 "committing the candidate on " + loop_id + " as version " + std::to_string(r.staged_version) + " (hash " +
-                    hex(r.staged_hash) + ")",
+                    text::hex(r.staged_hash) + ")",
                 out);
     return out;
   }
@@ -400,8 +404,8 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
         j.wait = Wait::kNone;
         m.rollback(j, loop_id, r.ok() ? r.active_version : j.staged_version, out);
         const std::string what = r.ok() ? "the commit on '" + loop_id + "' made version " + std::to_string(r.active_version) +
-                                              " hash " + hex(r.active_hash) + ", not the staged " +
-                                              std::to_string(j.staged_version) + " hash " + hex(j.staged_hash)
+                                              " hash " + text::hex(r.active_hash) + ", not the staged " +
+                                              std::to_string(j.staged_version) + " hash " + text::hex(j.staged_hash)
                                         : "the commit on '" + loop_id + "' was not confirmed: " + why;
         m.end_job(j, wire::JobPhase::PHASE_FAILED, what + "; rolled back to the pre-job gains", now_s, out);
         return out;
@@ -416,7 +420,7 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
     j.reports.back().new_gains = lc.active;
     j.reports.back().outcome = "committed";
     j.wait = Wait::kNone;
-    m.journal(j, "committed version " + std::to_string(r.active_version) + " (hash " + hex(r.active_hash) + ") on " + loop_id,
+    m.journal(j, "committed version " + std::to_string(r.active_version) + " (hash " + text::hex(r.active_hash) + ") on " + loop_id,
               false, out);
     if (j.req.policy == wire::ApplyPolicy::APPLY_GUARDED_TRIAL && m.step_of(j).guarded) {
       GuardOptions go = m.opt.guard;

@@ -27,7 +27,6 @@ using signal::TransferFunction;
 
 std::string key(const std::string& asset, const std::string& loop);
 std::string num(double v);
-std::string hex(std::uint64_t v);
 /// First non-finite number of an experiment design, named by its field under `prefix`, or "".
 std::string first_non_finite(const wire::ExperimentDesign& e, const std::string& prefix);
 /// First non-finite number of the request, named by its field, or "".

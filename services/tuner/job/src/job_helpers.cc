@@ -1,20 +1,16 @@
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include "job_engine_impl.h"
 #include "sintonia/signal/filter.h"
+#include "sintonia/text/text.h"
 
 namespace sintonia::tuner::detail {
 
-
 std::string key(const std::string& asset, const std::string& loop) { return asset + "/" + loop; }
 
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+// Numbers in messages as an ostream prints them (6 significant digits).
+std::string num(double v) { return text::num(v, 6); }
 
 namespace {
 bool finite(double v) { return std::isfinite(v); }
@@ -115,11 +111,5 @@ bool experiment_in_flight(Wait w) {
   return w == Wait::kExpAck || w == Wait::kExpEnd || w == Wait::kGuardAck || w == Wait::kGuardEnd;
 }
 
-
-std::string hex(std::uint64_t v) {
-  std::ostringstream s;
-  s << std::hex << v;
-  return s.str();
-}
 
 }  // namespace sintonia::tuner::detail
