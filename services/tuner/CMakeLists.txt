@@ -1,4 +1,5 @@
-# The tuner: the pure VRFT core (core/) and the offline command-line front end (cli/).
+# The tuner: the pure VRFT core (core/), data gate and verification (verify/), the job engine
+# (job/), reports (report/), the node and daemon, and the commands (cli/).
 add_subdirectory(core)
 add_subdirectory(cli)
 add_subdirectory(verify)
@@ -8,4 +9,3 @@ if(SINTONIA_WITH_DDS)
   add_subdirectory(node)
   add_subdirectory(daemon)
 endif()
-add_subdirectory(cli_tune)

@@ -8,7 +8,7 @@
 #include <thread>
 #include <vector>
 
-#include "../core/compression.h"
+#include "sintonia/recorder/compression.h"
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/log/log.h"
 #include "sintonia/recorder/compression.h"

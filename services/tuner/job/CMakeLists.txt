@@ -33,4 +33,4 @@ target_link_libraries(tuner_journal_test PRIVATE sintonia_tuner_journal)
 
 # The offline CLI's design path and the job engine's, on the same data and design.
 sintonia_gtest(design_parity_test unit test/design_parity_test.cc)
-target_link_libraries(design_parity_test PRIVATE sintonia_tuner_job sintonia_tuner_cli)
+target_link_libraries(design_parity_test PRIVATE sintonia_tuner_job sintonia_tuner_cli sintonia_test_support)

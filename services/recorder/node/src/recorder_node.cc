@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <future>
 
-#include "../core/recording_reader.h"
+#include "sintonia/recorder/recording_reader.h"
 #include "sintonia/log/log.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/text/text.h"

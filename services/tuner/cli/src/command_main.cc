@@ -4,7 +4,7 @@
 #include <string_view>
 #include <vector>
 
-#include "commands.h"
+#include "sintonia/tuner/commands.h"
 
 int main(int argc, char** argv) {
   using namespace sintonia::tuner;

@@ -1,4 +1,4 @@
-#include "commands.h"
+#include "sintonia/tuner/commands.h"
 
 #include <cmath>
 #include <fstream>
@@ -9,7 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "csv.h"
+#include "sintonia/tuner/csv.h"
 #include "sintonia/plantsim/cstr.h"
 #include "sintonia/plantsim/cstr_experiments.h"
 #include "sintonia/plantsim/lpv_plant.h"
@@ -17,7 +17,7 @@
 #include "sintonia/plantsim/ups_inverter.h"
 #include "sintonia/vrft/closed_loop.h"
 #include "sintonia/vrft/limits.h"
-#include "spec.h"
+#include "sintonia/tuner/spec.h"
 #include "sintonia/json/json.h"
 
 namespace sintonia::tuner {

@@ -1,4 +1,4 @@
-#include "csv.h"
+#include "sintonia/tuner/csv.h"
 
 #include <cmath>
 #include <cstdlib>

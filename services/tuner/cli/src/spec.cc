@@ -1,4 +1,4 @@
-#include "spec.h"
+#include "sintonia/tuner/spec.h"
 
 #include <cctype>
 #include <cmath>

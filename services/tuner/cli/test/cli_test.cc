@@ -14,13 +14,13 @@
 #include <gtest/gtest.h>
 
 #include "json_out.h"
-#include "commands.h"
-#include "csv.h"
+#include "sintonia/tuner/commands.h"
+#include "sintonia/tuner/csv.h"
 #include "sintonia/control/controller.h"
 #include "sintonia/control/lpv_controller.h"
 #include "sintonia/signal/filter.h"
 #include "sintonia/vrft/vrft.h"
-#include "spec.h"
+#include "sintonia/tuner/spec.h"
 #include "test_util.h"
 
 namespace sintonia::tuner {

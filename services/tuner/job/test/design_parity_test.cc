@@ -17,10 +17,11 @@
 
 #include <gtest/gtest.h>
 
-#include "commands.h"
 #include "harness.h"
+#include "json_out.h"
 #include "sintonia/controller/controller_factory.h"
 #include "sintonia/signal/filter.h"
+#include "sintonia/tuner/commands.h"
 #include "sintonia/tuner/step_design.h"
 #include "sintonia/vrft/design.h"
 #include "sintonia/vrft/limits.h"
@@ -131,23 +132,12 @@ std::vector<double> offline_gains(const Case& c) {
   std::ostringstream out, err;
   const int rc = cmd_design(args, out, err);
   EXPECT_TRUE(rc == kExitOk || rc == kExitDesignFailed) << err.str();
-  const std::string s = out.str();
-  std::vector<double> g;
-  const auto key = s.find("\"gain_vector\"");
-  if (key == std::string::npos) {
-    ADD_FAILURE() << "no gain_vector in " << s << err.str();
-    return g;
+  const json::Json doc = sintonia::testing::document(out.str());
+  if (doc.is_discarded() || !doc.contains("gain_vector")) {
+    ADD_FAILURE() << "no gain_vector in " << out.str() << err.str();
+    return {};
   }
-  const char* p = s.c_str() + s.find('[', key) + 1;
-  while (*p != ']') {
-    while (*p == ' ' || *p == ',') ++p;
-    if (*p == ']') break;
-    double v = 0.0;
-    const auto res = std::from_chars(p, s.c_str() + s.size(), v);
-    p = res.ptr;
-    g.push_back(v);
-  }
-  return g;
+  return doc["gain_vector"].get<std::vector<double>>();
 }
 
 // ----------------------------------------------------------------------------------- live path

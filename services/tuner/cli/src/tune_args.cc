@@ -1,4 +1,4 @@
-#include "tune_args.h"
+#include "sintonia/tuner/tune_args.h"
 
 #include <cctype>
 #include <cmath>
@@ -6,10 +6,10 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
-#include "sintonia/json/json.h"
-#include "sintonia/json/json_text.h"
-#include "sintonia/text/text.h"
+
 #include "sintonia/gain_text/gain_text.h"
+#include "sintonia/json/json.h"
+#include "sintonia/text/text.h"
 #include "sintonia/vrft/design.h"
 #include "sintonia/vrft/limits.h"
 

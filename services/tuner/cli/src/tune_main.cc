@@ -18,7 +18,7 @@
 #include "sintonia/transport/flags.h"
 #include "sintonia/transport/request_reply.h"
 #include "sintonia/transport/topics.h"
-#include "tune_args.h"
+#include "sintonia/tuner/tune_args.h"
 
 namespace {
 

@@ -1,6 +1,6 @@
 // `sintonia tune` flags to a TuningRequest; job command flags; renderings and exit codes.
 #include "json_out.h"
-#include "tune_args.h"
+#include "sintonia/tuner/tune_args.h"
 
 #include <cmath>
 #include <cstdio>
