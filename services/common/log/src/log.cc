@@ -3,10 +3,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
+
+#include "sintonia/text/wall_clock.h"
 
 namespace sintonia::log {
 
@@ -84,8 +85,7 @@ void set_level(Level level) {
 
 void write(Level level, std::string_view line) {
   Sink& s = sink();
-  const auto now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                       std::chrono::steady_clock::now().time_since_epoch()).count();
+  const auto now = text::mono_ns();
   const std::lock_guard lock(s.mu);
   if (static_cast<int>(level) > static_cast<int>(s.level)) return;
   const auto v = s.limiter.admit(std::string(line), now);

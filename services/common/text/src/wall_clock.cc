@@ -9,4 +9,9 @@ std::int64_t wall_ns() {
       .count();
 }
 
+std::int64_t mono_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
 }  // namespace sintonia::text

@@ -14,12 +14,8 @@
 
 namespace sintonia::controller::node_detail {
 
+using text::mono_ns;
 using text::wall_ns;
-
-inline std::int64_t mono_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 inline constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset stepped this recently is "running"
 inline constexpr std::size_t kMaxQueuedBatches = 100000;

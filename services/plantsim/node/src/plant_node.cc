@@ -7,15 +7,13 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "sintonia/text/wall_clock.h"
 #include "sintonia/transport/topics.h"
 
 namespace sintonia::plantsim {
 namespace {
 
-std::int64_t mono_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+using text::mono_ns;
 
 void sleep_until_ns(std::int64_t t_ns) {
   timespec ts{static_cast<time_t>(t_ns / 1000000000), static_cast<long>(t_ns % 1000000000)};
