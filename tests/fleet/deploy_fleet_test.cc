@@ -21,7 +21,7 @@ TEST(FleetFile, TheDeployFleetHostsAQuadcopterAUpsAndACstr) {
   EXPECT_EQ(assets[0].levels[0].hosted.spec.loop_id, "quad-1.velocity");
   EXPECT_EQ(assets[0].levels[2].hosted.spec.loop_id, "quad-1.rate");
   ASSERT_EQ(assets[1].levels.size(), 2u);
-  EXPECT_EQ(assets[1].levels[1].hosted.spec.structure, controller::Structure::kFeedbackGain);
+  EXPECT_EQ(assets[1].levels[1].hosted.spec.controller_class, controller::ControllerClass::CTRL_FEEDBACK_GAIN);
   EXPECT_EQ(assets[1].num_inputs, 2);
 }
 

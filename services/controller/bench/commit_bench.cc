@@ -15,7 +15,7 @@ namespace {
 HostedLoopConfig config() {
   HostedLoopConfig c;
   c.spec.loop_id = "bench.rate";
-  c.spec.structure = Structure::kPi;
+  c.spec.controller_class = ControllerClass::CTRL_PI;
   c.spec.ts_s = 0.0041;
   c.spec.gain_names = {"rho", "varrho"};
   c.spec.bounds = {{0.0, 1.0}, {0.0, 0.1}};

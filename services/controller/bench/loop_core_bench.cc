@@ -13,10 +13,10 @@
 namespace sintonia::controller {
 namespace {
 
-LoopSpec spec(Structure s, std::vector<std::string> names) {
+LoopSpec spec(ControllerClass s, std::vector<std::string> names) {
   LoopSpec l;
   l.loop_id = "bench";
-  l.structure = s;
+  l.controller_class = s;
   l.ts_s = 1.0 / 21600.0;
   l.bounds.assign(names.size(), GainBound{-100.0, 100.0});
   l.gain_names = std::move(names);
@@ -39,16 +39,16 @@ void run(benchmark::State& state, const LoopSpec& s, const std::vector<double>& 
   }
 }
 
-void BM_StepPid(benchmark::State& st) { run(st, spec(Structure::kPid, {"kp", "ki", "kd"}), {1.0, 0.1, 0.01}); }
+void BM_StepPid(benchmark::State& st) { run(st, spec(ControllerClass::CTRL_PID, {"kp", "ki", "kd"}), {1.0, 0.1, 0.01}); }
 void BM_StepResonant4(benchmark::State& st) {
-  run(st, spec(Structure::kResonant, {"r0", "r1", "r2", "r3", "r4"}), {1, -3, 3.5, -1.9, 0.4});
+  run(st, spec(ControllerClass::CTRL_RESONANT, {"r0", "r1", "r2", "r3", "r4"}), {1, -3, 3.5, -1.9, 0.4});
 }
 void BM_StepLpvPid(benchmark::State& st) {
-  run(st, spec(Structure::kLpvPid, {"a", "b", "c", "d", "e", "f"}), {4.4, -0.3, -8.6, 1.5, 4.4, -1.2});
+  run(st, spec(ControllerClass::CTRL_LPV_PID, {"a", "b", "c", "d", "e", "f"}), {4.4, -0.3, -8.6, 1.5, 4.4, -1.2});
 }
 
 void BM_StepApplyingACommit(benchmark::State& state) {
-  const LoopSpec s = spec(Structure::kPid, {"kp", "ki", "kd"});
+  const LoopSpec s = spec(ControllerClass::CTRL_PID, {"kp", "ki", "kd"});
   GainBook book(s, {1.0, 0.1, 0.01});
   LoopCore core(s, book.active());
   // Versions prepared up front; each iteration offers the next one and steps.
@@ -73,15 +73,15 @@ void BM_StepApplyingACommit(benchmark::State& state) {
 }
 
 void BM_QuadCascadePositionMode(benchmark::State& state) {
-  auto level = [](const char* id, Structure st, std::vector<std::string> n, std::vector<double> v) {
+  auto level = [](const char* id, ControllerClass st, std::vector<std::string> n, std::vector<double> v) {
     LoopSpec l = spec(st, std::move(n));
     l.loop_id = id;
     l.ts_s = 0.0041;
     GainBook b(l, v);
     return LoopCore(l, b.active());
   };
-  QuadRollCascade c(level("rate", Structure::kP, {"kp"}, {0.0897}), level("angle", Structure::kP, {"kp"}, {5.1049}),
-                    level("vel", Structure::kPi, {"rho", "varrho"}, {0.2361, 0.001273}));
+  QuadRollCascade c(level("rate", ControllerClass::CTRL_P, {"kp"}, {0.0897}), level("angle", ControllerClass::CTRL_P, {"kp"}, {5.1049}),
+                    level("vel", ControllerClass::CTRL_PI, {"rho", "varrho"}, {0.2361, 0.001273}));
   QuadRollMeasurements y;
   for (auto _ : state) {
     const QuadRollStep s = c.step(FlightMode::kPosition, 1.0, y);

@@ -35,7 +35,7 @@ std::vector<double> gains_of(std::uint64_t v) {
 LoopSpec pid_spec() {
   LoopSpec s;
   s.loop_id = "atomicity.pid";
-  s.structure = Structure::kPid;
+  s.controller_class = ControllerClass::CTRL_PID;
   s.ts_s = 0.001;
   s.gain_names = {"kp", "ki", "kd"};
   s.bounds = {{0.0, 100.0}, {0.0, 100.0}, {0.0, 100.0}};

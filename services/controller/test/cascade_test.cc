@@ -13,10 +13,10 @@ namespace {
 
 constexpr double kTs = 0.0041;  // thesis 000 sampling period
 
-LoopSpec level(const char* id, Structure s, std::vector<std::string> names, double u_lim) {
+LoopSpec level(const char* id, ControllerClass s, std::vector<std::string> names, double u_lim) {
   LoopSpec spec;
   spec.loop_id = id;
-  spec.structure = s;
+  spec.controller_class = s;
   spec.ts_s = kTs;
   spec.bounds.assign(names.size(), GainBound{-100.0, 100.0});
   spec.gain_names = std::move(names);
@@ -32,9 +32,9 @@ LoopCore make_core(const LoopSpec& spec, std::vector<double> v) {
 
 // Thesis 000 simulation gains: C1 = 0.08970, C2 = 5.1049, C3 = 0.2361 + 0.001273 z/(z − 1).
 QuadRollCascade thesis_cascade() {
-  return QuadRollCascade(make_core(level("quad.roll.rate", Structure::kP, {"kp"}, 1.0), {0.08970}),
-                         make_core(level("quad.roll.angle", Structure::kP, {"kp"}, 10.0), {5.1049}),
-                         make_core(level("quad.roll.velocity", Structure::kPi, {"rho", "varrho"}, 0.5),
+  return QuadRollCascade(make_core(level("quad.roll.rate", ControllerClass::CTRL_P, {"kp"}, 1.0), {0.08970}),
+                         make_core(level("quad.roll.angle", ControllerClass::CTRL_P, {"kp"}, 10.0), {5.1049}),
+                         make_core(level("quad.roll.velocity", ControllerClass::CTRL_PI, {"rho", "varrho"}, 0.5),
                                    {0.2361, 0.001273}));
 }
 
@@ -178,11 +178,11 @@ TEST(QuadRollCascade, SwitchingALevelOffAbortsItsExperiment) {
 }
 
 TEST(UpsVoltageCascade, InnerCurrentGainInTheFeedbackPath) {
-  LoopSpec v = level("ups.voltage", Structure::kResonant, {"r0", "r1", "r2"}, 1e4);
+  LoopSpec v = level("ups.voltage", ControllerClass::CTRL_RESONANT, {"r0", "r1", "r2"}, 1e4);
   v.ts_s = 1.0 / 21600.0;
   v.resonant_f0_hz = 60.0;
   v.resonant_num_poles = 2;
-  LoopSpec i = level("ups.current", Structure::kFeedbackGain, {"k_il"}, 260.0);
+  LoopSpec i = level("ups.current", ControllerClass::CTRL_FEEDBACK_GAIN, {"k_il"}, 260.0);
   i.ts_s = v.ts_s;
   UpsVoltageCascade c(make_core(v, {0.5, -0.9, 0.41}), make_core(i, {3.955}));
   control::ResonantController twin(2, 60.0, 21600.0, {0.5, -0.9, 0.41});
@@ -199,7 +199,7 @@ TEST(UpsVoltageCascade, InnerCurrentGainInTheFeedbackPath) {
 }
 
 TEST(UpsVoltageCascade, RejectsAnInnerLevelThatIsNotAFeedbackGain) {
-  LoopSpec v = level("ups.voltage", Structure::kP, {"kp"}, 1e4);
+  LoopSpec v = level("ups.voltage", ControllerClass::CTRL_P, {"kp"}, 1e4);
   EXPECT_THROW(UpsVoltageCascade(make_core(v, {1.0}), make_core(v, {1.0})), std::invalid_argument);
 }
 

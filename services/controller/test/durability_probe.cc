@@ -28,7 +28,7 @@ namespace {
 LoopSpec spec() {
   LoopSpec s;
   s.loop_id = "probe.pi";
-  s.structure = Structure::kPi;
+  s.controller_class = ControllerClass::CTRL_PI;
   s.ts_s = 0.001;
   s.gain_names = {"rho", "varrho"};
   s.bounds = {{0.0, 1e9}, {0.0, 1e9}};

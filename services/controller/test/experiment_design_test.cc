@@ -17,7 +17,7 @@ using ::testing::HasSubstr;
 LoopSpec loop() {
   LoopSpec s;
   s.loop_id = "ups.voltage";
-  s.structure = Structure::kP;
+  s.controller_class = ControllerClass::CTRL_P;
   s.ts_s = 0.001;
   s.gain_names = {"kp"};
   s.bounds = {{0.0, 10.0}};

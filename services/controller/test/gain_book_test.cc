@@ -15,7 +15,7 @@ using ::testing::HasSubstr;
 LoopSpec pi_spec() {
   LoopSpec s;
   s.loop_id = "quad.roll.velocity";
-  s.structure = Structure::kPi;
+  s.controller_class = ControllerClass::CTRL_PI;
   s.ts_s = 0.0041;
   s.gain_names = {"kp", "ki"};
   s.bounds = {{0.0, 1.0}, {0.0, 0.01}};
@@ -50,7 +50,7 @@ TEST_F(GainBookTest, InitialSetIsVersionOneWithItsHash) {
   EXPECT_EQ(a->version, 1u);
   EXPECT_EQ(a->loop_id, "quad.roll.velocity");
   EXPECT_EQ(a->names, (std::vector<std::string>{"kp", "ki"}));
-  EXPECT_EQ(a->hash, gain_set_hash("quad.roll.velocity", Structure::kPi, 1, {0.1809, 0.0}));
+  EXPECT_EQ(a->hash, gain_set_hash("quad.roll.velocity", ControllerClass::CTRL_PI, 1, {0.1809, 0.0}));
   EXPECT_EQ(book_.history().size(), 1u);
 }
 
@@ -86,7 +86,7 @@ TEST_F(GainBookTest, RejectionsNameTheReasonAndChangeNothing) {
       {request({0.2, 0.001, 0.0}), GainError::kWrongLength, "(got 3)"},
       {{"quad.roll.velocity", 1, {0.2, 0.001}, {"ki", "kp"}, std::nullopt}, GainError::kWrongNames,
        "names must be [kp,ki] in this order (got [ki,kp])"},
-      {{"quad.roll.velocity", 1, {0.2, 0.001}, {}, Structure::kPid}, GainError::kWrongStructure,
+      {{"quad.roll.velocity", 1, {0.2, 0.001}, {}, ControllerClass::CTRL_PID}, GainError::kWrongStructure,
        "structure must be pi for loop 'quad.roll.velocity' (got pid)"},
   };
   for (const Case& c : cases) {
@@ -111,7 +111,7 @@ TEST_F(GainBookTest, ACommitNamingAnotherStagedSetIsRefusedAndChangesNothing) {
   ASSERT_TRUE(book_.stage(request({0.2, 0.001})).ok());
   const StagedIdentity mine = *book_.staged_identity();
   EXPECT_EQ(mine.version, 2u);
-  EXPECT_EQ(mine.hash, gain_set_hash("quad.roll.velocity", Structure::kPi, 2, {0.2, 0.001}));
+  EXPECT_EQ(mine.hash, gain_set_hash("quad.roll.velocity", ControllerClass::CTRL_PI, 2, {0.2, 0.001}));
   ASSERT_TRUE(book_.stage(request({0.07, 0.0})).ok());  // staged again, by someone else
   const Snapshot before = snap(book_);
   const GainStatus s = book_.commit(mine);
@@ -212,16 +212,21 @@ TEST(GainSetHash, IsFnv1aOverTheCanonicalBytes) {
   // The set hash equals FNV-1a over the bytes spelled out in gain_set.h.
   std::string bytes = "L1";
   bytes.push_back('\0');
-  bytes.push_back(static_cast<char>(Structure::kP));
+  bytes.push_back(1);  // controller_class_code(CTRL_P): the codes stored hashes were made with
   auto le = [&](std::uint64_t v) {
     for (int i = 0; i < 8; ++i) bytes.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
   };
   le(3);
   le(1);
   le(0x3ff0000000000000ULL);  // 1.0
-  EXPECT_EQ(gain_set_hash("L1", Structure::kP, 3, {1.0}), fnv1a64(bytes));
-  EXPECT_EQ(gain_set_hash("L1", Structure::kP, 3, {-0.0}), gain_set_hash("L1", Structure::kP, 3, {0.0}));
-  EXPECT_NE(gain_set_hash("L1", Structure::kP, 3, {1.0}), gain_set_hash("L1", Structure::kP, 4, {1.0}));
+  EXPECT_EQ(gain_set_hash("L1", ControllerClass::CTRL_P, 3, {1.0}), fnv1a64(bytes));
+  EXPECT_EQ(gain_set_hash("L1", ControllerClass::CTRL_P, 3, {-0.0}), gain_set_hash("L1", ControllerClass::CTRL_P, 3, {0.0}));
+  EXPECT_NE(gain_set_hash("L1", ControllerClass::CTRL_P, 3, {1.0}), gain_set_hash("L1", ControllerClass::CTRL_P, 4, {1.0}));
+  // The class codes in the hashed bytes are 1..7 in the wire's order, as before the wire's enum
+  // replaced the controller's own.
+  EXPECT_EQ(controller_class_code(ControllerClass::CTRL_P), 1);
+  EXPECT_EQ(controller_class_code(ControllerClass::CTRL_LINEAR_TF), 4);
+  EXPECT_EQ(controller_class_code(ControllerClass::CTRL_FEEDBACK_GAIN), 7);
 }
 
 }  // namespace

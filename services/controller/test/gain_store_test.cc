@@ -17,7 +17,7 @@ using ::testing::HasSubstr;
 LoopSpec pi_spec() {
   LoopSpec s;
   s.loop_id = "quad.roll.velocity";
-  s.structure = Structure::kPi;
+  s.controller_class = ControllerClass::CTRL_PI;
   s.ts_s = 0.0041;
   s.gain_names = {"rho", "varrho"};
   s.bounds = {{-1.0, 1.0}, {-1.0, 1.0}};
@@ -176,9 +176,9 @@ TEST_F(GainStoreTest, CorruptFileIsRejectedNamingTheFileAndChangesNothing) {
   // Consistent file of another structure.
   {
     GainHistory h = decode_history(good, file);
-    h.structure = Structure::kPid;
+    h.controller_class = ControllerClass::CTRL_PID;
     for (auto& s : h.sets) {
-      s.structure = Structure::kPid;
+      s.controller_class = ControllerClass::CTRL_PID;
       s.hash = gain_set_hash(s);
     }
     expect_rejected(encode_history(h), "holds structure pid, the loop declares pi");

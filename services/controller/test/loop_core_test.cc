@@ -20,7 +20,7 @@ using ::testing::HasSubstr;
 LoopSpec pi_spec() {
   LoopSpec s;
   s.loop_id = "quad.roll.velocity";
-  s.structure = Structure::kPi;
+  s.controller_class = ControllerClass::CTRL_PI;
   s.ts_s = 0.01;
   s.gain_names = {"rho", "varrho"};
   s.bounds = {{0.0, 10.0}, {0.0, 1.0}};
@@ -82,7 +82,7 @@ TEST_F(LoopCoreTest, OfferRefusesSetsOfAnotherLoopOrShape) {
   shape->version = 99;
   EXPECT_FALSE(core_.offer(shape));
   auto structure = std::make_shared<GainVersion>(*book_.active());
-  structure->structure = Structure::kPid;
+  structure->controller_class = ControllerClass::CTRL_PID;
   structure->version = 99;
   EXPECT_FALSE(core_.offer(structure));
   EXPECT_FALSE(core_.offer(nullptr));
@@ -362,7 +362,7 @@ TEST(LoopCore, ClosedLoopWithPlantConverges) {
 TEST(LoopCore, FeedbackGainLoopSubtractsKTimesMeasurement) {
   LoopSpec s;
   s.loop_id = "ups.current";
-  s.structure = Structure::kFeedbackGain;
+  s.controller_class = ControllerClass::CTRL_FEEDBACK_GAIN;
   s.ts_s = 1.0 / 21600.0;
   s.gain_names = {"k_il"};
   s.bounds = {{0.0, 10.0}};
@@ -376,7 +376,7 @@ TEST(LoopCore, FeedbackGainLoopSubtractsKTimesMeasurement) {
 TEST(LoopCore, LpvPidUsesTheScheduleValue) {
   LoopSpec s;
   s.loop_id = "lpv.case1";
-  s.structure = Structure::kLpvPid;
+  s.controller_class = ControllerClass::CTRL_LPV_PID;
   s.ts_s = 0.2;
   s.lpv_degree = 1;
   s.gain_names = {"t00", "t01", "t10", "t11", "t20", "t21"};

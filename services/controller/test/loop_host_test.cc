@@ -20,7 +20,7 @@ using wire::ReplyStatus;
 HostedLoopConfig config() {
   HostedLoopConfig c;
   c.spec.loop_id = "quad.roll.velocity";
-  c.spec.structure = Structure::kPi;
+  c.spec.controller_class = ControllerClass::CTRL_PI;
   c.spec.ts_s = 0.01;
   c.spec.gain_names = {"rho", "varrho"};
   c.spec.bounds = {{0.0, 1.0}, {0.0, 0.1}};
@@ -250,7 +250,7 @@ TEST_F(LoopHostTest, ACommitNamesItsStagedSetSoARestageByAnotherClientIsNotCommi
   const wire::GainReply mine = serve(host, stage(1, {0.2, 0.001}));
   ASSERT_EQ(mine.rep.status, ReplyStatus::STATUS_OK);
   EXPECT_EQ(mine.staged_version, 2u);
-  EXPECT_EQ(mine.staged_hash, gain_set_hash("quad.roll.velocity", Structure::kPi, 2, {0.2, 0.001}));
+  EXPECT_EQ(mine.staged_hash, gain_set_hash("quad.roll.velocity", ControllerClass::CTRL_PI, 2, {0.2, 0.001}));
   Sent rogue = stage(1, {0.07, 0.0});
   rogue.req.req.requester = "operator";
   ASSERT_EQ(serve(host, rogue).rep.status, ReplyStatus::STATUS_OK);  // no lease: a stage replaces the staged set

@@ -15,11 +15,11 @@ namespace {
 
 constexpr double kTs = 0.0041;  // thesis 000 sampling period
 
-HostedLoopConfig level(const char* id, Structure s, std::vector<std::string> names, std::vector<double> initial,
+HostedLoopConfig level(const char* id, ControllerClass s, std::vector<std::string> names, std::vector<double> initial,
                        double u_lim) {
   HostedLoopConfig c;
   c.spec.loop_id = id;
-  c.spec.structure = s;
+  c.spec.controller_class = s;
   c.spec.ts_s = kTs;
   c.spec.bounds.assign(names.size(), GainBound{-100.0, 100.0});
   c.spec.gain_names = std::move(names);
@@ -31,9 +31,9 @@ HostedLoopConfig level(const char* id, Structure s, std::vector<std::string> nam
 }
 
 // Thesis 000 simulation gains: C1 = 0.08970, C2 = 5.1049, C3 = 0.2361 + 0.001273 z/(z − 1).
-const HostedLoopConfig kRate = level("quad.rate", Structure::kP, {"kp"}, {0.08970}, 1.0);
-const HostedLoopConfig kAngle = level("quad.angle", Structure::kP, {"kp"}, {5.1049}, 10.0);
-const HostedLoopConfig kVelocity = level("quad.velocity", Structure::kPi, {"rho", "varrho"}, {0.2361, 0.001273}, 0.5);
+const HostedLoopConfig kRate = level("quad.rate", ControllerClass::CTRL_P, {"kp"}, {0.08970}, 1.0);
+const HostedLoopConfig kAngle = level("quad.angle", ControllerClass::CTRL_P, {"kp"}, {5.1049}, 10.0);
+const HostedLoopConfig kVelocity = level("quad.velocity", ControllerClass::CTRL_PI, {"rho", "varrho"}, {0.2361, 0.001273}, 0.5);
 
 LoopCore core_of(const HostedLoopConfig& c) {
   GainBook book(c.spec, c.initial_values);

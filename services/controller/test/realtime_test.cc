@@ -31,10 +31,10 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace sintonia::controller {
 namespace {
 
-LoopSpec spec(const char* id, Structure s, std::vector<std::string> names) {
+LoopSpec spec(const char* id, ControllerClass s, std::vector<std::string> names) {
   LoopSpec l;
   l.loop_id = id;
-  l.structure = s;
+  l.controller_class = s;
   l.ts_s = 0.01;
   l.bounds.assign(names.size(), GainBound{-100.0, 100.0});
   l.gain_names = std::move(names);
@@ -53,13 +53,13 @@ struct Case {
 
 TEST(RealTime, StepNeverAllocatesAcrossCommitsAndExperiments) {
   const std::vector<Case> cases = {
-      {spec("p", Structure::kP, {"kp"}), {1.0}, {2.0}},
-      {spec("pi", Structure::kPi, {"rho", "varrho"}), {0.2, 0.01}, {0.3, 0.02}},
-      {spec("pid", Structure::kPid, {"kp", "ki", "kd"}), {1.0, 0.1, 0.01}, {2.0, 0.2, 0.02}},
-      {spec("res", Structure::kResonant, {"r0", "r1", "r2", "r3", "r4"}), {1, -3, 3.5, -1.9, 0.4}, {1, -3, 3.4, -1.8, 0.4}},
-      {spec("lpv", Structure::kLpvPid, {"t00", "t01", "t10", "t11", "t20", "t21"}), {4.4, -0.3, -8.6, 1.5, 4.4, -1.2},
+      {spec("p", ControllerClass::CTRL_P, {"kp"}), {1.0}, {2.0}},
+      {spec("pi", ControllerClass::CTRL_PI, {"rho", "varrho"}), {0.2, 0.01}, {0.3, 0.02}},
+      {spec("pid", ControllerClass::CTRL_PID, {"kp", "ki", "kd"}), {1.0, 0.1, 0.01}, {2.0, 0.2, 0.02}},
+      {spec("res", ControllerClass::CTRL_RESONANT, {"r0", "r1", "r2", "r3", "r4"}), {1, -3, 3.5, -1.9, 0.4}, {1, -3, 3.4, -1.8, 0.4}},
+      {spec("lpv", ControllerClass::CTRL_LPV_PID, {"t00", "t01", "t10", "t11", "t20", "t21"}), {4.4, -0.3, -8.6, 1.5, 4.4, -1.2},
        {4.3, -0.3, -8.5, 1.5, 4.3, -1.2}},
-      {spec("fb", Structure::kFeedbackGain, {"k"}), {3.0}, {4.0}},
+      {spec("fb", ControllerClass::CTRL_FEEDBACK_GAIN, {"k"}), {3.0}, {4.0}},
   };
   for (const Case& c : cases) {
     GainBook book(c.spec, c.a);

@@ -14,10 +14,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-LoopSpec base(Structure s, std::vector<std::string> names) {
+LoopSpec base(ControllerClass s, std::vector<std::string> names) {
   LoopSpec spec;
   spec.loop_id = "loop";
-  spec.structure = s;
+  spec.controller_class = s;
   spec.ts_s = 0.01;
   spec.bounds.assign(names.size(), GainBound{-100.0, 100.0});
   spec.gain_names = std::move(names);
@@ -25,18 +25,18 @@ LoopSpec base(Structure s, std::vector<std::string> names) {
 }
 
 TEST(StructureCheck, IntegratingControllersAreAccepted) {
-  EXPECT_TRUE(check_structure(base(Structure::kP, {"kp"}), {1.0}).ok());
-  EXPECT_TRUE(check_structure(base(Structure::kPi, {"rho", "varrho"}), {0.2361, 0.001273}).ok());
-  EXPECT_TRUE(check_structure(base(Structure::kPid, {"kp", "ki", "kd"}), {1.0, 0.1, 0.01}).ok());
-  EXPECT_TRUE(check_structure(base(Structure::kFeedbackGain, {"k_il"}), {3.955}).ok());
-  LoopSpec lpv = base(Structure::kLpvPid, {"t00", "t01", "t10", "t11", "t20", "t21"});
+  EXPECT_TRUE(check_structure(base(ControllerClass::CTRL_P, {"kp"}), {1.0}).ok());
+  EXPECT_TRUE(check_structure(base(ControllerClass::CTRL_PI, {"rho", "varrho"}), {0.2361, 0.001273}).ok());
+  EXPECT_TRUE(check_structure(base(ControllerClass::CTRL_PID, {"kp", "ki", "kd"}), {1.0, 0.1, 0.01}).ok());
+  EXPECT_TRUE(check_structure(base(ControllerClass::CTRL_FEEDBACK_GAIN, {"k_il"}), {3.955}).ok());
+  LoopSpec lpv = base(ControllerClass::CTRL_LPV_PID, {"t00", "t01", "t10", "t11", "t20", "t21"});
   lpv.lpv_degree = 1;
   // Thesis 001 case 1 Θ.
   EXPECT_TRUE(check_structure(lpv, {4.391, -0.3075, -8.600, 1.487, 4.384, -1.178}).ok());
 }
 
 TEST(StructureCheck, ResonantPairOnF0IsAccepted) {
-  LoopSpec s = base(Structure::kResonant, {"r0", "r1", "r2", "r3", "r4"});
+  LoopSpec s = base(ControllerClass::CTRL_RESONANT, {"r0", "r1", "r2", "r3", "r4"});
   s.ts_s = 1.0 / 21600.0;
   s.resonant_f0_hz = 60.0;
   s.resonant_num_poles = 4;
@@ -51,7 +51,7 @@ TEST(StructureCheck, ResonantDenominatorOfTheUpsThesis) {
   // A linear-TF controller declaring the 60 Hz resonance: the correct denominator passes, the
   // thesis's misprint z² + 0.999856 z + 1 (poles on the unit circle at ≈ 7.2 kHz) is refused as
   // off f0, and a denominator without the pair as missing it.
-  LoopSpec s = base(Structure::kLinearTf, {"b0", "b1", "b2"});
+  LoopSpec s = base(ControllerClass::CTRL_LINEAR_TF, {"b0", "b1", "b2"});
   s.ts_s = 1.0 / 21600.0;
   s.resonant_f0_hz = 60.0;
   s.linear_tf_basis = {{1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0}};
@@ -68,7 +68,7 @@ TEST(StructureCheck, ResonantDenominatorOfTheUpsThesis) {
 }
 
 TEST(StructureCheck, ZeroAcceptanceDependsOnTheGains) {
-  LoopSpec s = base(Structure::kResonant, {"r0", "r1", "r2"});
+  LoopSpec s = base(ControllerClass::CTRL_RESONANT, {"r0", "r1", "r2"});
   s.ts_s = 1.0 / 21600.0;
   s.resonant_f0_hz = 60.0;
   s.resonant_num_poles = 2;
@@ -87,7 +87,7 @@ TEST(StructureCheck, ZeroAcceptanceDependsOnTheGains) {
 }
 
 TEST(StructureCheck, UnstableLinearDenominatorIsRejectedNamingThePole) {
-  LoopSpec s = base(Structure::kLinearTf, {"b0", "b1"});
+  LoopSpec s = base(ControllerClass::CTRL_LINEAR_TF, {"b0", "b1"});
   s.linear_tf_basis = {{1.0, 0.0}, {0.0, 1.0}};
   s.linear_tf_den = {1.0, -1.2};  // pole at z = 1.2
   const GainStatus st = check_structure(s, {0.5, 0.1});
@@ -101,13 +101,13 @@ TEST(StructureCheck, UnstableLinearDenominatorIsRejectedNamingThePole) {
 }
 
 TEST(StructureCheck, WrongCountForTheClassIsWrongLength) {
-  const GainStatus st = check_structure(base(Structure::kPid, {"kp", "ki"}), {1.0, 0.1});
+  const GainStatus st = check_structure(base(ControllerClass::CTRL_PID, {"kp", "ki"}), {1.0, 0.1});
   EXPECT_EQ(st.code, GainError::kWrongLength);
   EXPECT_THAT(st.message, HasSubstr("values must hold 3 gains for structure pid (got 2)"));
 }
 
 TEST(ControllerFactory, BuildsTheSharedClasses) {
-  auto c = make_controller(base(Structure::kPi, {"rho", "varrho"}), {0.2361, 0.001273});
+  auto c = make_controller(base(ControllerClass::CTRL_PI, {"rho", "varrho"}), {0.2361, 0.001273});
   EXPECT_EQ(c->kind(), "pi");
   // C = 0.2361 + 0.001273 z/(z − 1) on a unit step: u(0) = 0.237373, u(1) = 0.238646.
   EXPECT_NEAR(c->step(1.0), 0.237373, 1e-12);

@@ -39,7 +39,7 @@ LevelConfig level_from(const fleet::Section& s, const std::string& asset_id, con
   LoopSpec& spec = l.hosted.spec;
   spec.loop_id = core_loop_id(asset_id, loop_id);
   try {
-    spec.structure = structure_from_name(s.text("structure"));
+    spec.controller_class = controller_class_from_name(s.text("structure"));
   } catch (const std::invalid_argument& e) {
     throw s.error("structure", std::string(e.what()));
   }
@@ -103,19 +103,6 @@ double ReferenceConfig::value(std::int64_t k, double ts_s) const noexcept {
     case Kind::kSine: return offset + amplitude * std::sin(2.0 * std::numbers::pi * t / period_s);
   }
   return offset;
-}
-
-wire::ControllerClass controller_class_of(Structure s) {
-  switch (s) {
-    case Structure::kP: return wire::ControllerClass::CTRL_P;
-    case Structure::kPi: return wire::ControllerClass::CTRL_PI;
-    case Structure::kPid: return wire::ControllerClass::CTRL_PID;
-    case Structure::kLinearTf: return wire::ControllerClass::CTRL_LINEAR_TF;
-    case Structure::kResonant: return wire::ControllerClass::CTRL_RESONANT;
-    case Structure::kLpvPid: return wire::ControllerClass::CTRL_LPV_PID;
-    case Structure::kFeedbackGain: return wire::ControllerClass::CTRL_FEEDBACK_GAIN;
-  }
-  return wire::ControllerClass::CTRL_P;
 }
 
 std::vector<AssetConfig> controller_assets_from(const fleet::FleetFile& file) {

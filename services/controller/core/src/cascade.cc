@@ -31,9 +31,9 @@ QuadRollCascade::QuadRollCascade(LoopCore rate, LoopCore angle, LoopCore velocit
 
 UpsVoltageCascade::UpsVoltageCascade(LoopCore voltage, LoopCore current)
     : voltage_(std::move(voltage)), current_(std::move(current)) {
-  if (current_.spec().structure != Structure::kFeedbackGain) {
+  if (current_.spec().controller_class != ControllerClass::CTRL_FEEDBACK_GAIN) {
     throw std::invalid_argument("current level must have structure feedback_gain (got " +
-                                std::string(structure_name(current_.spec().structure)) + ")");
+                                std::string(controller_class_name(current_.spec().controller_class)) + ")");
   }
 }
 

@@ -71,7 +71,7 @@ std::shared_ptr<const GainVersion> GainBook::make_set(std::vector<double> values
                                                   std::uint64_t rollback_of) const {
   auto set = std::make_shared<GainVersion>();
   set->loop_id = spec_.loop_id;
-  set->structure = spec_.structure;
+  set->controller_class = spec_.controller_class;
   set->names = spec_.gain_names;
   set->values = std::move(values);
   set->version = version;
@@ -92,10 +92,10 @@ GainStatus GainBook::validate(const Candidate& r) const {
        << spec_.loop_id << "' (got " << r.expected_version << ")";
     return error(GainError::kStaleVersion, os.str());
   }
-  if (r.structure && *r.structure != spec_.structure) {
-    return error(GainError::kWrongStructure, "structure must be " + std::string(structure_name(spec_.structure)) +
+  if (r.controller_class && *r.controller_class != spec_.controller_class) {
+    return error(GainError::kWrongStructure, "structure must be " + std::string(controller_class_name(spec_.controller_class)) +
                                                  " for loop '" + spec_.loop_id + "' (got " +
-                                                 std::string(structure_name(*r.structure)) + ")");
+                                                 std::string(controller_class_name(*r.controller_class)) + ")");
   }
   if (!r.names.empty() && r.names != spec_.gain_names) {
     std::string want, got;
@@ -111,7 +111,7 @@ GainStatus GainBook::stage(const Candidate& candidate) {
   if (!s.ok()) return s;
   GainVersion staged;
   staged.loop_id = spec_.loop_id;
-  staged.structure = spec_.structure;
+  staged.controller_class = spec_.controller_class;
   staged.names = spec_.gain_names;
   staged.values = candidate.values;
   staged_ = std::move(staged);
@@ -127,7 +127,7 @@ void GainBook::discard_staged() noexcept {
 std::optional<StagedIdentity> GainBook::staged_identity() const {
   if (!staged_) return std::nullopt;
   const std::uint64_t v = last_version() + 1;
-  return StagedIdentity{v, gain_set_hash(spec_.loop_id, spec_.structure, v, staged_->values)};
+  return StagedIdentity{v, gain_set_hash(spec_.loop_id, spec_.controller_class, v, staged_->values)};
 }
 
 GainStatus GainBook::commit(std::optional<StagedIdentity> named) {
@@ -187,9 +187,9 @@ GainStatus GainBook::restore(const std::vector<GainVersion>& history, std::uint6
     if (h.loop_id != spec_.loop_id) {
       return error(GainError::kWrongLoopId, os.str() + "loop_id must be '" + spec_.loop_id + "' (got '" + h.loop_id + "')");
     }
-    if (h.structure != spec_.structure) {
-      return error(GainError::kCorrupt, os.str() + "structure must be " + std::string(structure_name(spec_.structure)) +
-                                            " (got " + std::string(structure_name(h.structure)) + ")");
+    if (h.controller_class != spec_.controller_class) {
+      return error(GainError::kCorrupt, os.str() + "structure must be " + std::string(controller_class_name(spec_.controller_class)) +
+                                            " (got " + std::string(controller_class_name(h.controller_class)) + ")");
     }
     if (h.version <= previous) {
       os << "versions must increase strictly (previous " << previous << ")";

@@ -18,9 +18,9 @@ LoopCore::LoopCore(LoopSpec spec, std::shared_ptr<const GainVersion> initial) : 
     throw std::invalid_argument("initial gain set loop_id must be '" + spec_.loop_id + "' (got '" +
                                 initial->loop_id + "')");
   }
-  if (initial->structure != spec_.structure) {
-    throw std::invalid_argument("initial gain set structure must be " + std::string(structure_name(spec_.structure)) +
-                                " (got " + std::string(structure_name(initial->structure)) + ")");
+  if (initial->controller_class != spec_.controller_class) {
+    throw std::invalid_argument("initial gain set structure must be " + std::string(controller_class_name(spec_.controller_class)) +
+                                " (got " + std::string(controller_class_name(initial->controller_class)) + ")");
   }
   const GainStatus s = check_values(spec_, initial->values);
   if (!s.ok()) throw std::invalid_argument("initial gain set " + s.message);
@@ -29,7 +29,7 @@ LoopCore::LoopCore(LoopSpec spec, std::shared_ptr<const GainVersion> initial) : 
 }
 
 bool LoopCore::offer(std::shared_ptr<const GainVersion> set) noexcept {
-  if (!set || set->loop_id != spec_.loop_id || set->structure != spec_.structure ||
+  if (!set || set->loop_id != spec_.loop_id || set->controller_class != spec_.controller_class ||
       set->values.size() != controller_->num_params()) {
     return false;
   }
@@ -172,7 +172,7 @@ LoopStep LoopCore::step(double r, double y, double p) noexcept {
   double u = 0.0;
   if (open_loop) {
     u = u_open;
-  } else if (spec_.structure == Structure::kFeedbackGain) {
+  } else if (spec_.controller_class == ControllerClass::CTRL_FEEDBACK_GAIN) {
     u = r_used - controller_->step(y, p);
   } else {
     u = controller_->step(r_used - y, p);

@@ -56,7 +56,7 @@ void validate_loop_spec(const LoopSpec& s) {
     os << "u_min must be < u_max, both finite (got [" << s.u_min << ", " << s.u_max << "])";
     fail(os.str());
   }
-  if (s.structure == Structure::kResonant) {
+  if (s.controller_class == ControllerClass::CTRL_RESONANT) {
     const double nyquist = 0.5 / s.ts_s;
     if (!std::isfinite(s.resonant_f0_hz) || s.resonant_f0_hz <= 0.0 || s.resonant_f0_hz >= nyquist) {
       os << "resonant_f0_hz must be in (0, " << nyquist << ") (got " << s.resonant_f0_hz << ")";
@@ -67,7 +67,7 @@ void validate_loop_spec(const LoopSpec& s) {
       fail(os.str());
     }
   }
-  if (s.structure == Structure::kLinearTf) {
+  if (s.controller_class == ControllerClass::CTRL_LINEAR_TF) {
     if (s.linear_tf_basis.size() != s.gain_names.size()) {
       os << "linear_tf_basis must hold one numerator per gain (" << s.gain_names.size() << ", got "
          << s.linear_tf_basis.size() << ")";
@@ -81,7 +81,7 @@ void validate_loop_spec(const LoopSpec& s) {
       fail(os.str());
     }
   }
-  if (s.structure == Structure::kLpvPid && (s.lpv_degree < 0 || s.lpv_degree > 8)) {
+  if (s.controller_class == ControllerClass::CTRL_LPV_PID && (s.lpv_degree < 0 || s.lpv_degree > 8)) {
     os << "lpv_degree must be in [0, 8] (got " << s.lpv_degree << ")";
     fail(os.str());
   }

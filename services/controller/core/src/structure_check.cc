@@ -21,7 +21,7 @@ GainStatus check_structure(const LoopSpec& spec, const std::vector<double>& valu
   std::ostringstream os;
   const std::size_t need = structure_gain_count(spec);
   if (values.size() != need) {
-    os << "values must hold " << need << " gains for structure " << structure_name(spec.structure)
+    os << "values must hold " << need << " gains for structure " << controller_class_name(spec.controller_class)
        << " (got " << values.size() << ")";
     return {GainError::kWrongLength, os.str()};
   }
@@ -46,9 +46,9 @@ GainStatus check_structure(const LoopSpec& spec, const std::vector<double>& valu
   const std::complex<double> res(std::cos(omega0), std::sin(omega0));
   // A linear TF may declare a resonance too (resonant_f0_hz > 0): its pair is then allowed, and
   // required, exactly like the resonant structure's.
-  const bool resonant = spec.structure == Structure::kResonant ||
-                        (spec.structure == Structure::kLinearTf && spec.resonant_f0_hz > 0.0);
-  const bool integrator_allowed = spec.structure != Structure::kResonant;
+  const bool resonant = spec.controller_class == ControllerClass::CTRL_RESONANT ||
+                        (spec.controller_class == ControllerClass::CTRL_LINEAR_TF && spec.resonant_f0_hz > 0.0);
+  const bool integrator_allowed = spec.controller_class != ControllerClass::CTRL_RESONANT;
   bool integrator_used = false, res_pos = false, res_neg = false;
   for (Eigen::Index i = 0; i < poles.size(); ++i) {
     const std::complex<double> p = poles[i];

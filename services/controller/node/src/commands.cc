@@ -15,7 +15,7 @@ void ControllerNode::publish_state(Asset& a, Level& l) {
   g.loop_id = l.config.loop_id;
   g.active.asset_id = a.config.asset_id;
   g.active.loop_id = l.config.loop_id;
-  g.active.controller_class = controller_class_of(snap.committed->structure);
+  g.active.controller_class = snap.committed->controller_class;
   g.active.version = snap.committed->version;
   g.active.hash = snap.committed->hash;
   g.active.names = snap.committed->names;

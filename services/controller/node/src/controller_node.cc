@@ -76,7 +76,7 @@ void ControllerNode::start() {
       d.asset_id = a->config.asset_id;
       d.loop_id = l.config.loop_id;
       const LoopSpec& spec = l.host->spec();
-      d.controller_class = controller_class_of(spec.structure);
+      d.controller_class = spec.controller_class;
       d.ts_s = spec.ts_s;
       d.outer_loop_id = i > 0 ? a->levels[i - 1]->config.loop_id : "";
       d.measured_signal = "y[" + std::to_string(l.config.measure_index) + "]";

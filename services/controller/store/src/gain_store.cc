@@ -75,7 +75,7 @@ bool storable_request_id(std::string_view id) {
 GainHistory history_of(const GainBook& book) {
   GainHistory h;
   h.loop_id = book.spec().loop_id;
-  h.structure = book.spec().structure;
+  h.controller_class = book.spec().controller_class;
   for (const auto& s : book.history()) h.sets.push_back(*s);
   h.active_version = book.active()->version;
   return h;
@@ -84,7 +84,7 @@ GainHistory history_of(const GainBook& book) {
 std::string encode_history(const GainHistory& h) {
   std::string out = "sintonia-gains 1\n";
   out += "loop_id " + h.loop_id + "\n";
-  out += "structure " + std::string(structure_name(h.structure)) + "\n";
+  out += "structure " + std::string(controller_class_name(h.controller_class)) + "\n";
   out += "active " + std::to_string(h.active_version) + "\n";
   for (const GainVersion& s : h.sets) {
     out += "set " + std::to_string(s.version) + " " + std::to_string(s.rollback_of) + " " + hex(s.hash) + " " +
@@ -143,7 +143,7 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
       std::string name;
       if (!(ls >> name) || (ls >> extra)) parse_fail(file, n, "expected 'structure <name>'");
       try {
-        h.structure = structure_from_name(name);
+        h.controller_class = controller_class_from_name(name);
       } catch (const std::invalid_argument& e) {
         parse_fail(file, n, e.what());
       }
@@ -158,7 +158,7 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
       if (!have_loop || !have_structure) parse_fail(file, n, "set before loop_id and structure");
       GainVersion s;
       s.loop_id = h.loop_id;
-      s.structure = h.structure;
+      s.controller_class = h.controller_class;
       std::string version, rollback, hash, count;
       std::uint64_t cnt = 0;
       if (!(ls >> version >> rollback >> hash >> count) || !parse_u64(version, 10, s.version) ||
@@ -294,10 +294,10 @@ bool GainStore::restore(GainBook& book, std::vector<AnsweredRequest>* answered) 
   const auto h = load(book.spec().loop_id);
   if (!h) return false;
   const std::filesystem::path file = path_for(book.spec().loop_id);
-  if (h->structure != book.spec().structure) {
+  if (h->controller_class != book.spec().controller_class) {
     throw StoreError(file, "gain store file '" + file.string() + "' holds structure " +
-                               std::string(structure_name(h->structure)) + ", the loop declares " +
-                               std::string(structure_name(book.spec().structure)));
+                               std::string(controller_class_name(h->controller_class)) + ", the loop declares " +
+                               std::string(controller_class_name(book.spec().controller_class)));
   }
   const GainStatus s = book.restore(h->sets, h->active_version);
   if (!s.ok()) {

@@ -380,19 +380,6 @@ wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d) {
   return g;
 }
 
-controller::Structure structure_of(wire::ControllerClass c) {
-  switch (c) {
-    case ControllerClass::CTRL_P: return controller::Structure::kP;
-    case ControllerClass::CTRL_PI: return controller::Structure::kPi;
-    case ControllerClass::CTRL_PID: return controller::Structure::kPid;
-    case ControllerClass::CTRL_LINEAR_TF: return controller::Structure::kLinearTf;
-    case ControllerClass::CTRL_RESONANT: return controller::Structure::kResonant;
-    case ControllerClass::CTRL_LPV_PID: return controller::Structure::kLpvPid;
-    case ControllerClass::CTRL_FEEDBACK_GAIN: return controller::Structure::kFeedbackGain;
-  }
-  throw std::invalid_argument("controller_class: unknown value " + std::to_string(static_cast<int>(c)));
-}
-
 signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpec& spec, double ts_s) {
   using wire::ReferenceModelKind;
   TransferFunction td;

@@ -150,7 +150,7 @@ LoopConfig loop_of_class(wire::ControllerClass cls) {
   l.descriptor.allowed_requesters = {"op"};
   l.spec.loop_id = "L";
   l.spec.ts_s = kTs;
-  l.spec.structure = structure_of(cls);
+  l.spec.controller_class = cls;
   if (cls == wire::ControllerClass::CTRL_LPV_PID) {
     l.descriptor.schedule_signal = "p";
     l.spec.lpv_degree = 1;

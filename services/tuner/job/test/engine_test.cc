@@ -36,7 +36,7 @@ LoopConfig p_loop(const std::string& id, double kp = 0.2) {
   l.descriptor.ts_s = kTs;
   l.descriptor.allowed_requesters = {"op"};
   l.spec.loop_id = id;
-  l.spec.structure = controller::Structure::kP;
+  l.spec.controller_class = controller::ControllerClass::CTRL_P;
   l.spec.ts_s = kTs;
   l.spec.gain_names = {"kp"};
   l.spec.bounds = {{0.0, 10.0}};
@@ -481,7 +481,7 @@ TEST(JobEngineCommit, TheCommitNamesTheSetTheJobStaged) {
     if (c.action == wire::GainAction::GAIN_COMMIT) commit = c;
   const auto& live = *f.h->book("L1").active();
   EXPECT_EQ(commit.gains.version, 2u);
-  EXPECT_EQ(commit.gains.hash, controller::gain_set_hash("L1", controller::Structure::kP, 2, live.values));
+  EXPECT_EQ(commit.gains.hash, controller::gain_set_hash("L1", controller::ControllerClass::CTRL_P, 2, live.values));
   EXPECT_EQ(live.hash, commit.gains.hash);
   // The result shows what is live.
   EXPECT_EQ(result(*f.h, "j1").new_gains.version, 2u);

@@ -40,7 +40,7 @@ LoopConfig cstr_loop(int degree, double initial_scale) {
   l.descriptor.ts_s = 0.1;
   l.descriptor.schedule_signal = "y";
   l.spec.loop_id = "y";
-  l.spec.structure = controller::Structure::kLpvPid;
+  l.spec.controller_class = controller::ControllerClass::CTRL_LPV_PID;
   l.spec.ts_s = 0.1;
   l.spec.lpv_degree = degree;
   const auto m = static_cast<std::size_t>(degree + 1);

@@ -39,7 +39,7 @@ LoopConfig lpv_loop() {
   l.descriptor.ts_s = 0.2;
   l.descriptor.schedule_signal = "p";
   l.spec.loop_id = "y";
-  l.spec.structure = controller::Structure::kLpvPid;
+  l.spec.controller_class = controller::ControllerClass::CTRL_LPV_PID;
   l.spec.ts_s = 0.2;
   l.spec.lpv_degree = 1;
   l.spec.gain_names = {"t00", "t01", "t10", "t11", "t20", "t21"};

@@ -14,7 +14,7 @@
 
 namespace sintonia::tuner::testing {
 
-inline LoopConfig quad_loop(const std::string& id, wire::ControllerClass c, controller::Structure s,
+inline LoopConfig quad_loop(const std::string& id, wire::ControllerClass c, controller::ControllerClass s,
                      std::vector<std::string> names, std::vector<controller::GainBound> bounds,
                      std::vector<double> initial) {
   LoopConfig l;
@@ -23,7 +23,7 @@ inline LoopConfig quad_loop(const std::string& id, wire::ControllerClass c, cont
   l.descriptor.controller_class = c;
   l.descriptor.ts_s = 0.0041;
   l.spec.loop_id = id;
-  l.spec.structure = s;
+  l.spec.controller_class = s;
   l.spec.ts_s = 0.0041;
   l.spec.gain_names = std::move(names);
   l.spec.bounds = std::move(bounds);
@@ -72,12 +72,11 @@ struct QuadFixture {
   QuadWorld world;
   std::unique_ptr<Harness> h;
   QuadFixture() {
-    using controller::Structure;
     using wire::ControllerClass;
     std::vector<LoopConfig> loops{
-        quad_loop("rate", ControllerClass::CTRL_P, Structure::kP, {"kp"}, {{0.0, 1.0}}, {0.04}),
-        quad_loop("angle", ControllerClass::CTRL_P, Structure::kP, {"kp"}, {{0.0, 20.0}}, {2.0}),
-        quad_loop("velocity", ControllerClass::CTRL_PI, Structure::kPi, {"rho", "varrho"},
+        quad_loop("rate", ControllerClass::CTRL_P, ControllerClass::CTRL_P, {"kp"}, {{0.0, 1.0}}, {0.04}),
+        quad_loop("angle", ControllerClass::CTRL_P, ControllerClass::CTRL_P, {"kp"}, {{0.0, 20.0}}, {2.0}),
+        quad_loop("velocity", ControllerClass::CTRL_PI, ControllerClass::CTRL_PI, {"rho", "varrho"},
                   {{-1.0, 1.0}, {-1.0, 1.0}}, {0.1809, 0.0})};
     h = std::make_unique<Harness>(
         std::move(loops), [this](const std::string& loop, const std::string& id, const std::string& excited,

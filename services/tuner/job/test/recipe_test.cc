@@ -92,12 +92,11 @@ TEST(QuadcopterCascadeRecipe, TunesRateAngleThenVelocityWithGuardedCommits) {
 }
 
 TEST(QuadcopterCascadeRecipe, EveryTrialLetsTheCascadeSettleFirst) {
-  using controller::Structure;
   using wire::ControllerClass;
   const std::vector<LoopConfig> loops{
-      testing::quad_loop("rate", ControllerClass::CTRL_P, Structure::kP, {"kp"}, {{0.0, 1.0}}, {0.04}),
-      testing::quad_loop("angle", ControllerClass::CTRL_P, Structure::kP, {"kp"}, {{0.0, 20.0}}, {2.0}),
-      testing::quad_loop("velocity", ControllerClass::CTRL_PI, Structure::kPi, {"rho", "varrho"},
+      testing::quad_loop("rate", ControllerClass::CTRL_P, ControllerClass::CTRL_P, {"kp"}, {{0.0, 1.0}}, {0.04}),
+      testing::quad_loop("angle", ControllerClass::CTRL_P, ControllerClass::CTRL_P, {"kp"}, {{0.0, 20.0}}, {2.0}),
+      testing::quad_loop("velocity", ControllerClass::CTRL_PI, ControllerClass::CTRL_PI, {"rho", "varrho"},
                          {{-1.0, 1.0}, {-1.0, 1.0}}, {0.1809, 0.0})};
   const std::vector<const LoopConfig*> ptrs{&loops[0], &loops[1], &loops[2]};
   wire::TuningRequest req = quad_request(wire::FilterKind::FILTER_UNITY);

@@ -24,7 +24,7 @@ namespace {
 constexpr double kFs = 21600.0;
 constexpr double kTs = 1.0 / kFs;
 
-LoopConfig ups_loop(const std::string& id, wire::ControllerClass c, controller::Structure s,
+LoopConfig ups_loop(const std::string& id, wire::ControllerClass c, controller::ControllerClass s,
                     std::vector<std::string> names, std::vector<controller::GainBound> bounds,
                     std::vector<double> initial) {
   LoopConfig l;
@@ -33,7 +33,7 @@ LoopConfig ups_loop(const std::string& id, wire::ControllerClass c, controller::
   l.descriptor.controller_class = c;
   l.descriptor.ts_s = kTs;
   l.spec.loop_id = id;
-  l.spec.structure = s;
+  l.spec.controller_class = s;
   l.spec.ts_s = kTs;
   l.spec.gain_names = std::move(names);
   l.spec.bounds = std::move(bounds);
@@ -138,13 +138,12 @@ struct UpsFixture {
   UpsWorld world;
   std::unique_ptr<testing::Harness> h;
   UpsFixture(std::vector<double> voltage_gains, double k_il, double gain_bound = 50.0) {
-    using controller::Structure;
     using wire::ControllerClass;
     const std::size_t n = voltage_gains.size();
     std::vector<LoopConfig> loops{
-        ups_loop("current", ControllerClass::CTRL_FEEDBACK_GAIN, Structure::kFeedbackGain, {"k_il"}, {{0.0, 10.0}},
+        ups_loop("current", ControllerClass::CTRL_FEEDBACK_GAIN, ControllerClass::CTRL_FEEDBACK_GAIN, {"k_il"}, {{0.0, 10.0}},
                  {k_il}),
-        ups_loop("voltage", ControllerClass::CTRL_RESONANT, Structure::kResonant, names(n),
+        ups_loop("voltage", ControllerClass::CTRL_RESONANT, ControllerClass::CTRL_RESONANT, names(n),
                  std::vector<controller::GainBound>(n, {-gain_bound, gain_bound}), std::move(voltage_gains))};
     h = std::make_unique<testing::Harness>(
         std::move(loops), [this](const std::string& loop, const std::string& id, const std::string& excited,

@@ -80,7 +80,7 @@ std::vector<LoopConfig> loops_from_fleet_file(const std::string& path) {
       LoopConfig c;
       c.descriptor.asset_id = a.asset_id;
       c.descriptor.loop_id = l.loop_id;
-      c.descriptor.controller_class = controller::controller_class_of(spec.structure);
+      c.descriptor.controller_class = spec.controller_class;
       c.descriptor.ts_s = spec.ts_s;
       c.descriptor.outer_loop_id = i > 0 ? a.levels[i - 1].loop_id : "";
       c.descriptor.measured_signal = "y[" + std::to_string(l.measure_index) + "]";

@@ -52,6 +52,4 @@ struct AssetConfig {
 // the file, line and key.
 std::vector<AssetConfig> controller_assets_from(const fleet::FleetFile& file);
 
-wire::ControllerClass controller_class_of(Structure s);
-
 }  // namespace sintonia::controller

@@ -48,12 +48,12 @@ struct GainStatus {
 struct Candidate {
   Candidate() = default;
   Candidate(std::string loop_id_in, std::uint64_t expected_version_in, std::vector<double> values_in,
-            std::vector<std::string> names_in = {}, std::optional<Structure> structure_in = std::nullopt)
+            std::vector<std::string> names_in = {}, std::optional<ControllerClass> class_in = std::nullopt)
       : loop_id(std::move(loop_id_in)),
         expected_version(expected_version_in),
         values(std::move(values_in)),
         names(std::move(names_in)),
-        structure(structure_in) {}
+        controller_class(class_in) {}
 
   std::string loop_id;
   std::uint64_t expected_version = 0;
@@ -61,8 +61,8 @@ struct Candidate {
   // Optional: when non-empty, must equal the declared gain names in order (so that a requester
   // with another ordering is refused instead of silently mis-assigning gains).
   std::vector<std::string> names;
-  // Optional: when set, must equal the loop's structure.
-  std::optional<Structure> structure;
+  // Optional: when set, must equal the loop's controller class.
+  std::optional<ControllerClass> controller_class;
 };
 
 // Checks a value vector against the declaration: length, finiteness, bounds, then the

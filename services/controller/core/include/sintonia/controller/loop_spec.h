@@ -17,7 +17,7 @@ struct GainBound {
 
 struct LoopSpec {
   std::string loop_id;                  // non-empty, characters [A-Za-z0-9_.-] only
-  Structure structure = Structure::kP;
+  ControllerClass controller_class = ControllerClass::CTRL_P;
   double ts_s = 0.0;                    // sampling period [s], > 0
   std::vector<std::string> gain_names;  // the complete set, unique, [A-Za-z0-9_.-]; fixes the length
   std::vector<GainBound> bounds;        // one per gain

@@ -1,5 +1,5 @@
 #pragma once
-// Structure-specific validation of a gain vector (issue 4, "checks specific to the structure").
+// ControllerClass-specific validation of a gain vector (issue 4, "checks specific to the structure").
 
 #include <vector>
 

@@ -58,7 +58,7 @@ bool storable_request_id(std::string_view id);
 // What is persisted for one loop.
 struct GainHistory {
   std::string loop_id;
-  Structure structure = Structure::kP;
+  ControllerClass controller_class = ControllerClass::CTRL_P;
   std::vector<GainVersion> sets;  // committed sets, oldest first
   std::uint64_t active_version = 0;
   std::vector<AnsweredRequest> answered;  // oldest first, at most kAnsweredKept

@@ -143,7 +143,7 @@ VrftResult design_feedback_path(Experiments experiments, const TransferFunction&
                                 const std::vector<TransferFunction>& beta, const Prefilter& l = Prefilter::td_squared(),
                                 const Options& opt = {});
 
-/// Structure of an LPV controller (control::LpvController): Q(z^-1) ascending with q[0] = 1,
+/// ControllerClass of an LPV controller (control::LpvController): Q(z^-1) ascending with q[0] = 1,
 /// n delayed coefficients, basis f_j of the scheduling signal.
 struct LpvStructure {
   std::vector<double> q{1.0, -1.0};

@@ -141,7 +141,4 @@ bool is_closed_loop(wire::ExcitationKind k);
 /// (period_s 0 -> duration_s / 4), without d's levels.
 wire::ExperimentDesign guard_design(const wire::ExperimentDesign& d);
 
-/// wire::ControllerClass <-> controller::Structure.
-controller::Structure structure_of(wire::ControllerClass c);
-
 }  // namespace sintonia::tuner
