@@ -385,7 +385,7 @@ std::vector<Action> JobEngine::on_gain_reply(const GainReplyEvent& r, double now
     }
     j.staged_version = r.staged_version;
     j.staged_hash = r.staged_hash;
-    GainCommand g = m.gain_command(j, GainAction::GAIN_COMMIT, loop_id);
+    wire::GainRequest g = m.gain_command(j, GainAction::GAIN_COMMIT, loop_id);
     g.gains.version = r.staged_version;  // names the set this job staged: nobody else's
     g.gains.hash = r.staged_hash;
     g.expected_version = lc.active.version;

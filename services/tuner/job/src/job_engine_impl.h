@@ -90,7 +90,7 @@ struct JobEngine::Impl {
     std::uint64_t staged_version = 0, staged_hash = 0;  // the stage reply's staged set
     std::set<std::string> pending_leases;
     int gain_seq = 0;                                 // request ids job_id-g<seq>
-    std::map<std::string, GainCommand> rollbacks_sent;  // loop_id -> the rollback (resent as is)
+    std::map<std::string, wire::GainRequest> rollbacks_sent;  // loop_id -> the rollback (resent as is)
     std::map<std::string, int> rollback_attempts;
     std::vector<StepReport> reports;
     std::vector<TrialTrace> trials;
@@ -118,14 +118,9 @@ struct JobEngine::Impl {
 
   // A job's lease on its loops runs from each command for its whole timeout and a minute more.
   static double lease_s(const Job& j) { return std::min(controller::kMaxLeaseS, j.req.job_timeout_s + 60.0); }
-  GainCommand gain_command(Job& j, wire::GainAction action, const std::string& loop_id) {
-    GainCommand g;
-    g.job_id = j.req.job_id;
-    g.action = action;
-    g.gains.asset_id = j.req.asset_id;
-    g.gains.loop_id = loop_id;
-    g.request_id = j.req.job_id + "-g" + std::to_string(++j.gain_seq);
-    g.lease_s = lease_s(j);
+  wire::GainRequest gain_command(Job& j, wire::GainAction action, const std::string& loop_id) {
+    wire::GainRequest g = gain_request(j.req.job_id, action, j.req.asset_id, loop_id, lease_s(j));
+    g.req.request_id = j.req.job_id + "-g" + std::to_string(++j.gain_seq);
     return g;
   }
 
@@ -195,7 +190,7 @@ struct JobEngine::Impl {
   // ------------------------------------------------------------------------------ ending
   void end_job(Job& j, JobPhase final_phase, const std::string& reason, double now_s, std::vector<Action>& out);
 
-  GainCommand discard(Job& j, const std::string& loop_id);
+  wire::GainRequest discard(Job& j, const std::string& loop_id);
 
   // Back to the version active when the job started. `expected`: the version the loop is on now
   // as far as the job knows (for a commit whose reply never came, the version it would have made).

@@ -135,8 +135,8 @@ void JobEngine::Impl::end_job(Job& j, JobPhase final_phase, const std::string& r
   status(j, "restoring the pre-job gains (" + reason + ")", out);
 }
 
-GainCommand JobEngine::Impl::discard(Job& j, const std::string& loop_id) {
-  GainCommand g = gain_command(j, wire::GainAction::GAIN_DISCARD, loop_id);
+wire::GainRequest JobEngine::Impl::discard(Job& j, const std::string& loop_id) {
+  wire::GainRequest g = gain_command(j, wire::GainAction::GAIN_DISCARD, loop_id);
   g.expected_version = loops.at(key(j.req.asset_id, loop_id)).active.version;
   return g;
 }
@@ -144,7 +144,7 @@ GainCommand JobEngine::Impl::discard(Job& j, const std::string& loop_id) {
 // Back to the version active when the job started. `expected`: the version the loop is on now
 // as far as the job knows (for a commit whose reply never came, the version it would have made).
 void JobEngine::Impl::rollback(Job& j, const std::string& loop_id, std::uint64_t expected, std::vector<Action>& out) {
-  GainCommand g = gain_command(j, wire::GainAction::GAIN_ROLLBACK, loop_id);
+  wire::GainRequest g = gain_command(j, wire::GainAction::GAIN_ROLLBACK, loop_id);
   g.gains = j.pre_job.at(loop_id);
   g.expected_version = expected;
   g.target_version = j.pre_job.at(loop_id).version;

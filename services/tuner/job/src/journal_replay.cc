@@ -23,11 +23,7 @@ std::vector<Recovery> replay_journal(const std::vector<JournalRecord>& records, 
       rec.actions.push_back(StopExperiment{id, r.asset_id, r.experiment_loop_id, r.experiment_in_flight, rec.reason});
     for (const auto& l : r.loops) {
       if (l.gain_command_in_flight) {
-        GainCommand g;
-        g.job_id = id;
-        g.action = wire::GainAction::GAIN_DISCARD;
-        g.gains.asset_id = r.asset_id;
-        g.gains.loop_id = l.loop_id;
+        wire::GainRequest g = gain_request(id, wire::GainAction::GAIN_DISCARD, r.asset_id, l.loop_id);
         g.expected_version = l.committed_version != 0 ? l.committed_version : l.pre_job_version;
         rec.actions.push_back(std::move(g));
       }
@@ -35,26 +31,17 @@ std::vector<Recovery> replay_journal(const std::vector<JournalRecord>& records, 
         // A commit whose reply was never seen may have been carried out: the rollback expects the
         // version it would have made (if it was not, the loop is still on its pre-job version and
         // the rollback is refused as stale).
-        GainCommand g;
-        g.job_id = id;
-        g.action = wire::GainAction::GAIN_ROLLBACK;
-        g.gains.asset_id = r.asset_id;
-        g.gains.loop_id = l.loop_id;
+        wire::GainRequest g = gain_request(id, wire::GainAction::GAIN_ROLLBACK, r.asset_id, l.loop_id);
         g.expected_version = l.committed_version != 0           ? l.committed_version
                              : l.commit_in_flight_version != 0 ? l.commit_in_flight_version
                                                                : l.pre_job_version;
         g.target_version = l.pre_job_version;
-        g.request_id = id + "-recovery-" + l.loop_id;
+        g.req.request_id = id + "-recovery-" + l.loop_id;
         rec.actions.push_back(std::move(g));
       }
     }
     for (const auto& l : r.loops) {
-      GainCommand g;
-      g.job_id = id;
-      g.action = wire::GainAction::GAIN_RELEASE;
-      g.gains.asset_id = r.asset_id;
-      g.gains.loop_id = l.loop_id;
-      rec.actions.push_back(std::move(g));
+      rec.actions.push_back(gain_request(id, wire::GainAction::GAIN_RELEASE, r.asset_id, l.loop_id));
     }
     JournalRecord fin = r;
     fin.seq = next_seq++;

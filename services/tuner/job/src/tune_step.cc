@@ -242,7 +242,7 @@ void JobEngine::Impl::apply(Job& j, double now_s, std::vector<Action>& out) {
 void JobEngine::Impl::stage(Job& j, std::vector<Action>& out) {
   const std::string loop_id = tuned_loop(j);
   LoopConfig& lc = loop_of(j, loop_id);
-  GainCommand g = gain_command(j, wire::GainAction::GAIN_STAGE, loop_id);
+  wire::GainRequest g = gain_command(j, wire::GainAction::GAIN_STAGE, loop_id);
   g.gains = lc.active;
   g.gains.values = j.values;
   g.gains.version = 0;  // assigned by the gain service on commit

@@ -446,7 +446,7 @@ wire::GainState gain_state(Harness& h, const std::string& loop, std::uint64_t in
 TEST(JobEngineCommit, TakesTheLeaseOfEveryLoopFirstAndGivesItBackAtTheEnd) {
   Fixture f;
   f.h->request(request("j1", "L1"));
-  const auto cmds = f.h->all<GainCommand>();
+  const auto cmds = f.h->all<wire::GainRequest>();
   ASSERT_GE(cmds.size(), 2u);
   EXPECT_EQ(cmds.front().action, wire::GainAction::GAIN_LEASE);
   EXPECT_EQ(cmds.front().job_id, "j1");
@@ -455,7 +455,7 @@ TEST(JobEngineCommit, TakesTheLeaseOfEveryLoopFirstAndGivesItBackAtTheEnd) {
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
   for (const auto& c : cmds) {
     EXPECT_EQ(c.job_id, "j1");
-    EXPECT_EQ(c.request_id.rfind("j1-g", 0), 0u) << c.request_id;
+    EXPECT_EQ(c.req.request_id.rfind("j1-g", 0), 0u) << c.req.request_id;
   }
 }
 
@@ -476,7 +476,7 @@ TEST(JobEngineCommit, TheCommitNamesTheSetTheJobStaged) {
   Fixture f;
   f.h->request(request("j1", "L1"));
   ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_DONE);
-  GainCommand commit;
+  wire::GainRequest commit;
   for (const auto& c : f.h->gain_changes())
     if (c.action == wire::GainAction::GAIN_COMMIT) commit = c;
   const auto& live = *f.h->book("L1").active();
@@ -494,12 +494,12 @@ TEST(JobEngineCommit, ARestageByAnotherClientBetweenStageAndCommitIsNeverCommitt
   f.h->request(request("j1", "L1"));
   f.h->finish_experiment("j1-s0-1");
   ASSERT_EQ(f.h->gain_changes().back().action, wire::GainAction::GAIN_STAGE);
-  const GainCommand stage = f.h->gain_changes().back();
+  const wire::GainRequest stage = f.h->gain_changes().back();
   ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, stage.gains.values}).ok());
   const GainReplyEvent staged = f.h->reply("L1", wire::GainAction::GAIN_STAGE);
   ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, {0.07}}).ok());  // a rogue client, without a lease
   f.h->feed(f.h->engine().on_gain_reply(staged, f.h->now));
-  const GainCommand commit = f.h->gain_changes().back();
+  const wire::GainRequest commit = f.h->gain_changes().back();
   ASSERT_EQ(commit.action, wire::GainAction::GAIN_COMMIT);
   const controller::GainStatus s = f.h->book("L1").commit(controller::StagedIdentity{commit.gains.version, commit.gains.hash});
   EXPECT_EQ(s.code, controller::GainError::kStagedMismatch);
@@ -521,10 +521,10 @@ TEST(JobEngineCommit, ACommitWithoutAReplyIsRolledBackWhetherOrNotItWasCarriedOu
     f.h->auto_gain = false;
     f.h->request(request("j1", "L1"));
     f.h->finish_experiment("j1-s0-1");
-    const GainCommand stage = f.h->gain_changes().back();
+    const wire::GainRequest stage = f.h->gain_changes().back();
     ASSERT_TRUE(f.h->book("L1").stage({"L1", 1, stage.gains.values}).ok());
     f.h->feed(f.h->engine().on_gain_reply(f.h->reply("L1", wire::GainAction::GAIN_STAGE), f.h->now));
-    const GainCommand commit = f.h->gain_changes().back();
+    const wire::GainRequest commit = f.h->gain_changes().back();
     ASSERT_EQ(commit.action, wire::GainAction::GAIN_COMMIT);
     if (carried_out) {
       ASSERT_TRUE(f.h->book("L1").commit(f.h->book("L1").staged_identity()).ok());
@@ -533,9 +533,9 @@ TEST(JobEngineCommit, ACommitWithoutAReplyIsRolledBackWhetherOrNotItWasCarriedOu
     lost.asset_id = "a";
     lost.loop_id = "L1";
     lost.action = wire::GainAction::GAIN_COMMIT;
-    lost.request_id = commit.request_id;
+    lost.request_id = commit.req.request_id;
     f.h->feed(f.h->engine().on_gain_reply(lost, f.h->now));
-    const GainCommand rb = f.h->gain_changes().back();
+    const wire::GainRequest rb = f.h->gain_changes().back();
     ASSERT_EQ(rb.action, wire::GainAction::GAIN_ROLLBACK);
     EXPECT_EQ(rb.expected_version, 2u);  // the version the commit would have made
     EXPECT_EQ(rb.target_version, 1u);
@@ -559,16 +559,16 @@ TEST(JobEngineCommit, AnUnansweredRollbackIsResentWithTheSameRequestId) {
   f.h->finish_experiment("j1-s0-1");  // committed; the guarded trial runs
   f.h->auto_gain = false;
   f.h->control("j1", wire::JobAction::JOB_ABORT);
-  const GainCommand rb = f.h->gain_changes().back();
+  const wire::GainRequest rb = f.h->gain_changes().back();
   ASSERT_EQ(rb.action, wire::GainAction::GAIN_ROLLBACK);
   GainReplyEvent lost;
   lost.asset_id = "a";
   lost.loop_id = "L1";
   lost.action = wire::GainAction::GAIN_ROLLBACK;
   f.h->feed(f.h->engine().on_gain_reply(lost, f.h->now));
-  const GainCommand again = f.h->gain_changes().back();
+  const wire::GainRequest again = f.h->gain_changes().back();
   EXPECT_EQ(again.action, wire::GainAction::GAIN_ROLLBACK);
-  EXPECT_EQ(again.request_id, rb.request_id);
+  EXPECT_EQ(again.req.request_id, rb.req.request_id);
   EXPECT_EQ(f.h->gain_commands(wire::GainAction::GAIN_ROLLBACK), 2u);
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);  // still restoring
   ASSERT_TRUE(f.h->book("L1").rollback(1, 2).ok());
@@ -828,7 +828,7 @@ TEST(JobEngineJournal, ReplayAtEveryRecordOfAGuardedJobRestoresTheLoop) {
     EXPECT_EQ(rec[0].reason, "tuner restarted during " + phase_name(last.phase));
     controller::GainBook book = books[n - 1];
     for (const auto& a : rec[0].actions) {
-      const auto* g = std::get_if<GainCommand>(&a);
+      const auto* g = std::get_if<wire::GainRequest>(&a);
       if (g == nullptr) continue;
       if (g->action == wire::GainAction::GAIN_DISCARD) book.discard_staged();
       if (g->action == wire::GainAction::GAIN_ROLLBACK) {

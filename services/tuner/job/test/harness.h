@@ -93,13 +93,13 @@ class Harness {
   }
   std::size_t gain_commands(wire::GainAction act) const {
     std::size_t n = 0;
-    for (const auto& g : all<GainCommand>()) n += g.action == act;
+    for (const auto& g : all<wire::GainRequest>()) n += g.action == act;
     return n;
   }
   /// The gain commands that change a loop (stage, commit, rollback, discard; not lease, release).
-  std::vector<GainCommand> gain_changes() const {
-    std::vector<GainCommand> v;
-    for (const auto& g : all<GainCommand>())
+  std::vector<wire::GainRequest> gain_changes() const {
+    std::vector<wire::GainRequest> v;
+    for (const auto& g : all<wire::GainRequest>())
       if (g.action != wire::GainAction::GAIN_LEASE && g.action != wire::GainAction::GAIN_RELEASE) v.push_back(g);
     return v;
   }
@@ -141,7 +141,7 @@ class Harness {
         feed(engine_->on_dataset(data_(d->loop_id, d->experiment_id, excited_.at(d->experiment_id),
                                        designs_.at(d->experiment_id)),
                                  now));
-    } else if (const auto* g = std::get_if<GainCommand>(&a)) {
+    } else if (const auto* g = std::get_if<wire::GainRequest>(&a)) {
       const bool lease = g->action == wire::GainAction::GAIN_LEASE || g->action == wire::GainAction::GAIN_RELEASE;
       if (!(auto_gain || (lease && answer_leases))) return;
       auto& b = books_.at(g->gains.loop_id);
@@ -165,7 +165,7 @@ class Harness {
       }
       GainReplyEvent e = reply(g->gains.loop_id, g->action, gs);
       e.asset_id = g->gains.asset_id;
-      e.request_id = g->request_id;
+      e.request_id = g->req.request_id;
       feed(engine_->on_gain_reply(e, now));
     }
   }

@@ -99,7 +99,7 @@ TEST(JournalReplay, CutAtEveryRecordBoundaryAndInsideTheNext) {
           ++stops;
           EXPECT_EQ(s->experiment_id, last.experiment_in_flight);
         }
-        if (const auto* g = std::get_if<GainCommand>(&a)) {
+        if (const auto* g = std::get_if<wire::GainRequest>(&a)) {
           if (g->action == wire::GainAction::GAIN_ROLLBACK) {
             ++rollbacks;
             EXPECT_EQ(g->target_version, 1u);

@@ -325,7 +325,7 @@ void TunerNode::carry_out(std::vector<Action> actions) {
       stop_experiment(*st);
     } else if (auto* d = std::get_if<RequestDataset>(&a)) {
       request_dataset(*d);
-    } else if (auto* g = std::get_if<GainCommand>(&a)) {
+    } else if (auto* g = std::get_if<wire::GainRequest>(&a)) {
       gain_command(*g);
     } else if (auto* ps = std::get_if<PublishStatus>(&a)) {
       wire::JobStatus status = ps->status;
@@ -494,19 +494,10 @@ void TunerNode::request_dataset(const RequestDataset& d) {
   });
 }
 
-void TunerNode::gain_command(const GainCommand& g) {
-  wire::GainRequest req;
-  req.req.request_id = g.request_id.empty() ? next_request_id() : g.request_id;
+void TunerNode::gain_command(wire::GainRequest req) {
+  if (req.req.request_id.empty()) req.req.request_id = next_request_id();
   req.req.requester = config_.service_id;
   req.req.sent_ns = wall_ns();
-  req.asset_id = g.gains.asset_id;
-  req.loop_id = g.gains.loop_id;
-  req.action = g.action;
-  req.gains = g.gains;
-  req.expected_version = g.expected_version;
-  req.target_version = g.target_version;
-  req.job_id = g.job_id;
-  req.lease_s = g.lease_s;
   gain_box_->post([this, req] {
     gains_.wait_for_service(ms(config_.call_timeout_s));
     const auto rep = gains_.call(req, ms(config_.call_timeout_s));

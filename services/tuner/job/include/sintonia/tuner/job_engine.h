@@ -89,7 +89,7 @@ class JobEngine {
   /// Ignored unless the job is waiting for that dataset.
   std::vector<Action> on_dataset_error(const std::string& experiment_id, const std::string& loop_id,
                                        const std::string& reason, double now_s);
-  /// The gain service's reply for a GainCommand of this loop, or its absence.
+  /// The gain service's reply for a GainRequest of this loop, or its absence.
   std::vector<Action> on_gain_reply(const GainReplyEvent& reply, double now_s);
   /// Live samples of the guarded trial (the loop's SampleBatch fields; first_step: the plant step
   /// of the batch's first sample). The stream judges the trial only while it is complete from the

@@ -47,24 +47,27 @@ struct StopExperiment {
 struct RequestDataset {
   std::string job_id, asset_id, loop_id, experiment_id;
 };
-/// A gain-service request on behalf of job_id (which holds the loop's lease): LEASE takes the
-/// lease; STAGE carries the complete candidate set; COMMIT names the staged set (gains.version,
-/// gains.hash: the stage reply's staged identity) and the expected active version; DISCARD the
-/// expected version; ROLLBACK the target version (the version active when the job started);
-/// RELEASE gives the lease back. request_id (empty: the shell makes one) is the same for a
-/// resend of the same command, so that a command carried out before a lost reply is not carried
-/// out twice (the controller records commit and rollback ids durably).
-struct GainCommand {
-  std::string job_id;
-  wire::GainAction action = wire::GainAction::GAIN_STAGE;
-  wire::GainSet gains;                 // asset_id and loop_id always set
-  std::uint64_t expected_version = 0;
-  std::uint64_t target_version = 0;
-  std::string request_id;
-  double lease_s = kRecoveryLeaseS;
-};
+/// The engine's gain-service requests are wire::GainRequests on behalf of job_id (which holds the
+/// loop's lease): LEASE takes the lease; STAGE carries the complete candidate set; COMMIT names the
+/// staged set (gains.version, gains.hash: the stage reply's staged identity) and the expected
+/// active version; DISCARD the expected version; ROLLBACK the target version (the version active
+/// when the job started); RELEASE gives the lease back. req.request_id (empty: the shell makes one)
+/// is the same for a resend of the same request, so that one carried out before a lost reply is
+/// not carried out twice (the controller records commit and rollback ids durably). The shell fills
+/// req.requester and req.sent_ns. gain_request() sets the loop (asset_id, loop_id, and the same in
+/// gains), job_id, action and lease_s.
+inline wire::GainRequest gain_request(const std::string& job_id, wire::GainAction action, const std::string& asset_id,
+                                      const std::string& loop_id, double lease_s = kRecoveryLeaseS) {
+  wire::GainRequest g;
+  g.asset_id = g.gains.asset_id = asset_id;
+  g.loop_id = g.gains.loop_id = loop_id;
+  g.action = action;
+  g.job_id = job_id;
+  g.lease_s = lease_s;
+  return g;
+}
 
-/// The gain service's answer to a GainCommand (or its absence).
+/// The gain service's answer to a GainRequest (or its absence).
 struct GainReplyEvent {
   std::string asset_id, loop_id, request_id;
   wire::GainAction action = wire::GainAction::GAIN_STAGE;
@@ -150,7 +153,7 @@ struct WriteReport {
   JobReport report;
 };
 
-using Action = std::variant<StartExperiment, StopExperiment, RequestDataset, GainCommand, PublishStatus,
+using Action = std::variant<StartExperiment, StopExperiment, RequestDataset, wire::GainRequest, PublishStatus,
                             PublishResult, WriteJournal, WriteReport>;
 
 /// "PHASE_DONE" etc.

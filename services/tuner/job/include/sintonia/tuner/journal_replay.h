@@ -12,8 +12,8 @@ namespace sintonia::tuner {
 struct Recovery {
   std::string job_id;
   wire::JobPhase interrupted_phase = wire::JobPhase::PHASE_QUEUED;
-  /// In order: StopExperiment (the experiment in flight, if any); per loop GainCommand DISCARD
-  /// (a stage/commit was in flight) and GainCommand ROLLBACK to the pre-job version (a commit was
+  /// In order: StopExperiment (the experiment in flight, if any); per loop GainRequest DISCARD
+  /// (a stage/commit was in flight) and GainRequest ROLLBACK to the pre-job version (a commit was
   /// made, or may have been: the job did not finish, so no commit of it is confirmed);
   /// WriteJournal (the final record); PublishResult (PHASE_FAILED with the reason).
   /// ROLLBACK's expected_version is the committed version when the commit was confirmed. With a

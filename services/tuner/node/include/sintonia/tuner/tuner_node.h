@@ -9,7 +9,7 @@
 //       RequestDataset                   ──► datasets outbox ──► DatasetRequest (recorder), MCAP
 //                                            file at reply.path decoded with load_loops();
 //                                            no dataset: on_dataset_error with the reason
-//       GainCommand                      ──► gains outbox ──► GainRequest (controller), with the
+//       GainRequest                      ──► gains outbox ──► GainRequest (controller), with the
 //                                            job's id and lease; the reply (or its absence) back as
 //                                            a GainReplyEvent
 //       PublishStatus / PublishResult    ──► JobStatus / JobResult (transient-local)
@@ -83,7 +83,7 @@ class TunerNode {
   void start_experiment(const StartExperiment& s);
   void stop_experiment(const StopExperiment& s);
   void request_dataset(const RequestDataset& d);
-  void gain_command(const GainCommand& g);
+  void gain_command(wire::GainRequest req);
   void publish_heartbeat();
   // Runs `decide` (returning {reply, actions}) on the worker; answers with its reply, then carries
   // out the actions. An exception becomes a STATUS_ERROR reply; no answer within 10 s, too.
