@@ -54,6 +54,13 @@ RequestOutcome JobEngine::on_request(const wire::TuningRequest& req, double now_
   };
   using wire::ReplyStatus;
   if (req.job_id.empty()) return reject(ReplyStatus::STATUS_INVALID, "job_id must be non-empty");
+  if (const auto r = m.restored_request.find(req.job_id);
+      r != m.restored_request.end() && !r->second.empty() && r->second == req.req.request_id) {
+    o.reply.rep.status = ReplyStatus::STATUS_OK;
+    o.reply.rep.reason = "accepted before the tuner restarted; the job ended " +
+                         phase_name(m.results.at(req.job_id).final_phase);
+    return o;
+  }
   if (m.jobs.count(req.job_id) || m.results.count(req.job_id))
     return reject(ReplyStatus::STATUS_INVALID, "job_id '" + req.job_id + "' was already used");
   if (req.loop_ids.empty()) return reject(ReplyStatus::STATUS_INVALID, "loop_ids must name at least one loop");
@@ -552,6 +559,20 @@ std::vector<Action> JobEngine::on_journal_failure(const std::string& job_id, con
   if (it == m.jobs.end() || it->second.ending) return out;
   m.end_job(it->second, wire::JobPhase::PHASE_FAILED, "journal: " + reason, now_s, out);
   return out;
+}
+
+void JobEngine::restore(const std::vector<JournalRecord>& records) {
+  Impl& m = *impl_;
+  for (const JournalRecord& r : records) {
+    wire::JobResult& res = m.results[r.job_id];
+    res.job_id = r.job_id;
+    res.asset_id = r.asset_id;
+    res.loop_id = r.loop_ids.empty() ? "" : r.loop_ids.front();
+    res.final_phase = r.phase;
+    res.reason = r.reason;
+    m.restored_request[r.job_id] = r.request_id;
+    m.journal_seq = std::max(m.journal_seq, r.seq);
+  }
 }
 
 std::optional<wire::JobPhase> JobEngine::phase(const std::string& job_id) const {

@@ -113,6 +113,7 @@ struct JobEngine::Impl {
   std::map<std::string, Job> jobs;             // job_id
   std::map<std::string, std::string> experiment_job;  // experiment id -> job id
   std::map<std::string, wire::JobResult> results;
+  std::map<std::string, std::string> restored_request;  // job_id -> request id, of jobs ended before a restart
   std::map<std::string, std::uint64_t> incarnation;  // key(asset, loop) -> GainState.incarnation
   std::uint64_t journal_seq = 0;
 

@@ -43,6 +43,7 @@ void JobEngine::Impl::journal(const Job& j, const std::string& reason, bool fina
   r.seq = ++journal_seq;
   r.job_id = j.req.job_id;
   r.requester = j.req.req.requester;
+  r.request_id = j.req.req.request_id;
   r.asset_id = j.req.asset_id;
   r.recipe = j.req.recipe;
   r.loop_ids = j.loop_ids;

@@ -37,6 +37,7 @@ journal::JobRecord to_proto(const JournalRecord& r) {
   p.set_experiment_loop_id(r.experiment_loop_id);
   p.set_final(r.final);
   p.set_reason(r.reason);
+  p.set_request_id(r.request_id);
   return p;
 }
 
@@ -58,6 +59,7 @@ JournalRecord from_proto(const journal::JobRecord& p) {
   r.experiment_loop_id = p.experiment_loop_id();
   r.final = p.final();
   r.reason = p.reason();
+  r.request_id = p.request_id();
   return r;
 }
 

@@ -626,6 +626,42 @@ TEST(JobEngineCommit, AJournalThatCannotBeWrittenFailsTheJobAndRestoresTheGains)
   EXPECT_TRUE(f.h->engine().on_journal_failure("j1", "again", f.h->now).empty());  // ended once
 }
 
+// After a restart the journal's jobs have ended (the recovery failed the unfinished ones). A
+// resend of the request that started one (its reply lost with the old tuner, so the requester
+// still waits) gets STATUS_OK again and starts nothing; another request with its id is refused;
+// the journal goes on after the highest seq.
+TEST(JobEngineRestore, AResentRequestOfAJournaledJobIsAnsweredAndStartsNothing) {
+  Fixture before;
+  before.h->request(request("j1", "L1"));
+  ASSERT_EQ(*before.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+  std::vector<JournalRecord> journal;
+  for (const auto& w : before.h->all<WriteJournal>()) journal.push_back(w.record);
+  ASSERT_FALSE(journal.empty());
+  EXPECT_EQ(journal.back().request_id, "req-j1");
+
+  Fixture after;
+  after.h->engine().restore(journal);
+  const std::uint64_t book_version = after.h->book("L1").active()->version;
+  const auto resend = after.h->request(request("j1", "L1"));
+  EXPECT_EQ(resend.reply.rep.status, ReplyStatus::STATUS_OK);
+  EXPECT_EQ(resend.reply.rep.reason, "accepted before the tuner restarted; the job ended PHASE_DONE");
+  EXPECT_TRUE(resend.actions.empty());
+  EXPECT_EQ(after.h->engine().active_jobs(), 0u);
+  EXPECT_EQ(*after.h->engine().phase("j1"), JobPhase::PHASE_DONE);
+
+  wire::TuningRequest other = request("j1", "L1");
+  other.req.request_id = "req-someone-else";
+  const auto refused = after.h->request(other);
+  EXPECT_EQ(refused.reply.rep.status, ReplyStatus::STATUS_INVALID);
+  EXPECT_EQ(refused.reply.rep.reason, "job_id 'j1' was already used");
+  EXPECT_EQ(after.h->book("L1").active()->version, book_version);  // nothing ran
+
+  after.h->request(request("j2", "L1"));
+  const auto records = after.h->all<WriteJournal>();
+  ASSERT_FALSE(records.empty());
+  EXPECT_EQ(records.front().record.seq, journal.back().seq + 1);
+}
+
 // The stream of a guarded trial is judged live only from the trial's first sample on: a stream
 // that starts later (its first batch lost or late) is not judged at sample 0 of the wrong place.
 TEST(JobEngineCommit, ATrialStreamWithoutItsFirstBatchIsJudgedOnTheDataset) {

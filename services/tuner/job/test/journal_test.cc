@@ -29,6 +29,7 @@ std::vector<JournalRecord> job_records() {
     r.seq = v.size() + 1;
     r.job_id = "j1";
     r.requester = "op";
+    r.request_id = "op-7";
     r.asset_id = "a";
     r.recipe = "generic";
     r.loop_ids = {"L1"};

@@ -122,14 +122,19 @@ TunerNode::TunerNode(transport::Transport& transport, TunerNodeConfig config)
     std::filesystem::create_directories(config_.state_dir, ec);
     if (ec) throw std::invalid_argument("state_dir: cannot create " + config_.state_dir + ": " + ec.message());
     journal_ = std::make_unique<JournalWriter>(config_.state_dir + "/journal.bin");
+    std::vector<JournalRecord> ended = journal_->existing().records;
     std::uint64_t next_seq = 1;
-    for (const auto& r : journal_->existing().records) next_seq = std::max(next_seq, r.seq + 1);
+    for (const auto& r : ended) next_seq = std::max(next_seq, r.seq + 1);
     for (auto& rec : replay_journal(journal_->existing().records, next_seq)) {
       log::warning("tuner: job " + rec.job_id + " interrupted in " + phase_name(rec.interrupted_phase) + ": " +
                    rec.reason);
       ++counters_.jobs_recovered;
-      for (auto& a : rec.actions) recovery_.push_back(std::move(a));
+      for (auto& a : rec.actions) {
+        if (const auto* w = std::get_if<WriteJournal>(&a)) ended.push_back(w->record);
+        recovery_.push_back(std::move(a));
+      }
     }
+    engine_.restore(ended);
   }
   experiment_box_ = std::make_unique<Outbox>();
   gain_box_ = std::make_unique<Outbox>();

@@ -107,6 +107,13 @@ class JobEngine {
   /// A WriteJournal of job_id could not be carried out (full disk): the job fails (its loops back
   /// on their pre-job gains), since a restart could not recover it.
   std::vector<Action> on_journal_failure(const std::string& job_id, const std::string& reason, double now_s);
+  /// At restart, before any request: the journal's records in file order, with the final records
+  /// of its recovery (replay_journal), so that every job in them has ended. Each job's last record
+  /// becomes its result (final phase and reason), and its id stays taken: a resend of the request
+  /// that started it (same request id; its reply was lost with the old process) is answered
+  /// STATUS_OK again and starts nothing, any other request with the id is refused. The engine's
+  /// journal seq continues after the highest seq in them.
+  void restore(const std::vector<JournalRecord>& records);
 
   /// Introspection for the shell and the tests.
   std::optional<wire::JobPhase> phase(const std::string& job_id) const;

@@ -99,6 +99,7 @@ struct JournalLoop {
 struct JournalRecord {
   std::uint64_t seq = 0;                // per-engine sequence, +1 per record
   std::string job_id, requester, asset_id, recipe;
+  std::string request_id;               // of the TuningRequest that started the job
   std::vector<std::string> loop_ids;
   wire::ApplyPolicy policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
   wire::JobPhase phase = wire::JobPhase::PHASE_QUEUED;
