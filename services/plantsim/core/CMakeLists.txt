@@ -10,6 +10,7 @@ add_library(sintonia_plantsim_core STATIC
   src/cstr_experiments.cc
   src/real_time_schedule.cc
   src/lockstep_stepper.cc
+  src/latency_histogram.cc
   src/plant_host.cc)
 target_include_directories(sintonia_plantsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sintonia_plantsim_core PUBLIC Eigen3::Eigen sintonia_signal PRIVATE sintonia_text)
@@ -28,6 +29,7 @@ sintonia_gtest(plantsim_core_test unit
   test/gaussian_noise_test.cc
   test/real_time_schedule_test.cc
   test/lockstep_stepper_test.cc
+  test/latency_histogram_test.cc
   test/plant_host_test.cc)
 target_link_libraries(plantsim_core_test PRIVATE sintonia_plantsim_core)
 

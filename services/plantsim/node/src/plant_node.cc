@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "sintonia/plantsim/latency_histogram.h"
 #include "sintonia/text/wall_clock.h"
 #include "sintonia/transport/topics.h"
 
@@ -22,7 +23,6 @@ void sleep_until_ns(std::int64_t t_ns) {
 }
 
 constexpr std::int64_t kLatencyWarmup = 100;
-constexpr std::size_t kMaxLatencies = 20'000'000;
 
 }  // namespace
 
@@ -70,7 +70,7 @@ struct PlantNode::Instance {
   wire::PlantOutput out;
   std::uint64_t seq = 0;
   std::int64_t published_ns = 0;       // when y(k) was last published
-  std::vector<std::int64_t> latencies;  // y(k) → u(k), ns
+  LatencyHistogram latencies;  // y(k) → u(k), ns
   std::atomic<std::int64_t> progress{0};  // steps advanced
   std::atomic<bool> finished{false};
   std::int64_t first_ns = 0, last_ns = 0;
@@ -108,11 +108,6 @@ PlantNode::PlantNode(transport::Transport& transport, const std::vector<PlantSpe
             output_.write(self->out);
           },
           options_.steps);
-      if (options_.steps > 0) {
-        inst->latencies.reserve(std::min<std::size_t>(static_cast<std::size_t>(options_.steps), kMaxLatencies));
-      } else {
-        inst->latencies.reserve(1'000'000);
-      }
     }
     by_asset_[spec.asset_id] = inst.get();
     instances_.push_back(std::move(inst));
@@ -146,9 +141,7 @@ void PlantNode::on_actuation(const wire::Actuation& a) {
   const std::int64_t k = inst.stepper->step();
   const std::int64_t sent_ns = inst.published_ns;
   if (inst.stepper->on_actuation(a.step, a.u) != ActuationStatus::kAdvanced) return;
-  if (k >= kLatencyWarmup && inst.latencies.size() < inst.latencies.capacity()) {
-    inst.latencies.push_back(received_ns - sent_ns);
-  }
+  if (k >= kLatencyWarmup) inst.latencies.add(received_ns - sent_ns);
   if (k == 0) inst.first_ns = received_ns;
   inst.last_ns = received_ns;
   inst.progress.store(k + 1, std::memory_order_release);
@@ -275,12 +268,9 @@ std::vector<PlantReport> PlantNode::reports() const {
     if (inst->stepper) r.lockstep = inst->stepper->counters();
     r.realtime = inst->rt;
     r.late_actuations = inst->late;
-    std::vector<std::int64_t> l = inst->latencies;
-    if (!l.empty()) {
-      std::sort(l.begin(), l.end());
-      r.step_p50_us = static_cast<double>(l[l.size() / 2]) * 1e-3;
-      r.step_p99_us = static_cast<double>(l[std::min(l.size() - 1, l.size() * 99 / 100)]) * 1e-3;
-    }
+    const std::int64_t n = inst->latencies.count();
+    r.step_p50_us = inst->latencies.value_at_rank(n / 2) * 1e-3;
+    r.step_p99_us = inst->latencies.value_at_rank(n * 99 / 100) * 1e-3;
     out.push_back(std::move(r));
   }
   return out;
