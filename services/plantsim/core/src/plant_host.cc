@@ -58,7 +58,9 @@ Binding<P> substeps_field() {
 template <class P>
 void apply(std::string_view kind, const ParamMap& params, const std::vector<Binding<P>>& bindings,
            const std::vector<std::string>& extra_names, P& p) {
-  for (const auto& [name, value] : params) {
+  for (const auto& param : params) {
+    const std::string& name = param.first;  // not a structured binding: clang 14 cannot capture one
+    const double value = param.second;
     const auto it = std::find_if(bindings.begin(), bindings.end(),
                                  [&](const Binding<P>& b) { return b.name == name; });
     if (it != bindings.end()) {

@@ -363,7 +363,6 @@ double gram_update(int c, const double* r, long ldr, const double* rinv, const d
 #define SINTONIA_FILTER_LANES (SINTONIA_KERNEL_LANES < 4 ? SINTONIA_KERNEL_LANES : 4)
 constexpr int kFl = SINTONIA_FILTER_LANES;
 using F = double __attribute__((vector_size(8 * kFl)));
-using FI = long long __attribute__((vector_size(8 * kFl)));
 SINTONIA_INLINE F fsplat(double x) { return F{} + x; }
 
 // Lane-parallel filtering. A tile is kFl x kFl: row c holds kFl consecutive samples of
@@ -371,15 +370,15 @@ SINTONIA_INLINE F fsplat(double x) { return F{} + x; }
 
 SINTONIA_INLINE void transpose(F m[kFl]) {
 #if SINTONIA_FILTER_LANES == 4
-  const F t0 = __builtin_shuffle(m[0], m[1], FI{0, 4, 2, 6}), t1 = __builtin_shuffle(m[0], m[1], FI{1, 5, 3, 7});
-  const F t2 = __builtin_shuffle(m[2], m[3], FI{0, 4, 2, 6}), t3 = __builtin_shuffle(m[2], m[3], FI{1, 5, 3, 7});
-  m[0] = __builtin_shuffle(t0, t2, FI{0, 1, 4, 5});
-  m[1] = __builtin_shuffle(t1, t3, FI{0, 1, 4, 5});
-  m[2] = __builtin_shuffle(t0, t2, FI{2, 3, 6, 7});
-  m[3] = __builtin_shuffle(t1, t3, FI{2, 3, 6, 7});
+  const F t0 = __builtin_shufflevector(m[0], m[1], 0, 4, 2, 6), t1 = __builtin_shufflevector(m[0], m[1], 1, 5, 3, 7);
+  const F t2 = __builtin_shufflevector(m[2], m[3], 0, 4, 2, 6), t3 = __builtin_shufflevector(m[2], m[3], 1, 5, 3, 7);
+  m[0] = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+  m[1] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+  m[2] = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+  m[3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
 #elif SINTONIA_FILTER_LANES == 2
-  const F t0 = __builtin_shuffle(m[0], m[1], FI{0, 2});
-  m[1] = __builtin_shuffle(m[0], m[1], FI{1, 3});
+  const F t0 = __builtin_shufflevector(m[0], m[1], 0, 2);
+  m[1] = __builtin_shufflevector(m[0], m[1], 1, 3);
   m[0] = t0;
 #else
 #error "the filter lanes must be 2 or 4"
