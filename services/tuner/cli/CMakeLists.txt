@@ -4,12 +4,12 @@
 #   turns flags into a TuningRequest and renders JobStatus/JobResult, pure).
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC include)
-target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json sintonia_text)
+target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim sintonia_config PRIVATE sintonia_json sintonia_text)
 sintonia_strict(sintonia_tuner_cli)
 
 add_library(sintonia_tune_args STATIC src/tune_args.cc)
 target_include_directories(sintonia_tune_args PUBLIC include)
-target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire PRIVATE sintonia_json sintonia_vrft sintonia_text sintonia_gain_text)
+target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire PRIVATE sintonia_config sintonia_json sintonia_vrft sintonia_text sintonia_gain_text)
 sintonia_strict(sintonia_tune_args)
 
 foreach(_cmd design evaluate)

@@ -2,130 +2,75 @@
 
 #include <cctype>
 #include <cmath>
-#include <cstdlib>
 #include <initializer_list>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <utility>
 
 #include "sintonia/control/lpv_controller.h"
-#include "sintonia/text/text.h"
 #include "sintonia/vrft/limits.h"
 #include "sintonia/vrft/reference_models.h"
 
 namespace sintonia::tuner {
 
 using signal::TransferFunction;
-using text::trim;
+
+namespace {
+
+// The reader's error about a key in the spec's words: "pi.spec:5: spec: so.delay must be ...".
+template <class F>
+auto spec_words(F f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const config::ConfigError& e) {
+    throw std::invalid_argument(e.where() + ": spec: " + e.key() + " " + e.problem());
+  }
+}
+
+}  // namespace
 
 Spec Spec::parse(std::istream& in, const std::string& source) {
-  Spec s;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line = line.substr(0, hash);
-    line = trim(line);
-    if (line.empty()) continue;
-    const auto eq = line.find('=');
-    if (eq == std::string::npos)
-      throw std::invalid_argument(source + ":" + std::to_string(n) + ": expected 'key = value', got '" + line + "'");
-    const std::string k = trim(line.substr(0, eq)), v = trim(line.substr(eq + 1));
-    if (k.empty()) throw std::invalid_argument(source + ":" + std::to_string(n) + ": empty key");
-    if (s.kv_.count(k)) throw std::invalid_argument(source + ":" + std::to_string(n) + ": key '" + k + "' repeated");
-    s.kv_[k] = v;
-    s.where_[k] = source + ":" + std::to_string(n);
-  }
-  return s;
+  std::ostringstream text;
+  text << in.rdbuf();
+  config::ConfigFile f = config::parse_config_text(text.str(), source, config::Format{false, {}});
+  return Spec(std::move(f.sections.front()));
 }
 
-void Spec::set(const std::string& key, const std::string& value) {
-  kv_[key] = value;
-  where_[key] = "--set";
-}
+void Spec::set(const std::string& key, const std::string& value) { kv_.set({key, value, "--set", 0}); }
 
-std::string Spec::get(const std::string& key, const std::string& def) const {
-  used_.insert(key);
-  const auto it = kv_.find(key);
-  return it == kv_.end() ? def : it->second;
-}
+std::string Spec::get(const std::string& key, const std::string& def) const { return kv_.text_or(key, def); }
 
 std::string Spec::require(const std::string& key) const {
-  used_.insert(key);
-  const auto it = kv_.find(key);
-  if (it == kv_.end()) throw std::invalid_argument("spec: key '" + key + "' is required");
-  return it->second;
+  return spec_words([&] { return kv_.text(key); });
 }
 
 double Spec::get_double(const std::string& key, double def) const {
-  if (!has(key)) {
-    used_.insert(key);
-    return def;
-  }
-  return require_double(key);
+  return spec_words([&] { return kv_.number_or(key, def); });
 }
 
 double Spec::require_double(const std::string& key) const {
-  const std::string v = require(key);
-  char* end = nullptr;
-  const double d = std::strtod(v.c_str(), &end);
-  if (v.empty() || *end != '\0' || !std::isfinite(d))
-    throw std::invalid_argument("spec: " + key + " must be a finite number (got '" + v + "')");
-  return d;
+  return spec_words([&] { return kv_.number(key); });
 }
 
 int Spec::get_int(const std::string& key, int def, int lo, int hi) const {
-  if (!has(key)) {
-    used_.insert(key);
-    return def;
-  }
-  const double d = require_double(key);
-  if (d != std::floor(d) || d < lo || d > hi)  // before the cast: a double beyond int's range is UB
-    throw std::invalid_argument("spec: " + key + " must be an integer in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "] (got " + get(key, "") + ")");
-  return static_cast<int>(d);
+  return static_cast<int>(spec_words([&] { return kv_.integer_or(key, def, lo, hi); }));
 }
 
 bool Spec::get_bool(const std::string& key, bool def) const {
-  if (!has(key)) {
-    used_.insert(key);
-    return def;
-  }
-  const std::string v = require(key);
-  if (v == "true" || v == "1" || v == "yes") return true;
-  if (v == "false" || v == "0" || v == "no") return false;
-  throw std::invalid_argument("spec: " + key + " must be true or false (got '" + v + "')");
+  return spec_words([&] { return kv_.boolean_or(key, def); });
 }
 
 std::vector<double> Spec::get_list(const std::string& key, std::size_t max_size) const {
-  std::string v = require(key);
-  for (char& c : v)
-    if (c == ',') c = ' ';
-  std::istringstream is(v);
-  std::vector<double> out;
-  std::size_t n = 0;
-  std::string tok;
-  while (is >> tok) {
-    if (++n > max_size) continue;  // counted for the message, not kept
-    char* end = nullptr;
-    const double d = std::strtod(tok.c_str(), &end);
-    if (*end != '\0' || !std::isfinite(d))
-      throw std::invalid_argument("spec: " + key + ": '" + tok + "' is not a finite number");
-    out.push_back(d);
+  const std::vector<double> out = spec_words([&] { return kv_.numbers(key); });
+  const std::string where = kv_.error(key, "").where();
+  if (out.size() > max_size) {
+    throw std::invalid_argument(where + ": spec: " + key + ": " + std::to_string(out.size()) + " values, at most " +
+                                std::to_string(max_size));
   }
-  if (n > max_size)
-    throw std::invalid_argument("spec: " + key + ": " + std::to_string(n) + " values, at most " + std::to_string(max_size));
-  if (out.empty()) throw std::invalid_argument("spec: " + key + " must list at least one number");
+  if (out.empty()) throw std::invalid_argument(where + ": spec: " + key + " must list at least one number");
   return out;
-}
-
-void Spec::check_all_used() const {
-  std::string unknown;
-  for (const auto& [k, v] : kv_)
-    if (!used_.count(k)) unknown += (unknown.empty() ? "" : ", ") + k + " (" + where_.at(k) + ")";
-  if (!unknown.empty()) throw std::invalid_argument("spec: unknown or unused key(s): " + unknown);
 }
 
 namespace {

@@ -3,10 +3,10 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/config/config_file.h"
 #include "sintonia/gain_text/gain_text.h"
 #include "sintonia/json/json.h"
 #include "sintonia/text/text.h"
@@ -18,7 +18,6 @@ namespace {
 
 // The summary's numbers to 10 significant digits.
 std::string num(double v) { return text::num(v, 10); }
-using text::trim;
 
 std::string lower(std::string_view s) {
   std::string out(s);
@@ -105,31 +104,19 @@ bool design_flag(const std::string& flag, const std::string& name, const std::st
   return true;
 }
 
-// "flag = value" lines to {"--flag", "value"}.
+// "flag = value" lines to {"--flag", "value"}, in file order; --loop and --param may repeat.
 std::vector<std::string> spec_flags(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument("--spec: cannot read " + path);
+  const config::ConfigFile f = config::read_config_file(path, config::Format{false, {"loop", "param"}});
+  const config::Section& s = f.sections.front();
   std::vector<std::string> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    line = trim(line);
-    if (line.empty()) continue;
-    const auto eq = line.find('=');
-    if (eq == std::string::npos) {
-      throw std::invalid_argument(path + ":" + std::to_string(n) + ": expected \"flag = value\"");
-    }
-    const std::string k = trim(line.substr(0, eq));
-    const std::string v = trim(line.substr(eq + 1));
-    if (k == "spec") throw std::invalid_argument(path + ":" + std::to_string(n) + ": a spec file cannot name another");
-    if (k == "json") {
-      if (v == "true") out.push_back("--json");
+  for (const config::Entry& e : s.entries()) {
+    if (e.key == "spec") throw s.error(e.key, "a spec file cannot name another");
+    if (e.key == "json") {
+      if (s.boolean_or(e.key, false)) out.push_back("--json");
       continue;
     }
-    out.push_back("--" + k);
-    out.push_back(v);
+    out.push_back("--" + e.key);
+    out.push_back(e.value);
   }
   return out;
 }

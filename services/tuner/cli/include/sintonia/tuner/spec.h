@@ -1,31 +1,33 @@
 #pragma once
 // The design-spec file of `sintonia design` / `sintonia evaluate` (format: services/tuner/README.md).
 //
-// Lines "key = value"; '#' starts a comment; blank lines ignored; keys are case-sensitive.
-// Lists are whitespace- or comma-separated numbers. Every key must be known: a misspelt key is an
-// error naming it (no silent defaults).
+// Lines "key = value" without sections, read by sintonia/config/config_file.h ('#' starts a
+// comment; blank lines ignored; keys are case-sensitive; a key given twice is an error). Lists are
+// whitespace- or comma-separated numbers. Every key must be known: a misspelt key is an error
+// naming it (no silent defaults).
 #include <cstddef>
 #include <istream>
 #include <limits>
-#include <map>
 #include <memory>
-#include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
+#include "sintonia/config/config_file.h"
 #include "sintonia/control/controller.h"
 #include "sintonia/vrft/design.h"
 
 namespace sintonia::tuner {
 
+/// The spec's keys. A bad value throws std::invalid_argument "<where>: spec: <key> <problem>"
+/// (where: "pi.spec:5", "pi.spec" for a missing key, "--set" for a key set on the command line;
+/// the problem in the reader's words, "must be an integer in [0, 61] (got 1e9)").
 class Spec {
  public:
-  /// Throws std::invalid_argument "<source>:<line>: ..." on a malformed line or a repeated key.
+  /// Throws config::ConfigError "<source>:<line>: ..." on a malformed line or a repeated key.
   static Spec parse(std::istream& in, const std::string& source);
   /// Sets or overrides a key (command-line --set key=value).
   void set(const std::string& key, const std::string& value);
-  bool has(const std::string& key) const { return kv_.count(key) > 0; }
+  bool has(const std::string& key) const { return kv_.has(key); }
   std::string get(const std::string& key, const std::string& def) const;
   /// Throws std::invalid_argument naming the key if it is missing.
   std::string require(const std::string& key) const;
@@ -36,16 +38,16 @@ class Spec {
   int get_int(const std::string& key, int def, int lo = std::numeric_limits<int>::min(),
               int hi = std::numeric_limits<int>::max()) const;
   bool get_bool(const std::string& key, bool def) const;
-  /// Throws std::invalid_argument "spec: <key>: <n> values, at most <max_size>" for a longer list
-  /// (counted without keeping more than max_size).
+  /// Throws std::invalid_argument "<where>: spec: <key>: <n> values, at most <max_size>" for a
+  /// longer list, "... must list at least one number" for an empty one.
   std::vector<double> get_list(const std::string& key, std::size_t max_size) const;
-  /// Throws std::invalid_argument naming every key that was never read (unknown/misspelt keys).
-  void check_all_used() const;
+  /// Throws config::ConfigError "<where>: <key>: unknown key" for the first key never read
+  /// (unknown/misspelt keys).
+  void check_all_used() const { kv_.reject_unused(); }
 
  private:
-  std::map<std::string, std::string> kv_;
-  std::map<std::string, std::string> where_;
-  mutable std::set<std::string> used_;
+  explicit Spec(config::Section kv) : kv_(std::move(kv)) {}
+  config::Section kv_;  // the file's one section
 };
 
 /// Everything `design` needs, resolved from a Spec: the design itself and what the CLI reads and

@@ -28,8 +28,9 @@ namespace sintonia::tuner::cli {
 ///                --max-saturation-s; without --trial-amplitude the trial follows the experiment)
 ///   --policy log|approve|guarded   --experiment-timeout-s S (60)  --job-timeout-s S (600)
 ///   --job-id ID  --requester NAME  --wait-s S (job_timeout_s + 30)  --json
-///   --spec FILE: "flag = value" lines (flag without the dashes; '#' comments), read first, so
-///                the command line overrides them (--loop and --param add).
+///   --spec FILE: "flag = value" lines (flag without the dashes; '#' comments; only loop and param
+///                may be given twice), read first, so the command line overrides them (--loop and
+///                --param add).
 struct TuneArgs {
   wire::TuningRequest request;
   double wait_s = 0.0;
