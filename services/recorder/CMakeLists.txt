@@ -1,8 +1,10 @@
 # Recorder: crash-safe MCAP recordings of every loop (issue 5).
-#   sintonia_recorder_core  pure: MCAP writer/reader/recover, drop accounting, recorder, datasets
+#   sintonia_recorder_core  pure: MCAP writer/reader/recover, drop accounting, recorder, reading back
+#                           (inspection, loops, dataset selection, export)
 #                           (std + protobuf + zstd + lz4 + zlib's CRC-32; no DDS, no clocks, no threads)
 #   sintonia_recorder_io    POSIX files: a ByteSink on a file with fdatasync, a FileSystem
-#   sintonia-record         the user commands (cli/: info, export, recover, dataset)
+#   sintonia-record         the user commands (cli/: info, export, recover, dataset; the renderings
+#                           of info in sintonia_recorder_cli)
 #   sintonia_recorder_node  (DDS) the thin shell over these (node/); sintonia-recorder its daemon (daemon/)
 find_library(SINTONIA_ZSTD_LIB zstd REQUIRED)
 find_library(SINTONIA_LZ4_LIB lz4 REQUIRED)
@@ -17,11 +19,14 @@ add_library(sintonia_recorder_core STATIC
   core/src/gap_tracker.cc
   core/src/loop_file.cc
   core/src/recorder.cc
-  core/src/recording_reader.cc
+  core/src/inspection.cc
+  core/src/loop_recording.cc
+  core/src/dataset.cc
+  core/src/dataset_export.cc
 )
 target_include_directories(sintonia_recorder_core PUBLIC core/include)
 target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto sintonia_wire protobuf::libprotobuf
-  PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB} ZLIB::ZLIB sintonia_json)
+  PRIVATE ${SINTONIA_ZSTD_LIB} ${SINTONIA_LZ4_LIB} ZLIB::ZLIB)
 sintonia_strict(sintonia_recorder_core)
 
 add_library(sintonia_recorder_io STATIC io/src/posix_file.cc)
@@ -29,12 +34,7 @@ target_include_directories(sintonia_recorder_io PUBLIC io/include)
 target_link_libraries(sintonia_recorder_io PUBLIC sintonia_recorder_core)
 sintonia_strict(sintonia_recorder_io)
 
-add_executable(sintonia-record cli/sintonia_record_main.cc)
-target_link_libraries(sintonia-record PRIVATE sintonia_recorder_io sintonia_json)
-set_target_properties(sintonia-record PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
-install(TARGETS sintonia-record RUNTIME DESTINATION bin)
-sintonia_strict(sintonia-record)
-
+add_subdirectory(cli)
 add_subdirectory(test)
 add_subdirectory(bench)
 if(SINTONIA_WITH_DDS)

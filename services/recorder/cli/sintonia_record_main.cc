@@ -21,6 +21,7 @@
 #include "sintonia/recorder/recorder.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/recorder/recover.h"
+#include "sintonia/recorder/render.h"
 
 namespace {
 

@@ -6,6 +6,7 @@
 #include "sintonia/recorder/mcap_reader.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/recorder/recover.h"
+#include "sintonia/recorder/render.h"
 #include "test_streams.h"
 
 namespace sintonia::recorder {
