@@ -6,7 +6,8 @@ add_library(sintonia_vrft STATIC
   src/design.cc
   src/engine.cc
   src/lane_pair.cc
-  src/reference_models.cc)
+  src/reference_models.cc
+  src/reference_kind.cc)
 target_include_directories(sintonia_vrft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(sintonia_vrft PUBLIC sintonia_signal sintonia_control Eigen3::Eigen)
 sintonia_strict(sintonia_vrft)
@@ -46,6 +47,7 @@ sintonia_strict(sintonia_vrft_sim)
 sintonia_gtest(vrft_test unit
   test/standard_vrft_test.cc
   test/reference_models_test.cc
+  test/reference_kind_test.cc
   test/methods_test.cc
   test/bad_input_test.cc
   test/streaming_least_squares_test.cc

@@ -2,7 +2,6 @@
 
 #include <cctype>
 #include <cmath>
-#include <initializer_list>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -11,7 +10,7 @@
 
 #include "sintonia/control/lpv_controller.h"
 #include "sintonia/vrft/limits.h"
-#include "sintonia/vrft/reference_models.h"
+#include "sintonia/vrft/reference_kind.h"
 
 namespace sintonia::tuner {
 
@@ -75,7 +74,7 @@ std::vector<double> Spec::get_list(const std::string& key, std::size_t max_size)
 
 namespace {
 
-using Keys = std::initializer_list<std::pair<std::string_view, std::string_view>>;
+using Keys = std::vector<std::pair<std::string_view, std::string_view>>;
 
 // m with each word that keys names (a C++ parameter name, not after a '.') replaced by its spec
 // key: "f0_hz must be in (0, fs_hz/2)" -> "ups.f0_hz must be in (0, ups.fs_hz/2)".
@@ -127,53 +126,56 @@ TransferFunction coefficients_tf(const Spec& s, const std::string& prefix) {
 }
 
 TransferFunction read_reference(const Spec& s, vrft::Method method, std::string& desc) {
-  const std::string kind = s.get("reference", "explicit");
-  if (kind == "explicit") {
-    desc = "explicit";
-    return coefficients_tf(s, "td");
+  using vrft::ReferenceKind;
+  const std::string word = s.get("reference", "explicit");
+  const auto kind = vrft::reference_kind_from_string(word);
+  if (!kind)
+    throw std::invalid_argument("spec: reference must be explicit, quadcopter_rate, quadcopter_angle, "
+                                "quadcopter_velocity, ups, ups_current, ups_current_as_printed or second_order (got '" + word + "')");
+  vrft::ReferenceParams p;
+  Keys keys{};
+  switch (*kind) {
+    case ReferenceKind::kExplicit:
+      p.model = coefficients_tf(s, "td");
+      break;
+    case ReferenceKind::kQuadcopterRate:
+    case ReferenceKind::kQuadcopterAngle:
+    case ReferenceKind::kQuadcopterVelocity:
+      p.t_m_s = s.get_double("quad.t_m_s", 0.0136);
+      p.ts_s = s.get_double("quad.ts_s", 0.0041);
+      p.overshoot_percent = s.get_double("quad.overshoot_percent", 5.0);
+      check_horizon(p.t_m_s, "quad.t_m_s", p.ts_s, "quad.ts_s");
+      keys = {{"t_m_s", "quad.t_m_s"}, {"ts_s", "quad.ts_s"}, {"overshoot_percent", "quad.overshoot_percent"}};
+      break;
+    case ReferenceKind::kUps:
+    case ReferenceKind::kUpsCurrent:
+    case ReferenceKind::kUpsCurrentAsPrinted:
+      p.fs_hz = s.get_double("ups.fs_hz", 21600.0);
+      p.p0 = s.require_double("ups.p0");
+      p.f0_hz = s.get_double("ups.f0_hz", 60.0);
+      if (*kind != ReferenceKind::kUps) {
+        p.c_f_f = s.get_double("ups.c_f_f", 300e-6);
+        p.y0_s = s.get_double("ups.y0_s", *kind == ReferenceKind::kUpsCurrentAsPrinted ? 0.2 : 0.0);
+      }
+      keys = {{"p0", "ups.p0"}, {"f0_hz", "ups.f0_hz"}, {"fs_hz", "ups.fs_hz"}, {"c_f_f", "ups.c_f_f"}, {"y0_s", "ups.y0_s"}};
+      break;
+    case ReferenceKind::kSecondOrder:
+      if (s.has("so.zero")) p.zero_z = s.require_double("so.zero");
+      p.settling_time_s = s.require_double("so.settling_time_s");
+      p.overshoot = s.get_double("so.overshoot", 0.0);
+      p.ts_s = s.require_double("so.ts_s");
+      p.delay_samples = s.get_int("so.delay", 0, 0, vrft::kMaxDesignerDelaySamples);
+      check_horizon(p.settling_time_s, "so.settling_time_s", p.ts_s, "so.ts_s");
+      keys = {{"settling_time_s", "so.settling_time_s"}, {"overshoot", "so.overshoot"}, {"ts_s", "so.ts_s"},
+              {"zero_z", "so.zero"}, {"delay_samples", "so.delay"}};
+      break;
   }
-  if (kind == "quadcopter_rate" || kind == "quadcopter_angle" || kind == "quadcopter_velocity") {
-    const double t_m = s.get_double("quad.t_m_s", 0.0136), ts = s.get_double("quad.ts_s", 0.0041);
-    const double os = s.get_double("quad.overshoot_percent", 5.0);
-    check_horizon(t_m, "quad.t_m_s", ts, "quad.ts_s");
-    const auto m = keyed({{"t_m_s", "quad.t_m_s"}, {"ts_s", "quad.ts_s"}, {"overshoot_percent", "quad.overshoot_percent"}},
-                         [&] { return vrft::quadcopter_reference_models(t_m, ts, os); });
-    desc = kind;
-    if (kind == "quadcopter_velocity") return m.t3d;
-    if (method != vrft::Method::kFlexible)
-      throw std::invalid_argument("spec: reference " + kind + " is Td(k, z) with k free: use method = flexible");
-    return kind == "quadcopter_rate" ? m.t1d_shape : m.t2d_shape;
-  }
-  if (kind == "ups" || kind == "ups_current" || kind == "ups_current_as_printed") {
-    const Keys keys{{"p0", "ups.p0"},   {"f0_hz", "ups.f0_hz"}, {"fs_hz", "ups.fs_hz"},
-                    {"c_f_f", "ups.c_f_f"}, {"y0_s", "ups.y0_s"}};
-    const double fs = s.get_double("ups.fs_hz", 21600.0);
-    const double p0 = s.require_double("ups.p0"), f0 = s.get_double("ups.f0_hz", 60.0);
-    const auto m = keyed(keys, [&] { return vrft::ups_reference_model(p0, f0, fs); });
-    desc = kind + " (z0 = " + std::to_string(m.z0) + ", k = " + std::to_string(m.k) + ")";
-    if (kind == "ups") return m.td;
-    const double c_f = s.get_double("ups.c_f_f", 300e-6);
-    if (kind == "ups_current_as_printed") {
-      const double y0 = s.get_double("ups.y0_s", 0.2);
-      return keyed(keys, [&] { return vrft::ups_current_model_as_printed(m.td, c_f, y0); });
-    }
-    const double y0 = s.get_double("ups.y0_s", 0.0);
-    return keyed(keys, [&] { return vrft::ups_current_model(m.td, c_f, fs, y0); });
-  }
-  if (kind == "second_order") {
-    std::optional<double> zero;
-    if (s.has("so.zero")) zero = s.require_double("so.zero");
-    desc = "second_order";
-    const double t_s = s.require_double("so.settling_time_s"), os = s.get_double("so.overshoot", 0.0);
-    const double ts = s.require_double("so.ts_s");
-    const int delay = s.get_int("so.delay", 0, 0, vrft::kMaxDesignerDelaySamples);
-    check_horizon(t_s, "so.settling_time_s", ts, "so.ts_s");
-    return keyed({{"settling_time_s", "so.settling_time_s"}, {"overshoot", "so.overshoot"}, {"ts_s", "so.ts_s"},
-                  {"zero_z", "so.zero"}, {"delay_samples", "so.delay"}},
-                 [&] { return vrft::second_order_model(t_s, os, ts, zero, delay); });
-  }
-  throw std::invalid_argument("spec: reference must be explicit, quadcopter_rate, quadcopter_angle, "
-                              "quadcopter_velocity, ups, ups_current, ups_current_as_printed or second_order (got '" + kind + "')");
+  const vrft::ReferenceModel m = keyed(keys, [&] { return vrft::make_reference_model(*kind, p); });
+  if ((*kind == ReferenceKind::kQuadcopterRate || *kind == ReferenceKind::kQuadcopterAngle) &&
+      method != vrft::Method::kFlexible)
+    throw std::invalid_argument("spec: reference " + word + " is Td(k, z) with k free: use method = flexible");
+  desc = m.description;
+  return m.td;
 }
 
 }  // namespace

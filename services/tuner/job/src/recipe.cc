@@ -1,5 +1,6 @@
 #include "sintonia/tuner/recipe.h"
 
+#include <cctype>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -7,6 +8,7 @@
 
 #include "sintonia/text/text.h"
 #include "sintonia/vrft/limits.h"
+#include "sintonia/vrft/reference_kind.h"
 #include "sintonia/vrft/reference_models.h"
 
 namespace sintonia::tuner {
@@ -394,41 +396,49 @@ controller::Structure structure_of(wire::ControllerClass c) {
 }
 
 signal::TransferFunction reference_model_from_spec(const wire::ReferenceModelSpec& spec, double ts_s) {
-  using wire::ReferenceModelKind;
-  TransferFunction td;
-  switch (spec.kind) {
-    case ReferenceModelKind::REF_EXPLICIT:
-      td = checked_tf(spec.model, "reference_model.model");
+  using vrft::ReferenceKind;
+  // The wire's kinds by their word (REF_UPS -> ups), the vocabulary of reference_kind.h.
+  std::string word = enum_name(spec.kind);
+  word = word.rfind("REF_", 0) == 0 ? word.substr(4) : word;
+  for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const auto kind = vrft::reference_kind_from_string(word);
+  if (!kind)
+    throw std::invalid_argument("reference_model.kind: unknown value " + std::to_string(static_cast<int>(spec.kind)));
+  vrft::ReferenceParams p;
+  p.ts_s = ts_s;
+  switch (*kind) {
+    case ReferenceKind::kExplicit:
+      p.model = checked_tf(spec.model, "reference_model.model");
       break;
-    case ReferenceModelKind::REF_QUADCOPTER_RATE:
-    case ReferenceModelKind::REF_QUADCOPTER_ANGLE:
-    case ReferenceModelKind::REF_QUADCOPTER_VELOCITY: {
-      const auto m =
-          vrft::quadcopter_reference_models(horizon_param(spec, "t_m_s", ts_s), ts_s, param(spec, "overshoot", 5.0));
-      td = spec.kind == ReferenceModelKind::REF_QUADCOPTER_RATE    ? m.t1d_shape
-           : spec.kind == ReferenceModelKind::REF_QUADCOPTER_ANGLE ? m.t2d_shape
-                                                             : m.t3d;
+    case ReferenceKind::kQuadcopterRate:
+    case ReferenceKind::kQuadcopterAngle:
+    case ReferenceKind::kQuadcopterVelocity:
+      p.t_m_s = horizon_param(spec, "t_m_s", ts_s);
+      p.overshoot_percent = param(spec, "overshoot", 5.0);
       break;
-    }
-    case ReferenceModelKind::REF_UPS:
-      td = vrft::ups_reference_model(param(spec, "p0"), param(spec, "f0_hz", 60.0), 1.0 / ts_s).td;
+    case ReferenceKind::kUps:
+      p.p0 = param(spec, "p0");
+      p.f0_hz = param(spec, "f0_hz", 60.0);
+      p.fs_hz = 1.0 / ts_s;
       break;
-    case ReferenceModelKind::REF_SECOND_ORDER: {
-      const double t_s = horizon_param(spec, "settling_time_s", ts_s);
-      if (!(t_s >= 4.0 * ts_s))
+    case ReferenceKind::kSecondOrder: {
+      p.settling_time_s = horizon_param(spec, "settling_time_s", ts_s);
+      if (!(p.settling_time_s >= 4.0 * ts_s))
         throw std::invalid_argument("reference_model.params.settling_time_s must be >= 4 ts_s = " + num(4.0 * ts_s) +
-                                    " s (got " + num(t_s) + ")");
-      const double os = param(spec, "overshoot", 0.0);
-      if (!(os >= 0.0 && os < 1.0))
-        throw std::invalid_argument("reference_model.params.overshoot must be in [0, 1) (got " + num(os) + ")");
+                                    " s (got " + num(p.settling_time_s) + ")");
+      p.overshoot = param(spec, "overshoot", 0.0);
+      if (!(p.overshoot >= 0.0 && p.overshoot < 1.0))
+        throw std::invalid_argument("reference_model.params.overshoot must be in [0, 1) (got " + num(p.overshoot) + ")");
       const double delay = param(spec, "delay_samples", 0.0);
-      if (const std::string p = delay_problem(delay); !p.empty()) throw std::invalid_argument(p);
-      td = vrft::second_order_model(t_s, os, ts_s, std::nullopt, static_cast<int>(delay));
+      if (const std::string problem = delay_problem(delay); !problem.empty()) throw std::invalid_argument(problem);
+      p.delay_samples = static_cast<int>(delay);
       break;
     }
-    default:
+    case ReferenceKind::kUpsCurrent:
+    case ReferenceKind::kUpsCurrentAsPrinted:  // no REF_ value names them
       throw std::invalid_argument("reference_model.kind: unknown value " + std::to_string(static_cast<int>(spec.kind)));
   }
+  const TransferFunction td = vrft::make_reference_model(*kind, p).td;
   check_model(td, "reference_model");
   return td;
 }

@@ -1,4 +1,5 @@
 // Recipes: reference models from the request (numbers of docs/methods.md), rejections by field.
+#include <cctype>
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -7,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "sintonia/tuner/recipe.h"
+#include "sintonia/vrft/reference_kind.h"
 
 namespace sintonia::tuner {
 namespace {
@@ -31,6 +33,15 @@ TEST(ReferenceModelFromSpec, UpsModelHasUnitGainAt60Hz) {
   s.params = {{"p0", 0.75}};
   const auto td = reference_model_from_spec(s, 1.0 / 21600.0);
   EXPECT_NEAR(std::abs(td.freq_response_hz(60.0, 21600.0)), 1.0, 1e-9);
+}
+
+// One vocabulary: every REF_ value is a kind of sintonia/vrft/reference_kind.h by its word.
+TEST(ReferenceModelFromSpec, EveryWireKindIsAReferenceKindByItsWord) {
+  for (const auto name : wire::EnumInfo<wire::ReferenceModelKind>::kNames) {
+    std::string word(name.substr(4));
+    for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    EXPECT_TRUE(vrft::reference_kind_from_string(word).has_value()) << name;
+  }
 }
 
 TEST(ReferenceModelFromSpec, MissingParameterNamesIt) {
