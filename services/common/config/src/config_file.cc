@@ -75,10 +75,14 @@ void Section::set(Entry e) {
   entries_.push_back(std::move(e));
 }
 
-ConfigError Section::error(const std::string& key, const std::string& problem) const {
+std::string Section::where(const std::string& key) const {
   const Entry* e = find(key);
-  const std::string where = e ? e->where() : (line_ > 0 ? file_ + ":" + std::to_string(line_) : file_);
-  return ConfigError(where, title(), key, problem);
+  if (e) return e->where();
+  return line_ > 0 ? file_ + ":" + std::to_string(line_) : file_;
+}
+
+ConfigError Section::error(const std::string& key, const std::string& problem) const {
+  return ConfigError(where(key), title(), key, problem);
 }
 
 const std::string& Section::text(const std::string& key) const {

@@ -99,6 +99,8 @@ TEST(ConfigFile, ASettingFromTheCommandLineReplacesTheFilesAndNamesItsOrigin) {
   EXPECT_EQ(error_of_call([&] { s.number("a"); }), "--set: a: must be a finite number (got \"x\")");
   EXPECT_EQ(s.integer_or("b", 0, 0, 9), 2);
   EXPECT_EQ(error_of_call([&] { s.text("c"); }), "f.spec: c: is required");
+  EXPECT_EQ(s.where("a"), "--set");
+  EXPECT_EQ(s.where("c"), "f.spec");
 }
 
 TEST(ConfigFile, AnUnreadableFileIsNamed) {

@@ -63,7 +63,7 @@ bool Spec::get_bool(const std::string& key, bool def) const {
 
 std::vector<double> Spec::get_list(const std::string& key, std::size_t max_size) const {
   const std::vector<double> out = spec_words([&] { return kv_.numbers(key); });
-  const std::string where = kv_.error(key, "").where();
+  const std::string where = kv_.where(key);
   if (out.size() > max_size) {
     throw std::invalid_argument(where + ": spec: " + key + ": " + std::to_string(out.size()) + " values, at most " +
                                 std::to_string(max_size));

@@ -9,8 +9,6 @@
 // Every error is one line "FILE:LINE: [type ids] key: problem" (no "[...]" in a file without
 // sections; LINE is the key's, or the section header's when the key is absent; an entry set from
 // the command line names its origin, e.g. "--set", in place of FILE:LINE).
-#include <cstddef>
-#include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -76,8 +74,10 @@ class Section {
   // Throws ConfigError "unknown key in a <type> section" ("unknown key" without sections) for the
   // first entry never read through the accessors above.
   void reject_unused() const;
-  // The error "where: [type ids] key: problem", where is the key's line, or the section's when
-  // the key is absent.
+  // Where `key` is set: its entry's where(), or the section header's line ("FILE" alone for the
+  // section of a file without sections) when the key is absent.
+  std::string where(const std::string& key) const;
+  // The error "where(key): [type ids] key: problem".
   ConfigError error(const std::string& key, const std::string& problem) const;
 
   // Appends an entry (the reader; a repeated key is the reader's to refuse).
