@@ -12,6 +12,16 @@ endif()
 
 # OFF builds only the pure cores (std + Eigen) and their tests: quick to iterate on the algorithms.
 option(SINTONIA_WITH_DDS "Build the DDS transport, the daemons and the DDS tests" ON)
+# ON (with clang) builds the libFuzzer harnesses of tests/fuzz, and every library with
+# AddressSanitizer and UBSan; tests/fuzz/run.sh configures such a build (build-fuzz/).
+option(SINTONIA_FUZZ "Build the libFuzzer harnesses (clang; ASan and UBSan everywhere)" OFF)
+if(SINTONIA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SINTONIA_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Python3 REQUIRED COMPONENTS Interpreter)  # wiregen.py and the purity check
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -53,3 +63,6 @@ add_subdirectory(services/plantsim)
 add_subdirectory(services/tuner)
 add_subdirectory(services/recorder)
 add_subdirectory(tests)
+if(SINTONIA_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

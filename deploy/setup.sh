@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libzstd-dev liblz4-dev zlib1g-dev nlohmann-json3-dev
   libplplot-dev plplot-driver-cairo
+  clang libclang-rt-14-dev  # the fuzz harnesses (tests/fuzz): libFuzzer, ASan, UBSan
   python3
 )
 # npm may come from outside Debian (a newer Node); only ask Debian for it when it is missing.

@@ -197,6 +197,15 @@ TEST_F(GainStoreTest, CorruptFileIsRejectedNamingTheFileAndChangesNothing) {
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64(body)));
     expect_rejected(body + "checksum " + buf + "\n", "malformed at line 3: unknown record 'bogus'");
   }
+  // A second loop_id, structure or active line (found by fuzz_gain_store): the sets' hashes were
+  // checked against the first loop_id, so the file would load as another loop's history.
+  for (const char* again : {"loop_id other.loop\n", "structure pi\n", "active 1\n"}) {
+    std::string body = good.substr(0, good.rfind("checksum ")) + again;
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64(body)));
+    const std::string key = std::string(again).substr(0, std::string(again).find(' '));
+    expect_rejected(body + "checksum " + buf + "\n", key + " given twice");
+  }
 }
 
 TEST_F(GainStoreTest, UnreadableFileIsAnErrorNamingTheFile) {

@@ -136,6 +136,11 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
       if (key != "sintonia-gains" || ver != "1" || (ls >> extra)) parse_fail(file, n, "expected 'sintonia-gains 1'");
       continue;
     }
+    // loop_id, structure and active once each: a second loop_id or structure after the sets would
+    // change what their hashes were checked against (found by tests/fuzz/fuzz_gain_store).
+    if ((key == "loop_id" && have_loop) || (key == "structure" && have_structure) || (key == "active" && have_active)) {
+      parse_fail(file, n, key + " given twice");
+    }
     if (key == "loop_id") {
       if (!(ls >> h.loop_id) || (ls >> extra)) parse_fail(file, n, "expected 'loop_id <id>'");
       have_loop = true;
