@@ -20,6 +20,7 @@ find_package(benchmark REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(CLI11 2.1 CONFIG REQUIRED)  # libcli11-dev: every command's and daemon's arguments
 if(SINTONIA_WITH_DDS)
   find_package(fastcdr REQUIRED)
   find_package(fastrtps 2.9 REQUIRED)

@@ -10,7 +10,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   libeigen3-dev libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev libbenchmark-dev
-  libzstd-dev liblz4-dev zlib1g-dev nlohmann-json3-dev
+  libzstd-dev liblz4-dev zlib1g-dev nlohmann-json3-dev libcli11-dev
   libplplot-dev plplot-driver-cairo
   python3
 )

@@ -1,5 +1,5 @@
 # Shared libraries: pure signal math and controller classes, JSON, text helpers, the log, the fleet
-# file, the transport, the daemons' mains.
+# file, the commands' argument parsing, the transport, the daemons' mains.
 add_subdirectory(signal)
 add_subdirectory(control)
 add_subdirectory(json)
@@ -7,5 +7,6 @@ add_subdirectory(text)
 add_subdirectory(gain_text)
 add_subdirectory(log)
 add_subdirectory(fleet)
+add_subdirectory(cli_args)
 add_subdirectory(transport)
 add_subdirectory(daemon)

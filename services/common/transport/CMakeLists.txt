@@ -3,7 +3,7 @@
 # include/sintonia/transport/ is what services see.
 add_library(sintonia_transport_core STATIC src/transport.cc src/flags.cc src/topic_registry.cc src/inproc_transport.cc)
 target_include_directories(sintonia_transport_core PUBLIC include)
-target_link_libraries(sintonia_transport_core PUBLIC sintonia_wire)
+target_link_libraries(sintonia_transport_core PUBLIC sintonia_wire sintonia_cli_args)
 sintonia_strict(sintonia_transport_core)
 
 if(SINTONIA_WITH_DDS)

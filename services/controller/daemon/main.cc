@@ -3,78 +3,62 @@
 //                       [--service-id ID] [--cpu-latency-us US] <transport flags>
 // The loops are stepped by the plant's samples in both clocks (the plant owns time); --clock is
 // accepted so both daemons of a fleet take the same flags.
-// Exit codes: 0 stopped by SIGINT/SIGTERM; 2 bad flags, configuration or gain store (one line on
-// stderr naming the flag, or the file, line and key); 1 transport failure.
+// Exit codes (daemon::run): 0 stopped by SIGINT/SIGTERM; 2 bad flags, configuration or gain store
+// (one line on stderr naming the flag, or the file, line and key); 1 transport failure.
 #include <chrono>
 #include <iostream>
 #include <optional>
 #include <thread>
 
-#include "sintonia/daemon/daemon.h"
-#include "sintonia/log/log.h"
-#include "sintonia/transport/flags.h"
 #include "sintonia/controller/controller_node.h"
-
-namespace {
-
-constexpr const char* kUsage =
-    "usage: sintonia-controller --config FILE [options] [transport flags]\n"
-    "  --config FILE          fleet file; its [asset]/[loop] sections are hosted\n"
-    "  --state-dir DIR        durable gain store (committed history per loop); without it\n"
-    "                         commits live in memory only\n"
-    "  --clock lockstep|realtime  accepted for symmetry with plantsim (the plant owns time)\n"
-    "  --service-id ID        heartbeat and reply identity (default controller)\n";
-
-}  // namespace
+#include "sintonia/daemon/daemon.h"
+#include "sintonia/daemon/run.h"
 
 int main(int argc, char** argv) {
   namespace st = sintonia::transport;
   namespace sc = sintonia::controller;
   namespace sd = sintonia::daemon;
-  std::vector<std::string> args(argv + 1, argv + argc);
-  st::Config tconfig;
-  std::string config_path, state_dir, service_id = "controller", clock = "lockstep";
+  std::string config_path, state_dir, service_id = "controller";
   std::vector<sc::AssetConfig> assets;
   std::optional<sc::GainStore> store;
   std::optional<sd::CpuLatencyRequest> cpu_latency;
-  try {
-    tconfig = st::parse_transport_flags(args);
-    const auto flags =
-        sd::parse_flags(args, {"--config", "--state-dir", "--service-id", "--clock", "--cpu-latency-us"});
-    if (!flags) {
-      std::cout << kUsage << sd::kCpuLatencyFlagHelp << st::kTransportFlagsHelp;
-      return 0;
-    }
-    for (const auto& [a, v] : *flags) {
-      if (a == "--config") config_path = v;
-      else if (a == "--state-dir") state_dir = v;
-      else if (a == "--service-id") service_id = v;
-      else if (a == "--cpu-latency-us") cpu_latency.emplace(sd::parse_cpu_latency_us(v));
-      else clock = v;
-    }
-    if (clock != "lockstep" && clock != "realtime") {
-      throw std::invalid_argument("--clock must be lockstep or realtime (got \"" + clock + "\")");
-    }
+  sd::Service s;
+  s.program = "sintonia-controller";
+  s.synopsis = "--config FILE [options] [transport flags]";
+  s.description = "The controller daemon: hosts the [asset]/[loop] sections of a fleet file.";
+  s.flags = [&](CLI::App& app) {
+    app.add_option("--config", config_path, "fleet file; its [asset]/[loop] sections are hosted")->type_name("FILE");
+    app.add_option("--state-dir", state_dir,
+                   "durable gain store (committed history per loop); without it commits live in memory only")
+        ->type_name("DIR");
+    app.add_option_function<std::string>(
+           "--clock",
+           [&](const std::string& v) {
+             if (v != "lockstep" && v != "realtime")
+               throw std::invalid_argument("--clock must be lockstep or realtime (got \"" + v + "\")");
+           },
+           "accepted for symmetry with plantsim (the plant owns time)")
+        ->type_name("lockstep|realtime");
+    app.add_option("--service-id", service_id, "heartbeat and reply identity (default controller)")->type_name("ID");
+    sd::add_cpu_latency_flag(app, cpu_latency);
+  };
+  s.configure = [&] {
     if (config_path.empty()) throw std::invalid_argument("--config FILE is required");
     assets = sc::controller_assets_from(sintonia::fleet::read_fleet_file(config_path));
-    if (!state_dir.empty()) store.emplace(state_dir);
-  } catch (const sc::StoreError& e) {
-    sintonia::log::error(std::string("sintonia-controller: --state-dir ") + e.file().string() + ": " + e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    sintonia::log::error(std::string("sintonia-controller: ") + e.what());
-    return 2;
-  }
-  sd::install_stop_signals();
-  try {
+    try {
+      if (!state_dir.empty()) store.emplace(state_dir);
+    } catch (const sc::StoreError& e) {
+      throw std::invalid_argument("--state-dir " + e.file().string() + ": " + e.what());
+    }
+  };
+  s.serve = [&](st::Config& tconfig) {
     tconfig.participant_name = service_id;
     auto transport = st::make_transport(tconfig);
     std::optional<sc::ControllerNode> node;
     try {
       node.emplace(*transport, assets, store ? &*store : nullptr, service_id);
     } catch (const sc::StoreError& e) {
-      sintonia::log::error(std::string("sintonia-controller: gain store ") + e.file().string() + ": " + e.what());
-      return 2;
+      throw std::invalid_argument("gain store " + e.file().string() + ": " + e.what());
     }
     sd::Heartbeat heartbeat(*transport, service_id, "controller", std::string(st::to_string(tconfig.backend)));
     node->start();
@@ -99,12 +83,7 @@ int main(int argc, char** argv) {
     std::cout << "STOPPED controller steps=" << c.steps << " repeats=" << c.repeats << " ignored=" << c.ignored
               << " gain_requests=" << c.gain_requests << " failed_writes=" << c.failed_writes
               << " retried_writes=" << c.retried_writes << std::endl;
-  } catch (const st::TransportError& e) {
-    sintonia::log::error(std::string("sintonia-controller: ") + e.what());
-    return 1;
-  } catch (const std::invalid_argument& e) {
-    sintonia::log::error(std::string("sintonia-controller: ") + e.what());
-    return 2;
-  }
-  return 0;
+    return 0;
+  };
+  return sd::run(s, argc, argv);
 }

@@ -4,12 +4,13 @@
 #include <signal.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+
+#include "sintonia/cli_args/cli_args.h"
 
 namespace sintonia::daemon {
 namespace {
@@ -22,37 +23,6 @@ void install_stop_signals() {
 }
 
 bool stop_requested() { return g_stop; }
-
-std::optional<std::map<std::string, std::string>> parse_flags(const std::vector<std::string>& args,
-                                                              const std::vector<std::string>& known) {
-  if (std::find(args.begin(), args.end(), "--help") != args.end() ||
-      std::find(args.begin(), args.end(), "-h") != args.end()) {
-    return std::nullopt;
-  }
-  std::map<std::string, std::string> values;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument \"" + a + "\"");
-    if (std::find(known.begin(), known.end(), a) == known.end()) throw std::invalid_argument("unknown flag " + a);
-    if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-    values[a] = args[++i];
-  }
-  return values;
-}
-
-double parse_number(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double d = 0;
-  try {
-    d = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(d)) {
-    throw std::invalid_argument(flag + " must be a number (got \"" + text + "\")");
-  }
-  return d;
-}
 
 Heartbeat::Heartbeat(transport::Transport& transport, const std::string& service_id, const std::string& kind,
                      const std::string& vendor)
@@ -79,11 +49,19 @@ CpuLatencyRequest::CpuLatencyRequest(std::int32_t microseconds, const std::strin
 CpuLatencyRequest::~CpuLatencyRequest() { ::close(fd_); }
 
 std::int32_t parse_cpu_latency_us(const std::string& text) {
-  const double v = parse_number("--cpu-latency-us", text);
-  if (v < 0 || v > 1e6 || v != std::floor(v))
+  const auto v = cli_args::finite(text);
+  if (!v || *v < 0 || *v > 1e6 || *v != std::floor(*v))
     throw std::invalid_argument("--cpu-latency-us must be a whole number of microseconds 0..1000000 (got \"" + text +
                                 "\")");
-  return static_cast<std::int32_t>(v);
+  return static_cast<std::int32_t>(*v);
+}
+
+void add_cpu_latency_flag(CLI::App& app, std::optional<CpuLatencyRequest>& request) {
+  app.add_option_function<std::string>(
+         "--cpu-latency-us", [&request](const std::string& v) { request.emplace(parse_cpu_latency_us(v)); },
+         "hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
+         "idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)")
+      ->type_name("US");
 }
 
 }  // namespace sintonia::daemon

@@ -1,4 +1,5 @@
 #include "sintonia/daemon/daemon.h"
+#include "sintonia/daemon/run.h"
 
 #include <gtest/gtest.h>
 
@@ -10,40 +11,91 @@
 #include <iterator>
 
 #include "sintonia/transport/inproc_transport.h"
+#include "sintonia/transport/transport.h"
 
 namespace sintonia::daemon {
 namespace {
 
-TEST(DaemonFlags, ParsesKnownFlagsAndNamesWhatIsWrong) {
-  const auto v = parse_flags({"--config", "f.conf", "--steps", "10"}, {"--config", "--steps", "--clock"});
-  ASSERT_TRUE(v);
-  EXPECT_EQ(v->at("--config"), "f.conf");
-  EXPECT_EQ(v->at("--steps"), "10");
-  EXPECT_EQ(v->count("--clock"), 0u);
-  EXPECT_FALSE(parse_flags({"--config", "x", "-h"}, {"--config"}));
-  EXPECT_FALSE(parse_flags({"--help"}, {}));
-  const auto message = [](const std::vector<std::string>& args) {
-    try {
-      parse_flags(args, {"--config"});
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
-  EXPECT_EQ(message({"--bogus", "1"}), "unknown flag --bogus");
-  EXPECT_EQ(message({"--config"}), "--config needs a value");
-  EXPECT_EQ(message({"stray"}), "unexpected argument \"stray\"");
+// run() with a service whose body records what it was given; the inproc transport needs no DDS.
+struct Probe {
+  std::string config;
+  double wait_s = 0;
+  bool configured = false, served = false;
+  std::string partition;
+  Service service() {
+    Service s;
+    s.program = "sintonia-probe";
+    s.synopsis = "--config FILE [transport flags]";
+    s.flags = [this](CLI::App& app) {
+      app.add_option("--config", config, "a file");
+      app.add_option_function<std::string>("--wait-s", [this](const std::string& v) { wait_s = cli_args::number("--wait-s", v); });
+    };
+    s.configure = [this] {
+      if (config.empty()) throw std::invalid_argument("--config FILE is required");
+      configured = true;
+    };
+    s.serve = [this](transport::Config& t) {
+      served = true;
+      partition = t.partition;
+      if (config == "late") throw std::invalid_argument("late");
+      if (config == "broken") throw transport::TransportError("no transport");
+      return 0;
+    };
+    return s;
+  }
+  int run(std::vector<std::string> args) {
+    args.insert(args.begin(), "sintonia-probe");
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    return daemon::run(service(), static_cast<int>(argv.size()), argv.data());
+  }
+};
+
+TEST(DaemonRun, ReadsTheTransportAndTheServiceFlagsThenServes) {
+  Probe p;
+  EXPECT_EQ(p.run({"--config", "f.conf", "--partition", "p7", "--wait-s", "2.5", "--vendor", "inproc"}), 0);
+  EXPECT_EQ(p.config, "f.conf");
+  EXPECT_EQ(p.wait_s, 2.5);
+  EXPECT_EQ(p.partition, "p7");
+  EXPECT_TRUE(p.configured && p.served);
 }
 
-TEST(DaemonFlags, NumbersMustBeWholeAndFinite) {
-  EXPECT_EQ(parse_number("--steps", "250"), 250.0);
-  EXPECT_EQ(parse_number("--s", "-1.5e-3"), -1.5e-3);
-  for (const char* bad : {"", "12x", "nan", "inf", "1e999", "x"}) {
-    try {
-      parse_number("--steps", bad);
-      ADD_FAILURE() << bad;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_EQ(std::string(e.what()), std::string("--steps must be a number (got \"") + bad + "\")");
+TEST(DaemonRun, ExitCodesNameWhatIsWrong) {
+  const auto run = [](std::vector<std::string> args, Probe& p) {
+    testing::internal::CaptureStderr();
+    const int code = p.run(std::move(args));
+    return std::make_pair(code, testing::internal::GetCapturedStderr());
+  };
+  const std::vector<std::pair<std::vector<std::string>, std::string>> usage{
+      {{"--bogus", "1"}, "sintonia-probe: unknown flag --bogus\n"},
+      {{"--config"}, "sintonia-probe: --config needs a value\n"},
+      {{"stray"}, "sintonia-probe: unexpected argument \"stray\"\n"},
+      {{"--config", "x", "--wait-s", "1e999"}, "sintonia-probe: --wait-s must be a finite number (got \"1e999\")\n"},
+      {{"--config", "x", "--domain", "300"}, "sintonia-probe: --domain must be an integer in 0..232 (got '300')\n"},
+      {{}, "sintonia-probe: --config FILE is required\n"},
+      {{"--config", "late"}, "sintonia-probe: late\n"},
+  };
+  for (const auto& [args, message] : usage) {
+    Probe p;
+    EXPECT_EQ(run(args, p), std::make_pair(2, message));
+  }
+  Probe broken;
+  EXPECT_EQ(run({"--config", "broken"}, broken), std::make_pair(1, std::string("sintonia-probe: no transport\n")));
+}
+
+TEST(DaemonRun, HelpAndVersionPrintAndExitWithoutServing) {
+  for (const char* flag : {"--help", "-h", "--version"}) {
+    Probe p;
+    testing::internal::CaptureStdout();
+    EXPECT_EQ(p.run({"--config", "x", flag}), 0);
+    const std::string out = testing::internal::GetCapturedStdout();
+    EXPECT_FALSE(p.configured || p.served) << flag;
+    if (std::string(flag) == "--version") {
+      EXPECT_EQ(out, std::string("sintonia-probe ") + SINTONIA_VERSION + "\n");
+    } else {
+      EXPECT_EQ(out.rfind("usage: sintonia-probe --config FILE [transport flags]\n", 0), 0u) << out;
+      for (const char* f : {"--config", "--vendor", "--domain", "--partition", "--dds-config", "transport flags"})
+        EXPECT_NE(out.find(f), std::string::npos) << f << "\n" << out;
     }
   }
 }

@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
     int samples = 200;
     if (args.size() == 3 && args[1] == "--samples") samples = std::stoi(args[2]);
     if (args.empty() || (args[0] != "talker" && args[0] != "listener") || (args.size() != 1 && args.size() != 3)) {
-      std::cerr << "usage: sintonia-demo talker|listener [--samples N]\n" << st::kTransportFlagsHelp;
+      std::cerr << "usage: sintonia-demo talker|listener [--samples N]\n" << st::transport_flags_help();
       return 2;
     }
     config.participant_name = "demo-" + args[0];

@@ -2,38 +2,67 @@
 
 #include <charconv>
 
+#include "sintonia/cli_args/cli_args.h"
+
 namespace sintonia::transport {
+
+void add_transport_flags(CLI::App& app, Config& config) {
+  const std::string group = "transport flags";
+  app.add_option_function<std::string>(
+         "--vendor", [&config](const std::string& v) { config.backend = parse_backend(v); },
+         "DDS implementation: fast, cyclone or inproc (default fast)")
+      ->type_name("fast|cyclone|inproc")
+      ->group(group);
+  app.add_option_function<std::string>(
+         "--domain",
+         [&config](const std::string& v) {
+           int id = -1;
+           const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), id);
+           if (ec != std::errc() || end != v.data() + v.size() || id < 0 || id > kMaxDomainId) {
+             throw TransportError("--domain must be an integer in 0.." + std::to_string(kMaxDomainId) + " (got '" + v +
+                                  "')");
+           }
+           config.domain_id = id;
+         },
+         "DDS domain id, 0.." + std::to_string(kMaxDomainId) + " (default 0)")
+      ->type_name("N")
+      ->group(group);
+  app.add_option_function<std::string>(
+         "--partition",
+         [&config](const std::string& v) {
+           if (v.empty()) throw TransportError("--partition must not be empty");
+           config.partition = v;
+         },
+         "DDS partition (default sintonia)")
+      ->type_name("NAME")
+      ->group(group);
+  app.add_option("--dds-config", config.vendor_config, "vendor XML file (default: loopback-only file in deploy/)")
+      ->type_name("FILE")
+      ->group(group);
+}
 
 Config parse_transport_flags(std::vector<std::string>& args) {
   Config config;
-  std::vector<std::string> rest;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& flag = args[i];
-    if (flag != "--vendor" && flag != "--domain" && flag != "--partition" && flag != "--dds-config") {
-      rest.push_back(flag);
-      continue;
-    }
-    if (i + 1 >= args.size()) throw TransportError(flag + " needs a value");
-    const std::string& value = args[++i];
-    if (flag == "--vendor") {
-      config.backend = parse_backend(value);
-    } else if (flag == "--domain") {
-      int id = -1;
-      auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), id);
-      if (ec != std::errc() || end != value.data() + value.size() || id < 0 || id > kMaxDomainId) {
-        throw TransportError("--domain must be an integer in 0.." + std::to_string(kMaxDomainId) +
-                             " (got '" + value + "')");
-      }
-      config.domain_id = id;
-    } else if (flag == "--partition") {
-      if (value.empty()) throw TransportError("--partition must not be empty");
-      config.partition = value;
-    } else {
-      config.vendor_config = value;
-    }
+  CLI::App app;
+  app.set_help_flag();  // --help is the tool's
+  app.allow_extras();
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+  add_transport_flags(app, config);
+  try {
+    args = cli_args::parse_known(app, args);
+  } catch (const std::invalid_argument& e) {
+    throw TransportError(e.what());
   }
-  args = std::move(rest);
   return config;
+}
+
+std::string transport_flags_help() {
+  Config unused;
+  CLI::App app;
+  add_transport_flags(app, unused);
+  CLI::Formatter f;
+  f.column_width(30);
+  return f.make_groups(&app, CLI::AppFormatMode::Normal);
 }
 
 }  // namespace sintonia::transport

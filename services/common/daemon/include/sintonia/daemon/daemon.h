@@ -1,28 +1,23 @@
 #pragma once
-// What the daemons' mains share: the stop signals, their own flags (after the transport flags were
-// taken out by parse_transport_flags) and the once-a-second heartbeat.
+// What the daemons' mains share besides run() (run.h): the stop signals, the PM QoS request of
+// --cpu-latency-us and the once-a-second heartbeat.
 #include <chrono>
 #include <cstdint>
-#include <map>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include "sintonia/text/wall_clock.h"
 #include "sintonia/transport/topics.h"
+
+namespace CLI {
+class App;
+}
 
 namespace sintonia::daemon {
 
 // SIGINT and SIGTERM set stop_requested().
 void install_stop_signals();
 bool stop_requested();
-
-// `--flag value` pairs, each flag among `known`. nullopt when --help or -h is among the args.
-// Throws std::invalid_argument naming a stray argument, an unknown flag or a missing value.
-std::optional<std::map<std::string, std::string>> parse_flags(const std::vector<std::string>& args,
-                                                              const std::vector<std::string>& known);
-// The whole text as a finite number; else std::invalid_argument "FLAG must be a number (got "TEXT")".
-double parse_number(const std::string& flag, const std::string& text);
 
 // Asks the kernel (PM QoS) to keep every CPU's wake-up latency at most `microseconds` while this
 // object lives; the kernel drops the request when the file closes, so a killed process leaves
@@ -43,10 +38,8 @@ class CpuLatencyRequest {
 };
 
 std::int32_t parse_cpu_latency_us(const std::string& text);
-// The --help lines of --cpu-latency-us, for every daemon that takes it.
-inline constexpr const char* kCpuLatencyFlagHelp =
-    "  --cpu-latency-us US    hold every CPU's wake-up latency at most US (PM QoS, needs root); 0 makes\n"
-    "                         idle CPUs poll, for the fastest lockstep loops (BENCHMARKS.md)\n";
+// Declares --cpu-latency-us US on `app`: given, it makes `request` (which must outlive the parse).
+void add_cpu_latency_flag(CLI::App& app, std::optional<CpuLatencyRequest>& request);
 
 // The service's Heartbeat sample, published by tick() once a second.
 class Heartbeat {

@@ -9,16 +9,23 @@
 
 #include "sintonia/transport/transport.h"
 
+namespace CLI {
+class App;
+}
+
 namespace sintonia::transport {
 
-// Removes the transport flags from `args` and returns the config they describe. Throws
-// TransportError naming the flag when a value is missing or malformed.
+// Declares the transport flags on `app` (group "transport flags"), each setting its field of
+// `config` (which must outlive the parse). A malformed value throws TransportError naming the flag,
+// e.g. "--domain must be an integer in 0..232 (got '300')".
+void add_transport_flags(CLI::App& app, Config& config);
+
+// For the tools that read their other arguments themselves: removes the transport flags from
+// `args` (the rest keep their order) and returns the config they describe. Throws TransportError
+// naming the flag when a value is missing or malformed.
 Config parse_transport_flags(std::vector<std::string>& args);
 
-inline constexpr const char* kTransportFlagsHelp =
-    "  --vendor fast|cyclone|inproc  DDS implementation (default fast)\n"
-    "  --domain N                    DDS domain id, 0..232 (default 0)\n"
-    "  --partition NAME              DDS partition (default sintonia)\n"
-    "  --dds-config FILE             vendor XML file (default: loopback-only file in deploy/)\n";
+// The transport flags' lines of a help text, as add_transport_flags describes them.
+std::string transport_flags_help();
 
 }  // namespace sintonia::transport

@@ -1,0 +1,53 @@
+#pragma once
+// How every command and daemon reads its arguments: a CLI11 App per program, set up by describe()
+// and read by parse(). The App declares the options (their help text, their checks in the option's
+// callback); this header adds what all programs share:
+//   - --help generated from the App: "usage: NAME SYNOPSIS", the description, the options, the footer;
+//   - --version: "PROGRAM SINTONIA_VERSION";
+//   - --complete-words (hidden): the App's option and subcommand names, one a line, which the
+//     shell completion of `sintonia completion bash` asks each command for;
+//   - parse errors in the words each program has always used (Wording).
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace sintonia::cli_args {
+
+// The words of the two errors CLI11 leaves to the program; "{}" stands for the argument.
+struct Wording {
+  std::string unknown_flag;  // an argument that starts with '-' and names no option
+  std::string unexpected;    // an argument the program takes no (more) positional for
+};
+// The daemons', the transport flags' and the job commands' words.
+inline const Wording kFlagWording{"unknown flag {}", "unexpected argument \"{}\""};
+// The offline and operator commands' words.
+inline const Wording kArgumentWording{"unknown argument '{}' (see --help)", "unexpected argument '{}' (see --help)"};
+
+// Sets up `app` (and call it again for each subcommand): the help's usage line is
+// "usage: <app name> SYNOPSIS", `footer` (examples, exit codes) ends it; --version prints
+// "PROGRAM SINTONIA_VERSION"; a scalar option given twice keeps the last value.
+void describe(CLI::App& app, const std::string& program, const std::string& synopsis, const std::string& footer = "");
+
+enum class Parsed { kRun, kPrinted };
+// Parses `args` (the arguments after the program name). --help, --version and --complete-words
+// print their text to `out` and return kPrinted (exit 0). Throws std::invalid_argument: `wording`
+// for an unknown flag or a stray argument, "FLAG needs a value" for a missing value, CLI11's own
+// message for any other parse error; what an option's callback throws passes through.
+Parsed parse(CLI::App& app, const std::vector<std::string>& args, const Wording& wording, std::ostream& out);
+
+// parse() for a program that reads some arguments itself: returns those no option took, in their
+// order; throws std::invalid_argument "FLAG needs a value" (or CLI11's message for another parse
+// error). --help and the like are thrown as CLI11 throws them.
+std::vector<std::string> parse_known(CLI::App& app, const std::vector<std::string>& args);
+
+// The arguments after argv[0].
+std::vector<std::string> args_of(int argc, char** argv);
+
+// The whole text as a finite double, else nullopt ("", "12x", "nan", "inf", "1e999").
+std::optional<double> finite(const std::string& text);
+// finite(text), else std::invalid_argument "FLAG must be a finite number (got "TEXT")".
+double number(const std::string& flag, const std::string& text);
+
+}  // namespace sintonia::cli_args
