@@ -4,12 +4,12 @@
 #   turns flags into a TuningRequest and renders JobStatus/JobResult, pure).
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC include)
-target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json sintonia_text)
+target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim PRIVATE sintonia_json sintonia_text sintonia_cli_args)
 sintonia_strict(sintonia_tuner_cli)
 
 add_library(sintonia_tune_args STATIC src/tune_args.cc)
 target_include_directories(sintonia_tune_args PUBLIC include)
-target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire PRIVATE sintonia_json sintonia_vrft sintonia_text sintonia_gain_text)
+target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire PRIVATE sintonia_json sintonia_vrft sintonia_text sintonia_gain_text sintonia_cli_args)
 sintonia_strict(sintonia_tune_args)
 
 foreach(_cmd design evaluate)
@@ -24,7 +24,7 @@ endforeach()
 if(SINTONIA_WITH_DDS)
   foreach(_cmd tune watch jobs abort approve reject)
     add_executable(sintonia-${_cmd} src/tune_main.cc)
-    target_link_libraries(sintonia-${_cmd} PRIVATE sintonia_tune_args sintonia_transport sintonia_json sintonia_wall_clock)
+    target_link_libraries(sintonia-${_cmd} PRIVATE sintonia_tune_args sintonia_transport sintonia_json sintonia_wall_clock sintonia_cli_args)
     target_compile_definitions(sintonia-${_cmd} PRIVATE SINTONIA_TUNE_CMD="${_cmd}")
     set_target_properties(sintonia-${_cmd} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
     sintonia_strict(sintonia-${_cmd})

@@ -72,9 +72,12 @@ std::vector<std::string> parse_known(CLI::App& app, const std::vector<std::strin
   } catch (const CLI::Success&) {
     throw;
   } catch (const CLI::ArgumentMismatch& e) {
-    // CLI11 names the option first: "--timeout: 1 required TEXT missing".
-    const std::string what = e.what();
-    throw std::invalid_argument(what.substr(0, what.find(':')) + " needs a value");
+    // CLI11 names the option first: "--timeout: 1 required TEXT missing", "--spec: At Most 1 ...".
+    const std::string what = e.what(), flag = what.substr(0, what.find(':'));
+    if (what.find(": At Most ") != std::string::npos) throw std::invalid_argument(flag + " given more than once");
+    if (what.size() > 8 && what.compare(what.size() - 8, 8, " missing") == 0)
+      throw std::invalid_argument(flag + " needs a value");
+    throw std::invalid_argument(what);
   } catch (const CLI::ParseError& e) {
     throw std::invalid_argument(e.what());
   }
@@ -100,6 +103,11 @@ Parsed parse(CLI::App& app, const std::vector<std::string>& args, const Wording&
     throw std::invalid_argument(worded(a.size() > 1 && a[0] == '-' ? wording.unknown_flag : wording.unexpected, a));
   }
   return Parsed::kRun;
+}
+
+CLI::Option* add_repeated(CLI::App& app, const std::string& flag, std::vector<std::string>& into,
+                          const std::string& help) {
+  return app.add_option(flag, into, help)->allow_extra_args(false)->take_all();
 }
 
 std::vector<std::string> args_of(int argc, char** argv) { return {argv + std::min(argc, 1), argv + argc}; }

@@ -6,9 +6,11 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/cli_args/cli_args.h"
 #include "sintonia/tuner/csv.h"
 #include "sintonia/plantsim/cstr.h"
 #include "sintonia/plantsim/cstr_experiments.h"
@@ -27,56 +29,46 @@ struct UsageError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
-// --flag value parsing; flags may repeat (e.g. --data).
-struct Args {
-  std::vector<std::pair<std::string, std::string>> kv;
-  std::vector<std::string> bools;
-  bool has_bool(const std::string& f) const {
-    for (const auto& b : bools)
-      if (b == f) return true;
-    return false;
-  }
-  std::vector<std::string> all(const std::string& f) const {
-    std::vector<std::string> v;
-    for (const auto& [k, val] : kv)
-      if (k == f) v.push_back(val);
-    return v;
-  }
-  std::string one(const std::string& f, const std::string& def = "") const {
-    const auto v = all(f);
-    if (v.size() > 1) throw UsageError(f + " given more than once");
-    return v.empty() ? def : v[0];
-  }
-  double number(const std::string& f, double def) const {
-    const std::string s = one(f);
-    if (s.empty()) return def;
-    char* end = nullptr;
-    const double d = std::strtod(s.c_str(), &end);
-    if (*end != '\0' || !std::isfinite(d)) throw UsageError(f + " must be a finite number (got '" + s + "')");
-    return d;
-  }
+// The flags of design and evaluate (evaluate's own from plant on).
+struct Flags {
+  std::string spec;
+  std::vector<std::string> data, iv_data, sets;
+  bool json = false;
+  std::string plant, gains, loop = "rate";
+  std::optional<double> k, rate_gain, k_il, load_s, amplitude, duration_s;
 };
 
-Args parse_args(const std::vector<std::string>& a, const std::vector<std::string>& with_value,
-                const std::vector<std::string>& flags) {
-  Args r;
-  auto in = [](const std::vector<std::string>& v, const std::string& s) {
-    for (const auto& x : v)
-      if (x == s) return true;
-    return false;
-  };
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (in(flags, a[i])) {
-      r.bools.push_back(a[i]);
-    } else if (in(with_value, a[i])) {
-      if (i + 1 >= a.size()) throw UsageError(a[i] + " needs a value");
-      r.kv.emplace_back(a[i], a[i + 1]);
-      ++i;
-    } else {
-      throw UsageError("unknown argument '" + a[i] + "' (see --help)");
-    }
-  }
-  return r;
+// --spec, --data, --iv-data, --set, --json: both commands'. Each other flag at most once.
+void add_design_flags(CLI::App& app, Flags& f) {
+  app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::Throw);
+  app.add_option("--spec", f.spec, "design spec (key = value lines; see services/tuner/README.md)")->type_name("FILE");
+  cli_args::add_repeated(app, "--data", f.data, "one experiment; repeat for a multi-experiment design")->type_name("FILE");
+  cli_args::add_repeated(app, "--iv-data", f.iv_data, "method iv: the second run (same input, independent noise)\nfor each --data")
+      ->type_name("FILE");
+  cli_args::add_repeated(app, "--set", f.sets, "override or add a spec key")->type_name("key=value");
+  app.add_flag("--json", f.json, "machine-readable output")->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
+}
+
+void add_evaluate_flags(CLI::App& app, Flags& f) {
+  app.add_option("--plant", f.plant, "the plantsim plant")->type_name("quad_roll|lpv|cstr|ups");
+  app.add_option("--gains", f.gains, "controller gains (comma separated), in the order `design` prints them")
+      ->type_name("LIST");
+  cli_args::add_number(app, "--k", f.k, "static gain k of Td(k, z) for flexible designs (default: designed k, else 1)")
+      ->type_name("K");
+  app.add_option("--loop", f.loop, "quad_roll: the loop the controller closes (default rate)")->type_name("rate|angle");
+  cli_args::add_number(app, "--rate-gain", f.rate_gain, "quad_roll, loop angle: the P gain of the inner rate loop (required)")
+      ->type_name("G");
+  cli_args::add_number(app, "--k-il", f.k_il,
+                       "ups: inductor-current feedback gain (u = C(r - v) - K i_L), default 0;\n"
+                       "method joint takes K from its last gain instead (ups only)")
+      ->type_name("K");
+  cli_args::add_number(app, "--load-s", f.load_s, "ups: resistive load admittance in S (default 0)")->type_name("Y");
+  cli_args::add_number(app, "--amplitude", f.amplitude,
+                       "reference amplitude (defaults: quad rate 1 rad/s, angle 0.2 rad, lpv 1,\nups 127*sqrt(2) V)")
+      ->type_name("A");
+  cli_args::add_number(app, "--duration-s", f.duration_s,
+                       "duration (defaults: quad 15 s, lpv 160 s, cstr 110 s, ups 0.1 s)")
+      ->type_name("D");
 }
 
 std::vector<double> parse_list(const std::string& s, const std::string& what) {
@@ -96,13 +88,13 @@ std::vector<double> parse_list(const std::string& s, const std::string& what) {
   return v;
 }
 
-Spec load_spec(const Args& args) {
-  const std::string path = args.one("--spec");
+Spec load_spec(const Flags& args) {
+  const std::string& path = args.spec;
   if (path.empty()) throw UsageError("--spec FILE is required");
   std::ifstream f(path);
   if (!f) throw UsageError("cannot open spec file '" + path + "'");
   Spec s = Spec::parse(f, path);
-  for (const auto& kv : args.all("--set")) {
+  for (const auto& kv : args.sets) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw UsageError("--set expects key=value (got '" + kv + "')");
     s.set(kv.substr(0, eq), kv.substr(eq + 1));
@@ -110,9 +102,9 @@ Spec load_spec(const Args& args) {
   return s;
 }
 
-std::vector<vrft::Experiment> load_experiments(const Args& args, const DesignSetup& d) {
-  const auto files = args.all("--data");
-  const auto iv = args.all("--iv-data");
+std::vector<vrft::Experiment> load_experiments(const Flags& args, const DesignSetup& d) {
+  const auto& files = args.data;
+  const auto& iv = args.iv_data;
   if (files.empty()) throw UsageError("--data FILE is required (repeat it for several experiments)");
   if (d.design.method == vrft::Method::kIv && iv.size() != files.size())
     throw UsageError("method iv needs one --iv-data FILE per --data FILE (got " + std::to_string(iv.size()) + " for " +
@@ -200,35 +192,20 @@ void print_result(std::ostream& out, const DesignSetup& d, const vrft::VrftResul
   for (const auto& w : dg.warnings) out << "warning: " << w << "\n";
 }
 
-const char* kDesignHelp =
-    "usage: sintonia design --spec FILE --data FILE [--data FILE ...] [--iv-data FILE ...]\n"
-    "                       [--set key=value ...] [--json]\n"
+constexpr const char* kDesignSynopsis =
+    "--spec FILE --data FILE [--data FILE ...] [--iv-data FILE ...]\n"
+    "                       [--set key=value ...] [--json]";
+constexpr const char* kDesignDescription =
     "Reads CSV experiments (header names the columns, e.g. t,u,y[,p]) and a design spec, runs the VRFT\n"
-    "method of the spec and prints the gains and diagnostics.\n"
-    "  --spec FILE      design spec (key = value lines; see services/tuner/README.md)\n"
-    "  --data FILE      one experiment; repeat for a multi-experiment design\n"
-    "  --iv-data FILE   method iv: the second run (same input, independent noise) for each --data\n"
-    "  --set key=value  override or add a spec key\n"
-    "  --json           machine-readable output\n"
-    "exit codes: 0 ok, 1 design failed/rejected, 2 usage or input error, 4 internal error\n";
+    "method of the spec and prints the gains and diagnostics.";
+constexpr const char* kDesignFooter = "exit codes: 0 ok, 1 design failed/rejected, 2 usage or input error, 4 internal error\n";
 
-const char* kEvaluateHelp =
-    "usage: sintonia evaluate --spec FILE --plant NAME (--gains a,b,... | --data FILE ...) [options]\n"
+constexpr const char* kEvaluateSynopsis = "--spec FILE --plant NAME (--gains a,b,... | --data FILE ...) [options]";
+constexpr const char* kEvaluateDescription =
     "Simulates the spec's controller class with the given (or freshly designed) gains in closed loop\n"
-    "around a plantsim plant and reports J_MR = mean[(y - Td r)^2].\n"
-    "  --plant quad_roll | lpv | cstr | ups\n"
-    "  --gains LIST       controller gains (comma separated), in the order `design` prints them\n"
-    "  --data FILE        design first from these experiments (as `design`), then evaluate\n"
-    "  --k K              static gain k of Td(k, z) for flexible designs (default: designed k, else 1)\n"
-    "  --loop rate|angle  quad_roll: the loop the controller closes (default rate);\n"
-    "  --rate-gain G      quad_roll, loop angle: the P gain of the inner rate loop (required)\n"
-    "  --k-il K           ups: inductor-current feedback gain (u = C(r - v) - K i_L), default 0;\n"
-    "                     method joint takes K from its last gain instead (ups only)\n"
-    "  --load-s Y         ups: resistive load admittance in S (default 0)\n"
-    "  --amplitude A      reference amplitude (defaults: quad rate 1 rad/s, angle 0.2 rad, lpv 1,\n"
-    "                     ups 127*sqrt(2) V)\n"
-    "  --duration-s D     duration (defaults: quad 15 s, lpv 160 s, cstr 110 s, ups 0.1 s)\n"
-    "  --set key=value    override a spec key;  --json  machine-readable output\n"
+    "around a plantsim plant and reports J_MR = mean[(y - Td r)^2]. --data: design first from these\n"
+    "experiments (as `design`), then evaluate.";
+constexpr const char* kEvaluateFooter =
     "References: quad_roll: Fig. 7-style pulse train (widths 0.25, 0.5, 1, 2 s); lpv: +-1 square wave\n"
     "of period 20 s with p a 0.4..1.6 sinusoid of period 80 s; cstr: 0.1 -> 0.4 -> 0.1 in 0.06 steps of\n"
     "10 s from the equilibrium y = 0.1, u = 6.4 (the thesis's test); ups: sine at 60 Hz.\n"
@@ -236,8 +213,8 @@ const char* kEvaluateHelp =
 
 // The samples `evaluate` simulates: --duration-s (default def_s) over the plant's ts_s, 1 to
 // kMaxDatasetSamples.
-std::size_t duration_samples(const Args& args, double def_s, double ts_s) {
-  const double n = args.number("--duration-s", def_s) / ts_s;
+std::size_t duration_samples(const Flags& args, double def_s, double ts_s) {
+  const double n = args.duration_s.value_or(def_s) / ts_s;
   if (!(n >= 1.0 && n <= static_cast<double>(vrft::kMaxDatasetSamples))) {
     std::ostringstream os;
     os << "--duration-s: " << n << " samples at the plant's ts_s " << ts_s << ", must be 1 to "
@@ -257,17 +234,17 @@ std::vector<double> repeat_to(const std::vector<double>& pattern, std::size_t n)
 
 int cmd_design(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   try {
-    const Args args = parse_args(argv, {"--spec", "--data", "--iv-data", "--set"}, {"--json", "--help", "-h"});
-    if (args.has_bool("--help") || args.has_bool("-h")) {
-      out << kDesignHelp;
-      return kExitOk;
-    }
+    Flags args;
+    CLI::App app(kDesignDescription, "sintonia design");
+    cli_args::describe(app, "sintonia-design", kDesignSynopsis, kDesignFooter);
+    add_design_flags(app, args);
+    if (cli_args::parse(app, argv, cli_args::kArgumentWording, out) == cli_args::Parsed::kPrinted) return kExitOk;
     const Spec spec = load_spec(args);
     const DesignSetup d = make_setup(spec);
     spec.check_all_used();
     const auto exps = load_experiments(args, d);
     const vrft::VrftResult r = vrft::design(d.design, exps);
-    print_result(out, d, r, args.has_bool("--json"));
+    print_result(out, d, r, args.json);
     return r.ok() ? kExitOk : kExitDesignFailed;
   } catch (const std::invalid_argument& e) {
     err << "sintonia design: error: " << e.what() << "\n";
@@ -283,23 +260,21 @@ int cmd_design(const std::vector<std::string>& argv, std::ostream& out, std::ost
 
 int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   try {
-    const Args args = parse_args(argv,
-                                 {"--spec", "--data", "--iv-data", "--set", "--plant", "--gains", "--k", "--loop",
-                                  "--rate-gain", "--k-il", "--load-s", "--amplitude", "--duration-s"},
-                                 {"--json", "--help", "-h"});
-    if (args.has_bool("--help") || args.has_bool("-h")) {
-      out << kEvaluateHelp;
-      return kExitOk;
-    }
+    Flags args;
+    CLI::App app(kEvaluateDescription, "sintonia evaluate");
+    cli_args::describe(app, "sintonia-evaluate", kEvaluateSynopsis, kEvaluateFooter);
+    add_design_flags(app, args);
+    add_evaluate_flags(app, args);
+    if (cli_args::parse(app, argv, cli_args::kArgumentWording, out) == cli_args::Parsed::kPrinted) return kExitOk;
     const Spec spec = load_spec(args);
     const DesignSetup d = make_setup(spec);
     spec.check_all_used();
     std::vector<double> gains;
     double k = 1.0;
     control::ScheduleRange range;
-    if (!args.one("--gains").empty()) {
-      gains = parse_list(args.one("--gains"), "--gains");
-    } else if (!args.all("--data").empty()) {
+    if (!args.gains.empty()) {
+      gains = parse_list(args.gains, "--gains");
+    } else if (!args.data.empty()) {
       const vrft::VrftResult r = vrft::design(d.design, load_experiments(args, d));
       if (!r.ok()) {
         err << "sintonia evaluate: design failed: " << r.reason << "\n";
@@ -311,19 +286,19 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     } else {
       throw UsageError("give --gains LIST or --data FILE");
     }
-    const std::string plant_name = args.one("--plant");
-    double k_il = args.number("--k-il", 0.0);
+    const std::string& plant_name = args.plant;
+    double k_il = args.k_il.value_or(0.0);
     if (d.design.method == vrft::Method::kJoint) {  // the gains are the voltage controller's, then K_iL
       if (plant_name != "ups")
         throw UsageError("method joint designs a UPS voltage controller and K_iL: evaluate it with --plant ups");
-      if (!args.one("--k-il").empty()) throw UsageError("method joint designs K_iL (its last gain): drop --k-il");
+      if (args.k_il) throw UsageError("method joint designs K_iL (its last gain): drop --k-il");
       if (gains.size() != d.param_names.size())
         throw UsageError("gains must have " + std::to_string(d.param_names.size()) + " values for method joint (controller " +
                          d.controller_kind + ", then k_il) (got " + std::to_string(gains.size()) + ")");
       k_il = gains.back();
       gains.pop_back();
     }
-    k = args.number("--k", k);
+    k = args.k.value_or(k);
     auto controller = make_controller(d, gains, range);
     const signal::TransferFunction td = k * d.design.td;
     std::unique_ptr<plantsim::Plant> plant;
@@ -335,16 +310,16 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     std::unique_ptr<control::Controller> inner;
     if (plant_name == "quad_roll") {
       plant = std::make_unique<plantsim::QuadRollAxis>();
-      const std::string loop = args.one("--loop", "rate");
+      const std::string& loop = args.loop;
       const std::size_t n = duration_samples(args, 15.0, plant->ts_s());
       if (loop == "rate") {
-        r = repeat_to(vrft::pulse_train({0.25, 0.5, 1.0, 2.0}, args.number("--amplitude", 1.0), plant->ts_s()),
+        r = repeat_to(vrft::pulse_train({0.25, 0.5, 1.0, 2.0}, args.amplitude.value_or(1.0), plant->ts_s()),
                       n);
         loops.push_back({controller.get(), 0, {}, {}, false});
       } else if (loop == "angle") {
-        if (args.one("--rate-gain").empty()) throw UsageError("--loop angle needs --rate-gain G (the inner P gain)");
-        inner = std::make_unique<control::PController>(args.number("--rate-gain", 0.0));
-        r = repeat_to(vrft::pulse_train({0.25, 0.5, 1.0, 2.0}, args.number("--amplitude", 0.2), plant->ts_s()),
+        if (!args.rate_gain) throw UsageError("--loop angle needs --rate-gain G (the inner P gain)");
+        inner = std::make_unique<control::PController>(*args.rate_gain);
+        r = repeat_to(vrft::pulse_train({0.25, 0.5, 1.0, 2.0}, args.amplitude.value_or(0.2), plant->ts_s()),
                       n);
         loops.push_back({controller.get(), 1, {}, {}, false});
         loops.push_back({inner.get(), 0, {}, {}, false});
@@ -354,7 +329,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
     } else if (plant_name == "lpv") {
       plant = std::make_unique<plantsim::LpvPlant>();
       const std::size_t n = duration_samples(args, 160.0, plant->ts_s());
-      const double a = args.number("--amplitude", 1.0);
+      const double a = args.amplitude.value_or(1.0);
       r.resize(n);
       std::vector<double> p(n);
       for (std::size_t i = 0; i < n; ++i) {
@@ -379,10 +354,10 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       loops.push_back({controller.get(), 0, std::size_t{0}, {}, false});
     } else if (plant_name == "ups") {
       plantsim::UpsInverter::Params pp;
-      pp.load = plantsim::LoadStepSchedule(args.number("--load-s", 0.0));
+      pp.load = plantsim::LoadStepSchedule(args.load_s.value_or(0.0));
       plant = std::make_unique<plantsim::UpsInverter>(pp);
       const std::size_t n = duration_samples(args, 0.1, plant->ts_s());
-      const double a = args.number("--amplitude", 127.0 * std::sqrt(2.0));
+      const double a = args.amplitude.value_or(127.0 * std::sqrt(2.0));
       for (std::size_t i = 0; i < n; ++i)
         r.push_back(a * std::sin(2.0 * std::numbers::pi * 60.0 * static_cast<double>(i) * plant->ts_s()));
       loops.push_back({controller.get(), 0, {}, {}, false});
@@ -402,7 +377,7 @@ int cmd_evaluate(const std::vector<std::string>& argv, std::ostream& out, std::o
       for (auto& v : yd) v -= y_offset;
       jmr = vrft::j_mr(td, rd, yd);
     }
-    if (args.has_bool("--json")) {
+    if (args.json) {
       json::Json doc{{"plant", plant_name}, {"j_mr", jmr}, {"samples", tr.y.size()}, {"diverged", sim.diverged},
                      {"max_abs_u", umax}, {"schedule_out_of_range", sim.schedule_out_of_range}, {"k", k}};
       if (plant_name == "ups") doc["k_il"] = k_il;

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sintonia/cli_args/cli_args.h"
 #include "sintonia/gain_text/gain_text.h"
 #include "sintonia/json/json.h"
 #include "sintonia/text/text.h"
@@ -35,6 +36,14 @@ std::string enum_value(E e, std::string_view prefix) {
   return lower(names[i].substr(prefix.size()));
 }
 
+// The flag's values, "a|b|c", for --help.
+template <class E>
+std::string choices(std::string_view prefix) {
+  std::string out;
+  for (const auto& name : wire::EnumInfo<E>::kNames) out += (out.empty() ? "" : "|") + lower(name.substr(prefix.size()));
+  return out;
+}
+
 template <class E>
 E parse_enum(const std::string& flag, const std::string& value, std::string_view prefix) {
   const auto& names = wire::EnumInfo<E>::kNames;
@@ -47,22 +56,10 @@ E parse_enum(const std::string& flag, const std::string& value, std::string_view
   throw std::invalid_argument(flag + " must be " + allowed + " (got \"" + value + "\")");
 }
 
-double parse_number(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  double x = 0.0;
-  try {
-    x = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || v.empty() || !std::isfinite(x)) {
-    throw std::invalid_argument(flag + " must be a finite number (got \"" + v + "\")");
-  }
-  return x;
-}
+using cli_args::number;
 
 double parse_positive(const std::string& flag, const std::string& v) {
-  const double x = parse_number(flag, v);
+  const double x = number(flag, v);
   if (!(x > 0.0)) throw std::invalid_argument(flag + " must be > 0 (got " + v + ")");
   return x;
 }
@@ -84,25 +81,41 @@ std::vector<std::string> split(const std::string& v) {
 
 std::vector<double> parse_list(const std::string& flag, const std::string& v) {
   std::vector<double> out;
-  for (const auto& item : split(v)) out.push_back(parse_number(flag, item));
+  for (const auto& item : split(v)) out.push_back(number(flag, item));
   if (out.empty()) throw std::invalid_argument(flag + " needs at least one number");
   return out;
 }
 
-// The design fields that both the experiment (--NAME) and the guarded trial (--trial-NAME) take;
-// false when `name` is none of them. `flag` is the flag as given, for messages.
-bool design_flag(const std::string& flag, const std::string& name, const std::string& v, wire::ExperimentDesign& d) {
-  if (name == "excitation") d.excitation = parse_enum<wire::ExcitationKind>(flag, v, "EXC_");
-  else if (name == "amplitude") d.amplitude = parse_number(flag, v);
-  else if (name == "offset") d.offset = parse_number(flag, v);
-  else if (name == "duration-s") d.duration_s = parse_positive(flag, v);
-  else if (name == "period-s") d.period_s = parse_positive(flag, v);
-  else if (name == "levels") d.levels = parse_list(flag, v);
-  else if (name == "output-limit") d.output_limit = parse_number(flag, v);
-  else if (name == "max-saturation-s") d.max_saturation_s = parse_number(flag, v);
-  else if (name == "settle-s") d.settle_s = parse_number(flag, v);
-  else return false;
-  return true;
+// A flag whose value `set` reads (and checks, throwing std::invalid_argument naming the flag).
+void add(CLI::App& app, const std::string& flag, const std::string& type, const std::string& help,
+         std::function<void(const std::string&)> set) {
+  app.add_option_function<std::string>(flag, std::move(set), help)->type_name(type);
+}
+
+// The design fields that both the experiment (--NAME) and the guarded trial (--trial-NAME) take.
+void add_design_flags(CLI::App& app, const std::string& prefix, wire::ExperimentDesign& d, const std::string& whose) {
+  const auto f = [&prefix](const char* name) { return prefix + name; };
+  add(app, f("excitation"), choices<wire::ExcitationKind>("EXC_"), whose + " excitation", [&d, flag = f("excitation")](const std::string& v) {
+    d.excitation = parse_enum<wire::ExcitationKind>(flag, v, "EXC_");
+  });
+  add(app, f("amplitude"), "A", whose + " amplitude", [&d, flag = f("amplitude")](const std::string& v) { d.amplitude = number(flag, v); });
+  add(app, f("offset"), "O", whose + " offset", [&d, flag = f("offset")](const std::string& v) { d.offset = number(flag, v); });
+  add(app, f("duration-s"), "S", whose + " duration", [&d, flag = f("duration-s")](const std::string& v) {
+    d.duration_s = parse_positive(flag, v);
+  });
+  add(app, f("period-s"), "S", whose + " period", [&d, flag = f("period-s")](const std::string& v) {
+    d.period_s = parse_positive(flag, v);
+  });
+  add(app, f("levels"), "LIST", "steps, ref_steps: offset + amplitude * each level, held period-s",
+      [&d, flag = f("levels")](const std::string& v) { d.levels = parse_list(flag, v); });
+  add(app, f("output-limit"), "Y", whose + " output limit", [&d, flag = f("output-limit")](const std::string& v) {
+    d.output_limit = number(flag, v);
+  });
+  add(app, f("max-saturation-s"), "S", whose + " saturation allowed", [&d, flag = f("max-saturation-s")](const std::string& v) {
+    d.max_saturation_s = number(flag, v);
+  });
+  add(app, f("settle-s"), "S", "run the loop as it is this long before each trial (0; the\nquadcopter_cascade recipe uses 3 when 0)",
+      [&d, flag = f("settle-s")](const std::string& v) { d.settle_s = number(flag, v); });
 }
 
 // "flag = value" lines to {"--flag", "value"}.
@@ -148,7 +161,7 @@ json::Json gains_json(const wire::GainSet& g) {
 }  // namespace
 
 TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& default_job_id,
-                         const std::string& default_requester) {
+                         const std::string& default_requester, const MoreFlags& more) {
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == "--spec") {
       std::vector<std::string> from_file = spec_flags(args[i + 1]);
@@ -168,88 +181,108 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
   r.experiment_timeout_s = 60.0;
   r.job_timeout_s = 600.0;
   bool have_class = false, have_reference = false, have_wait = false, have_filter = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      t.help = true;
-      return t;
+
+  CLI::App app("Runs a tuning job on a live loop through the tuner daemon and follows it to its result.",
+               "sintonia tune");
+  cli_args::describe(app, "sintonia-tune", "--asset ID --loop ID[,ID] --reference KIND [options] [transport flags]",
+                     "--trial-*: the guarded trial (generic, lpv); default: from the experiment (its limits and\n"
+                     "settle time also where the trial gives none).\n"
+                     "exit: 0 done, 1 rejected/failed/aborted/rolled back, 2 usage, 3 timeout\n");
+  // Read before the parse (above); declared for --help and the completion words.
+  add(app, "--spec", "FILE", "\"flag = value\" lines; the command line overrides them", [](const std::string&) {});
+  app.add_option("--asset", r.asset_id, "the asset")->type_name("ID");
+  app.add_option_function<std::vector<std::string>>(
+         "--loop",
+         [&r](const std::vector<std::string>& values) {
+           for (const auto& v : values)
+             for (auto& l : split(v)) r.loop_ids.push_back(l);
+         },
+         "the loop(s), repeatable")
+      ->type_name("ID[,ID]")
+      ->allow_extra_args(false)
+      ->take_all();
+  add(app, "--recipe", "generic|quadcopter_cascade|ups|lpv", "the recipe (generic)", [&r](const std::string& v) {
+    if (v != "generic" && v != "quadcopter_cascade" && v != "ups" && v != "lpv") {
+      throw std::invalid_argument("--recipe must be generic, quadcopter_cascade, ups or lpv (got \"" + v + "\")");
     }
-    if (a == "--json") {
-      t.json = true;
-      continue;
+    r.recipe = v;
+  });
+  add(app, "--method", choices<wire::TuningMethod>("METHOD_"), "the VRFT method (standard)",
+      [&r](const std::string& v) { r.method = parse_enum<wire::TuningMethod>("--method", v, "METHOD_"); });
+  add(app, "--class", choices<wire::ControllerClass>("CTRL_"), "the controller class (required for generic, lpv)",
+      [&](const std::string& v) {
+        r.controller_class = parse_enum<wire::ControllerClass>("--class", v, "CTRL_");
+        have_class = true;
+      });
+  add(app, "--reference", choices<wire::ReferenceModelKind>("REF_"), "the reference model Td(z) (required)",
+      [&](const std::string& v) {
+        r.reference_model.kind = parse_enum<wire::ReferenceModelKind>("--reference", v, "REF_");
+        have_reference = true;
+      });
+  add(app, "--num", "LIST", "explicit reference model Td(z) numerator, highest power first",
+      [&r](const std::string& v) { r.reference_model.model.num = parse_list("--num", v); });
+  add(app, "--den", "LIST", "explicit reference model Td(z) denominator", [&r](const std::string& v) {
+    r.reference_model.model.den = parse_list("--den", v);
+  });
+  app.add_option_function<std::vector<std::string>>(
+         "--param",
+         [&r](const std::vector<std::string>& values) {
+           for (const auto& v : values) {
+             const auto eq = v.find('=');
+             if (eq == std::string::npos || eq == 0)
+               throw std::invalid_argument("--param must be NAME=VALUE (got \"" + v + "\")");
+             r.reference_model.params.push_back({v.substr(0, eq), number("--param " + v.substr(0, eq), v.substr(eq + 1))});
+           }
+         },
+         "designer parameter (repeatable), e.g. t_m_s=0.5")
+      ->type_name("NAME=VALUE")
+      ->allow_extra_args(false)
+      ->take_all();
+  add(app, "--filter", choices<wire::FilterKind>("FILTER_"),
+      "the prefilter (the method's: td_squared_normalized for flexible,\ntd_squared for feedback, else td_one_minus_td)",
+      [&](const std::string& v) {
+        r.filter = parse_enum<wire::FilterKind>("--filter", v, "FILTER_");
+        have_filter = true;
+      });
+  add(app, "--ar-order", "N", "spectral: the AR order of its spectra, 1.." + std::to_string(vrft::kMaxSpectralArOrder) + " (8)", [&r](const std::string& v) {
+    const double n = number("--ar-order", v);
+    if (n < 1 || n > vrft::kMaxSpectralArOrder || n != std::floor(n))
+      throw std::invalid_argument("--ar-order must be an integer 1.." + std::to_string(vrft::kMaxSpectralArOrder) +
+                                  " (got " + v + ")");
+    r.spectral_ar_order = static_cast<std::int32_t>(n);
+  });
+  add(app, "--user-num", "LIST", "the user prefilter's numerator", [&r](const std::string& v) { r.user_filter.num = parse_list("--user-num", v); });
+  add(app, "--user-den", "LIST", "the user prefilter's denominator", [&r](const std::string& v) { r.user_filter.den = parse_list("--user-den", v); });
+  add_design_flags(app, "--", r.experiment, "the experiment's");
+  add(app, "--tones-hz", "LIST", "multisine: the tones", [&r](const std::string& v) { r.experiment.tones_hz = parse_list("--tones-hz", v); });
+  add(app, "--seed", "N", "the excitation's seed", [&r](const std::string& v) {
+    const double n = number("--seed", v);
+    if (n < 0 || n > 4294967295.0 || n != std::floor(n)) {
+      throw std::invalid_argument("--seed must be an integer 0..4294967295 (got " + v + ")");
     }
-    if (a.rfind("--", 0) != 0) throw std::invalid_argument("unexpected argument \"" + a + "\"");
-    if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-    const std::string& v = args[++i];
-    if (a == "--asset") {
-      r.asset_id = v;
-    } else if (a == "--loop") {
-      for (auto& l : split(v)) r.loop_ids.push_back(l);
-    } else if (a == "--recipe") {
-      if (v != "generic" && v != "quadcopter_cascade" && v != "ups" && v != "lpv") {
-        throw std::invalid_argument("--recipe must be generic, quadcopter_cascade, ups or lpv (got \"" + v + "\")");
-      }
-      r.recipe = v;
-    } else if (a == "--method") {
-      r.method = parse_enum<wire::TuningMethod>(a, v, "METHOD_");
-    } else if (a == "--class") {
-      r.controller_class = parse_enum<wire::ControllerClass>(a, v, "CTRL_");
-      have_class = true;
-    } else if (a == "--reference") {
-      r.reference_model.kind = parse_enum<wire::ReferenceModelKind>(a, v, "REF_");
-      have_reference = true;
-    } else if (a == "--num") {
-      r.reference_model.model.num = parse_list(a, v);
-    } else if (a == "--den") {
-      r.reference_model.model.den = parse_list(a, v);
-    } else if (a == "--param") {
-      const auto eq = v.find('=');
-      if (eq == std::string::npos || eq == 0) throw std::invalid_argument("--param must be NAME=VALUE (got \"" + v + "\")");
-      r.reference_model.params.push_back({v.substr(0, eq), parse_number("--param " + v.substr(0, eq), v.substr(eq + 1))});
-    } else if (a == "--filter") {
-      r.filter = parse_enum<wire::FilterKind>(a, v, "FILTER_");
-      have_filter = true;
-    } else if (a == "--ar-order") {
-      const double n = parse_number(a, v);
-      if (n < 1 || n > vrft::kMaxSpectralArOrder || n != std::floor(n))
-        throw std::invalid_argument("--ar-order must be an integer 1.." + std::to_string(vrft::kMaxSpectralArOrder) +
-                                    " (got " + v + ")");
-      r.spectral_ar_order = static_cast<std::int32_t>(n);
-    } else if (a == "--user-num") {
-      r.user_filter.num = parse_list(a, v);
-    } else if (a == "--user-den") {
-      r.user_filter.den = parse_list(a, v);
-    } else if (a.rfind("--trial-", 0) == 0 && design_flag(a, a.substr(8), v, r.trial)) {
-      // a field of the guarded trial
-    } else if (design_flag(a, a.substr(2), v, r.experiment)) {
-      // a field of the experiment
-    } else if (a == "--tones-hz") {
-      r.experiment.tones_hz = parse_list(a, v);
-    } else if (a == "--seed") {
-      const double s = parse_number(a, v);
-      if (s < 0 || s > 4294967295.0 || s != std::floor(s)) {
-        throw std::invalid_argument("--seed must be an integer 0..4294967295 (got " + v + ")");
-      }
-      r.experiment.seed = static_cast<std::uint32_t>(s);
-    } else if (a == "--policy") {
-      if (v == "log") r.policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
-      else if (v == "approve") r.policy = wire::ApplyPolicy::APPLY_ON_APPROVAL;
-      else if (v == "guarded") r.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
-      else throw std::invalid_argument("--policy must be log, approve or guarded (got \"" + v + "\")");
-    } else if (a == "--experiment-timeout-s") {
-      r.experiment_timeout_s = parse_positive(a, v);
-    } else if (a == "--job-timeout-s") {
-      r.job_timeout_s = parse_positive(a, v);
-    } else if (a == "--job-id") {
-      r.job_id = v;
-    } else if (a == "--requester") {
-      r.req.requester = v;
-    } else if (a == "--wait-s") {
-      t.wait_s = parse_positive(a, v);
-      have_wait = true;
-    } else {
-      throw std::invalid_argument("unknown flag " + a);
-    }
+    r.experiment.seed = static_cast<std::uint32_t>(n);
+  });
+  add_design_flags(app, "--trial-", r.trial, "the guarded trial's");
+  add(app, "--policy", "log|approve|guarded", "what to do with the candidate (log)", [&r](const std::string& v) {
+    if (v == "log") r.policy = wire::ApplyPolicy::APPLY_LOG_ONLY;
+    else if (v == "approve") r.policy = wire::ApplyPolicy::APPLY_ON_APPROVAL;
+    else if (v == "guarded") r.policy = wire::ApplyPolicy::APPLY_GUARDED_TRIAL;
+    else throw std::invalid_argument("--policy must be log, approve or guarded (got \"" + v + "\")");
+  });
+  add(app, "--experiment-timeout-s", "S", "(60)", [&r](const std::string& v) { r.experiment_timeout_s = parse_positive("--experiment-timeout-s", v); });
+  add(app, "--job-timeout-s", "S", "(600)", [&r](const std::string& v) { r.job_timeout_s = parse_positive("--job-timeout-s", v); });
+  app.add_option("--job-id", r.job_id, "the job's id (default: job-<ms>-<pid>)")->type_name("ID");
+  app.add_option("--requester", r.req.requester, "identity sent with the request ($USER)")->type_name("NAME");
+  add(app, "--wait-s", "S", "wait this long for the result (job timeout + 30)", [&](const std::string& v) {
+    t.wait_s = parse_positive("--wait-s", v);
+    have_wait = true;
+  });
+  app.add_flag("--json", t.json, "print the result as JSON");
+  if (more) more(app);
+  std::ostringstream printed;
+  if (cli_args::parse(app, args, cli_args::kFlagWording, printed) == cli_args::Parsed::kPrinted) {
+    t.printed = printed.str();
+    return t;
   }
   if (r.asset_id.empty()) throw std::invalid_argument("--asset ID is required");
   if (r.loop_ids.empty()) throw std::invalid_argument("--loop ID is required");
@@ -271,29 +304,24 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
   return t;
 }
 
-JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester) {
+JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester,
+                       const std::string& command, const MoreFlags& more) {
   JobArgs j;
   j.requester = default_requester;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") {
-      j.help = true;
-      return j;
-    }
-    if (a == "--json") {
-      j.json = true;
-    } else if (a == "--requester" || a == "--wait-s") {
-      if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-      const std::string& v = args[++i];
-      if (a == "--requester") j.requester = v;
-      else j.wait_s = parse_positive(a, v);
-    } else if (a.rfind("--", 0) == 0) {
-      throw std::invalid_argument("unknown flag " + a);
-    } else if (needs_job && j.job_id.empty()) {
-      j.job_id = a;
-    } else {
-      throw std::invalid_argument("unexpected argument \"" + a + "\"");
-    }
+  if (command == "jobs") j.wait_s = 2.0;
+  CLI::App app("", "sintonia " + command);
+  cli_args::describe(app, "sintonia-" + command,
+                     std::string(needs_job ? "JOB " : "") + "[--requester NAME] [--wait-s S (" +
+                         (command == "jobs" ? "2" : "30") + ")] [--json] [transport flags]");
+  if (needs_job) app.add_option("JOB", j.job_id, "the job id");
+  app.add_option("--requester", j.requester, "identity sent with the request ($USER)")->type_name("NAME");
+  add(app, "--wait-s", "S", "seconds to wait", [&j](const std::string& v) { j.wait_s = parse_positive("--wait-s", v); });
+  app.add_flag("--json", j.json, "print JSON");
+  if (more) more(app);
+  std::ostringstream printed;
+  if (cli_args::parse(app, args, cli_args::kFlagWording, printed) == cli_args::Parsed::kPrinted) {
+    j.printed = printed.str();
+    return j;
   }
   if (needs_job && j.job_id.empty()) throw std::invalid_argument("JOB (the job id) is required");
   return j;

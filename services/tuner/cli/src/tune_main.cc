@@ -42,43 +42,6 @@ std::string request_id() {
          std::to_string(n++);
 }
 
-std::string usage() {
-  const std::string c = kCmd;
-  if (c == "tune") {
-    return "usage: sintonia tune --asset ID --loop ID[,ID] --reference KIND [options] [transport flags]\n"
-           "  --recipe generic|quadcopter_cascade|ups|lpv (generic)\n"
-           "  --method standard|iv|flexible|lpv|feedback|joint (standard)\n"
-           "  --class p|pi|pid|linear_tf|resonant|lpv_pid|feedback_gain (required for generic, lpv)\n"
-           "  --reference explicit|quadcopter_rate|quadcopter_angle|quadcopter_velocity|ups|second_order\n"
-           "  --num LIST --den LIST     explicit reference model Td(z), highest power first\n"
-           "  --param NAME=VALUE        designer parameter (repeatable), e.g. t_m_s=0.5\n"
-           "  --filter td_one_minus_td|unity|td_squared_normalized|user|spectral|td_squared\n"
-           "                            (the method's: td_squared_normalized for flexible,\n"
-           "                            td_squared for feedback, else td_one_minus_td)\n"
-           "  --ar-order N              spectral: the AR order of its spectra, 1..32 (8)\n"
-           "  --user-num LIST --user-den LIST\n"
-           "  --excitation multisine|square|prbs|steps|pulse_train|pulse_train_x5|sine|ref_steps\n"
-           "  --amplitude A --offset O --duration-s S --period-s S --tones-hz LIST --seed N\n"
-           "  --levels LIST             steps, ref_steps: offset + amplitude * each level, held period-s\n"
-           "  --output-limit Y --max-saturation-s S\n"
-           "  --settle-s S              run the loop as it is this long before each trial (0; the\n"
-           "                            quadcopter_cascade recipe uses 3 when 0)\n"
-           "  --trial-excitation pulse_train|pulse_train_x5|sine|ref_steps  --trial-amplitude A\n"
-           "  --trial-offset O --trial-duration-s S --trial-period-s S --trial-levels LIST\n"
-           "  --trial-output-limit Y --trial-max-saturation-s S --trial-settle-s S\n"
-           "                            the guarded trial (generic, lpv); default: from the experiment\n"
-           "                            (its limits and settle time also where the trial gives none)\n"
-           "  --policy log|approve|guarded (log)\n"
-           "  --experiment-timeout-s S (60)  --job-timeout-s S (600)\n"
-           "  --job-id ID  --requester NAME ($USER)  --wait-s S (job timeout + 30)  --json\n"
-           "  --spec FILE               \"flag = value\" lines; the command line overrides them\n"
-           "exit: 0 done, 1 rejected/failed/aborted/rolled back, 2 usage, 3 timeout\n";
-  }
-  if (c == "jobs") return "usage: sintonia jobs [--wait-s S (2)] [--json] [transport flags]\n";
-  if (c == "watch") return "usage: sintonia watch JOB [--wait-s S (30)] [--json] [transport flags]\n";
-  return "usage: sintonia " + c + " JOB [--requester NAME] [--wait-s S (30)] [transport flags]\n";
-}
-
 // Latest JobStatus and the JobResult of the jobs seen (both topics keep the last value per job).
 class JobWatch {
  public:
@@ -233,31 +196,26 @@ int control(st::Transport& t, const cli::JobArgs& a, wire::JobAction action) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
+  const std::vector<std::string> args(argv + 1, argv + argc);
   const std::string cmd = kCmd;
   st::Config tconfig;
   cli::TuneArgs tune_args;
   cli::JobArgs job_args;
+  const auto transport_flags = [&tconfig](CLI::App& app) { st::add_transport_flags(app, tconfig); };
   try {
-    tconfig = st::parse_transport_flags(args);
     if (cmd == "tune") {
       const std::string job_id = "job-" + std::to_string(wall_ns() / 1000000) + "-" + std::to_string(getpid());
-      tune_args = cli::parse_tune_args(args, job_id, user());
-      if (tune_args.help) {
-        std::cout << usage() << st::kTransportFlagsHelp;
-        return 0;
-      }
+      tune_args = cli::parse_tune_args(args, job_id, user(), transport_flags);
     } else {
-      job_args = cli::parse_job_args(args, cmd != "jobs", user());
-      if (cmd == "jobs" && job_args.wait_s == 30.0) job_args.wait_s = 2.0;
-      if (job_args.help) {
-        std::cout << usage() << st::kTransportFlagsHelp;
-        return 0;
-      }
+      job_args = cli::parse_job_args(args, cmd != "jobs", user(), cmd, transport_flags);
     }
   } catch (const std::exception& e) {
-    std::cerr << "sintonia " << cmd << ": " << e.what() << "\n" << usage();
+    std::cerr << "sintonia " << cmd << ": " << e.what() << " (see sintonia " << cmd << " --help)\n";
     return 2;
+  }
+  if (const std::string& printed = cmd == "tune" ? tune_args.printed : job_args.printed; !printed.empty()) {
+    std::cout << printed;
+    return 0;
   }
   try {
     tconfig.participant_name = "sintonia-" + cmd;

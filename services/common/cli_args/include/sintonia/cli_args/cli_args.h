@@ -27,19 +27,22 @@ inline const Wording kArgumentWording{"unknown argument '{}' (see --help)", "une
 
 // Sets up `app` (and call it again for each subcommand): the help's usage line is
 // "usage: <app name> SYNOPSIS", `footer` (examples, exit codes) ends it; --version prints
-// "PROGRAM SINTONIA_VERSION"; a scalar option given twice keeps the last value.
+// "PROGRAM SINTONIA_VERSION"; an option given twice keeps the last value (set
+// app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::Throw) after describe() for
+// "FLAG given more than once").
 void describe(CLI::App& app, const std::string& program, const std::string& synopsis, const std::string& footer = "");
 
 enum class Parsed { kRun, kPrinted };
 // Parses `args` (the arguments after the program name). --help, --version and --complete-words
 // print their text to `out` and return kPrinted (exit 0). Throws std::invalid_argument: `wording`
-// for an unknown flag or a stray argument, "FLAG needs a value" for a missing value, CLI11's own
-// message for any other parse error; what an option's callback throws passes through.
+// for an unknown flag or a stray argument, "FLAG needs a value" for a missing value, "FLAG given
+// more than once", CLI11's own message for any other parse error; what an option's callback throws
+// passes through.
 Parsed parse(CLI::App& app, const std::vector<std::string>& args, const Wording& wording, std::ostream& out);
 
 // parse() for a program that reads some arguments itself: returns those no option took, in their
-// order; throws std::invalid_argument "FLAG needs a value" (or CLI11's message for another parse
-// error). --help and the like are thrown as CLI11 throws them.
+// order; throws std::invalid_argument as parse() does. --help and the like are thrown as CLI11
+// throws them.
 std::vector<std::string> parse_known(CLI::App& app, const std::vector<std::string>& args);
 
 // The arguments after argv[0].
@@ -49,5 +52,17 @@ std::vector<std::string> args_of(int argc, char** argv);
 std::optional<double> finite(const std::string& text);
 // finite(text), else std::invalid_argument "FLAG must be a finite number (got "TEXT")".
 double number(const std::string& flag, const std::string& text);
+
+// An option whose value is a finite number (number()), stored into `into` (a double or a
+// std::optional<double>, which must outlive the parse).
+template <class T>
+CLI::Option* add_number(CLI::App& app, const std::string& flag, T& into, const std::string& help) {
+  return app.add_option_function<std::string>(flag, [&into, flag](const std::string& v) { into = number(flag, v); },
+                                               help);
+}
+
+// An option given once per value (--data A --data B): every value, in order.
+CLI::Option* add_repeated(CLI::App& app, const std::string& flag, std::vector<std::string>& into,
+                          const std::string& help);
 
 }  // namespace sintonia::cli_args

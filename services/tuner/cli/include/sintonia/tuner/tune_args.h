@@ -2,10 +2,15 @@
 // `sintonia tune` and the job commands (watch, jobs, abort, approve, reject): the pure part —
 // flags to a TuningRequest, and the text/JSON renderings of JobStatus and JobResult. The DDS part
 // is tune_main.cc.
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "sintonia/wire/types.h"
+
+namespace CLI {
+class App;
+}
 
 namespace sintonia::tuner::cli {
 
@@ -34,25 +39,30 @@ struct TuneArgs {
   wire::TuningRequest request;
   double wait_s = 0.0;
   bool json = false;
-  bool help = false;
+  std::string printed;  // --help, --version or --complete-words: the text to print (and exit 0)
 };
+
+/// More flags on the command's CLI11 App (the transport flags, flags.h), parsed with its own.
+using MoreFlags = std::function<void(CLI::App&)>;
 
 /// Throws std::invalid_argument naming the flag and the allowed values, e.g.
 /// "--policy must be log, approve or guarded (got \"maybe\")". `default_job_id` and
 /// `default_requester` fill --job-id and --requester when absent; required: --asset, --loop,
 /// --class (generic and lpv), --reference.
 TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& default_job_id,
-                         const std::string& default_requester);
+                         const std::string& default_requester, const MoreFlags& more = {});
 
-/// Flags of watch/abort/approve/reject: JOB [--requester NAME] [--wait-s S] [--json].
+/// Flags of watch/abort/approve/reject (`command`): JOB [--requester NAME] [--wait-s S (30)] [--json];
+/// jobs: no JOB, --wait-s S (2).
 struct JobArgs {
   std::string job_id;
   std::string requester;
   double wait_s = 30.0;
   bool json = false;
-  bool help = false;
+  std::string printed;  // as TuneArgs::printed
 };
-JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester);
+JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester,
+                       const std::string& command = "watch", const MoreFlags& more = {});
 
 /// "[#####.....]  45%": width cells between the brackets, round(pct/100 * width) of them filled
 /// (half away from zero); pct clamped to 0..100, NaN as 0.
