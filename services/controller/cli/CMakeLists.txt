@@ -2,7 +2,7 @@
 # output formatting over the wire structs) and, with DDS, the commands over the transport.
 add_library(sintonia_ops STATIC src/ops.cc)
 target_include_directories(sintonia_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(sintonia_ops PUBLIC sintonia_wire PRIVATE sintonia_json sintonia_text sintonia_gain_text)
+target_link_libraries(sintonia_ops PUBLIC sintonia_wire sintonia_cli_args PRIVATE sintonia_json sintonia_text sintonia_gain_text)
 sintonia_strict(sintonia_ops)
 
 sintonia_gtest(ops_test unit test/ops_test.cc)

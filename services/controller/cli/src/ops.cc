@@ -4,26 +4,19 @@
 #include <cmath>
 #include <sstream>
 
+#include "sintonia/cli_args/cli_args.h"
 #include "sintonia/json/json.h"
 #include "sintonia/text/text.h"
 #include "sintonia/gain_text/gain_text.h"
 
 namespace sintonia::ops {
 
-const char* const kGainsHelp = R"(usage: sintonia gains [--asset A] [--loop L] [--history] [--json] [--timeout S] [transport flags]
+namespace {
 
-Prints the live gain set of every loop (or of the one asked for), as the controllers publish it on
-the GainState topic (a late joiner receives the current state of each loop).
-
-options:
-  --asset A      only this asset's loops
-  --loop L       only this loop (needs --asset)
-  --history      also print the committed versions, oldest first
-  --json         print one JSON document {"loops":[...]} instead of one line per loop
-  --timeout S    seconds to wait for the gain states (default 5)
-  -h, --help     this text
-
-examples:
+constexpr const char* kGainsDescription =
+    "Prints the live gain set of every loop (or of the one asked for), as the controllers publish it on\n"
+    "the GainState topic (a late joiner receives the current state of each loop).";
+constexpr const char* kGainsFooter = R"(examples:
   sintonia gains --vendor cyclone --domain 7
   sintonia gains --asset quad-a --loop rate --history
   sintonia gains --json | jq '.loops[] | {loop_id, version}'
@@ -32,26 +25,12 @@ exit codes: 0 printed; 1 the given asset/loop sent no gain state within the time
             2 usage or transport error; 3 no gain state at all within the timeout
 )";
 
-const char* const kRollbackHelp = R"(usage: sintonia rollback --asset A --loop L --to VERSION [--requester ID] [--expected V] [--json] [--timeout S] [transport flags]
-
-Returns a loop to the gains of a committed version. The controller commits them as a new version
-(versions only grow), applied at a sample boundary. The request names the live version read from
-the GainState topic as its expected version, so a concurrent change is refused as stale; the live
-state is read again afterwards to confirm the change (or, on refusal, that nothing changed).
-
-options:
-  --asset A        the asset (required)
-  --loop L         the loop (required)
-  --to VERSION     the committed version to return to, >= 1 (required)
-  --requester ID   identity sent with the request (default: the login name, $USER); loops with
-                   allowed_requesters refuse other identities
-  --expected V     send V as the expected live version instead of the one just read (for scripts
-                   that checked the state earlier: refused as stale when the loop has moved on)
-  --json           print one JSON document instead of text
-  --timeout S      seconds to wait for each of: the gain state, the service, the reply (default 5)
-  -h, --help       this text
-
-examples:
+constexpr const char* kRollbackDescription =
+    "Returns a loop to the gains of a committed version. The controller commits them as a new version\n"
+    "(versions only grow), applied at a sample boundary. The request names the live version read from\n"
+    "the GainState topic as its expected version, so a concurrent change is refused as stale; the live\n"
+    "state is read again afterwards to confirm the change (or, on refusal, that nothing changed).";
+constexpr const char* kRollbackFooter = R"(examples:
   sintonia gains --asset quad-a --loop rate --history      # see the committed versions
   sintonia rollback --asset quad-a --loop rate --to 1
   sintonia rollback --asset ups-1 --loop voltage --to 3 --requester ops-alice --json
@@ -62,26 +41,14 @@ exit codes: 0 rolled back (and confirmed on the GainState topic); 1 refused (unk
             live state did not confirm the reply)
 )";
 
-const char* const kModeHelp = R"(usage: sintonia mode ASSET [rate|stabilized|position] [--requester ID] [--json] [--timeout S] [transport flags]
-
-Prints or sets the flight mode of a quadcopter roll cascade (thesis 000 §3.1): the external reference
-drives the rate loop (rate), the angle loop (stabilized) or the velocity loop (position); the levels
-outside it are not run and their samples say so. The switch happens at a sample boundary and is
-bumpless (an outer level resumes from the reference its inner level was using). The live mode is read
-from the ModeState topic (a late joiner receives it), and read again after a switch to confirm it
-(or, on refusal, that nothing changed).
-
-arguments:
-  ASSET            the asset (required)
-  MODE             rate, stabilized or position; without it the live mode is printed
-
-options:
-  --requester ID   identity sent with the request (default: the login name, $USER)
-  --json           print one JSON document instead of text
-  --timeout S      seconds to wait for each of: the mode state, the service, the reply (default 5)
-  -h, --help       this text
-
-examples:
+constexpr const char* kModeDescription =
+    "Prints or sets the flight mode of a quadcopter roll cascade (thesis 000 §3.1): the external reference\n"
+    "drives the rate loop (rate), the angle loop (stabilized) or the velocity loop (position); the levels\n"
+    "outside it are not run and their samples say so. The switch happens at a sample boundary and is\n"
+    "bumpless (an outer level resumes from the reference its inner level was using). The live mode is read\n"
+    "from the ModeState topic (a late joiner receives it), and read again after a switch to confirm it\n"
+    "(or, on refusal, that nothing changed).";
+constexpr const char* kModeFooter = R"(examples:
   sintonia mode quad-1                      # the live mode and the step it runs from
   sintonia mode quad-1 stabilized
   sintonia mode quad-1 position --json --vendor cyclone --domain 7
@@ -91,8 +58,6 @@ exit codes: 0 printed / switched (and confirmed on the ModeState topic); 1 refus
             for the asset within the timeout; 2 usage or transport error; 3 timeout (no service or
             reply, or the live state did not confirm the switch)
 )";
-
-namespace {
 
 double parse_timeout(const std::string& v) {
   double t = 0;
@@ -112,76 +77,114 @@ std::uint64_t parse_version(const std::string& flag, const std::string& v) {
   return n;
 }
 
-const std::string& value_of(const std::vector<std::string>& args, std::size_t& i) {
-  if (i + 1 >= args.size()) throw UsageError(args[i] + " needs a value");
-  const std::string& v = args[++i];
-  if (v.empty()) throw UsageError(args[i - 1] + " must not be empty");
-  return v;
+// A flag whose value must not be empty.
+CLI::Option* add_text(CLI::App& app, const std::string& flag, std::string& into, const std::string& help) {
+  return app.add_option_function<std::string>(
+      flag,
+      [&into, flag](const std::string& v) {
+        if (v.empty()) throw UsageError(flag + " must not be empty");
+        into = v;
+      },
+      help);
+}
+
+void add_timeout(CLI::App& app, double& into, const std::string& what) {
+  app.add_option_function<std::string>(
+         "--timeout", [&into](const std::string& v) { into = parse_timeout(v); },
+         "seconds to wait for " + what + " (default 5)")
+      ->type_name("S");
+}
+
+// Parses `args` on `app` (with `more` flags); nullopt to run, else the text to print.
+std::optional<std::string> parse(CLI::App& app, const std::vector<std::string>& args, const MoreFlags& more,
+                                 const cli_args::Wording& wording = cli_args::kArgumentWording) {
+  if (more) more(app);
+  std::ostringstream printed;
+  try {
+    if (cli_args::parse(app, args, wording, printed) == cli_args::Parsed::kPrinted) return printed.str();
+  } catch (const UsageError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  return std::nullopt;
 }
 
 }  // namespace
 
-GainsOptions parse_gains_args(const std::vector<std::string>& args) {
+GainsOptions parse_gains_args(const std::vector<std::string>& args, const MoreFlags& more) {
   GainsOptions o;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") o.help = true;
-    else if (a == "--history") o.history = true;
-    else if (a == "--json") o.json = true;
-    else if (a == "--asset") o.asset_id = value_of(args, i);
-    else if (a == "--loop") o.loop_id = value_of(args, i);
-    else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
-    else throw UsageError("unknown argument '" + a + "' (see --help)");
-  }
-  if (!o.help && !o.loop_id.empty() && o.asset_id.empty()) throw UsageError("--loop needs --asset");
+  CLI::App app(kGainsDescription, "sintonia gains");
+  cli_args::describe(app, "sintonia-gains", "[--asset A] [--loop L] [--history] [--json] [--timeout S] [transport flags]",
+                     kGainsFooter);
+  add_text(app, "--asset", o.asset_id, "only this asset's loops")->type_name("A");
+  add_text(app, "--loop", o.loop_id, "only this loop (needs --asset)")->type_name("L");
+  app.add_flag("--history", o.history, "also print the committed versions, oldest first");
+  app.add_flag("--json", o.json, "print one JSON document {\"loops\":[...]} instead of one line per loop");
+  add_timeout(app, o.timeout_s, "the gain states");
+  if ((o.help = parse(app, args, more))) return o;
+  if (!o.loop_id.empty() && o.asset_id.empty()) throw UsageError("--loop needs --asset");
   return o;
 }
 
-RollbackOptions parse_rollback_args(const std::vector<std::string>& args) {
+RollbackOptions parse_rollback_args(const std::vector<std::string>& args, const MoreFlags& more) {
   RollbackOptions o;
   bool have_to = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") o.help = true;
-    else if (a == "--json") o.json = true;
-    else if (a == "--asset") o.asset_id = value_of(args, i);
-    else if (a == "--loop") o.loop_id = value_of(args, i);
-    else if (a == "--requester") o.requester = value_of(args, i);
-    else if (a == "--to") {
-      o.to_version = parse_version("--to", value_of(args, i));
-      have_to = true;
-    } else if (a == "--expected") o.expected_version = parse_version("--expected", value_of(args, i)); else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
-    else throw UsageError("unknown argument '" + a + "' (see --help)");
-  }
-  if (o.help) return o;
+  CLI::App app(kRollbackDescription, "sintonia rollback");
+  cli_args::describe(app, "sintonia-rollback",
+                     "--asset A --loop L --to VERSION [--requester ID] [--expected V] [--json] [--timeout S] "
+                     "[transport flags]",
+                     kRollbackFooter);
+  add_text(app, "--asset", o.asset_id, "the asset (required)")->type_name("A");
+  add_text(app, "--loop", o.loop_id, "the loop (required)")->type_name("L");
+  app.add_option_function<std::string>(
+         "--to",
+         [&](const std::string& v) {
+           o.to_version = parse_version("--to", v);
+           have_to = true;
+         },
+         "the committed version to return to, >= 1 (required)")
+      ->type_name("VERSION");
+  add_text(app, "--requester", o.requester,
+           "identity sent with the request (default: the login name, $USER); loops with\n"
+           "allowed_requesters refuse other identities")
+      ->type_name("ID");
+  app.add_option_function<std::string>(
+         "--expected", [&o](const std::string& v) { o.expected_version = parse_version("--expected", v); },
+         "send V as the expected live version instead of the one just read (for scripts\n"
+         "that checked the state earlier: refused as stale when the loop has moved on)")
+      ->type_name("V");
+  app.add_flag("--json", o.json, "print one JSON document instead of text");
+  add_timeout(app, o.timeout_s, "each of: the gain state, the service, the reply");
+  if ((o.help = parse(app, args, more))) return o;
   if (o.asset_id.empty()) throw UsageError("--asset A is required");
   if (o.loop_id.empty()) throw UsageError("--loop L is required");
   if (!have_to) throw UsageError("--to VERSION is required");
   return o;
 }
 
-ModeOptions parse_mode_args(const std::vector<std::string>& args) {
+ModeOptions parse_mode_args(const std::vector<std::string>& args, const MoreFlags& more) {
   ModeOptions o;
-  std::vector<std::string> positional;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--help" || a == "-h") o.help = true;
-    else if (a == "--json") o.json = true;
-    else if (a == "--requester") o.requester = value_of(args, i);
-    else if (a == "--timeout") o.timeout_s = parse_timeout(value_of(args, i));
-    else if (a.rfind("-", 0) == 0) throw UsageError("unknown argument '" + a + "' (see --help)");
-    else positional.push_back(a);
-  }
-  if (o.help) return o;
-  if (positional.empty()) throw UsageError("ASSET is required");
-  if (positional.size() > 2) throw UsageError("unexpected argument '" + positional[2] + "' (usage: sintonia mode ASSET [MODE])");
-  o.asset_id = positional[0];
-  if (positional.size() == 2) {
-    const std::string& m = positional[1];
-    if (m == "rate") o.mode = wire::FlightMode::MODE_RATE;
-    else if (m == "stabilized") o.mode = wire::FlightMode::MODE_STABILIZED;
-    else if (m == "position") o.mode = wire::FlightMode::MODE_POSITION;
-    else throw UsageError("MODE must be rate, stabilized or position (got '" + m + "')");
+  std::string mode;
+  CLI::App app(kModeDescription, "sintonia mode");
+  cli_args::describe(app, "sintonia-mode",
+                     "ASSET [rate|stabilized|position] [--requester ID] [--json] [--timeout S] [transport flags]",
+                     kModeFooter);
+  app.add_option("ASSET", o.asset_id, "the asset (required)");
+  app.add_option("MODE", mode, "rate, stabilized or position; without it the live mode is printed");
+  add_text(app, "--requester", o.requester, "identity sent with the request (default: the login name, $USER)")
+      ->type_name("ID");
+  app.add_flag("--json", o.json, "print one JSON document instead of text");
+  add_timeout(app, o.timeout_s, "each of: the mode state, the service, the reply");
+  const cli_args::Wording wording{cli_args::kArgumentWording.unknown_flag,
+                                  "unexpected argument '{}' (usage: sintonia mode ASSET [MODE])"};
+  if ((o.help = parse(app, args, more, wording))) return o;
+  if (o.asset_id.empty()) throw UsageError("ASSET is required");
+  if (!mode.empty()) {
+    if (mode == "rate") o.mode = wire::FlightMode::MODE_RATE;
+    else if (mode == "stabilized") o.mode = wire::FlightMode::MODE_STABILIZED;
+    else if (mode == "position") o.mode = wire::FlightMode::MODE_POSITION;
+    else throw UsageError("MODE must be rate, stabilized or position (got '" + mode + "')");
   }
   return o;
 }

@@ -96,17 +96,16 @@ std::string requester_or_default(const std::string& given) {
 // The transport flags and the command's own (`parse` turns the rest into Options). Returns the exit
 // code to stop with (a usage error, or --help printed), or nullopt to go on.
 template <class Options, class Parse>
-std::optional<int> parse_command(std::vector<std::string>& args, const std::string& name, const char* help,
-                                 Parse parse, st::Config& tc, Options& o, std::ostream& out, std::ostream& err) {
+std::optional<int> parse_command(const std::vector<std::string>& args, const std::string& name, Parse parse,
+                                 st::Config& tc, Options& o, std::ostream& out, std::ostream& err) {
   try {
-    tc = st::parse_transport_flags(args);
-    o = parse(args);
+    o = parse(args, [&tc](CLI::App& app) { st::add_transport_flags(app, tc); });
   } catch (const std::exception& e) {
     err << "sintonia " << name << ": " << e.what() << "\n";
     return kExitUsage;
   }
   if (o.help) {
-    out << help << "\ntransport flags:\n" << st::kTransportFlagsHelp;
+    out << *o.help;
     return kExitOk;
   }
   tc.participant_name = "sintonia-" + name;
@@ -128,7 +127,7 @@ bool state_agrees(bool accepted, Applied applied, Unchanged unchanged, std::chro
 int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
   st::Config tc;
   GainsOptions o;
-  if (const auto stop = parse_command(args, "gains", kGainsHelp, parse_gains_args, tc, o, out, err)) return *stop;
+  if (const auto stop = parse_command(args, "gains", parse_gains_args, tc, o, out, err)) return *stop;
   std::map<std::string, wire::GainState> states;
   try {
     auto transport = st::make_transport(tc);
@@ -165,7 +164,7 @@ int run_gains(std::vector<std::string> args, std::ostream& out, std::ostream& er
 int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
   st::Config tc;
   RollbackOptions o;
-  if (const auto stop = parse_command(args, "rollback", kRollbackHelp, parse_rollback_args, tc, o, out, err)) return *stop;
+  if (const auto stop = parse_command(args, "rollback", parse_rollback_args, tc, o, out, err)) return *stop;
   o.requester = requester_or_default(o.requester);
   const std::string key = loop_key(o.asset_id, o.loop_id);
   const auto timeout = to_ms(o.timeout_s);
@@ -234,7 +233,7 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
 int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err) {
   st::Config tc;
   ModeOptions o;
-  if (const auto stop = parse_command(args, "mode", kModeHelp, parse_mode_args, tc, o, out, err)) return *stop;
+  if (const auto stop = parse_command(args, "mode", parse_mode_args, tc, o, out, err)) return *stop;
   o.requester = requester_or_default(o.requester);
   const auto timeout = to_ms(o.timeout_s);
   ModeOutcome outcome;

@@ -281,7 +281,7 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
   if (more) more(app);
   std::ostringstream printed;
   if (cli_args::parse(app, args, cli_args::kFlagWording, printed) == cli_args::Parsed::kPrinted) {
-    t.printed = printed.str();
+    t.help = printed.str();
     return t;
   }
   if (r.asset_id.empty()) throw std::invalid_argument("--asset ID is required");
@@ -320,7 +320,7 @@ JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std:
   if (more) more(app);
   std::ostringstream printed;
   if (cli_args::parse(app, args, cli_args::kFlagWording, printed) == cli_args::Parsed::kPrinted) {
-    j.printed = printed.str();
+    j.help = printed.str();
     return j;
   }
   if (needs_job && j.job_id.empty()) throw std::invalid_argument("JOB (the job id) is required");

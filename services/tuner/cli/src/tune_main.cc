@@ -213,8 +213,8 @@ int main(int argc, char** argv) {
     std::cerr << "sintonia " << cmd << ": " << e.what() << " (see sintonia " << cmd << " --help)\n";
     return 2;
   }
-  if (const std::string& printed = cmd == "tune" ? tune_args.printed : job_args.printed; !printed.empty()) {
-    std::cout << printed;
+  if (const auto& help = cmd == "tune" ? tune_args.help : job_args.help) {
+    std::cout << *help;
     return 0;
   }
   try {

@@ -8,6 +8,7 @@
 //     shell completion of `sintonia completion bash` asks each command for;
 //   - parse errors in the words each program has always used (Wording).
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -31,6 +32,9 @@ inline const Wording kArgumentWording{"unknown argument '{}' (see --help)", "une
 // app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::Throw) after describe() for
 // "FLAG given more than once").
 void describe(CLI::App& app, const std::string& program, const std::string& synopsis, const std::string& footer = "");
+
+// More flags a caller declares on a command's App (the transport flags, flags.h).
+using MoreFlags = std::function<void(CLI::App&)>;
 
 enum class Parsed { kRun, kPrinted };
 // Parses `args` (the arguments after the program name). --help, --version and --complete-words

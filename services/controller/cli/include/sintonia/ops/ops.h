@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "sintonia/cli_args/cli_args.h"
 #include "sintonia/wire/types.h"
 
 namespace sintonia::ops {
@@ -34,7 +35,7 @@ struct GainsOptions {
   bool history = false;
   bool json = false;
   double timeout_s = 5.0;  // > 0
-  bool help = false;
+  std::optional<std::string> help;  // --help, --version or --complete-words: the text to print
 };
 
 struct RollbackOptions {
@@ -45,7 +46,7 @@ struct RollbackOptions {
   std::optional<std::uint64_t> expected_version;  // --expected: sent instead of the live version
   bool json = false;
   double timeout_s = 5.0;  // > 0
-  bool help = false;
+  std::optional<std::string> help;  // --help, --version or --complete-words: the text to print
 };
 
 struct ModeOptions {
@@ -54,19 +55,17 @@ struct ModeOptions {
   std::string requester;                  // empty: the caller picks a default (the login name)
   bool json = false;
   double timeout_s = 5.0;  // > 0
-  bool help = false;
+  std::optional<std::string> help;  // --help, --version or --complete-words: the text to print
 };
 
-// Parse the command's own flags (the transport flags must already be removed, flags.h).
-// Throws UsageError naming the flag, e.g. "--to must be an integer >= 1 (got 'x')".
-GainsOptions parse_gains_args(const std::vector<std::string>& args);
-RollbackOptions parse_rollback_args(const std::vector<std::string>& args);
-// `MODE` is rate, stabilized or position, e.g. "MODE must be rate, stabilized or position (got 'acro')".
-ModeOptions parse_mode_args(const std::vector<std::string>& args);
+using cli_args::MoreFlags;
 
-extern const char* const kGainsHelp;     // usage, flags, examples, exit codes (without transport flags)
-extern const char* const kRollbackHelp;
-extern const char* const kModeHelp;
+// Parse the command's flags (and `more`); --help's text is generated from them.
+// Throws UsageError naming the flag, e.g. "--to must be an integer >= 1 (got 'x')".
+GainsOptions parse_gains_args(const std::vector<std::string>& args, const MoreFlags& more = {});
+RollbackOptions parse_rollback_args(const std::vector<std::string>& args, const MoreFlags& more = {});
+// `MODE` is rate, stabilized or position, e.g. "MODE must be rate, stabilized or position (got 'acro')".
+ModeOptions parse_mode_args(const std::vector<std::string>& args, const MoreFlags& more = {});
 
 // "<asset>/<loop>", the key the commands use for a loop.
 std::string loop_key(const std::string& asset_id, const std::string& loop_id);

@@ -2,15 +2,12 @@
 // `sintonia tune` and the job commands (watch, jobs, abort, approve, reject): the pure part —
 // flags to a TuningRequest, and the text/JSON renderings of JobStatus and JobResult. The DDS part
 // is tune_main.cc.
-#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "sintonia/cli_args/cli_args.h"
 #include "sintonia/wire/types.h"
-
-namespace CLI {
-class App;
-}
 
 namespace sintonia::tuner::cli {
 
@@ -39,11 +36,10 @@ struct TuneArgs {
   wire::TuningRequest request;
   double wait_s = 0.0;
   bool json = false;
-  std::string printed;  // --help, --version or --complete-words: the text to print (and exit 0)
+  std::optional<std::string> help;  // --help, --version or --complete-words: the text to print (exit 0)
 };
 
-/// More flags on the command's CLI11 App (the transport flags, flags.h), parsed with its own.
-using MoreFlags = std::function<void(CLI::App&)>;
+using cli_args::MoreFlags;
 
 /// Throws std::invalid_argument naming the flag and the allowed values, e.g.
 /// "--policy must be log, approve or guarded (got \"maybe\")". `default_job_id` and
@@ -59,7 +55,7 @@ struct JobArgs {
   std::string requester;
   double wait_s = 30.0;
   bool json = false;
-  std::string printed;  // as TuneArgs::printed
+  std::optional<std::string> help;  // as TuneArgs::help
 };
 JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester,
                        const std::string& command = "watch", const MoreFlags& more = {});
