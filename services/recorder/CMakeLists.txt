@@ -30,7 +30,7 @@ target_link_libraries(sintonia_recorder_io PUBLIC sintonia_recorder_core)
 sintonia_strict(sintonia_recorder_io)
 
 add_executable(sintonia-record cli/sintonia_record_main.cc)
-target_link_libraries(sintonia-record PRIVATE sintonia_recorder_io sintonia_json)
+target_link_libraries(sintonia-record PRIVATE sintonia_recorder_io sintonia_json sintonia_cli_args)
 set_target_properties(sintonia-record PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
 install(TARGETS sintonia-record RUNTIME DESTINATION bin)
 sintonia_strict(sintonia-record)

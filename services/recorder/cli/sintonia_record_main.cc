@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "sintonia/cli_args/cli_args.h"
 #include "sintonia/json/json.h"
 #include "sintonia/recorder/posix_file.h"
 #include "sintonia/recorder/recorder.h"
@@ -25,38 +26,16 @@
 namespace {
 
 using namespace sintonia::recorder;
+namespace cli_args = sintonia::cli_args;
 
 constexpr int kOk = 0;
 constexpr int kFileProblem = 1;
 constexpr int kUsage = 2;
 
-const char* kHelp = R"(sintonia-record - inspect, export and repair Sintonia recordings (MCAP)
-
-Usage:
-  sintonia-record info [--json] [--fail-on-gaps] PATH...
-  sintonia-record export [--loop ASSET/LOOP] [--experiment ID | --from NS --to NS]
-                         [--out FILE.csv] [--fail-on-gaps] PATH...
-  sintonia-record dataset --loop ASSET/LOOP (--experiment ID | --from NS --to NS)
-                          --out FILE.mcap [--fail-on-gaps] PATH...
-  sintonia-record recover [--compression none|zstd|lz4] IN.mcap OUT.mcap
-  sintonia-record --help
-
-PATH is an .mcap file or a directory (searched recursively for *.mcap, in name order).
+constexpr const char* kSynopsis = "info|export|dataset|recover [options] PATH... (see COMMAND --help)";
+constexpr const char* kDescription = "Inspect, export and repair Sintonia recordings (MCAP).";
+constexpr const char* kFooter = R"(PATH is an .mcap file or a directory (searched recursively for *.mcap, in name order).
 A loop's files are <dir>/<asset>/<loop>/<start_ns>_<index>.mcap.
-
-Commands:
-  info     streams (topic, schema, message count, time span), chunks, compression, gaps and
-           losses recorded in the file, close state. --json prints one JSON object per line.
-  export   the samples of one loop as CSV with a header row (asset_id,loop_id,seq,step,stamp_ns,
-           ts_s,gain_version,experiment_id,reference,measurement,control,schedule,switched_off),
-           all of them or
-           between an experiment's STARTED and FINISHED/ABORTED markers or over [--from, --to]
-           (ns since the epoch). Loss figures go to stderr. --loop may be left out when the files
-           hold one loop.
-  dataset  the same selection written as a small MCAP file (the tuner's dataset), loss figures
-           printed as JSON on stdout.
-  recover  rewrites a file that was never closed (crash, kill -9, power loss) into a valid closed
-           file: keeps every intact chunk, drops a torn tail, rebuilds indexes and summary.
 
 Exit codes: 0 ok; 1 file problem (unreadable, not MCAP, not closed/corrupt, unknown loop or
 experiment, gaps present with --fail-on-gaps); 2 usage error.
@@ -100,32 +79,12 @@ void collect(const std::string& path, std::vector<std::string>& out) {
   out.push_back(path);  // a missing file is reported when read
 }
 
+// The flags of every command (each declares its own, setup() below).
 struct Args {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> values;
-  std::map<std::string, bool> flags;
+  std::vector<std::string> paths;
+  bool json = false, fail_on_gaps = false;
+  std::optional<std::string> loop, experiment, from, to, out, compression;
 };
-
-Args parse(int argc, char** argv, int from, const std::vector<std::string>& value_opts,
-           const std::vector<std::string>& flag_opts) {
-  Args a;
-  for (int i = from; i < argc; ++i) {
-    const std::string s = argv[i];
-    if (s.rfind("--", 0) == 0) {
-      if (std::find(flag_opts.begin(), flag_opts.end(), s) != flag_opts.end()) {
-        a.flags[s] = true;
-      } else if (std::find(value_opts.begin(), value_opts.end(), s) != value_opts.end()) {
-        if (i + 1 >= argc) throw UsageError{s + " needs a value"};
-        a.values[s] = argv[++i];
-      } else {
-        throw UsageError{"unknown option " + s};
-      }
-    } else {
-      a.positional.push_back(s);
-    }
-  }
-  return a;
-}
 
 std::int64_t parse_ns(const std::string& opt, const std::string& v) {
   try {
@@ -146,10 +105,9 @@ std::vector<std::string> files_of(const std::vector<std::string>& paths) {
   return files;
 }
 
-int cmd_info(int argc, char** argv) {
-  const Args a = parse(argc, argv, 2, {}, {"--json", "--fail-on-gaps"});
+int cmd_info(const Args& a) {
   int rc = kOk;
-  for (const auto& f : files_of(a.positional)) {
+  for (const auto& f : files_of(a.paths)) {
     sintonia::recorder::mcap::Bytes bytes;
     std::string err;
     if (!read_file(f, bytes, err)) {
@@ -159,9 +117,9 @@ int cmd_info(int argc, char** argv) {
     }
     try {
       const FileInfo info = inspect_file(bytes);
-      std::cout << (a.flags.count("--json") ? info_json(f, info) + "\n" : info_text(f, info) + "\n");
+      std::cout << (a.json ? info_json(f, info) + "\n" : info_text(f, info) + "\n");
       if (!info.scan.complete || !info.index_problem.empty()) rc = kFileProblem;
-      if (a.flags.count("--fail-on-gaps") && info.has_gaps()) rc = kFileProblem;
+      if (a.fail_on_gaps && info.has_gaps()) rc = kFileProblem;
     } catch (const std::exception& e) {
       std::cerr << "sintonia-record: " << f << ": " << e.what() << "\n";
       rc = kFileProblem;
@@ -178,8 +136,8 @@ struct Selection {
 Selection selection_of(const Args& a, const std::map<std::string, LoopRecording>& loops, bool need_range) {
   Selection s;
   std::string loop;
-  if (a.values.count("--loop")) {
-    loop = a.values.at("--loop");
+  if (a.loop) {
+    loop = *a.loop;
   } else if (loops.size() == 1) {
     loop = loops.begin()->first;
   } else {
@@ -191,16 +149,16 @@ Selection selection_of(const Args& a, const std::map<std::string, LoopRecording>
   if (slash == std::string::npos) throw UsageError{"--loop must be ASSET/LOOP (got \"" + loop + "\")"};
   s.req.asset_id = loop.substr(0, slash);
   s.req.loop_id = loop.substr(slash + 1);
-  const bool exp = a.values.count("--experiment") != 0;
-  const bool from = a.values.count("--from") != 0;
-  const bool to = a.values.count("--to") != 0;
+  const bool exp = a.experiment.has_value();
+  const bool from = a.from.has_value();
+  const bool to = a.to.has_value();
   if (exp && (from || to)) throw UsageError{"give --experiment or --from/--to, not both"};
   if (from != to) throw UsageError{"--from and --to go together"};
   if (exp) {
-    s.req.experiment_id = a.values.at("--experiment");
+    s.req.experiment_id = *a.experiment;
   } else if (from) {
-    s.req.from_ns = parse_ns("--from", a.values.at("--from"));
-    s.req.to_ns = parse_ns("--to", a.values.at("--to"));
+    s.req.from_ns = parse_ns("--from", *a.from);
+    s.req.to_ns = parse_ns("--to", *a.to);
   } else if (need_range) {
     throw UsageError{"give --experiment ID or --from NS --to NS"};
   } else {
@@ -244,9 +202,8 @@ int load(const std::vector<std::string>& files, std::vector<sintonia::recorder::
   return kOk;
 }
 
-int cmd_export(int argc, char** argv) {
-  const Args a = parse(argc, argv, 2, {"--loop", "--experiment", "--from", "--to", "--out"}, {"--fail-on-gaps"});
-  const auto files = files_of(a.positional);
+int cmd_export(const Args& a) {
+  const auto files = files_of(a.paths);
   std::vector<sintonia::recorder::mcap::Bytes> store;
   std::map<std::string, LoopRecording> loops;
   if (int rc = load(files, store, loops); rc != kOk) return rc;
@@ -258,34 +215,33 @@ int cmd_export(int argc, char** argv) {
     std::cerr << "sintonia-record: " << e.what() << "\n";
     return kFileProblem;
   }
-  if (a.values.count("--out")) {
-    std::ofstream out(a.values.at("--out"));
+  if (a.out) {
+    std::ofstream out(*a.out);
     if (!out) {
-      std::cerr << "sintonia-record: cannot write " << a.values.at("--out") << "\n";
+      std::cerr << "sintonia-record: cannot write " << *a.out << "\n";
       return kFileProblem;
     }
     write_samples_csv(s.req.asset_id, s.req.loop_id, d.samples, out);
     out.close();
     if (!out) {
-      std::cerr << "sintonia-record: write " << a.values.at("--out") << " failed\n";
+      std::cerr << "sintonia-record: write " << *a.out << " failed\n";
       return kFileProblem;
     }
   } else {
     write_samples_csv(s.req.asset_id, s.req.loop_id, d.samples, std::cout);
   }
   std::cerr << "loss: " << loss_json(d) << "\n";
-  if (a.flags.count("--fail-on-gaps") && !d.loss.complete()) {
+  if (a.fail_on_gaps && !d.loss.complete()) {
     std::cerr << "sintonia-record: " << d.loss.missing << " of " << d.loss.expected << " samples missing\n";
     return kFileProblem;
   }
   return kOk;
 }
 
-int cmd_dataset(int argc, char** argv) {
-  const Args a = parse(argc, argv, 2, {"--loop", "--experiment", "--from", "--to", "--out"}, {"--fail-on-gaps"});
-  if (!a.values.count("--out")) throw UsageError{"dataset needs --out FILE.mcap"};
-  if (!a.values.count("--loop")) throw UsageError{"dataset needs --loop ASSET/LOOP"};
-  const auto files = files_of(a.positional);
+int cmd_dataset(const Args& a) {
+  if (!a.out) throw UsageError{"dataset needs --out FILE.mcap"};
+  if (!a.loop) throw UsageError{"dataset needs --loop ASSET/LOOP"};
+  const auto files = files_of(a.paths);
   std::vector<sintonia::recorder::mcap::Bytes> store;
   std::map<std::string, LoopRecording> loops;
   if (int rc = load(files, store, loops); rc != kOk) return rc;
@@ -298,7 +254,7 @@ int cmd_dataset(int argc, char** argv) {
     return kFileProblem;
   }
   IoStatus st;
-  auto sink = PosixFileSink::create(a.values.at("--out"), st);
+  auto sink = PosixFileSink::create(*a.out, st);
   if (!sink) {
     std::cerr << "sintonia-record: " << st.error << "\n";
     return kFileProblem;
@@ -309,28 +265,27 @@ int cmd_dataset(int argc, char** argv) {
     return kFileProblem;
   }
   std::cout << loss_json(d) << "\n";
-  return (a.flags.count("--fail-on-gaps") && !d.loss.complete()) ? kFileProblem : kOk;
+  return (a.fail_on_gaps && !d.loss.complete()) ? kFileProblem : kOk;
 }
 
-int cmd_recover(int argc, char** argv) {
-  const Args a = parse(argc, argv, 2, {"--compression"}, {});
-  if (a.positional.size() != 2) throw UsageError{"recover needs IN.mcap OUT.mcap"};
+int cmd_recover(const Args& a) {
+  if (a.paths.size() != 2) throw UsageError{"recover needs IN.mcap OUT.mcap"};
   std::optional<sintonia::recorder::mcap::Compression> comp;
-  if (a.values.count("--compression")) {
+  if (a.compression) {
     try {
-      comp = sintonia::recorder::mcap::parse_compression(a.values.at("--compression"), "--compression");
+      comp = sintonia::recorder::mcap::parse_compression(*a.compression, "--compression");
     } catch (const std::invalid_argument& e) {
       throw UsageError{e.what()};
     }
   }
   sintonia::recorder::mcap::Bytes in;
   std::string err;
-  if (!read_file(a.positional[0], in, err)) {
+  if (!read_file(a.paths[0], in, err)) {
     std::cerr << "sintonia-record: " << err << "\n";
     return kFileProblem;
   }
   IoStatus st;
-  auto sink = PosixFileSink::create(a.positional[1], st);
+  auto sink = PosixFileSink::create(a.paths[1], st);
   if (!sink) {
     std::cerr << "sintonia-record: " << st.error << "\n";
     return kFileProblem;
@@ -341,40 +296,82 @@ int cmd_recover(int argc, char** argv) {
       std::cerr << "sintonia-record: " << r.output.error << "\n";
       return kFileProblem;
     }
-    std::cout << a.positional[1] << ": " << r.messages << " messages from " << r.chunks_in << " intact chunks; kept "
+    std::cout << a.paths[1] << ": " << r.messages << " messages from " << r.chunks_in << " intact chunks; kept "
               << r.kept_bytes << " of " << r.source_bytes << " bytes, dropped " << r.dropped_bytes
               << (r.source_complete ? " (source was already closed)" : " (" + r.source_problem + ")") << "\n";
   } catch (const std::exception& e) {
-    std::cerr << "sintonia-record: " << a.positional[0] << ": " << e.what() << "\n";
+    std::cerr << "sintonia-record: " << a.paths[0] << ": " << e.what() << "\n";
     return kFileProblem;
   }
   return kOk;
 }
 
+// The commands on `app`, each filling `a`; the one given runs.
+void setup(CLI::App& app, Args& a) {
+  cli_args::describe(app, "sintonia-record", kSynopsis, kFooter);
+  const auto command = [&](const char* name, const char* synopsis, const char* what) {
+    CLI::App* c = app.add_subcommand(name, what);
+    cli_args::describe(*c, "sintonia-record", synopsis);
+    return c;
+  };
+  const auto selection = [&a](CLI::App* c, const char* out) {
+    c->add_option("--loop", a.loop, "the loop; may be left out when the files hold one loop")->type_name("ASSET/LOOP");
+    c->add_option("--experiment", a.experiment, "between the experiment's STARTED and FINISHED/ABORTED markers")
+        ->type_name("ID");
+    c->add_option("--from", a.from, "over [--from, --to], ns since the epoch")->type_name("NS");
+    c->add_option("--to", a.to, "(with --from)")->type_name("NS");
+    c->add_option("--out", a.out, out)->type_name("FILE");
+    c->add_flag("--fail-on-gaps", a.fail_on_gaps, "exit 1 when samples are missing");
+    c->add_option("PATH", a.paths, "recordings: .mcap files or directories");
+  };
+  CLI::App* info = command("info", "[--json] [--fail-on-gaps] PATH...",
+                           "streams (topic, schema, message count, time span), chunks, compression, gaps and\n"
+                           "losses recorded in the file, close state. --json prints one JSON object per line.");
+  info->add_flag("--json", a.json, "one JSON object per file and line");
+  info->add_flag("--fail-on-gaps", a.fail_on_gaps, "exit 1 when a file has gaps");
+  info->add_option("PATH", a.paths, "recordings: .mcap files or directories");
+  selection(command("export",
+                    "[--loop ASSET/LOOP] [--experiment ID | --from NS --to NS]\n"
+                    "                       [--out FILE.csv] [--fail-on-gaps] PATH...",
+                    "the samples of one loop as CSV with a header row (asset_id,loop_id,seq,step,stamp_ns,\n"
+                    "ts_s,gain_version,experiment_id,reference,measurement,control,schedule,switched_off),\n"
+                    "all of them or between an experiment's markers or over [--from, --to]. Loss figures go\n"
+                    "to stderr."),
+            "the CSV file (default: stdout)");
+  selection(command("dataset",
+                    "--loop ASSET/LOOP (--experiment ID | --from NS --to NS)\n"
+                    "                       --out FILE.mcap [--fail-on-gaps] PATH...",
+                    "the same selection written as a small MCAP file (the tuner's dataset), loss figures\n"
+                    "printed as JSON on stdout."),
+            "the dataset file (required)");
+  CLI::App* recover = command("recover", "[--compression none|zstd|lz4] IN.mcap OUT.mcap",
+                              "rewrites a file that was never closed (crash, kill -9, power loss) into a valid closed\n"
+                              "file: keeps every intact chunk, drops a torn tail, rebuilds indexes and summary.");
+  recover->add_option("--compression", a.compression, "the output's chunks (default: the input's)")
+      ->type_name("none|zstd|lz4");
+  recover->add_option("FILE", a.paths, "IN.mcap (the torn file), then OUT.mcap (the file to write)");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::cerr << kHelp;
-    return kUsage;
-  }
-  const std::string cmd = argv[1];
+  Args a;
+  CLI::App app(kDescription, "sintonia-record");
+  setup(app, a);
   try {
-    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
-      std::cout << kHelp;
-      return kOk;
-    }
-    for (int i = 2; i < argc; ++i) {
-      if (std::string(argv[i]) == "--help") {
-        std::cout << kHelp;
-        return kOk;
-      }
-    }
-    if (cmd == "info") return cmd_info(argc, argv);
-    if (cmd == "export") return cmd_export(argc, argv);
-    if (cmd == "dataset") return cmd_dataset(argc, argv);
-    if (cmd == "recover") return cmd_recover(argc, argv);
-    throw UsageError{"unknown command \"" + cmd + "\""};
+    const cli_args::Wording wording{"unknown option {}", "unknown command \"{}\""};
+    std::vector<std::string> args = cli_args::args_of(argc, argv);
+    if (args == std::vector<std::string>{"help"}) args = {"--help"};
+    if (cli_args::parse(app, args, wording, std::cout) == cli_args::Parsed::kPrinted) return kOk;
+    if (app.got_subcommand("info")) return cmd_info(a);
+    if (app.got_subcommand("export")) return cmd_export(a);
+    if (app.got_subcommand("dataset")) return cmd_dataset(a);
+    if (app.got_subcommand("recover")) return cmd_recover(a);
+    std::cerr << app.help();
+    return kUsage;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "sintonia-record: " << e.what() << "\n(see sintonia-record --help)\n";
+    return kUsage;
   } catch (const UsageError& e) {
     std::cerr << "sintonia-record: " << e.message << "\n(see sintonia-record --help)\n";
     return kUsage;
