@@ -1,7 +1,8 @@
 # `sintonia`, the project's one command: `sintonia X` runs sintonia-X from its own directory,
-# where every service builds and installs its commands (SINTONIA_COMMAND_DIR).
+# where every service builds and installs its commands (SINTONIA_COMMAND_DIR); `sintonia completion
+# bash` prints the shell completion script (completion.h).
 add_executable(sintonia main.cc)
-target_compile_definitions(sintonia PRIVATE SINTONIA_VERSION="${PROJECT_VERSION}")
+target_link_libraries(sintonia PRIVATE sintonia_cli_args)
 set_target_properties(sintonia PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
 sintonia_strict(sintonia)
 install(TARGETS sintonia RUNTIME DESTINATION bin)

@@ -1,5 +1,6 @@
 // `sintonia`: the project's one command. `sintonia X ARGS...` runs sintonia-X ARGS... from this
 // executable's directory (git-style): each service installs its own commands beside it.
+// `sintonia completion bash` prints the shell completion script (completion.h).
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,6 +10,9 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "completion.h"
+#include "sintonia/cli_args/cli_args.h"
 
 namespace {
 
@@ -34,45 +38,69 @@ constexpr Command kCommands[] = {
     {"record", "recordings: info, export, recover, dataset"},
 };
 
-void print_help(std::ostream& out) {
-  out << "usage: sintonia [--help] [--version] <command> [options]\n\ncommands:\n";
-  for (const Command& c : kCommands) out << "  " << c.name << std::string(10 - c.name.size(), ' ') << c.summary << "\n";
-  out << "\n`sintonia <command> --help` shows a command's options. Any other <command> runs\n"
-         "sintonia-<command> from this executable's directory.\n"
-         "exit codes: each command's own (0 ok, 2 usage or input error, ...); 127 unknown command\n";
+constexpr const char* kFooter =
+    "`sintonia <command> --help` shows a command's options. Any other <command> runs\n"
+    "sintonia-<command> from this executable's directory.\n"
+    "exit codes: each command's own (0 ok, 2 usage or input error, ...); 127 unknown command\n";
+
+// Runs sintonia-<cmd> from this executable's directory; returns only when it cannot.
+int exec_command(const char* argv0, const std::string& cmd, const std::vector<std::string>& args, const CLI::App& app) {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const auto dir = ec ? std::filesystem::path(argv0).parent_path() : self.parent_path();
+  const std::string exe = (dir / ("sintonia-" + cmd)).string();
+  std::vector<std::string> argv{"sintonia-" + cmd};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> av;
+  for (auto& a : argv) av.push_back(a.data());
+  av.push_back(nullptr);
+  ::execv(exe.c_str(), av.data());
+  std::cerr << "sintonia: unknown command '" << cmd << "' (no " << exe << ": " << std::strerror(errno) << ")\n"
+            << app.help();
+  return kExitUnknownCommand;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    print_help(std::cerr);
+  namespace ca = sintonia::cli_args;
+  CLI::App app("", "sintonia");
+  ca::describe(app, "sintonia", "[--help] [--version] <command> [options]", kFooter);
+  app.get_formatter()->label("Subcommands", "commands");
+  app.prefix_command();  // the first other word is a command: the rest is its
+  for (const Command& c : kCommands) {
+    CLI::App* sub = app.add_subcommand(std::string(c.name), std::string(c.summary));
+    sub->prefix_command();  // every argument, --help included, is sintonia-<command>'s
+    sub->set_help_flag();
+  }
+  std::string shell;
+  CLI::App* completion = app.add_subcommand("completion", "print the shell completion script (bash)");
+  completion->add_option("SHELL", shell, "bash")->check(CLI::IsMember({"bash"}));
+
+  std::vector<std::string> args = ca::args_of(argc, argv), rest;
+  if (args.empty()) {
+    std::cerr << app.help();
     return kExitUsage;
   }
-  const std::string cmd = argv[1];
-  if (cmd == "--help" || cmd == "-h" || cmd == "help") {
-    print_help(std::cout);
-    return 0;
-  }
-  if (cmd == "--version" || cmd == "-V") {
-    std::cout << "sintonia " << SINTONIA_VERSION << "\n";
-    return 0;
-  }
-  if (cmd.empty() || cmd[0] == '-') {
-    std::cerr << "sintonia: unknown option '" << cmd << "'\n";
-    print_help(std::cerr);
+  if (args.front() == "help") args.front() = "--help";
+  try {
+    if (ca::parse_known(app, args, std::cout, rest) == ca::Parsed::kPrinted) return 0;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "sintonia: " << e.what() << "\n";
     return kExitUsage;
   }
-  std::error_code ec;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const auto dir = ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path();
-  const std::string exe = (dir / ("sintonia-" + cmd)).string();
-  std::string name = "sintonia-" + cmd;
-  std::vector<char*> av{name.data()};
-  for (int i = 2; i < argc; ++i) av.push_back(argv[i]);
-  av.push_back(nullptr);
-  ::execv(exe.c_str(), av.data());
-  std::cerr << "sintonia: unknown command '" << cmd << "' (no " << exe << ": " << std::strerror(errno) << ")\n";
-  print_help(std::cerr);
-  return kExitUnknownCommand;
+  if (completion->parsed()) {
+    if (shell.empty()) {
+      std::cerr << "sintonia: completion needs SHELL (bash)\n";
+      return kExitUsage;
+    }
+    std::cout << sintonia::cli::kBashCompletion;
+    return 0;
+  }
+  for (const CLI::App* sub : app.get_subcommands()) return exec_command(argv[0], sub->get_name(), sub->remaining(), app);
+  if (rest.front()[0] == '-') {
+    std::cerr << "sintonia: unknown option '" << rest.front() << "'\n" << app.help();
+    return kExitUsage;
+  }
+  return exec_command(argv[0], rest.front(), {rest.begin() + 1, rest.end()}, app);
 }

@@ -57,7 +57,7 @@ void describe(CLI::App& app, const std::string& program, const std::string& syno
   if (!footer.empty()) app.footer(footer);
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.allow_extras();  // parse() words them
-  app.set_version_flag("--version", program + " " + SINTONIA_VERSION, "print \"" + program + " VERSION\" and exit");
+  app.set_version_flag("-V,--version", program + " " + SINTONIA_VERSION, "print \"" + program + " VERSION\" and exit");
   CLI::App* self = &app;
   app.add_flag_callback(
          "--complete-words", [self] { throw CallForWords(words_of(*self)); },
@@ -65,12 +65,20 @@ void describe(CLI::App& app, const std::string& program, const std::string& syno
       ->group("");
 }
 
-std::vector<std::string> parse_known(CLI::App& app, const std::vector<std::string>& args) {
+Parsed parse_known(CLI::App& app, const std::vector<std::string>& args, std::ostream& out,
+                   std::vector<std::string>& rest) {
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
   try {
     app.parse(reversed);
-  } catch (const CLI::Success&) {
-    throw;
+  } catch (const CallForWords& e) {
+    out << e.words;
+    return Parsed::kPrinted;
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    return Parsed::kPrinted;
+  } catch (const CLI::CallForVersion& e) {
+    out << e.what() << "\n";
+    return Parsed::kPrinted;
   } catch (const CLI::ArgumentMismatch& e) {
     // CLI11 names the option first: "--timeout: 1 required TEXT missing", "--spec: At Most 1 ...".
     const std::string what = e.what(), flag = what.substr(0, what.find(':'));
@@ -81,23 +89,13 @@ std::vector<std::string> parse_known(CLI::App& app, const std::vector<std::strin
   } catch (const CLI::ParseError& e) {
     throw std::invalid_argument(e.what());
   }
-  return app.remaining(true);
+  rest = app.remaining(true);
+  return Parsed::kRun;
 }
 
 Parsed parse(CLI::App& app, const std::vector<std::string>& args, const Wording& wording, std::ostream& out) {
   std::vector<std::string> rest;
-  try {
-    rest = parse_known(app, args);
-  } catch (const CallForWords& e) {
-    out << e.words;
-    return Parsed::kPrinted;
-  } catch (const CLI::CallForHelp&) {
-    out << app.help();
-    return Parsed::kPrinted;
-  } catch (const CLI::CallForVersion& e) {
-    out << e.what() << "\n";
-    return Parsed::kPrinted;
-  }
+  if (parse_known(app, args, out, rest) == Parsed::kPrinted) return Parsed::kPrinted;
   if (!rest.empty()) {
     const std::string& a = rest.front();
     throw std::invalid_argument(worded(a.size() > 1 && a[0] == '-' ? wording.unknown_flag : wording.unexpected, a));

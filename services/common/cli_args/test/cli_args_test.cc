@@ -66,7 +66,7 @@ TEST(CliArgs, HelpVersionAndCompletionWordsArePrinted) {
   w.app.add_subcommand("sub", "a subcommand");
   std::ostringstream words;
   EXPECT_EQ(parse(w.app, {"--complete-words"}, kFlagWording, words), Parsed::kPrinted);
-  EXPECT_EQ(words.str(), "-h\n--help\n--version\n--name\n--gain\n--json\nsub\n");
+  EXPECT_EQ(words.str(), "-h\n--help\n-V\n--version\n--name\n--gain\n--json\nsub\n");
 }
 
 TEST(CliArgs, FiniteNumbersOnly) {

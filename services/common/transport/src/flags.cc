@@ -1,6 +1,7 @@
 #include "sintonia/transport/flags.h"
 
 #include <charconv>
+#include <iostream>
 
 #include "sintonia/cli_args/cli_args.h"
 
@@ -49,7 +50,9 @@ Config parse_transport_flags(std::vector<std::string>& args) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   add_transport_flags(app, config);
   try {
-    args = cli_args::parse_known(app, args);
+    std::vector<std::string> rest;
+    cli_args::parse_known(app, args, std::cout, rest);  // the app has no --help: nothing is printed
+    args = std::move(rest);
   } catch (const std::invalid_argument& e) {
     throw TransportError(e.what());
   }

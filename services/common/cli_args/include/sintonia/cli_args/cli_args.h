@@ -3,7 +3,7 @@
 // and read by parse(). The App declares the options (their help text, their checks in the option's
 // callback); this header adds what all programs share:
 //   - --help generated from the App: "usage: NAME SYNOPSIS", the description, the options, the footer;
-//   - --version: "PROGRAM SINTONIA_VERSION";
+//   - -V, --version: "PROGRAM SINTONIA_VERSION";
 //   - --complete-words (hidden): the App's option and subcommand names, one a line, which the
 //     shell completion of `sintonia completion bash` asks each command for;
 //   - parse errors in the words each program has always used (Wording).
@@ -27,7 +27,7 @@ inline const Wording kFlagWording{"unknown flag {}", "unexpected argument \"{}\"
 inline const Wording kArgumentWording{"unknown argument '{}' (see --help)", "unexpected argument '{}' (see --help)"};
 
 // Sets up `app` (and call it again for each subcommand): the help's usage line is
-// "usage: <app name> SYNOPSIS", `footer` (examples, exit codes) ends it; --version prints
+// "usage: <app name> SYNOPSIS", `footer` (examples, exit codes) ends it; -V, --version print
 // "PROGRAM SINTONIA_VERSION"; an option given twice keeps the last value (set
 // app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::Throw) after describe() for
 // "FLAG given more than once").
@@ -44,10 +44,11 @@ enum class Parsed { kRun, kPrinted };
 // passes through.
 Parsed parse(CLI::App& app, const std::vector<std::string>& args, const Wording& wording, std::ostream& out);
 
-// parse() for a program that reads some arguments itself: returns those no option took, in their
-// order; throws std::invalid_argument as parse() does. --help and the like are thrown as CLI11
-// throws them.
-std::vector<std::string> parse_known(CLI::App& app, const std::vector<std::string>& args);
+// parse() for a program that hands some arguments on (the `sintonia` dispatcher, the tools that
+// read the rest themselves): `rest` gets the arguments no option took, in their order, instead of
+// an error.
+Parsed parse_known(CLI::App& app, const std::vector<std::string>& args, std::ostream& out,
+                   std::vector<std::string>& rest);
 
 // The arguments after argv[0].
 std::vector<std::string> args_of(int argc, char** argv);
