@@ -66,7 +66,6 @@ int main(int argc, char** argv) {
   namespace ca = sintonia::cli_args;
   CLI::App app("", "sintonia");
   ca::describe(app, "sintonia", "[--help] [--version] <command> [options]", kFooter);
-  app.get_formatter()->label("Subcommands", "commands");
   app.prefix_command();  // the first other word is a command: the rest is its
   for (const Command& c : kCommands) {
     CLI::App* sub = app.add_subcommand(std::string(c.name), std::string(c.summary));

@@ -40,9 +40,7 @@ int main(int argc, char** argv) {
            [&](const std::string& v) { options.republish_ms = static_cast<int>(ca::number("--republish-ms", v)); },
            "lockstep: republish y(k) after MS without its actuation (default 100)")
         ->type_name("MS");
-    app.add_option_function<std::string>(
-           "--duration-s", [&](const std::string& v) { options.duration_s = ca::number("--duration-s", v); },
-           "realtime: run S seconds, then exit (default: until stopped)")
+    ca::add_number(app, "--duration-s", options.duration_s, "realtime: run S seconds, then exit (default: until stopped)")
         ->type_name("S");
     app.add_option("--service-id", service_id, "heartbeat identity (default plantsim)")->type_name("ID");
     sd::add_cpu_latency_flag(app, cpu_latency);

@@ -34,9 +34,7 @@ int main(int argc, char** argv) {
     app.add_option("--report-dir", config.report_dir, "job reports, DIR/<job_id>/ (default reports)")->type_name("DIR");
     app.add_option("--service-id", config.service_id, "heartbeat, reply and requester identity (default tuner)")
         ->type_name("ID");
-    app.add_option_function<std::string>(
-           "--wait-gains-s", [&](const std::string& v) { wait_gains_s = ca::number("--wait-gains-s", v); },
-           "wait up to S s for every loop's GainState before READY (default 10)")
+    ca::add_number(app, "--wait-gains-s", wait_gains_s, "wait up to S s for every loop's GainState before READY (default 10)")
         ->type_name("S");
   };
   s.configure = [&] {

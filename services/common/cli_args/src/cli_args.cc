@@ -50,6 +50,19 @@ std::string worded(const std::string& pattern, const std::string& arg) {
   return at == std::string::npos ? pattern : pattern.substr(0, at) + arg + pattern.substr(at + 2);
 }
 
+// Each occurrence of a value option is read (and checked) as it comes, in the command line's order,
+// as the hand parsers did: "--domain 999 --domain 7" is an error, not domain 7. Options that keep
+// every value (take_all) or refuse a second one (Throw) are read once, after the parse.
+void read_in_order(CLI::App& app) {
+  for (CLI::Option* o : app.get_options()) {
+    if (!o->get_positional() && o->get_items_expected_max() > 0 &&
+        o->get_multi_option_policy() == CLI::MultiOptionPolicy::TakeLast) {
+      o->trigger_on_parse();
+    }
+  }
+  for (CLI::App* sub : app.get_subcommands({})) read_in_order(*sub);
+}
+
 }  // namespace
 
 void describe(CLI::App& app, const std::string& program, const std::string& synopsis, const std::string& footer) {
@@ -57,6 +70,7 @@ void describe(CLI::App& app, const std::string& program, const std::string& syno
   if (!footer.empty()) app.footer(footer);
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   app.allow_extras();  // parse() words them
+  app.set_help_flag("-h,--help", "print this help and exit");
   app.set_version_flag("-V,--version", program + " " + SINTONIA_VERSION, "print \"" + program + " VERSION\" and exit");
   CLI::App* self = &app;
   app.add_flag_callback(
@@ -68,6 +82,7 @@ void describe(CLI::App& app, const std::string& program, const std::string& syno
 Parsed parse_known(CLI::App& app, const std::vector<std::string>& args, std::ostream& out,
                    std::vector<std::string>& rest) {
   std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them last first
+  read_in_order(app);
   try {
     app.parse(reversed);
   } catch (const CallForWords& e) {

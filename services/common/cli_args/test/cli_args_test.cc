@@ -44,6 +44,7 @@ TEST(CliArgs, ErrorsInTheProgramsWords) {
   EXPECT_EQ(Tool().error({"stray"}), "unexpected argument \"stray\"");
   EXPECT_EQ(Tool().error({"--bogus"}, kArgumentWording), "unknown argument '--bogus' (see --help)");
   EXPECT_EQ(Tool().error({"--name"}), "--name needs a value");
+  EXPECT_EQ(Tool().error({"--gain", "x", "--gain", "1"}), "--gain must be a finite number (got \"x\")");  // each is read
   for (const char* bad : {"", "12x", "nan", "inf", "1e999", "x"})
     EXPECT_EQ(Tool().error({"--gain", bad}), std::string("--gain must be a finite number (got \"") + bad + "\")");
 }
