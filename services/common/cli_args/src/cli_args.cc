@@ -1,9 +1,9 @@
 #include "sintonia/cli_args/cli_args.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 
 namespace sintonia::cli_args {
@@ -37,7 +37,7 @@ struct CallForWords : CLI::Success {
 std::string words_of(const CLI::App& app) {
   std::string out;
   for (const CLI::Option* o : app.get_options()) {
-    if (o->get_group().empty() || o->get_positional()) continue;  // hidden, or not a flag
+    if (o->get_group().empty() || o->get_positional()) continue;  // hidden, or an argument
     for (const auto& s : o->get_snames()) out += "-" + s + "\n";
     for (const auto& l : o->get_lnames()) out += "--" + l + "\n";
   }
