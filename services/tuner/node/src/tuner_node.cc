@@ -469,6 +469,10 @@ void TunerNode::request_dataset(const RequestDataset& d) {
           problem = "dataset " + rep->path + " holds no samples of " + key(d.asset_id, d.loop_id);
           break;
         }
+        ds.reference.clear();
+        ds.measurement.clear();
+        ds.control.clear();
+        ds.schedule.clear();
         for (const auto& row : it->second.samples) {
           ds.reference.push_back(row.reference);
           ds.measurement.push_back(row.measurement);
@@ -481,6 +485,16 @@ void TunerNode::request_dataset(const RequestDataset& d) {
         problem.clear();
       } catch (const std::exception& e) {
         problem = "dataset " + rep->path + ": " + e.what();
+        break;
+      }
+      // Short: the experiment's last batches may still be on their way to the recorder (a loaded
+      // host, a slow link). Ask again; what is still missing after the last attempt is the
+      // engine's data gate to judge.
+      if (ds.received_samples < ds.expected_samples && attempt + 1 < config_.dataset_attempts) {
+        log::info("tuner: dataset " + d.experiment_id + " of " + key(d.asset_id, d.loop_id) + ": " +
+                  std::to_string(ds.received_samples) + " of " + std::to_string(ds.expected_samples) +
+                  " samples so far (attempt " + std::to_string(attempt + 1) + "), asking again");
+        continue;
       }
       break;
     }

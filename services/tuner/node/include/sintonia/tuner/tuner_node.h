@@ -49,7 +49,8 @@ struct TunerNodeConfig {
   std::string service_id = "tuner";
   std::string vendor;
   double dataset_delay_s = 0.3;   // wait after an experiment end before asking the recorder
-  int dataset_attempts = 8;       // recorder refusals retried (its markers may still be in flight)
+  int dataset_attempts = 8;       // recorder refusals and short datasets retried, 0.5 s apart (its markers
+                                  // or last batches may still be in flight)
   double call_timeout_s = 15.0;   // per service call (a commit waits for the loop to apply it)
 };
 
