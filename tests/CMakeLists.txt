@@ -20,6 +20,11 @@ add_test(NAME purity_of_cores
                  services/plantsim/core services/controller/core services/recorder/core)
 set_tests_properties(purity_of_cores PROPERTIES LABELS unit)
 
+# The systemd units verify, and each one's `systemd-analyze security` exposure is at most 4.0
+# (skipped, exit 77, where systemd-analyze is missing).
+add_test(NAME systemd_units COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/systemd/verify.sh)
+set_tests_properties(systemd_units PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+
 if(SINTONIA_WITH_DDS)
   add_executable(wire_probe transport/wire_probe.cc)
   target_link_libraries(wire_probe PRIVATE sintonia_transport sintonia_test_support)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Checks every unit here with `systemd-analyze verify` (no running systemd needed).
+# Checks every unit here with `systemd-analyze verify` and `systemd-analyze security` (exposure at
+# most 4.0, "OK"), neither of which needs a running systemd.
 #   deploy/systemd/verify.sh [BIN_DIR]
 # The units name /usr/local/bin/<daemon>; verify needs those files to exist, so the check runs on
 # copies whose ExecStart points into BIN_DIR (e.g. an install tree: DESTDIR/usr/local/bin). Without
@@ -7,7 +8,7 @@
 # checked). Exit status: 0 when every unit verifies, 1 otherwise.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-command -v systemd-analyze >/dev/null || { echo "verify.sh: systemd-analyze not found (apt-get install systemd)" >&2; exit 1; }
+command -v systemd-analyze >/dev/null || { echo "verify.sh: SKIPPED, systemd-analyze not found (apt-get install systemd)" >&2; exit 77; }
 work=$(mktemp -d /tmp/sintonia-units-XXXXXX)
 trap 'rm -rf "$work"' EXIT
 bin=${1:-}
@@ -32,5 +33,11 @@ for unit in "$here"/*.service; do
     echo "$out" | sed "s#$work/units/##g; s#$bin/#/usr/local/bin/#g"
     status=1
   fi
+  exposure=$(systemd-analyze security --offline=true --threshold=40 "$work/units/$name" 2>&1 | tail -1) || {
+    echo "FAIL $name: $exposure (the threshold is 4.0)"
+    status=1
+    continue
+  }
+  echo "     $exposure"
 done
 exit $status
