@@ -96,4 +96,12 @@ std::string ChildProcess::err() const { return slurp(err_path_); }
 
 std::string test_binary(const std::string& name) { return std::string(SINTONIA_TEST_BIN_DIR) + "/" + name; }
 
+long resident_bytes(pid_t pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6)) * 1024;
+  return -1;
+}
+
 }  // namespace sintonia::testing

@@ -37,4 +37,7 @@ class ChildProcess {
 // Path of a test helper binary built beside the test (SINTONIA_TEST_BIN_DIR).
 std::string test_binary(const std::string& name);
 
+// Resident set of a process in bytes (/proc/<pid>/status VmRSS); −1 when it cannot be read.
+long resident_bytes(pid_t pid);
+
 }  // namespace sintonia::testing

@@ -5,7 +5,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <regex>
 
@@ -368,15 +367,6 @@ TEST(BadConfiguration, EachDaemonExitsTwoWithOneLineNamingTheFileAndKey) {
 namespace sintonia::testing::loops {
 namespace {
 
-// Resident set of a process in bytes (/proc/<pid>/status VmRSS).
-long rss_bytes(pid_t pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6)) * 1024;
-  return -1;
-}
-
 // plantsim kept every step's latency for its report (8 bytes a step, up to 160 MB a plant); its
 // latencies are now a fixed histogram. After a warm-up, a long lockstep run does not grow it:
 // under 2 bytes a step over 100,000 steps (the old code: 8).
@@ -392,10 +382,10 @@ TEST(Memory, PlantsimStaysFlatOverALongLockstepRun) {
   loop.start_plant({"--steps", "100000000"});
   ASSERT_TRUE(st::wait_until([&] { return steps.load() >= 20'000; }, 60s)) << loop.plantsim->err();
   const double steps0 = steps.load();
-  const long rss0 = rss_bytes(loop.plantsim->pid());
+  const long rss0 = resident_bytes(loop.plantsim->pid());
   ASSERT_TRUE(st::wait_until([&] { return steps.load() >= steps0 + 100'000; }, 120s)) << loop.plantsim->err();
   const double steps1 = steps.load();
-  const long rss1 = rss_bytes(loop.plantsim->pid());
+  const long rss1 = resident_bytes(loop.plantsim->pid());
   const double per_step = static_cast<double>(rss1 - rss0) / (steps1 - steps0);
   std::printf("plantsim RSS %ld -> %ld bytes over %.0f steps: %.3f bytes a step\n", rss0, rss1, steps1 - steps0, per_step);
   EXPECT_LT(per_step, 2.0);

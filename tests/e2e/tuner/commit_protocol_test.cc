@@ -422,13 +422,10 @@ Burst<Req, Rep> burst(st::Transport& t, const std::string& service, int count,
   return b;
 }
 
-// Resident set of a process, in MiB (/proc/<pid>/status VmRSS).
+// Resident set of a process, in MiB.
 double rss_mib(pid_t pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  return std::nan("");
+  const long b = resident_bytes(pid);
+  return b < 0 ? std::nan("") : static_cast<double>(b) / (1024.0 * 1024.0);
 }
 
 std::string statuses(const std::map<wire::ReplyStatus, int>& m) {
