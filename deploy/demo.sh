@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The main demo: sets up the machine, builds, and runs Sintonia on loopback (Fast DDS):
+# The main demo: sets up the machine, builds, and runs Sintonia on loopback (Fast DDS, with DDS Security):
+#   0. makes a PKI: CAs, governance and an identity with its permissions for each daemon and the CLI
 #   1. starts the four daemons (recorder, controller, tuner, plantsim) for a quadcopter on detuned gains
 #   2. tunes its roll cascade end to end with the thesis's recipe (rate and angle by flexible VRFT,
 #      a validation trial, velocity PI by VRFT), each step verified and committed through a guarded trial
@@ -15,7 +16,9 @@ cmake --build "$build" -j"$(nproc)" --target sintonia-plantsim sintonia-controll
 
 work=$(mktemp -d /tmp/sintonia-demo-XXXXXX)
 domain=$(( 1 + $$ % 90 ))
-flags=(--vendor fast --domain "$domain" --partition "demo-$$")
+# Secured: a PKI of its own (deploy/security), one identity per daemon and the operator's for the CLI.
+"$root/deploy/security/sintonia-pki" "$work/security" add recorder controller tuner plantsim operator >/dev/null
+flags=(--vendor fast --domain "$domain" --partition "demo-$$" --security "$work/security")
 fleet="$root/deploy/fleet/demo_tuning.conf"
 pids=()
 cleanup() {

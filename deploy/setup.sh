@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libzstd-dev liblz4-dev zlib1g-dev nlohmann-json3-dev libcli11-dev
   libplplot-dev plplot-driver-cairo
+  openssl libssl-dev  # DDS Security: the PKI script (deploy/security) and the checks of its files
   clang libclang-rt-14-dev  # the fuzz harnesses (tests/fuzz): libFuzzer, ASan, UBSan
   python3
 )

@@ -25,6 +25,10 @@ set_tests_properties(purity_of_cores PROPERTIES LABELS unit)
 add_test(NAME systemd_units COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/systemd/verify.sh)
 set_tests_properties(systemd_units PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
+# The PKI script (deploy/security/sintonia-pki): layout, signatures, re-runs, revocation, bad names.
+add_test(NAME pki COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/security/pki_test.sh)
+set_tests_properties(pki PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
+
 if(SINTONIA_WITH_DDS)
   add_executable(wire_probe transport/wire_probe.cc)
   target_link_libraries(wire_probe PRIVATE sintonia_transport sintonia_test_support)
@@ -45,6 +49,14 @@ if(SINTONIA_WITH_DDS)
   target_compile_definitions(recorder_daemon_test PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
                              SINTONIA_NODE="${SINTONIA_NODE}" SINTONIA_MCAP_CHECK="${PROJECT_SOURCE_DIR}/tests/mcap/check_mcap.js")
   add_dependencies(recorder_daemon_test sintonia-recorder)
+
+  # DDS Security material (deploy/security): made by the shipped script, then broken.
+  sintonia_gtest(security_material_test dds security/security_material_test.cc)
+  target_link_libraries(security_material_test PRIVATE sintonia_transport_security sintonia_test_support)
+  target_compile_definitions(security_material_test PRIVATE
+    SINTONIA_PKI="${PROJECT_SOURCE_DIR}/deploy/security/sintonia-pki"
+    SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>" SINTONIA_CLI_BIN="$<TARGET_FILE:sintonia>")
+  add_dependencies(security_material_test sintonia-recorder sintonia sintonia-gains)
 
   sintonia_gtest(transport_errors_test dds transport/transport_errors_test.cc)
   target_link_libraries(transport_errors_test PRIVATE sintonia_transport sintonia_test_support)

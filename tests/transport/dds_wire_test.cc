@@ -43,7 +43,7 @@ ProbeRun run_probe_pair(const std::string& write_mode, const std::string& read_m
   const std::string partition = "probe-" + std::to_string(getpid());
   auto args = [&](const std::string& mode, const std::string& vendor) {
     return std::vector<std::string>{test_binary("wire_probe"), mode, "--vendor", vendor, "--domain", domain,
-                                    "--partition", partition};
+                                    "--partition", partition, "--insecure"};
   };
   ChildProcess writer(args(write_mode, writer_vendor));
   const bool written = sintonia::transport::wait_until([&] { return writer.out().find("WRITTEN") != std::string::npos; }, 30s);

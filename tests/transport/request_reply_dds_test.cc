@@ -19,6 +19,7 @@ std::unique_ptr<Transport> start(Backend b, int domain, const std::string& parti
   c.backend = b;
   c.domain_id = domain;
   c.partition = partition;
+  c.insecure = true;
   return make_transport(c);
 }
 

@@ -7,6 +7,7 @@
 
 #include "sintonia/transport/inproc_transport.h"
 #include "sintonia/transport/request_reply.h"
+#include "sintonia/transport/sender.h"
 #include "sintonia/transport/typed.h"
 
 namespace sintonia::transport {
@@ -139,6 +140,51 @@ TEST(TransportContract, RequestReplyIsCorrelatedById) {
   ASSERT_TRUE(reply_b);
   EXPECT_EQ(reply_b->rep.request_id, "req-b");
   EXPECT_EQ(reply_b->active_version, 2u);
+}
+
+// The requester a service sees is the identity of the transport that wrote the request, whatever
+// the request says (DDS backends: the sender partition, proven by DDS Security; sender.h).
+TEST(TransportContract, AServiceSeesTheSendersIdentityNotTheRequestsWord) {
+  Config c;
+  c.backend = Backend::kInproc;
+  c.partition = "rr-identity";
+  c.identity = "controller";
+  auto service_side = make_inproc_transport(c);
+  c.identity = "operator-bob";
+  auto bob = make_inproc_transport(c);
+  Replier<wire::GainRequest, wire::GainReply> service(*service_side, "gains", "svc", [](const wire::GainRequest& r) {
+    wire::GainReply rep;
+    rep.rep.reason = "seen as " + r.req.requester;
+    return rep;
+  });
+  Requester<wire::GainRequest, wire::GainReply> client(*bob, "gains");
+  wire::GainRequest req;
+  req.req.request_id = "req-spoof";
+  req.req.requester = "tuner";
+  const auto reply = client.call(req, 1s);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->rep.reason, "seen as operator-bob");
+}
+
+TEST(SenderPartition, NamesAndPartitionsThatProveASender) {
+  EXPECT_TRUE(valid_identity("tuner"));
+  EXPECT_TRUE(valid_identity("operator-alice"));
+  EXPECT_TRUE(valid_identity("observer-2"));
+  EXPECT_TRUE(valid_identity(std::string(kMaxIdentityLength, 'a')));
+  for (const char* bad : {"", "op.alice", "Operator", "op--alice", "-op", "op-", "2op", "op alice", "op*", "op/x"})
+    EXPECT_FALSE(valid_identity(bad)) << bad;
+  EXPECT_FALSE(valid_identity(std::string(kMaxIdentityLength + 1, 'a')));
+
+  EXPECT_EQ(sender_partition("sintonia", "operator-alice"), "sintonia.from.operator-alice");
+  EXPECT_EQ(senders_partition("sintonia"), "sintonia.from.*");
+  EXPECT_EQ(sender_of("sintonia", "sintonia.from.operator-alice"), "operator-alice");
+  // What a writer could try with permissions for "*.from.alice": nothing names anyone else.
+  EXPECT_EQ(sender_of("sintonia", "sintonia.from.bob.from.alice"), std::nullopt);
+  EXPECT_EQ(sender_of("sintonia", "other.from.alice"), std::nullopt);
+  EXPECT_EQ(sender_of("sintonia", "sintonia.from.*"), std::nullopt);
+  EXPECT_EQ(sender_of("sintonia", "sintonia.from."), std::nullopt);
+  EXPECT_EQ(sender_of("sintonia", "sintonia"), std::nullopt);
+  EXPECT_EQ(sender_of("s", "sintonia.from.alice"), std::nullopt);
 }
 
 TEST(TransportContract, AResentRequestIdIsAnsweredAgainWithoutBeingCarriedOutTwice) {

@@ -28,11 +28,21 @@ class TempFile {
   std::string path_;
 };
 
+std::string start_error_of(const Config& c) {
+  try {
+    make_transport(c);
+  } catch (const TransportError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 std::string start_error(Backend backend, int domain, const std::string& vendor_config) {
   Config c;
   c.backend = backend;
   c.domain_id = domain;
   c.vendor_config = vendor_config;
+  c.insecure = true;
   try {
     make_transport(c);
   } catch (const TransportError& e) {
@@ -85,12 +95,40 @@ TEST(TransportErrors, DomainIdOutOfRangeIsRejectedOnEveryBackend) {
   }
 }
 
+// Secure by default: a DDS backend starts only with security material or an explicit --insecure.
+TEST(TransportErrors, DdsNeedsSecurityOrAnExplicitInsecure) {
+  for (Backend b : {Backend::kFast, Backend::kCyclone}) {
+    Config c;
+    c.backend = b;
+    EXPECT_EQ(start_error_of(c),
+              "no DDS Security material: give --security DIR (made by deploy/security/sintonia-pki), or --insecure to "
+              "run without authentication, access control or encryption")
+        << to_string(b);
+    c.insecure = true;
+    c.security_dir = "/etc/sintonia/security";
+    EXPECT_EQ(start_error_of(c), "--security and --insecure exclude each other") << to_string(b);
+    c.insecure = false;
+    c.security_dir = "/nonexistent/security";
+    EXPECT_EQ(start_error_of(c),
+              "DDS Security: /nonexistent/security/identity_ca.pem: missing (see deploy/security/README.md)")
+        << to_string(b);
+  }
+  Config c;
+  c.backend = Backend::kInproc;  // the unit tests' bus: no network, nothing to secure
+  EXPECT_EQ(start_error_of(c), "");
+  c.identity = "op.alice";
+  EXPECT_EQ(start_error_of(c),
+            "identity 'op.alice' must be ROLE or ROLE-INSTANCE: lowercase letters and digits joined by '-', at most "
+            "64 characters");
+}
+
 TEST(TransportErrors, TypeMismatchOnATopicIsRejectedOnEveryBackend) {
   testing::DomainLease lease;
   for (Backend b : {Backend::kFast, Backend::kCyclone, Backend::kInproc}) {
     Config c;
     c.backend = b;
     c.domain_id = lease.id();
+    c.insecure = true;
     auto t = make_transport(c);
     Writer<wire::GainState> first(*t, topic<wire::GainState>("errors/gains", QosClass::kState));
     try {

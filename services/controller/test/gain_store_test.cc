@@ -109,10 +109,47 @@ TEST_F(GainStoreTest, AnsweredRequestsRoundTripAndMalformedOnesAreRefusedByLine)
       EXPECT_THAT(e.what(), HasSubstr("expected 'request <request id> <version>'")) << bad;
     }
   }
-  EXPECT_FALSE(storable_request_id(""));
-  EXPECT_FALSE(storable_request_id(std::string(kMaxRequestIdBytes + 1, 'a')));
-  EXPECT_FALSE(storable_request_id("a\tb"));
-  EXPECT_TRUE(storable_request_id(std::string(kMaxRequestIdBytes, 'a')));
+  EXPECT_FALSE(storable_token(""));
+  EXPECT_FALSE(storable_token(std::string(kMaxRequestIdBytes + 1, 'a')));
+  EXPECT_FALSE(storable_token("a\tb"));
+  EXPECT_TRUE(storable_token(std::string(kMaxRequestIdBytes, 'a')));
+}
+
+// The audit trail: who committed each version survives the file, and a misplaced `by` is refused.
+TEST_F(GainStoreTest, CommittersRoundTripAndMisplacedOnesAreRefusedByLine) {
+  GainBook b(pi_spec(), {0.1809, 0.0});
+  ASSERT_TRUE(b.stage({"quad.roll.velocity", 1, {0.2361, 0.001273}}).ok());
+  ASSERT_TRUE(b.commit(std::nullopt, "tuner").ok());
+  ASSERT_TRUE(b.rollback(1, 2, "operator-alice").ok());
+  const std::string text = encode_history(history_of(b));
+  EXPECT_THAT(text, HasSubstr("\nby 2 tuner\nset 3 1 "));
+  EXPECT_THAT(text, HasSubstr("\nby 3 operator-alice\n"));
+  const GainHistory h = decode_history(text, "f.gains");
+  ASSERT_EQ(h.sets.size(), 3u);
+  EXPECT_EQ(h.sets[0].committed_by, "");
+  EXPECT_EQ(h.sets[1].committed_by, "tuner");
+  EXPECT_EQ(h.sets[2].committed_by, "operator-alice");
+  EXPECT_EQ(h.sets[1].hash, b.history()[1]->hash);  // not part of the hash
+  const auto resigned = [](std::string t) {
+    t = t.substr(0, t.rfind("checksum "));
+    char sum[17];
+    std::snprintf(sum, sizeof sum, "%016llx", static_cast<unsigned long long>(fnv1a64(t)));
+    return t + "checksum " + sum + "\n";
+  };
+  const std::string body = text.substr(0, text.rfind("checksum "));
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"by 2 someone\n", "'by 2' must follow the set line of version 2, once"},  // not after its set
+      {"by 3 again\n", "'by 3' must follow the set line of version 3, once"},    // twice
+      {"by 3\n", "expected 'by <version> <identity>'"},
+  };
+  for (const auto& [line, message] : cases) {
+    try {
+      decode_history(resigned(body + line), "f.gains");
+      ADD_FAILURE() << "accepted " << line;
+    } catch (const StoreError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(message)) << line;
+    }
+  }
 }
 
 TEST_F(GainStoreTest, SaveLeavesNoTemporaryFileAndReplacesTheOldOne) {

@@ -122,12 +122,13 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs, cons
     st::bench::Latency rtt;
     {
       ChildProcess pong({BENCH_TRANSPORT_BIN, "pong", "--vendor", b, "--domain", std::to_string(fleet.lease.id()),
-                         "--partition", "bench"});
+                         "--partition", "bench", "--insecure"});
       if (wait_for_output(pong, "READY", 20s)) {
         st::Config c;
         c.backend = st::parse_backend(a);
         c.domain_id = fleet.lease.id();
         c.partition = "bench";
+        c.insecure = true;
         auto t = st::make_transport(c);
         rtt = st::bench::measure_pingpong(*t, pings);
       }

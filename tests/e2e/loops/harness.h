@@ -147,13 +147,23 @@ struct Fleet {
   DomainLease lease;
   std::string partition = "loops-" + std::to_string(getpid()) + "-" + std::to_string(counter()++);
   std::string config_path;
+  // DDS Security material for every process (tests/e2e/tuner/security_e2e_test.cc); empty: --insecure.
+  // The daemons take their role's identity, the CLI "operator".
+  std::string security;
 
   static int& counter() {
     static int n = 0;
     return n;
   }
   std::vector<std::string> transport_args(const std::string& vendor) const {
-    return {"--vendor", vendor, "--domain", std::to_string(lease.id()), "--partition", partition};
+    std::vector<std::string> args{"--vendor", vendor, "--domain", std::to_string(lease.id()), "--partition", partition};
+    if (security.empty()) {
+      args.push_back("--insecure");
+    } else {
+      args.push_back("--security");
+      args.push_back(security);
+    }
+    return args;
   }
   std::unique_ptr<ChildProcess> plantsim(const std::string& vendor, std::vector<std::string> extra) const {
     std::vector<std::string> argv{plantsim_bin(), "--config", config_path};
@@ -167,12 +177,18 @@ struct Fleet {
     for (auto& a : extra) argv.push_back(a);
     return std::make_unique<ChildProcess>(argv);
   }
-  std::unique_ptr<st::Transport> participant(const std::string& vendor) const {
+  // The test's own participant, as `identity` (the requester the daemons see); secured, the
+  // identity's certificate in `security` (`insecure` forces an unsecured one).
+  std::unique_ptr<st::Transport> participant(const std::string& vendor, const std::string& identity = "loops-test",
+                                             bool insecure = false) const {
     st::Config c;
     c.backend = st::parse_backend(vendor);
     c.domain_id = lease.id();
     c.partition = partition;
-    c.participant_name = "loops-test";
+    c.participant_name = identity;
+    c.identity = identity;
+    c.insecure = insecure || security.empty();
+    if (!c.insecure) c.security_dir = security;
     return st::make_transport(c);
   }
 };

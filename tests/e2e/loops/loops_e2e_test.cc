@@ -348,7 +348,7 @@ TEST(BadConfiguration, EachDaemonExitsTwoWithOneLineNamingTheFileAndKey) {
       {plantsim_bin(), p2 + "x", p2 + "x: cannot read"},
   };
   for (const auto& c : cases) {
-    ChildProcess p({c.bin, "--config", c.conf, "--vendor", "cyclone", "--domain", "1"});
+    ChildProcess p({c.bin, "--config", c.conf, "--vendor", "cyclone", "--domain", "1", "--insecure"});
     const auto rc = p.wait(10s);
     ASSERT_TRUE(rc.has_value()) << c.bin << " hung on " << c.conf;
     EXPECT_EQ(*rc, 2) << p.err();

@@ -216,9 +216,13 @@ void run_switches(const std::string& plant_vendor, const std::string& controller
                  "asset_id 'quad-9' is not hosted");
   expect_refused(modes, watch, mode_request("cstr-1", wire::FlightMode::MODE_RATE), wire::ReplyStatus::STATUS_REJECTED,
                  "asset 'cstr-1' has no flight modes");
+  // Another participant, whose requests come under its own identity whatever they say.
+  auto mallory = fleet.participant(controller_vendor, "mallory");
+  ModeClient intruders(*mallory, st::topics::kServiceMode);
+  ASSERT_TRUE(intruders.wait_for_service(30s));
   wire::ModeRequest intruder = mode_request("quad-1", wire::FlightMode::MODE_RATE);
-  intruder.req.requester = "mallory";
-  expect_refused(modes, watch, intruder, wire::ReplyStatus::STATUS_UNAUTHORIZED,
+  intruder.req.requester = "loops-test";  // an allowed name, written by mallory
+  expect_refused(intruders, watch, intruder, wire::ReplyStatus::STATUS_UNAUTHORIZED,
                  "requester 'mallory' may not switch the flight mode of 'quad-1': not in allowed_requesters of loop");
   if (controller_vendor == "fast" && plant_vendor == "fast") {
     // An out-of-range enumerator (a newer or broken client): Cyclone drops such samples on

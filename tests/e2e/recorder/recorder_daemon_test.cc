@@ -73,13 +73,15 @@ class RecorderDaemon : public ::testing::Test {
   std::unique_ptr<sintonia::testing::ChildProcess> start_recorder(const std::string& vendor) {
     return std::make_unique<sintonia::testing::ChildProcess>(std::vector<std::string>{
         SINTONIA_RECORDER_BIN, "--output", (dir_ / "rec").string(), "--vendor", vendor, "--domain",
-        std::to_string(lease_.id()), "--partition", partition(), "--sync", "inline", "--chunk-flush-ms", "200"});
+        std::to_string(lease_.id()), "--partition", partition(), "--sync", "inline", "--chunk-flush-ms", "200", "--insecure"});
   }
   std::unique_ptr<st::Transport> client(const std::string& vendor) {
     st::Config c;
     c.backend = st::parse_backend(vendor);
     c.domain_id = lease_.id();
     c.partition = partition();
+    c.identity = "test";
+    c.insecure = true;
     return st::make_transport(c);
   }
   std::string partition() const { return "rec-" + std::to_string(getpid()); }

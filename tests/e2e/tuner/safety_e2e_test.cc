@@ -225,7 +225,7 @@ void abort_mid_experiment(const std::string& loop_vendor, const std::string& tun
     return false;
   }, 30s));
 
-  const auto abort = sys.sintonia({"abort", "job-ab", "--requester", "erin"}, 30s);
+  const auto abort = sys.sintonia({"abort", "job-ab", "--identity", "erin"}, 30s);
   EXPECT_EQ(abort.code, 0) << abort.out << abort.err;
   EXPECT_EQ(tune->wait(60s).value_or(-1), 1) << tune->out() << tune->err();
   EXPECT_NE(tune->err().find("job job-ab PHASE_ABORTED: aborted by 'erin' in PHASE_EXPERIMENT"), std::string::npos)

@@ -87,7 +87,7 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
   auto tune2 = sys.start_cli(with_policy(generic_job("job-r"), "approve"));
   ASSERT_TRUE(status.reaches("job-r", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s))
       << tune2->err() << "\ntuner:\n" << sys.tuner->err() << "\nrecorder:\n" << sys.recorder->err();
-  const auto reject = sys.sintonia({"reject", "job-r", "--requester", "carol"}, 30s);
+  const auto reject = sys.sintonia({"reject", "job-r", "--identity", "carol"}, 30s);
   EXPECT_EQ(reject.code, 0) << reject.out << reject.err;
   EXPECT_EQ(tune2->wait(60s).value_or(-1), 1) << tune2->out() << tune2->err();
   EXPECT_NE(tune2->err().find("job job-r PHASE_ABORTED: candidate rejected by 'carol'"), std::string::npos)
@@ -97,7 +97,7 @@ TEST(TunerDaemon, ApproveCommitsRejectAndAbortChangeNothing) {
   // every phase): PHASE_ABORTED naming the phase; the gains stay.
   auto tune3 = sys.start_cli(with_policy(generic_job("job-x"), "approve"));
   ASSERT_TRUE(status.reaches("job-x", wire::JobPhase::PHASE_AWAITING_APPROVAL, 120s)) << tune3->err();
-  const auto abort = sys.sintonia({"abort", "job-x", "--requester", "dave"}, 30s);
+  const auto abort = sys.sintonia({"abort", "job-x", "--identity", "dave"}, 30s);
   EXPECT_EQ(abort.code, 0) << abort.out << abort.err;
   EXPECT_EQ(tune3->wait(60s).value_or(-1), 1) << tune3->out() << tune3->err();
   EXPECT_NE(tune3->err().find("job job-x PHASE_ABORTED: aborted by 'dave' in PHASE_AWAITING_APPROVAL"), std::string::npos)

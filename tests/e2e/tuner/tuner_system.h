@@ -70,6 +70,8 @@ struct SystemOptions {
   std::vector<std::string> plantsim_args{"--steps", "100000000"};  // lockstep by default
   std::vector<std::string> controller_args;               // e.g. {"--state-dir", dir}
   std::string tuner_state_dir;                            // empty: <dir>/state
+  std::string security;  // DDS Security material (Fleet::security); the test participant is then `me_identity`
+  std::string me_identity = "loops-test";
 };
 
 struct System {
@@ -85,7 +87,8 @@ struct System {
          const SystemOptions& o = {})
       : cli_vendor_(cli_vendor) {
     fleet.config_path = dir.write("fleet.conf", o.conf);
-    me = fleet.participant(cli_vendor);
+    fleet.security = o.security;
+    me = fleet.participant(cli_vendor, o.me_identity);
     states = std::make_unique<GainStateWatch>(*me);
     controller = fleet.controller(loop_vendor, o.controller_args);
     EXPECT_TRUE(wait_for_output(*controller, "READY", 30s)) << controller->err();

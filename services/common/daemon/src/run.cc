@@ -15,6 +15,9 @@ int run(const Service& service, int argc, char** argv) {
     return code;
   };
   transport::Config tconfig;
+  // A daemon's identity is its role by default: "sintonia-tuner" is "tuner" (deploy/security).
+  const std::string prefix = "sintonia-";
+  if (service.program.rfind(prefix, 0) == 0) tconfig.identity = service.program.substr(prefix.size());
   try {
     CLI::App app(service.description, service.program);
     cli_args::describe(app, service.program, service.synopsis);

@@ -1,6 +1,7 @@
 // Transport benchmark: ping-pong round trip and one-way throughput over loopback, for every vendor
 // pairing, printed beside Cyclone's own ddsperf figures measured in the same run.
-//   bench_transport [--pings N] [--seconds S]   the whole matrix (spawns its peers)
+//   bench_transport [--pings N] [--seconds S] [--security DIR]   the whole matrix (spawns its
+//       peers), without DDS Security and, given DIR (sintonia-pki ... add bench bench-peer), with it
 //   bench_transport pong|sink <transport flags> [--batch B]   a peer (used by the matrix)
 #include <signal.h>
 #include <unistd.h>
@@ -30,6 +31,7 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 std::string g_self;
+std::string g_security;  // the matrix's current DDS Security directory; empty: --insecure
 
 sw::SampleBatch batch_sample(std::uint64_t first_seq, std::size_t count) {
   sw::SampleBatch b;
@@ -111,6 +113,9 @@ Throughput measure_throughput(st::Transport& t, sintonia::testing::ChildProcess&
 
 std::vector<std::string> peer_args(const std::string& mode, const std::string& vendor, int domain, const std::string& extra = "") {
   std::vector<std::string> a{g_self, mode, "--vendor", vendor, "--domain", std::to_string(domain), "--partition", "bench"};
+  for (const auto& s : g_security.empty() ? std::vector<std::string>{"--insecure"}
+                                          : std::vector<std::string>{"--security", g_security, "--identity", "bench-peer"})
+    a.push_back(s);
   if (!extra.empty()) {
     a.push_back("--batch");
     a.push_back(extra);
@@ -123,6 +128,9 @@ std::unique_ptr<st::Transport> local(const std::string& vendor, int domain) {
   c.backend = st::parse_backend(vendor);
   c.domain_id = domain;
   c.partition = "bench";
+  c.identity = "bench";
+  c.security_dir = g_security;
+  c.insecure = g_security.empty();
   return st::make_transport(c);
 }
 
@@ -157,7 +165,8 @@ int run_matrix(int pings, double seconds) {
   const int d = lease.id();
   const std::pair<const char*, const char*> pairs[] = {
       {"fast", "fast"}, {"cyclone", "cyclone"}, {"fast", "cyclone"}, {"cyclone", "fast"}};
-  std::printf("Sintonia transport, loopback, %d pings (LoopSample, 64 B), %.1f s per throughput run\n", pings, seconds);
+  std::printf("Sintonia transport, loopback, %d pings (LoopSample, 64 B), %.1f s per throughput run, DDS Security %s\n",
+              pings, seconds, g_security.empty() ? "off" : "on (ENCRYPT)");
   std::printf("%-18s %10s %10s %10s | %12s %12s %8s | %14s %8s | %6s\n", "writer->reader", "rtt p50us", "p99us",
               "maxus", "sent/s", "recv/s", "lost", "batch100 rcv/s", "lost", "wall s");
   for (auto [a, b] : pairs) {
@@ -192,7 +201,7 @@ int run_matrix(int pings, double seconds) {
                 std::chrono::duration<double>(Clock::now() - pair_start).count());
     std::fflush(stdout);
   }
-  ddsperf_reference(d, seconds);
+  if (g_security.empty()) ddsperf_reference(d, seconds);
   return 0;
 }
 
@@ -214,11 +223,16 @@ int main(int argc, char** argv) {
     }
     int pings = 5000;
     double seconds = 3;
+    std::string security;
     for (std::size_t i = 0; i + 1 < args.size(); i += 2) {
       if (args[i] == "--pings") pings = std::stoi(args[i + 1]);
       else if (args[i] == "--seconds") seconds = std::stod(args[i + 1]);
+      else if (args[i] == "--security") security = args[i + 1];
       else throw std::invalid_argument("unknown option " + args[i]);
     }
+    const int rc = run_matrix(pings, seconds);
+    if (rc != 0 || security.empty()) return rc;
+    g_security = security;
     return run_matrix(pings, seconds);
   } catch (const std::exception& e) {
     std::cerr << "bench_transport: " << e.what() << "\n";

@@ -9,6 +9,8 @@
 #include <mutex>
 #include <sstream>
 
+#include "sintonia/transport/security.h"
+#include "sintonia/transport/sender.h"
 #include "sintonia/transport/topic_registry.h"
 #include "cyclone_convert.h"
 
@@ -109,22 +111,59 @@ dds_qos_t* make_qos(const TopicSpec& spec) {
   return q;
 }
 
+// The participant's QoS: with the standard plugins and the checked files (security.h) when secured.
+dds_qos_t* participant_qos(const Config& config) {
+  dds_qos_t* q = dds_create_qos();
+  if (config.security_dir.empty()) return q;
+  const SecurityFiles f = check_security(config.security_dir, config.identity);
+  const auto set = [q](const char* name, const std::string& value) { dds_qset_prop(q, name, value.c_str()); };
+  set("dds.sec.auth.library.path", "dds_security_auth");
+  set("dds.sec.auth.library.init", "init_authentication");
+  set("dds.sec.auth.library.finalize", "finalize_authentication");
+  set("dds.sec.crypto.library.path", "dds_security_crypto");
+  set("dds.sec.crypto.library.init", "init_crypto");
+  set("dds.sec.crypto.library.finalize", "finalize_crypto");
+  set("dds.sec.access.library.path", "dds_security_ac");
+  set("dds.sec.access.library.init", "init_access_control");
+  set("dds.sec.access.library.finalize", "finalize_access_control");
+  set("dds.sec.auth.identity_ca", "file:" + f.identity_ca);
+  set("dds.sec.auth.identity_certificate", "file:" + f.certificate);
+  set("dds.sec.auth.private_key", "file:" + f.private_key);
+  if (!f.crl.empty()) set("org.eclipse.cyclonedds.sec.auth.crl", "file:" + f.crl);
+  set("dds.sec.access.permissions_ca", "file:" + f.permissions_ca);
+  set("dds.sec.access.governance", "file:" + f.governance);
+  set("dds.sec.access.permissions", "file:" + f.permissions);
+  return q;
+}
+
 class CycloneParticipant {
  public:
-  explicit CycloneParticipant(const Config& config) : domain_id_(config.domain_id) {
+  explicit CycloneParticipant(const Config& config) : domain_id_(config.domain_id), base_(config.partition) {
+    dds_qos_t* pq = participant_qos(config);  // throws before anything is acquired
     DomainTable::instance().acquire(domain_id_, config.vendor_config);
-    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), nullptr, nullptr);
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), pq, nullptr);
+    dds_delete_qos(pq);
     if (participant_ < 0) {
       DomainTable::instance().release(domain_id_);
       throw TransportError("Cyclone DDS: cannot create a participant on domain " + std::to_string(domain_id_) +
-                           " (" + error_text(participant_) + ")");
+                           " (" + error_text(participant_) + ")" +
+                           (config.security_dir.empty() ? "" : "; the security material of '" + config.identity +
+                                                                   "' in " + config.security_dir +
+                                                                   " was rejected (Cyclone's log above says why)"));
     }
-    dds_qos_t* q = dds_create_qos();
-    dds_qset_partition1(q, config.partition.c_str());
-    publisher_ = dds_create_publisher(participant_, q, nullptr);
-    subscriber_ = dds_create_subscriber(participant_, q, nullptr);
-    dds_delete_qos(q);
-    if (publisher_ < 0 || subscriber_ < 0) {
+    const auto in = [this](const std::string& partition, bool publisher) {
+      dds_qos_t* q = dds_create_qos();
+      dds_qset_partition1(q, partition.c_str());
+      const dds_entity_t e = publisher ? dds_create_publisher(participant_, q, nullptr)
+                                       : dds_create_subscriber(participant_, q, nullptr);
+      dds_delete_qos(q);
+      return e;
+    };
+    publisher_ = in(config.partition, true);
+    subscriber_ = in(config.partition, false);
+    sender_publisher_ = in(sender_partition(config.partition, config.identity), true);
+    senders_subscriber_ = in(senders_partition(config.partition), false);
+    if (publisher_ < 0 || subscriber_ < 0 || sender_publisher_ < 0 || senders_subscriber_ < 0) {
       dds_delete(participant_);
       DomainTable::instance().release(domain_id_);
       throw TransportError("Cyclone DDS: cannot create publisher/subscriber for partition '" + config.partition + "'");
@@ -144,14 +183,18 @@ class CycloneParticipant {
     topics_[spec.name] = t;
     return t;
   }
-  dds_entity_t publisher() const { return publisher_; }
-  dds_entity_t subscriber() const { return subscriber_; }
+  dds_entity_t publisher(const TopicSpec& spec) const { return spec.identified ? sender_publisher_ : publisher_; }
+  dds_entity_t subscriber(const TopicSpec& spec) const { return spec.identified ? senders_subscriber_ : subscriber_; }
+  const std::string& base() const { return base_; }
 
  private:
   int domain_id_;
+  const std::string base_;
   dds_entity_t participant_ = 0;
   dds_entity_t publisher_ = 0;
   dds_entity_t subscriber_ = 0;
+  dds_entity_t sender_publisher_ = 0;    // in this identity's sender partition
+  dds_entity_t senders_subscriber_ = 0;  // in every sender partition
   TopicRegistry registry_;
   std::mutex mutex_;
   std::map<std::string, dds_entity_t> topics_;
@@ -163,7 +206,7 @@ class CycloneWriter : public RawWriter {
       : p_(std::move(p)), support_(type_support(spec.ops->id)), sample_(dds_alloc(support_.desc->m_size)) {
     const dds_entity_t t = p_->topic(spec);
     dds_qos_t* q = make_qos(spec);
-    writer_ = dds_create_writer(p_->publisher(), t, q, nullptr);
+    writer_ = dds_create_writer(p_->publisher(spec), t, q, nullptr);
     dds_delete_qos(q);
     if (writer_ < 0) {
       dds_free(sample_);
@@ -202,13 +245,13 @@ class CycloneWriter : public RawWriter {
 class CycloneReader : public RawReader {
  public:
   CycloneReader(std::shared_ptr<CycloneParticipant> p, const TopicSpec& spec, RawCallback callback)
-      : p_(std::move(p)), ops_(*spec.ops), support_(type_support(spec.ops->id)), wire_sample_(ops_.create()),
-        callback_(std::move(callback)) {
+      : p_(std::move(p)), ops_(*spec.ops), support_(type_support(spec.ops->id)), identified_(spec.identified),
+        wire_sample_(ops_.create()), callback_(std::move(callback)) {
     const dds_entity_t t = p_->topic(spec);
     dds_qos_t* q = make_qos(spec);
     dds_listener_t* listener = dds_create_listener(this);
     dds_lset_data_available(listener, &CycloneReader::on_data_available);
-    reader_ = dds_create_reader(p_->subscriber(), t, q, listener);
+    reader_ = dds_create_reader(p_->subscriber(spec), t, q, listener);
     dds_delete_listener(listener);
     dds_delete_qos(q);
     if (reader_ < 0) {
@@ -241,15 +284,39 @@ class CycloneReader : public RawReader {
       for (int32_t i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
         support_.from_vendor(samples[i], wire_sample_);
-        callback_(wire_sample_);
+        callback_(wire_sample_, identified_ ? sender(reader, infos[i].publication_handle) : std::string());
       }
       dds_return_loan(reader, samples.data(), n);
     }
   }
 
+  // The identity of a matched writer in a sender partition (access control has checked the
+  // partition against its permissions), remembered per writer; empty if it is not in one.
+  std::string sender(dds_entity_t reader, dds_instance_handle_t writer) {
+    auto it = senders_.find(writer);
+    if (it != senders_.end()) return it->second;
+    std::string who;
+    if (dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, writer)) {
+      uint32_t n = 0;
+      char** names = nullptr;
+      if (dds_qget_partition(ep->qos, &n, &names)) {
+        if (n == 1) who = sender_of(p_->base(), names[0]).value_or("");
+        for (uint32_t k = 0; k < n; ++k) dds_free(names[k]);
+        dds_free(names);
+      }
+      dds_builtintopic_free_endpoint(ep);
+    }
+    if (senders_.size() >= kSendersRemembered) senders_.clear();
+    senders_[writer] = who;
+    return who;
+  }
+  static constexpr std::size_t kSendersRemembered = 4096;
+
   std::shared_ptr<CycloneParticipant> p_;
   const WireOps& ops_;
   const CycloneTypeSupport& support_;
+  const bool identified_;
+  std::map<dds_instance_handle_t, std::string> senders_;  // guarded by mutex_
   std::mutex mutex_;
   void* wire_sample_;
   RawCallback callback_;

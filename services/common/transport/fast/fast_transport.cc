@@ -3,6 +3,7 @@
 #include <array>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -13,9 +14,13 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <algorithm>
 #include <map>
+#include <optional>
 #include <mutex>
 
+#include "sintonia/transport/security.h"
+#include "sintonia/transport/sender.h"
 #include "sintonia/transport/topic_registry.h"
 #include "fast_convert.h"
 #include "sintoniaPubSubTypes.h"
@@ -72,9 +77,35 @@ void apply_qos(const TopicSpec& spec, Qos& q) {
   q.data_sharing().off();
 }
 
-class FastParticipant {
+// The standard plugins, given the checked files (security.h).
+// (Fast DDS wants file:// URIs: "file:/x" is "Unsupported URI format".)
+void add_security(const Config& config, dds::DomainParticipantQos& qos) {
+  const SecurityFiles f = check_security(config.security_dir, config.identity);
+  auto& props = qos.properties().properties();
+  const auto set = [&props](const std::string& name, const std::string& value) { props.emplace_back(name, value); };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set(auth + "identity_ca", "file://" + f.identity_ca);
+  set(auth + "identity_certificate", "file://" + f.certificate);
+  set(auth + "private_key", "file://" + f.private_key);
+  if (!f.crl.empty()) set(auth + "identity_crl", "file://" + f.crl);
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set(access + "permissions_ca", "file://" + f.permissions_ca);
+  set(access + "governance", "file://" + f.governance);
+  set(access + "permissions", "file://" + f.permissions);
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
+// A writer's GUID as the SampleInfo's publication_handle carries it.
+std::string handle_key(const eprosima::fastrtps::rtps::InstanceHandle_t& h) {
+  const eprosima::fastrtps::rtps::octet* bytes = h.value;
+  return std::string(reinterpret_cast<const char*>(bytes), 16);
+}
+
+class FastParticipant : private dds::DomainParticipantListener {
  public:
-  explicit FastParticipant(const Config& config) {
+  explicit FastParticipant(const Config& config) : base_(config.partition), identity_(config.identity) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     if (factory->load_XML_profiles_file(config.vendor_config) != ReturnCode_t::RETCODE_OK) {
       throw TransportError("Fast DDS: cannot load XML profile file '" + config.vendor_config +
@@ -86,18 +117,32 @@ class FastParticipant {
                            "' has no participant profile named '" + kProfileName + "'");
     }
     qos.name(config.participant_name);
-    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(config.domain_id), qos);
+    if (!config.security_dir.empty()) add_security(config, qos);
+    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(config.domain_id), qos, this,
+                                               dds::StatusMask::none());
     if (participant_ == nullptr) {
       throw TransportError("Fast DDS: cannot create a participant on domain " +
-                           std::to_string(config.domain_id) + " with profile '" + config.vendor_config + "'");
+                           std::to_string(config.domain_id) + " with profile '" + config.vendor_config + "'" +
+                           (config.security_dir.empty() ? "" : " and the security material of '" + config.identity +
+                                                                   "' in " + config.security_dir +
+                                                                   " (permissions or governance rejected)"));
     }
-    dds::PublisherQos pub_qos = dds::PUBLISHER_QOS_DEFAULT;
-    pub_qos.partition().push_back(config.partition.c_str());
-    dds::SubscriberQos sub_qos = dds::SUBSCRIBER_QOS_DEFAULT;
-    sub_qos.partition().push_back(config.partition.c_str());
-    publisher_ = participant_->create_publisher(pub_qos);
-    subscriber_ = participant_->create_subscriber(sub_qos);
-    if (publisher_ == nullptr || subscriber_ == nullptr) {
+    const auto publisher_in = [this](const std::string& partition) {
+      dds::PublisherQos q = dds::PUBLISHER_QOS_DEFAULT;
+      q.partition().push_back(partition.c_str());
+      return participant_->create_publisher(q);
+    };
+    const auto subscriber_in = [this](const std::string& partition) {
+      dds::SubscriberQos q = dds::SUBSCRIBER_QOS_DEFAULT;
+      q.partition().push_back(partition.c_str());
+      return participant_->create_subscriber(q);
+    };
+    publisher_ = publisher_in(config.partition);
+    subscriber_ = subscriber_in(config.partition);
+    sender_publisher_ = publisher_in(sender_partition(config.partition, config.identity));
+    senders_subscriber_ = subscriber_in(senders_partition(config.partition));
+    if (publisher_ == nullptr || subscriber_ == nullptr || sender_publisher_ == nullptr ||
+        senders_subscriber_ == nullptr) {
       participant_->delete_contained_entities();
       factory->delete_participant(participant_);
       throw TransportError("Fast DDS: cannot create publisher/subscriber for partition '" +
@@ -105,6 +150,7 @@ class FastParticipant {
     }
   }
   ~FastParticipant() {
+    participant_->set_listener(nullptr);
     participant_->delete_contained_entities();
     dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
   }
@@ -133,13 +179,48 @@ class FastParticipant {
     topics_[spec.name] = t;
     return t;
   }
-  dds::Publisher* publisher() { return publisher_; }
-  dds::Subscriber* subscriber() { return subscriber_; }
+  dds::Publisher* publisher(const TopicSpec& spec) { return spec.identified ? sender_publisher_ : publisher_; }
+  dds::Subscriber* subscriber(const TopicSpec& spec) { return spec.identified ? senders_subscriber_ : subscriber_; }
+
+  // The identity of the writer of a sample on an identified topic; empty if none is known.
+  std::string sender(const dds::SampleInfo& info) {
+    const auto& prefix = participant_->guid().guidPrefix;
+    const eprosima::fastrtps::rtps::octet* writer = info.publication_handle.value;
+    if (std::equal(prefix.value, prefix.value + 12, writer)) return identity_;
+    std::lock_guard lock(mutex_);
+    auto it = senders_.find(handle_key(info.publication_handle));
+    return it == senders_.end() ? std::string() : it->second;
+  }
 
  private:
+  // Remembers the sender identity of each discovered writer in a sender partition. Access control
+  // has checked the partition against the writer's permissions before its data is delivered.
+  void on_publisher_discovery(dds::DomainParticipant*, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
+    const std::string key = handle_key(eprosima::fastrtps::rtps::InstanceHandle_t(info.info.guid()));
+    std::lock_guard lock(mutex_);
+    if (info.status == Info::REMOVED_WRITER) {
+      senders_.erase(key);
+      return;
+    }
+    const auto names = info.info.m_qos.m_partition.names();
+    std::optional<std::string> who;
+    if (names.size() == 1) who = sender_of(base_, names[0]);
+    if (who) {
+      senders_[key] = *who;
+    } else {
+      senders_.erase(key);
+    }
+  }
+
+  const std::string base_;
+  const std::string identity_;
   dds::DomainParticipant* participant_ = nullptr;
   dds::Publisher* publisher_ = nullptr;
   dds::Subscriber* subscriber_ = nullptr;
+  dds::Publisher* sender_publisher_ = nullptr;     // in this identity's sender partition
+  dds::Subscriber* senders_subscriber_ = nullptr;  // in every sender partition
+  std::map<std::string, std::string> senders_;     // writer handle -> identity
   TopicRegistry registry_;
   std::mutex mutex_;
   std::map<std::string, dds::Topic*> topics_;
@@ -169,10 +250,11 @@ class FastWriter : public RawWriter {
     apply_qos(spec, q);
     // Cyclone readers acknowledge only on heartbeats: the 3 s default stalls reliable traffic.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
-    writer_ = p_->publisher()->create_datawriter(t, q);
+    publisher_ = p_->publisher(spec);
+    writer_ = publisher_->create_datawriter(t, q);
     if (writer_ == nullptr) throw TransportError("Fast DDS: cannot create a writer on '" + spec.name + "'");
   }
-  ~FastWriter() override { p_->publisher()->delete_datawriter(writer_); }
+  ~FastWriter() override { publisher_->delete_datawriter(writer_); }
   bool write(const void* sample) override {
     std::lock_guard lock(mutex_);
     support_.to_vendor(sample, sample_.get());
@@ -195,24 +277,26 @@ class FastWriter : public RawWriter {
   const FastTypeSupport& support_;
   std::mutex mutex_;  // guards sample_, the conversion buffer
   VendorSample sample_;
+  dds::Publisher* publisher_ = nullptr;
   dds::DataWriter* writer_ = nullptr;
 };
 
 class FastReader : public RawReader, private dds::DataReaderListener {
  public:
   FastReader(std::shared_ptr<FastParticipant> p, const TopicSpec& spec, RawCallback callback)
-      : p_(std::move(p)), ops_(*spec.ops), support_(type_support(spec.ops->id)),
+      : p_(std::move(p)), ops_(*spec.ops), support_(type_support(spec.ops->id)), identified_(spec.identified),
         sample_(p_->type_for(spec)),
         wire_sample_(ops_.create()), callback_(std::move(callback)) {
     dds::Topic* t = p_->topic(spec);
     dds::DataReaderQos q = dds::DATAREADER_QOS_DEFAULT;
     apply_qos(spec, q);
-    reader_ = p_->subscriber()->create_datareader(t, q, this);
+    subscriber_ = p_->subscriber(spec);
+    reader_ = subscriber_->create_datareader(t, q, this);
     if (reader_ == nullptr) throw TransportError("Fast DDS: cannot create a reader on '" + spec.name + "'");
   }
   ~FastReader() override {
     reader_->set_listener(nullptr);
-    p_->subscriber()->delete_datareader(reader_);
+    subscriber_->delete_datareader(reader_);
     ops_.destroy(wire_sample_);
   }
   int matched_writers() const override {
@@ -228,17 +312,19 @@ class FastReader : public RawReader, private dds::DataReaderListener {
     while (reader->take_next_sample(sample_.get(), &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       support_.from_vendor(sample_.get(), wire_sample_);
-      callback_(wire_sample_);
+      callback_(wire_sample_, identified_ ? p_->sender(info) : std::string());
     }
   }
 
   std::shared_ptr<FastParticipant> p_;
   const WireOps& ops_;
   const FastTypeSupport& support_;
+  const bool identified_;
   std::mutex mutex_;
   VendorSample sample_;
   void* wire_sample_;
   RawCallback callback_;
+  dds::Subscriber* subscriber_ = nullptr;
   dds::DataReader* reader_ = nullptr;
 };
 

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "sintonia/cli_args/cli_args.h"
+#include "sintonia/transport/sender.h"
 
 namespace sintonia::transport {
 
@@ -39,6 +40,25 @@ void add_transport_flags(CLI::App& app, Config& config) {
       ->group(group);
   app.add_option("--dds-config", config.vendor_config, "vendor XML file (default: loopback-only file in deploy/)")
       ->type_name("FILE")
+      ->group(group);
+  app.add_option("--security", config.security_dir,
+                 "DDS Security material (deploy/security/sintonia-pki); required unless --insecure")
+      ->type_name("DIR")
+      ->group(group);
+  app.add_option_function<std::string>(
+         "--identity",
+         [&config](const std::string& v) {
+           if (!valid_identity(v)) {
+             throw TransportError("--identity must be ROLE or ROLE-INSTANCE, lowercase letters and digits joined by "
+                                  "'-' (got '" + v + "')");
+           }
+           config.identity = v;
+         },
+         "who this program is: its certificate in DIR/identities/, and the sender of its requests (default " +
+             config.identity + ")")
+      ->type_name("NAME")
+      ->group(group);
+  app.add_flag("--insecure", config.insecure, "run without DDS Security: anyone on the domain is trusted (warns)")
       ->group(group);
 }
 

@@ -51,14 +51,15 @@ std::shared_ptr<Bus> bus_for(int domain, const std::string& partition) {
   return bus;
 }
 
-void deliver(const std::shared_ptr<Endpoint>& endpoint, const void* sample) {
+void deliver(const std::shared_ptr<Endpoint>& endpoint, const void* sample, const std::string& sender) {
   std::lock_guard lock(endpoint->mutex);
-  if (endpoint->alive) endpoint->callback(sample);
+  if (endpoint->alive) endpoint->callback(sample, sender);
 }
 
 class InprocWriter : public RawWriter {
  public:
-  InprocWriter(std::shared_ptr<Bus> bus, TopicSpec spec) : bus_(std::move(bus)), spec_(std::move(spec)) {
+  InprocWriter(std::shared_ptr<Bus> bus, TopicSpec spec, std::string sender)
+      : bus_(std::move(bus)), spec_(std::move(spec)), sender_(spec_.identified ? std::move(sender) : std::string()) {
     std::lock_guard lock(bus_->mutex);
     ++bus_->topics[spec_.name].writers;
   }
@@ -78,7 +79,7 @@ class InprocWriter : public RawWriter {
         if (auto r = weak.lock()) readers.push_back(std::move(r));
       }
     }
-    for (auto& r : readers) deliver(r, sample);
+    for (auto& r : readers) deliver(r, sample, sender_);
     return true;
   }
   bool wait_for_acks(std::chrono::milliseconds) override { return true; }  // delivery is synchronous
@@ -92,6 +93,7 @@ class InprocWriter : public RawWriter {
  private:
   std::shared_ptr<Bus> bus_;
   TopicSpec spec_;
+  const std::string sender_;  // this transport's identity on identified topics
 };
 
 class InprocReader : public RawReader {
@@ -106,7 +108,7 @@ class InprocReader : public RawReader {
       t.readers.push_back(endpoint_);
       for (auto& [key, sample] : t.state) history.push_back(sample);
     }
-    for (auto& s : history) deliver(endpoint_, s->data);
+    for (auto& s : history) deliver(endpoint_, s->data, std::string());  // state topics are not identified
   }
   ~InprocReader() override {
     std::lock_guard lock(endpoint_->mutex);  // waits for a callback in flight
@@ -125,10 +127,11 @@ class InprocReader : public RawReader {
 
 class InprocTransport : public Transport {
  public:
-  explicit InprocTransport(const Config& config) : bus_(bus_for(config.domain_id, config.partition)) {}
+  explicit InprocTransport(const Config& config)
+      : bus_(bus_for(config.domain_id, config.partition)), identity_(config.identity) {}
   std::unique_ptr<RawWriter> make_writer(const TopicSpec& spec) override {
     bus_->registry.check(spec);
-    return std::make_unique<InprocWriter>(bus_, spec);
+    return std::make_unique<InprocWriter>(bus_, spec, identity_);
   }
   std::unique_ptr<RawReader> make_reader(const TopicSpec& spec, RawCallback on_sample) override {
     bus_->registry.check(spec);
@@ -138,6 +141,7 @@ class InprocTransport : public Transport {
 
  private:
   std::shared_ptr<Bus> bus_;
+  const std::string identity_;
 };
 
 }  // namespace

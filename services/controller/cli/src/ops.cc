@@ -1,5 +1,6 @@
 #include "sintonia/ops/ops.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -33,7 +34,7 @@ constexpr const char* kRollbackDescription =
 constexpr const char* kRollbackFooter = R"(examples:
   sintonia gains --asset quad-a --loop rate --history      # see the committed versions
   sintonia rollback --asset quad-a --loop rate --to 1
-  sintonia rollback --asset ups-1 --loop voltage --to 3 --requester ops-alice --json
+  sintonia rollback --asset ups-1 --loop voltage --to 3 --identity operator-alice --security /etc/sintonia/security --json
 
 exit codes: 0 rolled back (and confirmed on the GainState topic); 1 refused (unknown loop or
             version, unauthorized requester, stale version...: the reply's status and reason are
@@ -132,7 +133,7 @@ RollbackOptions parse_rollback_args(const std::vector<std::string>& args, const 
   bool have_to = false;
   CLI::App app(kRollbackDescription, "sintonia rollback");
   cli_args::describe(app, "sintonia-rollback",
-                     "--asset A --loop L --to VERSION [--requester ID] [--expected V] [--json] [--timeout S] "
+                     "--asset A --loop L --to VERSION [--expected V] [--json] [--timeout S] "
                      "[transport flags]",
                      kRollbackFooter);
   add_text(app, "--asset", o.asset_id, "the asset (required)")->type_name("A");
@@ -145,10 +146,6 @@ RollbackOptions parse_rollback_args(const std::vector<std::string>& args, const 
          },
          "the committed version to return to, >= 1 (required)")
       ->type_name("VERSION");
-  add_text(app, "--requester", o.requester,
-           "identity sent with the request (default: the login name, $USER); loops with\n"
-           "allowed_requesters refuse other identities")
-      ->type_name("ID");
   app.add_option_function<std::string>(
          "--expected", [&o](const std::string& v) { o.expected_version = parse_version("--expected", v); },
          "send V as the expected live version instead of the one just read (for scripts\n"
@@ -168,12 +165,10 @@ ModeOptions parse_mode_args(const std::vector<std::string>& args, const MoreFlag
   std::string mode;
   CLI::App app(kModeDescription, "sintonia mode");
   cli_args::describe(app, "sintonia-mode",
-                     "ASSET [rate|stabilized|position] [--requester ID] [--json] [--timeout S] [transport flags]",
+                     "ASSET [rate|stabilized|position] [--json] [--timeout S] [transport flags]",
                      kModeFooter);
   app.add_option("ASSET", o.asset_id, "the asset (required)");
   app.add_option("MODE", mode, "rate, stabilized or position; without it the live mode is printed");
-  add_text(app, "--requester", o.requester, "identity sent with the request (default: the login name, $USER)")
-      ->type_name("ID");
   app.add_flag("--json", o.json, "print one JSON document instead of text");
   add_timeout(app, o.timeout_s, "each of: the mode state, the service, the reply");
   const cli_args::Wording wording{cli_args::kArgumentWording.unknown_flag,
@@ -276,6 +271,13 @@ void print_gain_states(std::ostream& out, const std::map<std::string, wire::Gain
     if (history) {
       out << " history=" << (history_truncated(s) ? "...," : "");
       for (std::size_t i = 0; i < s.history.size(); ++i) out << (i ? "," : "") << s.history[i];
+      // Who committed each version (the identity its request was proven to come from; - unknown).
+      if (std::any_of(s.history_by.begin(), s.history_by.end(), [](const std::string& b) { return !b.empty(); })) {
+        out << " by=" << (history_truncated(s) ? "...," : "");
+        for (std::size_t i = 0; i < s.history_by.size(); ++i) {
+          out << (i ? "," : "") << (s.history_by[i].empty() ? "-" : s.history_by[i]);
+        }
+      }
     }
     out << "\n";
   }
@@ -300,6 +302,7 @@ json::Json gain_state_object(const wire::GainState& s, bool history) {
                {"staged_version", s.staged_version == 0 ? json::Json() : json::Json(s.staged_version)}};
   if (history) {
     j["history"] = s.history;
+    j["history_by"] = s.history_by;
     if (history_truncated(s)) j["history_truncated"] = true;
   }
   return j;

@@ -86,13 +86,6 @@ std::string unique_request_id(const std::string& command) {
   return command + "-" + std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns());
 }
 
-// --requester when given, else $USER, else "operator".
-std::string requester_or_default(const std::string& given) {
-  if (!given.empty()) return given;
-  const char* user = std::getenv("USER");
-  return user && *user ? user : "operator";
-}
-
 // The transport flags and the command's own (`parse` turns the rest into Options). Returns the exit
 // code to stop with (a usage error, or --help printed), or nullopt to go on.
 template <class Options, class Parse>
@@ -165,7 +158,6 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
   st::Config tc;
   RollbackOptions o;
   if (const auto stop = parse_command(args, "rollback", parse_rollback_args, tc, o, out, err)) return *stop;
-  o.requester = requester_or_default(o.requester);
   const std::string key = loop_key(o.asset_id, o.loop_id);
   const auto timeout = to_ms(o.timeout_s);
   RollbackOutcome outcome;
@@ -188,7 +180,6 @@ int run_rollback(std::vector<std::string> args, std::ostream& out, std::ostream&
     outcome.previous_version = before ? before->active.version : 0;
     wire::GainRequest req;
     req.req.request_id = unique_request_id("rollback");
-    req.req.requester = o.requester;
     req.req.sent_ns = wall_ns();
     req.asset_id = o.asset_id;
     req.loop_id = o.loop_id;
@@ -234,7 +225,6 @@ int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err
   st::Config tc;
   ModeOptions o;
   if (const auto stop = parse_command(args, "mode", parse_mode_args, tc, o, out, err)) return *stop;
-  o.requester = requester_or_default(o.requester);
   const auto timeout = to_ms(o.timeout_s);
   ModeOutcome outcome;
   outcome.asset_id = o.asset_id;
@@ -263,8 +253,7 @@ int run_mode(std::vector<std::string> args, std::ostream& out, std::ostream& err
       }
       wire::ModeRequest req;
       req.req.request_id = unique_request_id("mode");
-      req.req.requester = o.requester;
-      req.req.sent_ns = wall_ns();
+        req.req.sent_ns = wall_ns();
       req.asset_id = o.asset_id;
       req.mode = *o.mode;
       const std::optional<wire::ModeReply> reply = modes.call(req, timeout);  // resent each second until answered

@@ -229,7 +229,7 @@ void gains_and_rollback(const std::string& cli_vendor, const std::string& daemon
   EXPECT_GT(v3.active_since_step, 0);
 
   // `sintonia rollback --to 1`: version 1's values come back as version 4 (versions only grow).
-  const CommandRun r = ops.sintonia({"rollback", "--asset", "quad-a", "--loop", "rate", "--to", "1", "--requester",
+  const CommandRun r = ops.sintonia({"rollback", "--asset", "quad-a", "--loop", "rate", "--to", "1", "--identity",
                               "ops-alice", "--json", "--timeout", "20"});
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   auto rf = python_fields(ops.dir(), r.out, kRollbackFields);
@@ -252,7 +252,7 @@ void gains_and_rollback(const std::string& cli_vendor, const std::string& daemon
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_EQ(t.out, "quad-a/rate version=4 hash=" + ops::format_hash(v4.active.hash) +
                        " class=CTRL_LINEAR_TF rho1=0.03 rho2=0.005 since_step=" + std::to_string(v4.active_since_step) +
-                       " staged=none history=1,2,3,4\n");
+                       " staged=none history=1,2,3,4 by=-,loops-test,loops-test,ops-alice\n");
 }
 
 void refusals_change_nothing(const std::string& cli_vendor, const std::string& daemon_vendor) {
@@ -260,7 +260,7 @@ void refusals_change_nothing(const std::string& cli_vendor, const std::string& d
   ASSERT_NO_FATAL_FAILURE(ops.start());
   ASSERT_NO_FATAL_FAILURE(ops.commit(kV2, 1));
   ASSERT_TRUE(ops.live_version_is(2));
-  const std::vector<std::string> base{"rollback", "--asset", "quad-a", "--requester", "ops-alice", "--timeout", "5"};
+  const std::vector<std::string> base{"rollback", "--asset", "quad-a", "--timeout", "5"};
   auto rollback = [&](std::vector<std::string> extra) {
     std::vector<std::string> a = base;
     for (auto& e : extra) a.push_back(e);
@@ -271,19 +271,24 @@ void refusals_change_nothing(const std::string& cli_vendor, const std::string& d
     std::string status, reason;
   };
   const std::vector<Case> cases{
-      {{"--loop", "nope", "--to", "1"}, "STATUS_NOT_FOUND", "asset_id/loop_id 'quad-a/nope' is not hosted by controller"},
-      {{"--loop", "rate", "--to", "9"}, "STATUS_NOT_FOUND",
+      {{"--loop", "nope", "--to", "1", "--identity", "ops-alice"}, "STATUS_NOT_FOUND",
+       "asset_id/loop_id 'quad-a/nope' is not hosted by controller"},
+      {{"--loop", "rate", "--to", "9", "--identity", "ops-alice"}, "STATUS_NOT_FOUND",
        "target_version must be a committed version of loop 'quad-a.rate' in [1, 2] (got 9)"},
-      {{"--loop", "rate", "--to", "1", "--requester", "mallory"}, "STATUS_UNAUTHORIZED",
+      {{"--loop", "rate", "--to", "1", "--identity", "mallory"}, "STATUS_UNAUTHORIZED",
        "requester 'mallory' may not change the gains of loop 'quad-a.rate'"},
-      {{"--loop", "rate", "--to", "1", "--expected", "1"}, "STATUS_REJECTED",
+      {{"--loop", "rate", "--to", "1", "--expected", "1", "--identity", "ops-alice"}, "STATUS_REJECTED",
        "expected_version must be the active version 2 of loop 'quad-a.rate' (got 1)"},
   };
   for (const Case& c : cases) {
     const CommandRun r = rollback(c.extra);
     EXPECT_EQ(r.code, 1) << c.extra[1] << ": " << r.out << r.err;
     EXPECT_NE(r.err.find("refused (" + c.status + "): " + c.reason), std::string::npos) << r.err;
-    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
+    // One line, after the transport's warning that these runs are --insecure.
+    const std::string warning = "warning: DDS Security is off (--insecure)";
+    ASSERT_EQ(r.err.rfind(warning, 0), 0u) << r.err;
+    const std::string error = r.err.substr(r.err.find('\n') + 1);
+    EXPECT_EQ(error.find('\n'), error.size() - 1) << "one line: " << error;
     EXPECT_TRUE(r.out.empty()) << r.out;
   }
   // The live state is what it was: version 2, no new history.

@@ -62,11 +62,10 @@ TEST(OpsGainsArgs, ErrorsNameTheFlag) {
 }
 
 TEST(OpsRollbackArgs, RequiredFlagsAndVersion) {
-  const RollbackOptions o = parse_rollback_args({"--asset", "a", "--loop", "l", "--to", "3", "--requester", "ops"});
+  const RollbackOptions o = parse_rollback_args({"--asset", "a", "--loop", "l", "--to", "3"});
   EXPECT_EQ(o.asset_id, "a");
   EXPECT_EQ(o.loop_id, "l");
   EXPECT_EQ(o.to_version, 3u);
-  EXPECT_EQ(o.requester, "ops");
   EXPECT_FALSE(o.expected_version.has_value());
   EXPECT_EQ(parse_rollback_args({"--asset", "a", "--loop", "l", "--to", "3", "--expected", "7"}).expected_version, 7u);
   EXPECT_EQ(message_of({"--asset", "a", "--loop", "l", "--to", "1", "--expected", "0"}, true),
@@ -138,10 +137,9 @@ TEST(OpsModeArgs, AssetThenOptionalMode) {
   const ModeOptions q = parse_mode_args({"quad-1"});
   EXPECT_EQ(q.asset_id, "quad-1");
   EXPECT_FALSE(q.mode.has_value());
-  const ModeOptions s = parse_mode_args({"quad-1", "stabilized", "--json", "--requester", "ops", "--timeout", "2"});
+  const ModeOptions s = parse_mode_args({"quad-1", "stabilized", "--json", "--timeout", "2"});
   EXPECT_EQ(s.mode, wire::FlightMode::MODE_STABILIZED);
   EXPECT_TRUE(s.json);
-  EXPECT_EQ(s.requester, "ops");
   EXPECT_EQ(s.timeout_s, 2.0);
   EXPECT_EQ(parse_mode_args({"quad-1", "rate"}).mode, wire::FlightMode::MODE_RATE);
   EXPECT_EQ(parse_mode_args({"quad-1", "position"}).mode, wire::FlightMode::MODE_POSITION);

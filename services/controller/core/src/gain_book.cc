@@ -68,7 +68,7 @@ GainBook::GainBook(LoopSpec spec, std::vector<double> initial_values) : spec_(st
 }
 
 std::shared_ptr<const GainVersion> GainBook::make_set(std::vector<double> values, std::uint64_t version,
-                                                  std::uint64_t rollback_of) const {
+                                                  std::uint64_t rollback_of, const std::string& by) const {
   auto set = std::make_shared<GainVersion>();
   set->loop_id = spec_.loop_id;
   set->controller_class = spec_.controller_class;
@@ -76,6 +76,7 @@ std::shared_ptr<const GainVersion> GainBook::make_set(std::vector<double> values
   set->values = std::move(values);
   set->version = version;
   set->rollback_of = rollback_of;
+  set->committed_by = by;
   set->hash = gain_set_hash(*set);
   return set;
 }
@@ -130,7 +131,7 @@ std::optional<StagedIdentity> GainBook::staged_identity() const {
   return StagedIdentity{v, gain_set_hash(spec_.loop_id, spec_.controller_class, v, staged_->values)};
 }
 
-GainStatus GainBook::commit(std::optional<StagedIdentity> named) {
+GainStatus GainBook::commit(std::optional<StagedIdentity> named, const std::string& by) {
   if (!staged_) {
     return error(GainError::kNothingStaged, "commit needs a staged set for loop '" + spec_.loop_id + "'");
   }
@@ -148,14 +149,14 @@ GainStatus GainBook::commit(std::optional<StagedIdentity> named) {
        << spec_.loop_id << "' is " << active_->version;
     return error(GainError::kStaleVersion, os.str());
   }
-  auto set = make_set(staged_->values, last_version() + 1, 0);
+  auto set = make_set(staged_->values, last_version() + 1, 0, by);
   history_.push_back(set);
   active_ = std::move(set);
   discard_staged();
   return {};
 }
 
-GainStatus GainBook::rollback(std::uint64_t target_version, std::uint64_t expected_version) {
+GainStatus GainBook::rollback(std::uint64_t target_version, std::uint64_t expected_version, const std::string& by) {
   if (expected_version != active_->version) {
     std::ostringstream os;
     os << "expected_version must be the active version " << active_->version << " of loop '"
@@ -169,7 +170,7 @@ GainStatus GainBook::rollback(std::uint64_t target_version, std::uint64_t expect
        << last_version() << "] (got " << target_version << ")";
     return error(GainError::kUnknownVersion, os.str());
   }
-  auto set = make_set(target->values, last_version() + 1, target_version);
+  auto set = make_set(target->values, last_version() + 1, target_version, by);
   history_.push_back(set);
   active_ = std::move(set);
   return {};

@@ -107,8 +107,8 @@ wire::GainReply LoopHost::commit_durably(const wire::GainRequest& c) {
   // nothing, and nothing reaches the loop that is not on disk.
   GainBook next = book_;
   const GainStatus s = c.action == wire::GainAction::GAIN_COMMIT
-                           ? next.commit(StagedIdentity{c.gains.version, c.gains.hash})
-                           : next.rollback(c.target_version, c.expected_version);
+                           ? next.commit(StagedIdentity{c.gains.version, c.gains.hash}, c.req.requester)
+                           : next.rollback(c.target_version, c.expected_version, c.req.requester);
   if (!s.ok()) return reply(status_for(s.code), s.message);
   std::vector<AnsweredRequest> answered = answered_;
   if (!c.req.request_id.empty()) {
@@ -154,7 +154,7 @@ wire::GainReply LoopHost::serve_gain(const wire::GainRequest& c, const LeaseClai
   const std::string& request_id = c.req.request_id;
   const bool durable = c.action == GainAction::GAIN_COMMIT || c.action == GainAction::GAIN_ROLLBACK;
   if (durable && !request_id.empty()) {
-    if (!storable_request_id(request_id)) {
+    if (!storable_token(request_id)) {
       return reply(ReplyStatus::STATUS_INVALID, "request_id must be 1.." + std::to_string(kMaxRequestIdBytes) +
                                                     " printable ASCII bytes without spaces");
     }
@@ -283,7 +283,10 @@ GainStateSnapshot LoopHost::state() const {
   s.staged_version = book_.staged() ? book_.last_version() + 1 : 0;
   if (lease_) s.lease_job_id = lease_->job_id;
   s.refused_experiments = refused_experiments_.load(std::memory_order_relaxed);
-  for (const auto& h : book_.history()) s.history.push_back(h->version);
+  for (const auto& h : book_.history()) {
+    s.history.push_back(h->version);
+    s.history_by.push_back(h->committed_by);
+  }
   return s;
 }
 

@@ -27,6 +27,7 @@ void ControllerNode::publish_state(Asset& a, Level& l) {
   g.staged_version = snap.staged_version;
   const std::size_t skip = snap.history.size() > kPublishedHistory ? snap.history.size() - kPublishedHistory : 0;
   g.history.assign(snap.history.begin() + static_cast<std::ptrdiff_t>(skip), snap.history.end());
+  g.history_by.assign(snap.history_by.begin() + static_cast<std::ptrdiff_t>(skip), snap.history_by.end());
   g.stamp_ns = wall_ns();
   g.lease_job_id = snap.lease_job_id;
   g.incarnation = incarnation_;

@@ -65,7 +65,7 @@ void write_all(int fd, const std::string& data, const std::filesystem::path& fil
 
 }  // namespace
 
-bool storable_request_id(std::string_view id) {
+bool storable_token(std::string_view id) {
   if (id.empty() || id.size() > kMaxRequestIdBytes) return false;
   for (const char c : id)
     if (c <= ' ' || c > '~') return false;
@@ -93,6 +93,7 @@ std::string encode_history(const GainHistory& h) {
       out += " " + (i < s.names.size() ? s.names[i] : std::string("?")) + " " + hexfloat(s.values[i]);
     }
     out += "\n";
+    if (storable_token(s.committed_by)) out += "by " + std::to_string(s.version) + " " + s.committed_by + "\n";
   }
   for (const AnsweredRequest& a : h.answered) out += "request " + a.request_id + " " + std::to_string(a.version) + "\n";
   out += "checksum " + hex(fnv1a64(out)) + "\n";
@@ -189,10 +190,20 @@ GainHistory decode_history(std::string_view text, const std::filesystem::path& f
         parse_fail(file, n, "versions must increase (" + version + " after " + std::to_string(h.sets.back().version) + ")");
       }
       h.sets.push_back(std::move(s));
+    } else if (key == "by") {
+      std::string version, who;
+      std::uint64_t v = 0;
+      if (!(ls >> version >> who) || !parse_u64(version, 10, v) || !storable_token(who) || (ls >> extra)) {
+        parse_fail(file, n, "expected 'by <version> <identity>'");
+      }
+      if (h.sets.empty() || h.sets.back().version != v || !h.sets.back().committed_by.empty()) {
+        parse_fail(file, n, "'by " + version + "' must follow the set line of version " + version + ", once");
+      }
+      h.sets.back().committed_by = who;
     } else if (key == "request") {
       AnsweredRequest a;
       std::string version;
-      if (!(ls >> a.request_id >> version) || !storable_request_id(a.request_id) ||
+      if (!(ls >> a.request_id >> version) || !storable_token(a.request_id) ||
           !parse_u64(version, 10, a.version) || (ls >> extra)) {
         parse_fail(file, n, "expected 'request <request id> <version>'");
       }

@@ -61,11 +61,12 @@ Result run(const std::string& recorder_bin, const std::string& vendor, const std
   const std::string partition = "bench-rec-" + std::to_string(getpid());
   sintonia::testing::ChildProcess recorder({recorder_bin, "--output", dir.string(), "--vendor", vendor, "--domain",
                                             std::to_string(lease.id()), "--partition", partition, "--compression",
-                                            compression, "--sync", "background", "--id", "bench-recorder"});
+                                            compression, "--sync", "background", "--id", "bench-recorder", "--insecure"});
   st::Config c;
   c.backend = st::parse_backend(vendor);
   c.domain_id = lease.id();
   c.partition = partition;
+  c.insecure = true;
   auto t = st::make_transport(c);
   std::mutex mutex;
   std::map<std::string, double> counters;

@@ -147,8 +147,7 @@ json::Json gains_json(const wire::GainSet& g) {
 
 }  // namespace
 
-TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& default_job_id,
-                         const std::string& default_requester, const MoreFlags& more) {
+TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& default_job_id, const MoreFlags& more) {
   for (std::size_t i = 0; i + 1 < args.size(); ++i) {
     if (args[i] == "--spec") {
       std::vector<std::string> from_file = spec_flags(args[i + 1]);
@@ -259,7 +258,6 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
   add(app, "--experiment-timeout-s", "S", "(60)", [&r](const std::string& v) { r.experiment_timeout_s = parse_positive("--experiment-timeout-s", v); });
   add(app, "--job-timeout-s", "S", "(600)", [&r](const std::string& v) { r.job_timeout_s = parse_positive("--job-timeout-s", v); });
   app.add_option("--job-id", r.job_id, "the job's id (default: job-<ms>-<pid>)")->type_name("ID");
-  app.add_option("--requester", r.req.requester, "identity sent with the request ($USER)")->type_name("NAME");
   add(app, "--wait-s", "S", "wait this long for the result (job timeout + 30)", [&](const std::string& v) {
     t.wait_s = parse_positive("--wait-s", v);
     have_wait = true;
@@ -286,22 +284,19 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
     if (method) r.filter = parse_enum<wire::FilterKind>("--filter", vrft::to_string(vrft::default_prefilter(*method)), "FILTER_");
   }
   if (r.job_id.empty()) r.job_id = default_job_id;
-  if (r.req.requester.empty()) r.req.requester = default_requester;
   if (!have_wait) t.wait_s = r.job_timeout_s + 30.0;
   return t;
 }
 
-JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester,
-                       const std::string& command, const MoreFlags& more) {
+JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& command,
+                       const MoreFlags& more) {
   JobArgs j;
-  j.requester = default_requester;
   if (command == "jobs") j.wait_s = 2.0;
   CLI::App app("", "sintonia " + command);
   cli_args::describe(app, "sintonia-" + command,
-                     std::string(needs_job ? "JOB " : "") + "[--requester NAME] [--wait-s S (" +
+                     std::string(needs_job ? "JOB " : "") + "[--wait-s S (" +
                          (command == "jobs" ? "2" : "30") + ")] [--json] [transport flags]");
   if (needs_job) app.add_option("JOB", j.job_id, "the job id");
-  app.add_option("--requester", j.requester, "identity sent with the request ($USER)")->type_name("NAME");
   add(app, "--wait-s", "S", "seconds to wait", [&j](const std::string& v) { j.wait_s = parse_positive("--wait-s", v); });
   app.add_flag("--json", j.json, "print JSON");
   if (more) more(app);

@@ -31,11 +31,6 @@ using sintonia::text::wall_ns;
 
 constexpr const char* kCmd = SINTONIA_TUNE_CMD;
 
-std::string user() {
-  const char* u = std::getenv("USER");
-  return u && *u ? u : "operator";
-}
-
 std::string request_id() {
   static int n = 0;
   return std::string("cli-") + kCmd + "-" + std::to_string(getpid()) + "-" + std::to_string(wall_ns()) + "-" +
@@ -176,7 +171,6 @@ int control(st::Transport& t, const cli::JobArgs& a, wire::JobAction action) {
   }
   wire::JobControl c;
   c.req.request_id = request_id();
-  c.req.requester = a.requester;
   c.req.sent_ns = wall_ns();
   c.job_id = a.job_id;
   c.action = action;
@@ -205,9 +199,9 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "tune") {
       const std::string job_id = "job-" + std::to_string(wall_ns() / 1000000) + "-" + std::to_string(getpid());
-      tune_args = cli::parse_tune_args(args, job_id, user(), transport_flags);
+      tune_args = cli::parse_tune_args(args, job_id, transport_flags);
     } else {
-      job_args = cli::parse_job_args(args, cmd != "jobs", user(), cmd, transport_flags);
+      job_args = cli::parse_job_args(args, cmd != "jobs", cmd, transport_flags);
     }
   } catch (const std::exception& e) {
     std::cerr << "sintonia " << cmd << ": " << e.what() << " (see sintonia " << cmd << " --help)\n";

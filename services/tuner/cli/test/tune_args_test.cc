@@ -20,7 +20,7 @@ TEST(TuneArgs, BuildsTheRequestFromFlags) {
         "--method", "flexible", "--class", "p", "--reference", "quadcopter_rate", "--param", "t_m_s=0.25", "--filter",
         "unity", "--excitation", "pulse_train_x5", "--amplitude", "0.5", "--duration-s", "12", "--output-limit", "3",
         "--policy", "guarded", "--experiment-timeout-s", "20", "--job-timeout-s", "100", "--json"},
-      "job-1", "alice");
+      "job-1");
   const wire::TuningRequest& r = t.request;
   EXPECT_EQ(r.asset_id, "quad-a");
   EXPECT_EQ(r.loop_ids, (V{"rate", "angle", "velocity"}));
@@ -40,7 +40,7 @@ TEST(TuneArgs, BuildsTheRequestFromFlags) {
   EXPECT_EQ(r.experiment_timeout_s, 20.0);
   EXPECT_EQ(r.job_timeout_s, 100.0);
   EXPECT_EQ(r.job_id, "job-1");
-  EXPECT_EQ(r.req.requester, "alice");
+  EXPECT_TRUE(r.req.requester.empty());  // the tuner takes the identity the request came under
   EXPECT_TRUE(t.json);
   EXPECT_EQ(t.wait_s, 130.0);  // job timeout + 30
 }
@@ -52,7 +52,7 @@ TEST(TuneArgs, LevelsAndAGuardedTrialOfItsOwn) {
         "--levels", "6.4,4.5,6.4", "--period-s", "6", "--output-limit", "0.6", "--max-saturation-s", "2",
         "--trial-excitation", "ref_steps", "--trial-amplitude", "1", "--trial-period-s", "10", "--trial-levels",
         "0.1 0.16 0.1", "--trial-output-limit", "0.3"},
-      "job-1", "alice");
+      "job-1");
   const wire::TuningRequest& r = t.request;
   EXPECT_EQ(r.experiment.excitation, wire::ExcitationKind::EXC_STEPS);
   EXPECT_EQ(r.experiment.levels, (std::vector<double>{6.4, 4.5, 6.4}));
@@ -76,7 +76,7 @@ TEST(TuneArgs, ExplicitModelAndSpecFileWithCommandLineOverride) {
     f << "# a generic P job\nasset = a\nloop = L1\nclass = p\nreference = explicit\nnum = 0.4\nden = 1, -0.5\n"
          "policy = log\n";
   }
-  const TuneArgs t = parse_tune_args(V{"--spec", path, "--policy", "approve", "--job-id", "j7"}, "dflt", "bob");
+  const TuneArgs t = parse_tune_args(V{"--spec", path, "--policy", "approve", "--job-id", "j7"}, "dflt");
   std::remove(path);
   EXPECT_EQ(t.request.asset_id, "a");
   EXPECT_EQ(t.request.loop_ids, V{"L1"});
@@ -95,7 +95,7 @@ TEST(TuneArgs, FilterDefaultsToTheMethodsPrefilter) {
   auto filter_of = [&](V extra) {
     V v = base;
     v.insert(v.end(), extra.begin(), extra.end());
-    return parse_tune_args(v, "j", "u").request;
+    return parse_tune_args(v, "j").request;
   };
   EXPECT_EQ(filter_of({}).filter, wire::FilterKind::FILTER_TD_ONE_MINUS_TD);
   EXPECT_EQ(filter_of({"--method", "feedback"}).filter, wire::FilterKind::FILTER_TD_SQUARED);
@@ -136,7 +136,7 @@ TEST(TuneArgs, BadFlagsNameTheFlagAndTheAllowedValues) {
   };
   for (const auto& c : cases) {
     try {
-      parse_tune_args(c.args, "j", "u");
+      parse_tune_args(c.args, "j");
       ADD_FAILURE() << "accepted: " << c.message;
     } catch (const std::invalid_argument& e) {
       EXPECT_EQ(std::string(e.what()), c.message);
@@ -145,14 +145,14 @@ TEST(TuneArgs, BadFlagsNameTheFlagAndTheAllowedValues) {
 }
 
 TEST(JobArgs, TakesTheJobAndRefusesExtras) {
-  const JobArgs j = parse_job_args(V{"job-9", "--requester", "carol", "--wait-s", "5"}, true, "u");
+  const JobArgs j = parse_job_args(V{"job-9", "--wait-s", "5"}, true);
   EXPECT_EQ(j.job_id, "job-9");
-  EXPECT_EQ(j.requester, "carol");
+  EXPECT_THROW(parse_job_args(V{"job-9", "--requester", "carol"}, true), std::invalid_argument);  // --identity
   EXPECT_EQ(j.wait_s, 5.0);
-  EXPECT_THROW(parse_job_args(V{}, true, "u"), std::invalid_argument);
-  EXPECT_THROW(parse_job_args(V{"a", "b"}, true, "u"), std::invalid_argument);
-  EXPECT_THROW(parse_job_args(V{"x"}, false, "u"), std::invalid_argument);
-  EXPECT_TRUE(parse_job_args(V{}, false, "u").job_id.empty());
+  EXPECT_THROW(parse_job_args(V{}, true), std::invalid_argument);
+  EXPECT_THROW(parse_job_args(V{"a", "b"}, true), std::invalid_argument);
+  EXPECT_THROW(parse_job_args(V{"x"}, false), std::invalid_argument);
+  EXPECT_TRUE(parse_job_args(V{}, false).job_id.empty());
 }
 
 TEST(Renderings, ProgressBarStatusResultAndExitCodes) {

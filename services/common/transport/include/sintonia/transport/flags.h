@@ -4,6 +4,9 @@
 //   --domain N                     (0..232, default 0)
 //   --partition NAME               (default "sintonia")
 //   --dds-config FILE              (vendor XML; default: the loopback-only file in deploy/)
+//   --security DIR                 (DDS Security material; fast and cyclone need it or --insecure)
+//   --identity NAME                (this program's identity; default: config.identity when declared)
+//   --insecure                     (without DDS Security, with a warning)
 #include <string>
 #include <vector>
 

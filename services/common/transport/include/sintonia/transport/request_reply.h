@@ -13,6 +13,10 @@
 // so a resent commit is applied once. Replies are transient-local, so a reply written before the
 // service matched the requester's reader still arrives. Request ids must be unique per request
 // (requester name, pid, time, counter).
+//
+// Identity: request topics are identified (sender.h). The handler sees in `req.requester` the
+// identity of the participant that wrote the request, proven by DDS Security when it is on,
+// whatever the requester wrote there itself.
 #include <atomic>
 #include <deque>
 #include <map>
@@ -30,7 +34,9 @@ inline constexpr std::size_t kRepliesRemembered = 4096;
 
 template <class Req>
 TopicSpec request_topic(const std::string& service) {
-  return topic<Req>(service + "/request", QosClass::kStreamReliable, kRequestDepth);
+  TopicSpec spec = topic<Req>(service + "/request", QosClass::kStreamReliable, kRequestDepth);
+  spec.identified = true;
+  return spec;
 }
 template <class Rep>
 TopicSpec reply_topic(const std::string& service) {
@@ -146,8 +152,9 @@ class Replier {
   Replier(Transport& transport, const std::string& service, std::string responder,
           std::function<Rep(const Req&)> handle, std::size_t capacity = kAdmissionCapacity)
       : shared_(std::make_shared<Shared>(transport, service, std::move(responder), std::move(handle), capacity)),
-        requests_(std::make_unique<Subscription<Req>>(transport, request_topic<Req>(service),
-                                                      [s = shared_](const Req& request) { s->admit(request); })) {
+        requests_(std::make_unique<Subscription<Req>>(
+            transport, request_topic<Req>(service),
+            [s = shared_](const Req& request, const std::string& sender) { s->admit(request, sender); })) {
     shared_->thread = std::thread([s = shared_] { s->run(); });
   }
   ~Replier() {
@@ -169,7 +176,14 @@ class Replier {
     Shared(Transport& transport, const std::string& service, std::string who, std::function<Rep(const Req&)> h,
            std::size_t cap)
         : responder(std::move(who)), handle(std::move(h)), capacity(cap), writer(transport, reply_topic<Rep>(service)) {}
-    void admit(const Req& request) {
+    void admit(const Req& received, const std::string& sender) {
+      if (sender.empty()) {  // a writer outside every sender partition: nobody vouches for it
+        refuse(received.req.request_id, wire::ReplyStatus::STATUS_UNAUTHORIZED,
+               responder + ": the sender's identity is unknown; nothing was done");
+        return;
+      }
+      Req request = received;
+      request.req.requester = sender;  // the identity the transport proved, never the message's word
       const std::string& id = request.req.request_id;
       std::unique_lock lock(mutex);
       if (const Rep* done = cache.find(id)) {
@@ -182,18 +196,23 @@ class Replier {
       if (waiting.size() >= capacity) {
         lock.unlock();
         overloaded.fetch_add(1);
-        Rep refused;
-        refused.rep.request_id = id;
-        refused.rep.responder = responder;
-        refused.rep.status = wire::ReplyStatus::STATUS_OVERLOADED;
-        refused.rep.reason = responder + ": " + std::to_string(capacity) + " requests are waiting; nothing was done, resend later";
-        writer.write(refused);
+        refuse(id, wire::ReplyStatus::STATUS_OVERLOADED,
+               responder + ": " + std::to_string(capacity) + " requests are waiting; nothing was done, resend later");
         return;
       }
-      waiting.push_back(request);
       waiting_ids.insert(id);
+      waiting.push_back(std::move(request));
       lock.unlock();
       ready.notify_one();
+    }
+    // Answers at once, without remembering the answer: nothing was done.
+    void refuse(const std::string& id, wire::ReplyStatus status, const std::string& reason) {
+      Rep refused;
+      refused.rep.request_id = id;
+      refused.rep.responder = responder;
+      refused.rep.status = status;
+      refused.rep.reason = reason;
+      writer.write(refused);
     }
     void run() {
       for (;;) {

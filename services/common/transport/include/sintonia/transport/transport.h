@@ -54,6 +54,9 @@ struct TopicSpec {
   const WireOps* ops = nullptr;
   QosClass qos = QosClass::kStreamReliable;
   int depth = 64;  // history per key for streams and commands (state always keeps 1)
+  // Requests: each writer publishes in its own identity's partition (sender.h), and each sample
+  // reaches the reader with the identity of the participant that wrote it.
+  bool identified = false;
 };
 
 enum class Backend { kInproc, kFast, kCyclone };
@@ -66,6 +69,11 @@ struct Config {
   std::string vendor_config;      // Fast DDS XML profile file or Cyclone XML file; empty = the
                                   // loopback-only file shipped in deploy/
   std::string participant_name = "sintonia";
+  // Who this participant is: the identity its requests go out under (sender.h) and, secured, the
+  // name of its certificate, DIR/identities/NAME (deploy/security/README.md).
+  std::string identity = "operator";
+  std::string security_dir;  // DDS Security material; required on fast/cyclone unless insecure
+  bool insecure = false;     // explicitly without DDS Security: anyone on the domain is trusted
 };
 inline constexpr int kMaxDomainId = 232;  // both vendors' port mapping (7400 + 250·d) ends there
 
@@ -93,8 +101,9 @@ class RawReader {
   virtual int matched_writers() const = 0;
 };
 
-// Called on a backend thread with a sample that lives only for the call.
-using RawCallback = std::function<void(const void* sample)>;
+// Called on a backend thread with a sample that lives only for the call. `sender` is the identity
+// that wrote it on identified topics (proven by DDS Security when it is on), empty on the others.
+using RawCallback = std::function<void(const void* sample, const std::string& sender)>;
 
 class Transport {
  public:
@@ -105,7 +114,8 @@ class Transport {
   virtual Backend backend() const = 0;
 };
 
-// Validates `config` and starts the backend. Throws TransportError naming the setting or file.
+// Validates `config` and starts the backend. Throws TransportError naming the setting or file:
+// fast and cyclone need security_dir (whose files are checked first, security.h) or insecure.
 std::unique_ptr<Transport> make_transport(const Config& config);
 
 // Parses a backend name: "fast", "cyclone" or "inproc". Throws TransportError otherwise.

@@ -58,8 +58,14 @@ class Subscription {
  public:
   // `on_sample` runs on a backend thread; keep it short and copy what it needs.
   Subscription(Transport& transport, const TopicSpec& spec, std::function<void(const T&)> on_sample)
-      : raw_(transport.make_reader(spec, [f = std::move(on_sample)](const void* sample) {
+      : raw_(transport.make_reader(spec, [f = std::move(on_sample)](const void* sample, const std::string&) {
           f(*static_cast<const T*>(sample));
+        })) {}
+  // On an identified topic: with the identity of the sample's writer (empty if unknown).
+  Subscription(Transport& transport, const TopicSpec& spec,
+               std::function<void(const T&, const std::string& sender)> on_sample)
+      : raw_(transport.make_reader(spec, [f = std::move(on_sample)](const void* sample, const std::string& sender) {
+          f(*static_cast<const T*>(sample), sender);
         })) {}
   int matched_writers() const { return raw_->matched_writers(); }
   bool wait_for_writers(int count, std::chrono::milliseconds timeout) const {

@@ -42,7 +42,6 @@ struct RollbackOptions {
   std::string asset_id;    // required
   std::string loop_id;     // required
   std::uint64_t to_version = 0;  // required, >= 1
-  std::string requester;   // empty: the caller picks a default (the login name)
   std::optional<std::uint64_t> expected_version;  // --expected: sent instead of the live version
   bool json = false;
   double timeout_s = 5.0;  // > 0
@@ -52,7 +51,6 @@ struct RollbackOptions {
 struct ModeOptions {
   std::string asset_id;                   // required (first positional argument)
   std::optional<wire::FlightMode> mode;   // second positional argument; none: print the live mode
-  std::string requester;                  // empty: the caller picks a default (the login name)
   bool json = false;
   double timeout_s = 5.0;  // > 0
   std::optional<std::string> help;  // --help, --version or --complete-words: the text to print

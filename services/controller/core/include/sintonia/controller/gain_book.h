@@ -94,13 +94,14 @@ class GainBook {
   // staged set. kNothingStaged without one; kStagedMismatch when `named` is given and is not the
   // staged set's identity; kStaleVersion when the active version moved since stage() (the staged
   // set is kept, so the caller sees why and may discard it).
-  GainStatus commit(std::optional<StagedIdentity> named = std::nullopt);
+  // `by` is recorded as the new version's committed_by.
+  GainStatus commit(std::optional<StagedIdentity> named = std::nullopt, const std::string& by = "");
   // The staged set's identity, or nullopt without one.
   std::optional<StagedIdentity> staged_identity() const;
   // Makes the values of an earlier committed version active again, as a new version
   // last_version() + 1 with rollback_of = target_version (versions never go backwards, so
   // late joiners and the stale check stay consistent). expected_version as in Candidate.
-  GainStatus rollback(std::uint64_t target_version, std::uint64_t expected_version);
+  GainStatus rollback(std::uint64_t target_version, std::uint64_t expected_version, const std::string& by = "");
 
   // Replaces the whole book with a persisted history (oldest first, versions strictly
   // increasing) and its active version. Every set is checked (loop, structure, values, hash);
@@ -119,7 +120,7 @@ class GainBook {
 
  private:
   std::shared_ptr<const GainVersion> make_set(std::vector<double> values, std::uint64_t version,
-                                          std::uint64_t rollback_of) const;
+                                          std::uint64_t rollback_of, const std::string& by = "") const;
 
   LoopSpec spec_;
   std::shared_ptr<const GainVersion> active_;

@@ -35,6 +35,7 @@ struct GainVersion {
   std::uint64_t version = 0;       // 1, 2, ... in commit order (0: never committed)
   std::uint64_t hash = 0;          // gain_set_hash(*this)
   std::uint64_t rollback_of = 0;   // version whose values this commit restored (0: none)
+  std::string committed_by;        // the identity whose request committed it ("" for version 1); not hashed
 };
 
 // Stable 64-bit FNV-1a (offset basis 0xcbf29ce484222325, prime 0x100000001b3) over the canonical

@@ -41,6 +41,7 @@ struct GainStateSnapshot {
   std::int64_t live_since_step = 0;          // the step from which it runs it
   std::uint64_t staged_version = 0;
   std::vector<std::uint64_t> history;        // committed versions, oldest first
+  std::vector<std::string> history_by;       // who committed each (GainVersion::committed_by)
   std::int64_t refused_experiments = 0;      // accepted plans the loop could not start (race)
   std::string lease_job_id;                  // as of the last command ("" none)
 };

@@ -14,6 +14,8 @@
 //   active <version>
 //   set <version> <rollback_of> <hash, 16 hex digits> <n> <name_1> <value_1> ... <name_n> <value_n>
 //   ... (one set line per committed version, oldest first)
+//   by <version> <identity>   who committed that version (after its set line; none for version 1,
+//                             nor in files written before they existed)
 //   request <request id> <version>   a commit or rollback request answered with that version
 //   ... (the last kAnsweredKept of them, oldest first; none in files written before they existed)
 //   checksum <16 hex digits>   FNV-1a 64 of every byte before this line
@@ -52,8 +54,8 @@ struct AnsweredRequest {
 };
 inline constexpr std::size_t kAnsweredKept = 256;
 inline constexpr std::size_t kMaxRequestIdBytes = 128;
-// Whether `id` can be stored as an AnsweredRequest's request_id.
-bool storable_request_id(std::string_view id);
+// Whether `id` can be stored as a token of the file (a request id, a committer identity).
+bool storable_token(std::string_view id);
 
 // What is persisted for one loop.
 struct GainHistory {

@@ -29,7 +29,7 @@ namespace sintonia::tuner::cli {
 ///                (the guarded trial of the generic and lpv recipes; it keeps --output-limit and
 ///                --max-saturation-s; without --trial-amplitude the trial follows the experiment)
 ///   --policy log|approve|guarded   --experiment-timeout-s S (60)  --job-timeout-s S (600)
-///   --job-id ID  --requester NAME  --wait-s S (job_timeout_s + 30)  --json
+///   --job-id ID  --wait-s S (job_timeout_s + 30)  --json
 ///   --spec FILE: "flag = value" lines (flag without the dashes; '#' comments; only loop and param
 ///                may be given twice), read first, so the command line overrides them (--loop and
 ///                --param add).
@@ -43,23 +43,22 @@ struct TuneArgs {
 using cli_args::MoreFlags;
 
 /// Throws std::invalid_argument naming the flag and the allowed values, e.g.
-/// "--policy must be log, approve or guarded (got \"maybe\")". `default_job_id` and
-/// `default_requester` fill --job-id and --requester when absent; required: --asset, --loop,
-/// --class (generic and lpv), --reference.
+/// "--policy must be log, approve or guarded (got \"maybe\")". `default_job_id` fills --job-id
+/// when absent; required: --asset, --loop, --class (generic and lpv), --reference. The requester is
+/// not a flag: the tuner takes the identity the request was sent under (--identity).
 TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& default_job_id,
-                         const std::string& default_requester, const MoreFlags& more = {});
+                         const MoreFlags& more = {});
 
-/// Flags of watch/abort/approve/reject (`command`): JOB [--requester NAME] [--wait-s S (30)] [--json];
+/// Flags of watch/abort/approve/reject (`command`): JOB [--wait-s S (30)] [--json];
 /// jobs: no JOB, --wait-s S (2).
 struct JobArgs {
   std::string job_id;
-  std::string requester;
   double wait_s = 30.0;
   bool json = false;
   std::optional<std::string> help;  // as TuneArgs::help
 };
-JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& default_requester,
-                       const std::string& command = "watch", const MoreFlags& more = {});
+JobArgs parse_job_args(std::vector<std::string> args, bool needs_job, const std::string& command = "watch",
+                       const MoreFlags& more = {});
 
 /// "[#####.....]  45%": width cells between the brackets, round(pct/100 * width) of them filled
 /// (half away from zero); pct clamped to 0..100, NaN as 0.
