@@ -261,6 +261,10 @@ bool selected(const GainsOptions& options, const wire::GainState& state) {
 std::string format_hash(std::uint64_t hash) { return "0x" + text::hex(hash); }
 
 bool history_truncated(const wire::GainState& s) { return !s.history.empty() && s.history.front() > 1; }
+// Whether the state names who committed any of its versions (GainState.history_by).
+bool committers_known(const wire::GainState& s) {
+  return std::any_of(s.history_by.begin(), s.history_by.end(), [](const std::string& b) { return !b.empty(); });
+}
 
 void print_gain_states(std::ostream& out, const std::map<std::string, wire::GainState>& states, bool history) {
   for (const auto& [key, s] : states) {
@@ -272,7 +276,7 @@ void print_gain_states(std::ostream& out, const std::map<std::string, wire::Gain
       out << " history=" << (history_truncated(s) ? "...," : "");
       for (std::size_t i = 0; i < s.history.size(); ++i) out << (i ? "," : "") << s.history[i];
       // Who committed each version (the identity its request was proven to come from; - unknown).
-      if (std::any_of(s.history_by.begin(), s.history_by.end(), [](const std::string& b) { return !b.empty(); })) {
+      if (committers_known(s)) {
         out << " by=" << (history_truncated(s) ? "...," : "");
         for (std::size_t i = 0; i < s.history_by.size(); ++i) {
           out << (i ? "," : "") << (s.history_by[i].empty() ? "-" : s.history_by[i]);
@@ -302,8 +306,8 @@ json::Json gain_state_object(const wire::GainState& s, bool history) {
                {"staged_version", s.staged_version == 0 ? json::Json() : json::Json(s.staged_version)}};
   if (history) {
     j["history"] = s.history;
-    j["history_by"] = s.history_by;
     if (history_truncated(s)) j["history_truncated"] = true;
+    if (committers_known(s)) j["history_by"] = s.history_by;
   }
   return j;
 }
