@@ -50,6 +50,11 @@ if(SINTONIA_WITH_DDS)
                              SINTONIA_NODE="${SINTONIA_NODE}" SINTONIA_MCAP_CHECK="${PROJECT_SOURCE_DIR}/tests/mcap/check_mcap.js")
   add_dependencies(recorder_daemon_test sintonia-recorder)
 
+  # An attacker's or an observer's attempts on a secured system, as a process (security_e2e_test).
+  add_executable(security_probe security/security_probe.cc)
+  target_link_libraries(security_probe PRIVATE sintonia_transport)
+  sintonia_strict(security_probe)
+
   # DDS Security material (deploy/security): made by the shipped script, then broken.
   sintonia_gtest(security_material_test dds security/security_material_test.cc)
   target_link_libraries(security_material_test PRIVATE sintonia_transport_security sintonia_test_support)

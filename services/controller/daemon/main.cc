@@ -74,7 +74,8 @@ int main(int argc, char** argv) {
                                                        {"experiment_commands", static_cast<double>(c.experiment_commands)},
                                                        {"overloaded", static_cast<double>(c.overloaded)},
                                                        {"failed_writes", static_cast<double>(c.failed_writes)},
-                                                       {"sample_readers", static_cast<double>(c.sample_readers)}};
+                                                       {"sample_readers", static_cast<double>(c.sample_readers)},
+                                                       {"event_readers", static_cast<double>(c.event_readers)}};
       });
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }

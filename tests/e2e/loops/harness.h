@@ -197,17 +197,21 @@ inline bool wait_for_output(const ChildProcess& p, const std::string& text, std:
   return st::wait_until([&] { return p.out().find(text) != std::string::npos; }, timeout);
 }
 
-// Waits until the controller's heartbeat says its sample writer has matched `readers` readers.
-// A reader that has matched the writer is not enough: batches written before the writer matched
-// the reader never reach it (volatile), so a test that must see every batch waits for this.
-inline bool wait_for_sample_readers(st::Transport& t, int readers, std::chrono::milliseconds timeout) {
-  std::atomic<int> seen{0};
+// Waits until the controller's heartbeat says its sample writer (and, with `events`, its
+// experiment event writer) has matched `readers` readers. A reader that has matched the writer is
+// not enough: what is written before the writer matched the reader never reaches it (volatile),
+// so a test that must see every batch or marker waits for this.
+inline bool wait_for_sample_readers(st::Transport& t, int readers, std::chrono::milliseconds timeout,
+                                    bool events = false) {
+  std::atomic<int> samples{0}, markers{0};
   st::Subscription<wire::Heartbeat> beats(t, st::topics::heartbeats(), [&](const wire::Heartbeat& h) {
     if (h.service_kind != "controller") return;
-    for (const auto& c : h.counters)
-      if (c.name == "sample_readers") seen = static_cast<int>(c.value);
+    for (const auto& c : h.counters) {
+      if (c.name == "sample_readers") samples = static_cast<int>(c.value);
+      if (c.name == "event_readers") markers = static_cast<int>(c.value);
+    }
   });
-  return st::wait_until([&] { return seen.load() >= readers; }, timeout);
+  return st::wait_until([&] { return samples.load() >= readers && (!events || markers.load() >= readers); }, timeout);
 }
 
 inline std::string next_request_id() {

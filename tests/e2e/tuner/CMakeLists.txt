@@ -33,3 +33,8 @@ set_tests_properties(commit_protocol_soak PROPERTIES LABELS soak ENVIRONMENT SIN
 sintonia_tuner_e2e(fleet_cascade_test)
 add_test(NAME fleet_cascade_soak COMMAND fleet_cascade_test)
 set_tests_properties(fleet_cascade_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 10800)
+# Issue 17: DDS Security end to end on each vendor and mixed (the PKI from deploy/security).
+sintonia_tuner_e2e(security_e2e_test)
+target_compile_definitions(security_e2e_test PRIVATE SINTONIA_PKI="${PROJECT_SOURCE_DIR}/deploy/security/sintonia-pki"
+                           SECURITY_PROBE_BIN="$<TARGET_FILE:security_probe>")
+add_dependencies(security_e2e_test security_probe)

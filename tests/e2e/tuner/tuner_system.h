@@ -106,6 +106,8 @@ struct System {
     const std::string n = std::to_string(o.loops.size());
     EXPECT_TRUE(wait_for_output(*tuner, "READY tuner loops=" + n + " gain_states=" + n, 40s))
         << tuner->out() << tuner->err();
+    // The recorder and the tuner must see an experiment's samples and markers from its first step.
+    EXPECT_TRUE(wait_for_sample_readers(*me, 2, 30s, /*events=*/true)) << "recorder and tuner not matched";
     plantsim = fleet.plantsim(loop_vendor, o.plantsim_args);
     EXPECT_TRUE(wait_for_output(*plantsim, "READY", 30s)) << plantsim->err();
     for (const auto& k : o.loops)

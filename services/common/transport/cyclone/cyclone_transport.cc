@@ -44,17 +44,26 @@ const CycloneTypeSupport& type_support(wire::TypeId id) {
 
 std::string error_text(dds_return_t rc) { return std::string(dds_strretcode(rc)); }
 
-// Cyclone allows one domain object per id and process: share it between transports.
+// Cyclone allows one domain object per id and process: share it between transports. Its security
+// plugins then hold the first participant's identity for every participant of the domain (a
+// second identity's topics are checked against the first one's permissions), so one process
+// takes one identity per domain, and a transport with another one is refused.
 class DomainTable {
  public:
   static DomainTable& instance() {
     static DomainTable table;
     return table;
   }
-  void acquire(int domain_id, const std::string& config_file) {
+  // `who`: the identity and its material, or that the participant is not secured (any identity).
+  void acquire(int domain_id, const std::string& config_file, const std::string& who) {
     std::lock_guard lock(mutex_);
     auto& entry = domains_[domain_id];
+    if (entry.users > 0 && entry.who != who) {
+      throw TransportError("Cyclone DDS: this process is already on domain " + std::to_string(domain_id) + " as " +
+                           entry.who + "; Cyclone takes one identity per process and domain (asked: " + who + ")");
+    }
     if (entry.users++ > 0) return;
+    entry.who = who;
     std::ifstream in(config_file);
     if (!in) {
       domains_.erase(domain_id);
@@ -83,6 +92,7 @@ class DomainTable {
   struct Entry {
     dds_entity_t domain = 0;
     int users = 0;
+    std::string who;  // the participants' identity, and whether secured
   };
   std::mutex mutex_;
   std::map<int, Entry> domains_;
@@ -140,7 +150,10 @@ class CycloneParticipant {
  public:
   explicit CycloneParticipant(const Config& config) : domain_id_(config.domain_id), base_(config.partition) {
     dds_qos_t* pq = participant_qos(config);  // throws before anything is acquired
-    DomainTable::instance().acquire(domain_id_, config.vendor_config);
+    DomainTable::instance().acquire(domain_id_, config.vendor_config,
+                                    config.security_dir.empty()
+                                        ? std::string("a participant without DDS Security")
+                                        : "'" + config.identity + "' secured by " + config.security_dir);
     participant_ = dds_create_participant(static_cast<dds_domainid_t>(domain_id_), pq, nullptr);
     dds_delete_qos(pq);
     if (participant_ < 0) {

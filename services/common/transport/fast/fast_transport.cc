@@ -105,7 +105,8 @@ std::string handle_key(const eprosima::fastrtps::rtps::InstanceHandle_t& h) {
 
 class FastParticipant : private dds::DomainParticipantListener {
  public:
-  explicit FastParticipant(const Config& config) : base_(config.partition), identity_(config.identity) {
+  explicit FastParticipant(const Config& config)
+      : base_(config.partition), identity_(config.identity), secured_(!config.security_dir.empty()) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
     if (factory->load_XML_profiles_file(config.vendor_config) != ReturnCode_t::RETCODE_OK) {
       throw TransportError("Fast DDS: cannot load XML profile file '" + config.vendor_config +
@@ -182,6 +183,11 @@ class FastParticipant : private dds::DomainParticipantListener {
   dds::Publisher* publisher(const TopicSpec& spec) { return spec.identified ? sender_publisher_ : publisher_; }
   dds::Subscriber* subscriber(const TopicSpec& spec) { return spec.identified ? senders_subscriber_ : subscriber_; }
 
+  // What to add to an endpoint's refusal: secured, access control is the likely reason.
+  std::string refusal() const {
+    return secured_ ? " (DDS Security: the permissions of '" + identity_ + "' may not grant it)" : "";
+  }
+
   // The identity of the writer of a sample on an identified topic; empty if none is known.
   std::string sender(const dds::SampleInfo& info) {
     const auto& prefix = participant_->guid().guidPrefix;
@@ -215,6 +221,7 @@ class FastParticipant : private dds::DomainParticipantListener {
 
   const std::string base_;
   const std::string identity_;
+  const bool secured_;
   dds::DomainParticipant* participant_ = nullptr;
   dds::Publisher* publisher_ = nullptr;
   dds::Subscriber* subscriber_ = nullptr;
@@ -252,7 +259,7 @@ class FastWriter : public RawWriter {
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
     publisher_ = p_->publisher(spec);
     writer_ = publisher_->create_datawriter(t, q);
-    if (writer_ == nullptr) throw TransportError("Fast DDS: cannot create a writer on '" + spec.name + "'");
+    if (writer_ == nullptr) throw TransportError("Fast DDS: cannot create a writer on '" + spec.name + "'" + p_->refusal());
   }
   ~FastWriter() override { publisher_->delete_datawriter(writer_); }
   bool write(const void* sample) override {
@@ -292,7 +299,7 @@ class FastReader : public RawReader, private dds::DataReaderListener {
     apply_qos(spec, q);
     subscriber_ = p_->subscriber(spec);
     reader_ = subscriber_->create_datareader(t, q, this);
-    if (reader_ == nullptr) throw TransportError("Fast DDS: cannot create a reader on '" + spec.name + "'");
+    if (reader_ == nullptr) throw TransportError("Fast DDS: cannot create a reader on '" + spec.name + "'" + p_->refusal());
   }
   ~FastReader() override {
     reader_->set_listener(nullptr);

@@ -151,6 +151,7 @@ ControllerCounters ControllerNode::counters() const {
   c.failed_writes = failed_writes_.load();
   c.retried_writes = retried_writes_.load();
   c.sample_readers = samples_.matched_readers();
+  c.event_readers = events_.matched_readers();
   c.gain_requests = gain_requests_count_.load();
   c.experiment_commands = experiment_commands_count_.load();
   c.mode_requests = mode_requests_count_.load();

@@ -61,6 +61,7 @@ struct ControllerCounters {
   std::int64_t retried_writes = 0;  // batch writes refused by a full reliable history, then retried
   std::int64_t sample_readers = 0;  // readers the sample writer has matched (recorder, tuner, ...):
                                     // batches written before a reader is matched never reach it
+  std::int64_t event_readers = 0;   // the same for the experiment event writer (STARTED markers)
 };
 
 class ControllerNode {
