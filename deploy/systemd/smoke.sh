@@ -16,6 +16,7 @@ trap cleanup EXIT
 mkdir -p "$work/etc" "$work/var"
 cp "$repo/deploy/fleet/fleet.conf" "$work/etc/fleet.conf"
 cp "$repo/deploy/cyclonedds_loopback.xml" "$work/etc/cyclonedds.xml"
+"$repo/deploy/security/sintonia-pki" "$work/etc/security" add controller recorder tuner plantsim operator >/dev/null
 # The shipped environment file, on a private domain and partition.
 sed -e "s#/etc/sintonia#$work/etc#g" -e "s#--domain [0-9]*#--domain $domain#" \
     -e "s#--partition [^ \"]*#--partition smoke-$$#" "$here/sintonia.env" > "$work/etc/sintonia.env"

@@ -5,12 +5,13 @@
 //                                                GainState (v999), and what it could read
 //   security_probe observer <transport flags>   reads gains and samples, tries to request
 //   security_probe rollback <transport flags> --to V --expected E
-//                                                a rollback of quad-t/rate whose requester field says
-//                                                "tuner", whoever sends it
+//                                                a stage, then a rollback, of quad-t/rate whose
+//                                                requester field says "tuner", whoever sends them
 #include <unistd.h>
 
 #include <atomic>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -39,27 +40,52 @@ std::string outcome(st::Requester<Req, Rep>& r, Req request) {
   return std::string(wire::EnumInfo<wire::ReplyStatus>::kNames.at(status)) + " " + reply->rep.reason;
 }
 
-// What it reads in `seconds`: GainStates not its own forgeries, and sample batches.
+// What it reads: GainStates not its own forgeries, and sample batches. A subscription its own
+// permissions refuse reads nothing.
 struct Reads {
   std::atomic<int> gain_states{0}, batches{0};
-  st::Subscription<wire::GainState> states;
-  st::Subscription<wire::SampleBatch> samples;
-  explicit Reads(st::Transport& t)
-      : states(t, st::topics::gain_state(),
-               [this](const wire::GainState& g) {
-                 if (g.active.version != 999) ++gain_states;
-               }),
-        samples(t, st::topics::loop_samples(), [this](const wire::SampleBatch&) { ++batches; }) {}
+  std::optional<st::Subscription<wire::GainState>> states;
+  std::optional<st::Subscription<wire::SampleBatch>> samples;
+  explicit Reads(st::Transport& t) {
+    try {
+      states.emplace(t, st::topics::gain_state(), [this](const wire::GainState& g) {
+        if (g.active.version != 999) ++gain_states;
+      });
+    } catch (const st::TransportError&) {
+    }
+    try {
+      samples.emplace(t, st::topics::loop_samples(), [this](const wire::SampleBatch&) { ++batches; });
+    } catch (const st::TransportError&) {
+    }
+  }
 };
+
+// Sends `request` on `service` (its requester field saying "tuner"): the reply, "none" when nobody
+// answers, or "refused ..." when this identity's own access control refuses the endpoint.
+template <class Req, class Rep>
+std::string request(st::Transport& t, const char* service, Req r) {
+  try {
+    st::Requester<Req, Rep> requester(t, service);
+    return outcome(requester, std::move(r));
+  } catch (const st::TransportError& e) {
+    return std::string("refused ") + e.what();
+  }
+}
+
+template <class Req, class Rep>
+void print_request(st::Transport& t, const char* key, const char* service, Req r) {
+  const std::string got = request<Req, Rep>(t, service, std::move(r));  // before the line: Fast logs to stdout
+  std::cout << "PROBE " << key << "=" << got << std::endl;
+}
 
 int rogue(st::Transport& t) {
   Reads reads(t);
-  st::Requester<wire::GainRequest, wire::GainReply> gains(t, st::topics::kServiceGains);
-  st::Requester<wire::ExperimentCommand, wire::ExperimentAck> experiments(t, st::topics::kServiceExperiments);
-  st::Requester<wire::ModeRequest, wire::ModeReply> modes(t, st::topics::kServiceMode);
-  st::Requester<wire::TuningRequest, wire::TuningReply> tuning(t, st::topics::kServiceTuning);
-  st::Writer<wire::GainState> forged_state(t, st::topics::gain_state());
-  const bool matched = gains.wait_for_service(3s);
+  bool matched = false;
+  try {
+    st::Requester<wire::GainRequest, wire::GainReply> gains(t, st::topics::kServiceGains);
+    matched = gains.wait_for_service(3s);
+  } catch (const st::TransportError&) {
+  }
   std::cout << "PROBE gains_service=" << (matched ? "matched" : "none") << std::endl;
   wire::GainRequest stage;
   stage.asset_id = stage.gains.asset_id = kAsset;
@@ -67,37 +93,39 @@ int rogue(st::Transport& t) {
   stage.action = wire::GainAction::GAIN_STAGE;
   stage.gains.values = {19.5};
   stage.expected_version = 1;
-  const std::string stage_outcome = outcome(gains, stage);
-  std::cout << "PROBE stage=" << stage_outcome << std::endl;
+  print_request<wire::GainRequest, wire::GainReply>(t, "stage", st::topics::kServiceGains, stage);
   wire::GainRequest commit = stage;
   commit.action = wire::GainAction::GAIN_COMMIT;
-  const std::string commit_outcome = outcome(gains, commit);
-  std::cout << "PROBE commit=" << commit_outcome << std::endl;
+  print_request<wire::GainRequest, wire::GainReply>(t, "commit", st::topics::kServiceGains, commit);
   wire::ExperimentCommand start;
   start.asset_id = kAsset;
   start.loop_id = kLoop;
   start.action = wire::ExperimentAction::EXPERIMENT_START;
   start.experiment_id = "open-loop-square";
-  const std::string experiment_outcome = outcome(experiments, start);
-  std::cout << "PROBE experiment=" << experiment_outcome << std::endl;
+  print_request<wire::ExperimentCommand, wire::ExperimentAck>(t, "experiment", st::topics::kServiceExperiments, start);
   wire::ModeRequest mode;
   mode.asset_id = kAsset;
   mode.mode = wire::FlightMode::MODE_RATE;
-  const std::string mode_outcome = outcome(modes, mode);
-  std::cout << "PROBE mode=" << mode_outcome << std::endl;
+  print_request<wire::ModeRequest, wire::ModeReply>(t, "mode", st::topics::kServiceMode, mode);
   wire::TuningRequest job;
   job.job_id = "rogue-job";
   job.asset_id = kAsset;
   job.loop_ids = {kLoop};
-  const std::string job_outcome = outcome(tuning, job);
-  std::cout << "PROBE job=" << job_outcome << std::endl;
+  print_request<wire::TuningRequest, wire::TuningReply>(t, "job", st::topics::kServiceTuning, job);
   wire::GainState forged;
   forged.asset_id = forged.active.asset_id = kAsset;
   forged.loop_id = forged.active.loop_id = kLoop;
   forged.active.version = 999;
   forged.active.values = {19.5};
-  for (int i = 0; i < 5; ++i) forged_state.write(forged);
-  std::this_thread::sleep_for(1s);
+  std::string forging = "written";
+  try {
+    st::Writer<wire::GainState> forged_state(t, st::topics::gain_state());
+    for (int i = 0; i < 5; ++i) forged_state.write(forged);
+    std::this_thread::sleep_for(1s);
+  } catch (const st::TransportError& e) {
+    forging = std::string("refused ") + e.what();
+  }
+  std::cout << "PROBE forged_state=" << forging << std::endl;
   std::cout << "PROBE gain_states_read=" << reads.gain_states << std::endl << "PROBE batches_read=" << reads.batches << std::endl;
   return 0;
 }
@@ -134,6 +162,15 @@ int rollback(st::Transport& t, std::uint64_t to, std::uint64_t expected) {
     std::cout << "PROBE rollback=none" << std::endl;
     return 0;
   }
+  // First a stage of its own choosing, which only a tuner may do.
+  wire::GainRequest stage;
+  stage.asset_id = stage.gains.asset_id = kAsset;
+  stage.loop_id = stage.gains.loop_id = kLoop;
+  stage.action = wire::GainAction::GAIN_STAGE;
+  stage.gains.values = {0.5};
+  stage.expected_version = expected;
+  const std::string staged = outcome(gains, stage);
+  std::cout << "PROBE stage=" << staged << std::endl;
   wire::GainRequest r;
   r.asset_id = kAsset;
   r.loop_id = kLoop;

@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
     auto transport = st::make_transport(tconfig);
     std::optional<sc::ControllerNode> node;
     try {
-      node.emplace(*transport, assets, store ? &*store : nullptr, service_id);
+      // Secured, identities are proven: gains change by a tuner's job or an operator's rollback.
+      node.emplace(*transport, assets, store ? &*store : nullptr, service_id, !tconfig.security_dir.empty());
     } catch (const sc::StoreError& e) {
       throw std::invalid_argument("gain store " + e.file().string() + ": " + e.what());
     }

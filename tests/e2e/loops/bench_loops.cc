@@ -2,7 +2,9 @@
 // controller daemons) on every vendor pair, beside the raw reliable ping-pong of the same pair
 // measured in the same run (bench/pingpong.h, against bench_transport's pong peer).
 //   bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/fast,...]
-//               [--cpu-latency-us US]
+//               [--cpu-latency-us US] [--security DIR]
+// --security DIR (sintonia-pki DIR add controller plantsim bench bench-peer): each pair runs
+// unsecured, then with DDS Security, in the same run.
 // Lockstep: one CSTR loop (cheap plant), plantsim --steps N; its "PLANT" line gives steps/s and
 // the per-step latency y(k) published → u(k) received (median, p99, over k ≥ 100).
 // Real time (--realtime-s S > 0): a 1 kHz quadcopter loop for S seconds on Cyclone; missed
@@ -80,7 +82,8 @@ double field(const std::string& text, const std::string& name) {
   return std::stod(m[1]);
 }
 
-int run(long steps, int pings, double realtime_s, const std::string& pairs, const std::string& cpu_latency) {
+int run(long steps, int pings, double realtime_s, const std::string& pairs, const std::string& cpu_latency,
+        const std::string& security) {
   TempDir dir;
   std::optional<daemon::CpuLatencyRequest> held;
   std::vector<std::string> daemon_flags;
@@ -93,14 +96,17 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs, cons
   std::printf("Sintonia lockstep loop, plantsim and controller as two processes, loopback, %ld steps (CSTR PI loop), "
               "%s\n",
               steps, latency.c_str());
-  std::printf("%-16s %12s %12s %12s | %12s %12s | %10s\n", "plant/ctrl", "steps/s", "step p50us", "step p99us",
-              "rtt p50us", "rtt p99us", "step/rtt");
+  std::printf("%-16s %8s %12s %12s %12s | %12s %12s | %10s\n", "plant/ctrl", "security", "steps/s", "step p50us",
+              "step p99us", "rtt p50us", "rtt p99us", "step/rtt");
+  std::vector<std::string> runs{""};  // the security directory of each run; "" unsecured
+  if (!security.empty()) runs.push_back(security);
   const std::pair<const char*, const char*> all[] = {
       {"fast", "fast"}, {"cyclone", "cyclone"}, {"fast", "cyclone"}, {"cyclone", "fast"}};
-  for (auto [a, b] : all) {
+  for (auto [a, b] : all) for (const std::string& sec : runs) {
     const std::string name = std::string(a) + "/" + b;
     if (pairs != "all" && pairs.find(name) == std::string::npos) continue;
     Fleet fleet;
+    fleet.security = sec;
     fleet.config_path = dir.write("lockstep.conf", kLockstepConf);
     std::string plant_line;
     {
@@ -121,20 +127,28 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs, cons
     }
     st::bench::Latency rtt;
     {
-      ChildProcess pong({BENCH_TRANSPORT_BIN, "pong", "--vendor", b, "--domain", std::to_string(fleet.lease.id()),
-                         "--partition", "bench", "--insecure"});
+      std::vector<std::string> pong_args{BENCH_TRANSPORT_BIN, "pong", "--vendor", b, "--domain",
+                                         std::to_string(fleet.lease.id()), "--partition", "bench"};
+      if (sec.empty()) {
+        pong_args.push_back("--insecure");
+      } else {
+        pong_args.insert(pong_args.end(), {"--security", sec, "--identity", "bench-peer"});
+      }
+      ChildProcess pong(pong_args);
       if (wait_for_output(pong, "READY", 20s)) {
         st::Config c;
         c.backend = st::parse_backend(a);
         c.domain_id = fleet.lease.id();
         c.partition = "bench";
-        c.insecure = true;
+        c.identity = "bench";
+        c.security_dir = sec;
+        c.insecure = sec.empty();
         auto t = st::make_transport(c);
         rtt = st::bench::measure_pingpong(*t, pings);
       }
     }
     const double p50 = field(plant_line, "step_p50_us");
-    std::printf("%-16s %12.0f %12.1f %12.1f | %12.1f %12.1f | %10.2f\n", name.c_str(),
+    std::printf("%-16s %8s %12.0f %12.1f %12.1f | %12.1f %12.1f | %10.2f\n", name.c_str(), sec.empty() ? "off" : "on",
                 field(plant_line, "steps_per_s"), p50, field(plant_line, "step_p99_us"), rtt.median_us, rtt.p99_us,
                 rtt.median_us > 0 ? p50 / rtt.median_us : 0.0);
     std::fflush(stdout);
@@ -166,7 +180,7 @@ int main(int argc, char** argv) {
   long steps = 100000;
   int pings = 20000;
   double realtime_s = 0;
-  std::string pairs = "all", cpu_latency;
+  std::string pairs = "all", cpu_latency, security;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--steps") steps = std::stol(v);
@@ -174,14 +188,15 @@ int main(int argc, char** argv) {
     else if (a == "--realtime-s") realtime_s = std::stod(v);
     else if (a == "--pairs") pairs = v;
     else if (a == "--cpu-latency-us") cpu_latency = v;
+    else if (a == "--security") security = v;
     else {
       std::cerr << "usage: bench_loops [--steps N] [--pings N] [--realtime-s S] [--pairs all|fast/cyclone,...] "
-                   "[--cpu-latency-us US]\n";
+                   "[--cpu-latency-us US] [--security DIR]\n";
       return 2;
     }
   }
   try {
-    return sintonia::testing::loops::run(steps, pings, realtime_s, pairs, cpu_latency);
+    return sintonia::testing::loops::run(steps, pings, realtime_s, pairs, cpu_latency, security);
   } catch (const std::exception& e) {
     std::cerr << "bench_loops: " << e.what() << "\n";
     return 2;

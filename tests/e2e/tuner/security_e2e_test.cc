@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -19,15 +20,22 @@ namespace fs = std::filesystem;
 
 // One PKI for the whole test binary: the daemons' identities (their roles), the test's observer
 // and two operators, of whom only alice is in the loop's allowed_requesters.
+// (removed when the test binary exits)
 const std::string& pki() {
-  static const std::string dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("sintonia-e2e-pki-" + std::to_string(getpid()));
-    fs::remove_all(d);
-    const std::string cmd = std::string(SINTONIA_PKI) + " " + d.string() +
-                            " add controller plantsim recorder tuner operator operator-alice operator-bob observer"
-                            " >/dev/null";
-    return std::system(cmd.c_str()) == 0 ? d.string() : std::string();
-  }();
+  struct Pki {
+    fs::path dir = fs::temp_directory_path() / ("sintonia-e2e-pki-" + std::to_string(getpid()));
+    bool made = false;
+    Pki() {
+      fs::remove_all(dir);
+      const std::string cmd = std::string(SINTONIA_PKI) + " " + dir.string() +
+                              " add controller plantsim recorder tuner operator operator-alice operator-bob observer"
+                              " >/dev/null";
+      made = std::system(cmd.c_str()) == 0;
+    }
+    ~Pki() { fs::remove_all(dir); }
+  };
+  static const Pki pki;
+  static const std::string dir = pki.made ? pki.dir.string() : std::string();
   return dir;
 }
 
@@ -143,6 +151,9 @@ void operators_are_who_their_certificates_say(const std::string& loops, const st
   EXPECT_EQ(bob["rollback"], "STATUS_UNAUTHORIZED requester 'operator-bob' may not change the gains of loop 'quad-t.rate'");
   expect_unchanged(sys, tuned.active.version);
   auto alice = probe(sys, cli, "operator-alice", false, {"rollback", "--to", "1", "--expected", v});
+  // Allowed on the loop, she may roll back; staging gains of her own is a tuner's.
+  EXPECT_EQ(alice["stage"], "STATUS_UNAUTHORIZED requester 'operator-alice' may not stage, commit or lease gains: "
+                            "only a tuner identity does (others may roll back)");
   EXPECT_EQ(alice["rollback"].rfind("STATUS_OK", 0), 0u) << alice["rollback"];
   ASSERT_TRUE(st::wait_until([&] { return sys.states->get(kKey)->active.version == tuned.active.version + 1; }, 10s));
   EXPECT_EQ(sys.states->get(kKey)->history_by.back(), "operator-alice");
@@ -150,6 +161,72 @@ void operators_are_who_their_certificates_say(const std::string& loops, const st
   EXPECT_NE(history.out.find(" by=-,tuner,operator-alice"), std::string::npos) << history.out << history.err;
   sys.stop_all();
 }
+
+// Revocation: the fleet runs with a CRL that revokes operator-bob (sintonia-pki revoke); bob keeps
+// his certificate, key and permissions, and the old CRL, as an attacker would. He authenticates
+// nowhere: no service answers him and he reads nothing.
+void a_revoked_operator_is_shut_out(const std::string& vendor) {
+  ASSERT_FALSE(pki().empty());
+  const fs::path fleet_pki = fs::path(pki()).string() + "-revoked-" + vendor;
+  fs::remove_all(fleet_pki);
+  fs::copy(pki(), fleet_pki, fs::copy_options::recursive);
+  ASSERT_EQ(std::system((std::string(SINTONIA_PKI) + " " + fleet_pki.string() + " revoke operator-bob >/dev/null").c_str()), 0);
+  SystemOptions o = secured();
+  o.security = fleet_pki.string();
+  System sys(vendor, vendor, vendor, o);
+  auto got = probe(sys, vendor, "operator-bob", /*insecure=*/false, {"rogue"});  // with his own, old material
+  EXPECT_EQ(got["gains_service"], "none") << "a revoked identity matched the gains service";
+  // Answered by nobody, or refused by his own permissions (an operator starts no experiments).
+  for (const char* request : {"stage", "commit", "experiment", "mode", "job"})
+    EXPECT_TRUE(got[request] == "none" || got[request].rfind("refused ", 0) == 0) << request << ": " << got[request];
+  EXPECT_EQ(got["gain_states_read"], "0");
+  EXPECT_EQ(got["batches_read"], "0");
+  expect_unchanged(sys, 1);
+  sys.stop_all();
+  fs::remove_all(fleet_pki);
+}
+
+TEST(SecurityFast, ARevokedOperatorIsShutOut) { a_revoked_operator_is_shut_out("fast"); }
+TEST(SecurityCyclone, ARevokedOperatorIsShutOut) { a_revoked_operator_is_shut_out("cyclone"); }
+
+// The demo's cascade job (deploy/demo.sh) on the demo quadcopter, as the operator; its gains.
+std::vector<double> cascade_gains(const std::string& vendor, bool secure) {
+  SystemOptions o = demo_fleet(1);
+  if (secure) {
+    o.security = pki();
+    o.me_identity = "observer";
+  }
+  System sys(vendor, vendor, vendor, o);
+  const auto job = sys.sintonia(cascade_job("quad-1", "cascade"), 1200s);
+  EXPECT_EQ(job.code, 0) << job.out << job.err;
+  EXPECT_EQ(at(document(job.out), "final_phase"), "PHASE_DONE") << job.out;
+  std::this_thread::sleep_for(500ms);  // the last GainStates
+  std::vector<double> g;
+  for (const char* loop : {"rate", "angle", "velocity"}) {
+    const auto state = sys.states->get(std::string("quad-1/") + loop);
+    EXPECT_TRUE(state.has_value()) << loop;
+    if (state) g.insert(g.end(), state->active.values.begin(), state->active.values.end());
+  }
+  sys.stop_all();
+  return g;
+}
+
+// Secured, the demo cascade ends DONE with the unsecured run's gains. Not bit for bit: experiments
+// start at whatever step their command reaches the loop, and unsecured runs differ among
+// themselves by up to 8e-4 relative (fleet_cascade_test.cc); secured runs must stay in that band.
+void cascade_tunes_as_unsecured(const std::string& vendor) {
+  ASSERT_FALSE(pki().empty());
+  const std::vector<double> open = cascade_gains("fast", false);
+  const std::vector<double> secured_gains = cascade_gains(vendor, true);
+  ASSERT_EQ(secured_gains.size(), open.size());
+  for (std::size_t i = 0; i < open.size(); ++i) {
+    std::printf("gain %zu: unsecured %.9g, secured (%s) %.9g\n", i, open[i], vendor.c_str(), secured_gains[i]);
+    EXPECT_LT(std::abs(secured_gains[i] - open[i]), 1e-3 * std::abs(open[i])) << i;
+  }
+}
+
+TEST(SecurityFast, TheDemoCascadeTunesAsUnsecured) { cascade_tunes_as_unsecured("fast"); }
+TEST(SecurityCyclone, TheDemoCascadeTunesAsUnsecured) { cascade_tunes_as_unsecured("cyclone"); }
 
 TEST(SecurityFast, UnauthenticatedParticipantSeesNothingAndChangesNothing) {
   unauthenticated_sees_and_changes_nothing("fast", "fast", "fast");

@@ -22,6 +22,8 @@ bool valid_identity(std::string_view name) {
   return !after_dash;
 }
 
+std::string role_of(const std::string& identity) { return identity.substr(0, identity.find('-')); }
+
 std::string sender_partition(const std::string& base, const std::string& identity) {
   return base + std::string(kFrom) + identity;
 }

@@ -4,6 +4,7 @@
 
 #include "node_state.h"
 #include "sintonia/controller/wire_design.h"
+#include "sintonia/transport/sender.h"
 
 namespace sintonia::controller {
 using namespace node_detail;
@@ -46,6 +47,12 @@ wire::GainReply ControllerNode::handle_gain(const wire::GainRequest& req) {
   if (!l) {
     rep.rep.status = wire::ReplyStatus::STATUS_NOT_FOUND;
     rep.rep.reason = "asset_id/loop_id '" + req.asset_id + "/" + req.loop_id + "' is not hosted by " + service_id_;
+    return rep;
+  }
+  if (tuners_stage_ && req.action != wire::GainAction::GAIN_ROLLBACK && transport::role_of(req.req.requester) != "tuner") {
+    rep.rep.status = wire::ReplyStatus::STATUS_UNAUTHORIZED;
+    rep.rep.reason = "requester '" + req.req.requester +
+                     "' may not stage, commit or lease gains: only a tuner identity does (others may roll back)";
     return rep;
   }
   rep = l->host->handle_gain(req, mono_ns());

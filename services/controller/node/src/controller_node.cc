@@ -15,9 +15,10 @@ namespace sintonia::controller {
 using namespace node_detail;
 
 ControllerNode::ControllerNode(transport::Transport& transport, std::vector<AssetConfig> assets,
-                               const GainStore* store, std::string service_id)
+                               const GainStore* store, std::string service_id, bool tuners_stage)
     : transport_(transport),
       service_id_(std::move(service_id)),
+      tuners_stage_(tuners_stage),
       actuation_(transport, transport::topics::actuation()),
       samples_(transport, transport::topics::loop_samples()),
       events_(transport, transport::topics::experiment_events()),

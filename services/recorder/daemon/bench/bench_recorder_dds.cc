@@ -3,7 +3,8 @@
 // and what it found missing. Prints samples/s with the loss, the recorder's CPU use (from
 // /proc/<pid>/stat) and bytes on disk against the raw payload, per compression. The baseline in the
 // same run is the same publisher into a sink that only counts (bench_transport's batch100 column).
-//   bench_recorder_dds [--seconds S] [--loops N] [--batch B] [--vendor fast|cyclone]
+//   bench_recorder_dds [--seconds S] [--loops N] [--batch B] [--vendor fast|cyclone] [--security DIR]
+// --security DIR (sintonia-pki DIR add recorder bench): each compression also runs secured.
 #include <unistd.h>
 
 #include <chrono>
@@ -53,20 +54,29 @@ struct Result {
   double cpu_pct = 0, bytes_per_sample = 0;
 };
 
+// `security`: the DDS Security directory (recorder and bench identities), "" for --insecure.
 Result run(const std::string& recorder_bin, const std::string& vendor, const std::string& compression, int loops,
-           std::size_t batch, double seconds) {
+           std::size_t batch, double seconds, const std::string& security) {
   sintonia::testing::DomainLease lease;
   const fs::path dir = fs::temp_directory_path() / ("sintonia-bench-rec-" + std::to_string(getpid()));
   fs::remove_all(dir);
   const std::string partition = "bench-rec-" + std::to_string(getpid());
-  sintonia::testing::ChildProcess recorder({recorder_bin, "--output", dir.string(), "--vendor", vendor, "--domain",
-                                            std::to_string(lease.id()), "--partition", partition, "--compression",
-                                            compression, "--sync", "background", "--id", "bench-recorder", "--insecure"});
+  std::vector<std::string> args{recorder_bin, "--output", dir.string(), "--vendor", vendor, "--domain",
+                                std::to_string(lease.id()), "--partition", partition, "--compression",
+                                compression, "--sync", "background", "--id", "bench-recorder"};
+  if (security.empty()) {
+    args.push_back("--insecure");
+  } else {
+    args.insert(args.end(), {"--security", security});
+  }
+  sintonia::testing::ChildProcess recorder(args);
   st::Config c;
   c.backend = st::parse_backend(vendor);
   c.domain_id = lease.id();
   c.partition = partition;
-  c.insecure = true;
+  c.identity = "bench";
+  c.security_dir = security;
+  c.insecure = security.empty();
   auto t = st::make_transport(c);
   std::mutex mutex;
   std::map<std::string, double> counters;
@@ -145,15 +155,16 @@ int main(int argc, char** argv) {
   double seconds = 5;
   int loops = 100;
   std::size_t batch = 100;
-  std::string vendor = "cyclone";
+  std::string vendor = "cyclone", security;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i], value = argv[i + 1];
     if (flag == "--seconds") seconds = std::stod(value);
     else if (flag == "--loops") loops = std::stoi(value);
     else if (flag == "--batch") batch = std::stoul(value);
     else if (flag == "--vendor") vendor = value;
+    else if (flag == "--security") security = value;
     else {
-      std::fprintf(stderr, "usage: bench_recorder_dds [--seconds S] [--loops N] [--batch B] [--vendor V]\n");
+      std::fprintf(stderr, "usage: bench_recorder_dds [--seconds S] [--loops N] [--batch B] [--vendor V] [--security DIR]\n");
       return 2;
     }
   }
@@ -161,9 +172,12 @@ int main(int argc, char** argv) {
               "(4 doubles)\n", vendor.c_str(), loops, batch, seconds);
   std::printf("%-12s %14s %14s %12s %10s %8s %12s\n", "compression", "published/s", "recorded/s", "recorded",
               "missing", "cpu %", "disk B/smp");
-  for (const std::string compression : {"none", "zstd", "lz4"}) {
-    const Result r = run(SINTONIA_RECORDER_BIN, vendor, compression, loops, batch, seconds);
-    std::printf("%-12s %14.0f %14.0f %12llu %10llu %8.1f %12.2f\n", compression.c_str(), r.published_per_s,
+  std::vector<std::string> runs{""};
+  if (!security.empty()) runs.push_back(security);
+  for (const std::string compression : {"none", "zstd", "lz4"}) for (const std::string& sec : runs) {
+    const Result r = run(SINTONIA_RECORDER_BIN, vendor, compression, loops, batch, seconds, sec);
+    std::printf("%-12s %14.0f %14.0f %12llu %10llu %8.1f %12.2f\n",
+                (compression + (sec.empty() ? "" : " sec")).c_str(), r.published_per_s,
                 r.recorded_per_s, static_cast<unsigned long long>(r.recorded), static_cast<unsigned long long>(r.missing),
                 r.cpu_pct, r.bytes_per_sample);
     std::fflush(stdout);

@@ -16,6 +16,9 @@ inline constexpr std::size_t kMaxIdentityLength = 64;
 // Whether `name` is a well-formed identity name.
 bool valid_identity(std::string_view name);
 
+// The role of an identity: its name up to the first '-' ("operator-alice" is an operator).
+std::string role_of(const std::string& identity);
+
 // The partition `identity` writes its requests in.
 std::string sender_partition(const std::string& base, const std::string& identity);
 // The partition pattern a request reader subscribes to: every sender's.

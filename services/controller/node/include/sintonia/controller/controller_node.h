@@ -67,9 +67,11 @@ struct ControllerCounters {
 class ControllerNode {
  public:
   // Builds every loop (restoring each from `store` when given; see LoopHost) and the topics.
-  // Throws std::invalid_argument or StoreError naming the loop or file.
+  // Throws std::invalid_argument or StoreError naming the loop or file. `tuners_stage`: only an
+  // identity of role tuner may stage, commit, discard or lease (secured, where identities are
+  // proven); others keep rollback, within allowed_requesters.
   ControllerNode(transport::Transport& transport, std::vector<AssetConfig> assets, const GainStore* store,
-                 std::string service_id);
+                 std::string service_id, bool tuners_stage);
   ~ControllerNode();
   ControllerNode(const ControllerNode&) = delete;
   ControllerNode& operator=(const ControllerNode&) = delete;
@@ -102,6 +104,7 @@ class ControllerNode {
 
   transport::Transport& transport_;
   std::string service_id_;
+  bool tuners_stage_;
   std::vector<std::unique_ptr<Asset>> assets_;
   std::map<std::string, Asset*, std::less<>> by_asset_;
 
