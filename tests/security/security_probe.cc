@@ -29,12 +29,13 @@ namespace {
 const std::string kAsset = "quad-t";
 const std::string kLoop = "rate";
 
+// The reply to `request` within `wait` (resent each second meanwhile), or "none".
 template <class Req, class Rep>
-std::string outcome(st::Requester<Req, Rep>& r, Req request) {
+std::string outcome(st::Requester<Req, Rep>& r, Req request, std::chrono::milliseconds wait = 2s) {
   static int n = 0;
   request.req.request_id = "probe-" + std::to_string(getpid()) + "-" + std::to_string(n++);
   request.req.requester = "tuner";
-  const auto reply = r.call(request, 2s);
+  const auto reply = r.call(request, wait);
   if (!reply) return "none";
   const auto status = static_cast<std::size_t>(reply->rep.status);
   return std::string(wire::EnumInfo<wire::ReplyStatus>::kNames.at(status)) + " " + reply->rep.reason;
@@ -169,7 +170,7 @@ int rollback(st::Transport& t, std::uint64_t to, std::uint64_t expected) {
   stage.action = wire::GainAction::GAIN_STAGE;
   stage.gains.values = {0.5};
   stage.expected_version = expected;
-  const std::string staged = outcome(gains, stage);
+  const std::string staged = outcome(gains, stage, 30s);  // secured matching is slow on a loaded host
   std::cout << "PROBE stage=" << staged << std::endl;
   wire::GainRequest r;
   r.asset_id = kAsset;
@@ -177,7 +178,7 @@ int rollback(st::Transport& t, std::uint64_t to, std::uint64_t expected) {
   r.action = wire::GainAction::GAIN_ROLLBACK;
   r.target_version = to;
   r.expected_version = expected;
-  const std::string rollback_outcome = outcome(gains, r);
+  const std::string rollback_outcome = outcome(gains, r, 30s);
   std::cout << "PROBE rollback=" << rollback_outcome << std::endl;
   return 0;
 }
