@@ -129,11 +129,8 @@ int run(long steps, int pings, double realtime_s, const std::string& pairs, cons
     {
       std::vector<std::string> pong_args{BENCH_TRANSPORT_BIN, "pong", "--vendor", b, "--domain",
                                          std::to_string(fleet.lease.id()), "--partition", "bench"};
-      if (sec.empty()) {
-        pong_args.push_back("--insecure");
-      } else {
-        pong_args.insert(pong_args.end(), {"--security", sec, "--identity", "bench-peer"});
-      }
+      for (auto& f : security_flags(sec)) pong_args.push_back(f);
+      if (!sec.empty()) pong_args.insert(pong_args.end(), {"--identity", "bench-peer"});
       ChildProcess pong(pong_args);
       if (wait_for_output(pong, "READY", 20s)) {
         st::Config c;

@@ -17,6 +17,7 @@
 
 #include "domain.h"
 #include "process.h"
+#include "security_flags.h"
 #include "sintonia/transport/request_reply.h"
 #include "sintonia/transport/topics.h"
 
@@ -157,12 +158,7 @@ struct Fleet {
   }
   std::vector<std::string> transport_args(const std::string& vendor) const {
     std::vector<std::string> args{"--vendor", vendor, "--domain", std::to_string(lease.id()), "--partition", partition};
-    if (security.empty()) {
-      args.push_back("--insecure");
-    } else {
-      args.push_back("--security");
-      args.push_back(security);
-    }
+    for (auto& f : security_flags(security)) args.push_back(f);
     return args;
   }
   std::unique_ptr<ChildProcess> plantsim(const std::string& vendor, std::vector<std::string> extra) const {

@@ -59,11 +59,7 @@ std::map<std::string, std::string> probe(System& sys, const std::string& vendor,
   for (auto& a : args) argv.push_back(a);
   argv.insert(argv.end(), {"--vendor", vendor, "--domain", std::to_string(sys.fleet.lease.id()), "--partition",
                            sys.fleet.partition, "--identity", identity});
-  if (insecure) {
-    argv.push_back("--insecure");
-  } else {
-    argv.insert(argv.end(), {"--security", pki()});
-  }
+  for (auto& f : security_flags(insecure ? std::string() : pki())) argv.push_back(f);
   ChildProcess p(argv);
   EXPECT_EQ(p.wait(120s).value_or(-1), 0) << p.err();
   std::map<std::string, std::string> out;

@@ -20,6 +20,7 @@
 #include "sintonia/transport/flags.h"
 #include "process.h"
 #include "pingpong.h"
+#include "security_flags.h"
 #include "sintonia/transport/typed.h"
 
 namespace st = sintonia::transport;
@@ -113,9 +114,8 @@ Throughput measure_throughput(st::Transport& t, sintonia::testing::ChildProcess&
 
 std::vector<std::string> peer_args(const std::string& mode, const std::string& vendor, int domain, const std::string& extra = "") {
   std::vector<std::string> a{g_self, mode, "--vendor", vendor, "--domain", std::to_string(domain), "--partition", "bench"};
-  for (const auto& s : g_security.empty() ? std::vector<std::string>{"--insecure"}
-                                          : std::vector<std::string>{"--security", g_security, "--identity", "bench-peer"})
-    a.push_back(s);
+  for (const auto& s : sintonia::testing::security_flags(g_security)) a.push_back(s);
+  if (!g_security.empty()) a.insert(a.end(), {"--identity", "bench-peer"});
   if (!extra.empty()) {
     a.push_back("--batch");
     a.push_back(extra);

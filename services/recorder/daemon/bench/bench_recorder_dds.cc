@@ -19,6 +19,7 @@
 
 #include "domain.h"
 #include "process.h"
+#include "security_flags.h"
 #include "sintonia/transport/topics.h"
 
 namespace st = sintonia::transport;
@@ -64,11 +65,7 @@ Result run(const std::string& recorder_bin, const std::string& vendor, const std
   std::vector<std::string> args{recorder_bin, "--output", dir.string(), "--vendor", vendor, "--domain",
                                 std::to_string(lease.id()), "--partition", partition, "--compression",
                                 compression, "--sync", "background", "--id", "bench-recorder"};
-  if (security.empty()) {
-    args.push_back("--insecure");
-  } else {
-    args.insert(args.end(), {"--security", security});
-  }
+  for (auto& f : sintonia::testing::security_flags(security)) args.push_back(f);
   sintonia::testing::ChildProcess recorder(args);
   st::Config c;
   c.backend = st::parse_backend(vendor);
