@@ -4,6 +4,8 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -103,10 +105,24 @@ std::string handle_key(const eprosima::fastrtps::rtps::InstanceHandle_t& h) {
   return std::string(reinterpret_cast<const char*>(bytes), 16);
 }
 
+// Fast DDS logs to stdout by default, from its own threads, so a log line can land in the middle
+// of a program's output (a `--json` document, a READY line). Send all of it to stderr instead,
+// as Cyclone does, once per process.
+void log_to_stderr() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    auto consumer = std::make_unique<dds::StdoutErrConsumer>();
+    consumer->stderr_threshold(dds::Log::Kind::Info);
+    dds::Log::ClearConsumers();
+    dds::Log::RegisterConsumer(std::move(consumer));
+  });
+}
+
 class FastParticipant : private dds::DomainParticipantListener {
  public:
   explicit FastParticipant(const Config& config)
       : base_(config.partition), identity_(config.identity), secured_(!config.security_dir.empty()) {
+    log_to_stderr();
     auto* factory = dds::DomainParticipantFactory::get_instance();
     if (factory->load_XML_profiles_file(config.vendor_config) != ReturnCode_t::RETCODE_OK) {
       throw TransportError("Fast DDS: cannot load XML profile file '" + config.vendor_config +
