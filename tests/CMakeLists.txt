@@ -45,7 +45,7 @@ if(SINTONIA_WITH_DDS)
   sintonia_gtest(recorder_daemon_test e2e e2e/recorder/recorder_daemon_test.cc
                  ${PROJECT_SOURCE_DIR}/services/recorder/test/expected_json.cc)
   target_include_directories(recorder_daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/services/recorder/test)
-  target_link_libraries(recorder_daemon_test PRIVATE sintonia_recorder_io sintonia_transport sintonia_test_support)
+  target_link_libraries(recorder_daemon_test PRIVATE sintonia_recorder_node sintonia_test_support)
   target_compile_definitions(recorder_daemon_test PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
                              SINTONIA_NODE="${SINTONIA_NODE}" SINTONIA_MCAP_CHECK="${PROJECT_SOURCE_DIR}/tests/mcap/check_mcap.js")
   add_dependencies(recorder_daemon_test sintonia-recorder)

@@ -23,6 +23,7 @@ add_library(sintonia_recorder_core STATIC
   core/src/loop_recording.cc
   core/src/dataset.cc
   core/src/dataset_export.cc
+  core/src/dataset_chunks.cc
 )
 target_include_directories(sintonia_recorder_core PUBLIC core/include)
 target_link_libraries(sintonia_recorder_core PUBLIC sintonia_proto sintonia_wire protobuf::libprotobuf

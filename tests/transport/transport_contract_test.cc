@@ -142,6 +142,43 @@ TEST(TransportContract, RequestReplyIsCorrelatedById) {
   EXPECT_EQ(reply_b->active_version, 2u);
 }
 
+// Two controllers (one per vehicle) serve the same service; the one that does not host the asset
+// answers NOT_FOUND, first. The requester hears the one that does; a NOT_FOUND from both is the answer.
+TEST(TransportContract, ANotFoundFromOneResponderDoesNotHideTheOneThatHoldsIt) {
+  auto t = bus("rr-two");
+  const auto serving = [](const std::string& asset) {
+    return [asset](const wire::GainRequest& req) {
+      wire::GainReply rep;
+      if (req.asset_id != asset) {
+        rep.rep.status = wire::ReplyStatus::STATUS_NOT_FOUND;
+        rep.rep.reason = "not hosted here";
+        return rep;
+      }
+      std::this_thread::sleep_for(50ms);  // the host answers after the other one
+      rep.asset_id = asset;
+      return rep;
+    };
+  };
+  Replier<wire::GainRequest, wire::GainReply> v1(*t, "gains", "controller-v1", serving("quad-1"));
+  Replier<wire::GainRequest, wire::GainReply> v2(*t, "gains", "controller-v2", serving("quad-2"));
+  Requester<wire::GainRequest, wire::GainReply> client(*t, "gains");
+  ASSERT_TRUE(wait_until([&] { return client.responders() == 2; }, 1s));
+  wire::GainRequest req;
+  req.req.request_id = "for-quad-2";
+  req.asset_id = "quad-2";
+  auto reply = client.call(req, 2s);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->rep.status, wire::ReplyStatus::STATUS_OK);
+  EXPECT_EQ(reply->rep.responder, "controller-v2");
+  req.req.request_id = "for-nobody";
+  req.asset_id = "quad-9";
+  const auto asked = std::chrono::steady_clock::now();
+  reply = client.call(req, 5s);
+  ASSERT_TRUE(reply);
+  EXPECT_EQ(reply->rep.status, wire::ReplyStatus::STATUS_NOT_FOUND);
+  EXPECT_LT(std::chrono::steady_clock::now() - asked, 1s);  // both said so: no need to wait for the timeout
+}
+
 // The requester a service sees is the identity of the transport that wrote the request, whatever
 // the request says (DDS backends: the sender partition, proven by DDS Security; sender.h).
 TEST(TransportContract, AServiceSeesTheSendersIdentityNotTheRequestsWord) {

@@ -17,8 +17,8 @@
 namespace {
 
 constexpr const char* kDescription = R"(Records every loop's samples (or those given with --loops) into
-DIR/<asset>/<loop>/<start_ns>_<n>.mcap, and answers dataset requests over DDS with a file in
---dataset-dir. SIGTERM/SIGINT closes the files cleanly; after a kill -9, `sintonia record recover`
+DIR/<asset>/<loop>/<start_ns>_<n>.mcap, and answers dataset requests over DDS, sending the dataset
+file in chunks (services/recorder/README.md). SIGTERM/SIGINT closes the files cleanly; after a kill -9, `sintonia record recover`
 repairs the last file (at most the open chunk is lost).)";
 
 std::int64_t parse_int(const std::string& flag, const std::string& value) {
@@ -86,7 +86,6 @@ int main(int argc, char** argv) {
            },
            "fdatasync per chunk (default background)")
         ->type_name("inline|background|off");
-    app.add_option("--dataset-dir", config.dataset_dir, "where dataset files go (default DIR/datasets)")->type_name("DIR");
     app.add_option("--id", config.service_id, "service id in heartbeats (default recorder)")->type_name("NAME");
   };
   s.configure = [&] {

@@ -1,7 +1,8 @@
 // The recorder daemon over real DDS, as a separate process: what the loops publish is what the file
 // holds, sample for sample (checked by our reader and by npm's @mcap/core); datasets are served by
-// experiment id with their loss figures, so the tuner can refuse one with gaps; bad requests get a
-// reason; SIGTERM closes the files cleanly.
+// experiment id with their loss figures, so the tuner can refuse one with gaps, and travel over DDS
+// in chunks; the recorder waits for an experiment's last sample before it answers; bad requests
+// get a reason; SIGTERM closes the files cleanly.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,10 +12,10 @@
 
 #include "domain.h"
 #include "expected_json.h"
-#include "sintonia/recorder/posix_file.h"
 #include "process.h"
+#include "sintonia/recorder/dataset_client.h"
+#include "sintonia/recorder/posix_file.h"
 #include "sintonia/recorder/recording_reader.h"
-#include "sintonia/transport/request_reply.h"
 #include "sintonia/transport/topics.h"
 
 namespace sintonia::recorder {
@@ -97,7 +98,7 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   auto t = client(client_vendor);
   st::Writer<wire::SampleBatch> samples(*t, st::topics::loop_samples());
   st::Writer<wire::ExperimentEvent> events(*t, st::topics::experiment_events());
-  st::Requester<wire::DatasetRequest, wire::DatasetReply> datasets(*t, st::topics::kServiceDatasets);
+  DatasetClient datasets(*t);
   ASSERT_TRUE(samples.wait_for_readers(1, 20s)) << recorder->err();
   ASSERT_TRUE(events.wait_for_readers(1, 20s));
   ASSERT_TRUE(datasets.wait_for_service(20s));
@@ -113,14 +114,24 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   events.write(marker("exp-2", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1299));
   std::this_thread::sleep_for(500ms);  // events and samples travel on different topics
 
-  auto ask = [&](const std::string& id, const std::string& experiment, const std::string& loop = "rate") {
+  std::map<std::string, mcap::Bytes> received;  // the dataset files, by request id
+  auto ask = [&](const std::string& id, const std::string& experiment, const std::string& loop = "rate",
+                 double wait_s = 5.0) -> std::optional<wire::DatasetReply> {
     wire::DatasetRequest r;
     r.req.request_id = id;
     r.req.requester = "test";
     r.asset_id = "quad-1";
     r.loop_id = loop;
     r.experiment_id = experiment;
-    return datasets.call(r, 10s);
+    r.wait_s = wait_s;
+    std::string error;
+    auto got = datasets.fetch(r, 20s, error);
+    if (!got) {
+      ADD_FAILURE() << id << ": " << error;
+      return std::nullopt;
+    }
+    received[id] = got->file;
+    return got->reply;
   };
 
   auto full = ask("ds-1", "exp-1");
@@ -131,10 +142,11 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   EXPECT_EQ(full->received_samples, 1000u);
   EXPECT_EQ(full->missing_samples, 0u);
   EXPECT_TRUE(full->gaps.empty());
+  EXPECT_TRUE(full->end_seen);
+  EXPECT_GT(full->chunk_count, 1u);  // 1000 samples are more than one chunk
   // The dataset file holds exactly what was published, sample for sample.
-  mcap::Bytes bytes;
+  mcap::Bytes bytes = received["ds-1"];
   std::string error;
-  ASSERT_TRUE(read_file(full->path, bytes, error)) << error;
   auto loops = load_loops({mcap::ByteView(bytes)});
   ASSERT_EQ(loops.count("quad-1/rate"), 1u);
   const auto& rows = loops["quad-1/rate"].samples;
@@ -169,10 +181,41 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   auto unknown_loop = ask("ds-4", "exp-1", "yaw");
   ASSERT_TRUE(unknown_loop);
   EXPECT_EQ(unknown_loop->rep.status, wire::ReplyStatus::STATUS_NOT_FOUND) << unknown_loop->rep.reason;
-  auto bad_id = ask("../escape", "exp-1");
-  ASSERT_TRUE(bad_id);
-  EXPECT_EQ(bad_id->rep.status, wire::ReplyStatus::STATUS_INVALID);
-  EXPECT_FALSE(fs::exists(dir_ / "rec" / "escape.mcap"));
+  auto bad_loop = ask("ds-5", "exp-1", "../rate");
+  ASSERT_TRUE(bad_loop);
+  EXPECT_EQ(bad_loop->rep.status, wire::ReplyStatus::STATUS_INVALID) << bad_loop->rep.reason;
+
+  // exp-3's end marker comes before its last batch (they travel on different streams, and over a
+  // slow link the tail can be seconds late): the recorder waits for the tail before it answers.
+  events.write(marker("exp-3", wire::ExperimentPhase::EXPERIMENT_STARTED, 1300));
+  samples.write(batch(1300, 100, "exp-3"));
+  events.write(marker("exp-3", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1499));
+  std::thread late([&] {
+    std::this_thread::sleep_for(1500ms);
+    samples.write(batch(1400, 100, "exp-3"));
+  });
+  const auto asked = std::chrono::steady_clock::now();
+  auto tail = ask("ds-6", "exp-3");
+  const auto waited = std::chrono::steady_clock::now() - asked;
+  late.join();
+  ASSERT_TRUE(tail);
+  EXPECT_EQ(tail->rep.status, wire::ReplyStatus::STATUS_OK) << tail->rep.reason;
+  EXPECT_TRUE(tail->end_seen);
+  EXPECT_EQ(tail->received_samples, 200u);
+  EXPECT_EQ(tail->missing_samples, 0u);
+  EXPECT_GE(waited, 1s);
+  // exp-4's last batch never comes: after its wait the recorder answers with what it has, says
+  // the end was not seen, and counts the tail as missing.
+  events.write(marker("exp-4", wire::ExperimentPhase::EXPERIMENT_STARTED, 1500));
+  samples.write(batch(1500, 100, "exp-4"));
+  events.write(marker("exp-4", wire::ExperimentPhase::EXPERIMENT_FINISHED, 1699));
+  std::this_thread::sleep_for(500ms);
+  auto cut = ask("ds-7", "exp-4", "rate", 1.0);
+  ASSERT_TRUE(cut);
+  EXPECT_EQ(cut->rep.status, wire::ReplyStatus::STATUS_OK) << cut->rep.reason;
+  EXPECT_FALSE(cut->end_seen);
+  EXPECT_EQ(cut->received_samples, 100u);
+  EXPECT_EQ(cut->missing_samples, 100u);
 
   // SIGTERM: exit 0, and the recording is a complete MCAP file (summary, footer, CRCs).
   EXPECT_EQ(recorder->stop(10s), 0) << recorder->err();
@@ -189,7 +232,8 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   const fs::path check = dir_ / "check";
   fs::create_directories(check / "expected");
   fs::create_directories(check / "ds");
-  fs::copy_file(full->path, check / "ds" / "ds-1.mcap");
+  std::ofstream(check / "ds" / "ds-1.mcap", std::ios::binary)
+      .write(reinterpret_cast<const char*>(received["ds-1"].data()), static_cast<std::streamsize>(received["ds-1"].size()));
   std::vector<testing::ExpectedMessage> expected;
   expected.push_back(testing::expect_experiment(wire::ExperimentEvent{"quad-1", "rate", "exp-1", wire::ExperimentPhase::EXPERIMENT_STARTED, 0, stamp(0), ""}));
   for (std::uint64_t s = 0; s < 1000; s += 100) {

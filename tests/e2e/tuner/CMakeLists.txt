@@ -33,6 +33,9 @@ set_tests_properties(commit_protocol_soak PROPERTIES LABELS soak ENVIRONMENT SIN
 sintonia_tuner_e2e(fleet_cascade_test)
 add_test(NAME fleet_cascade_soak COMMAND fleet_cascade_test)
 set_tests_properties(fleet_cascade_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 10800)
+# Issue 18: 50 jobs at once on 50 assets, against a lone job (each vendor).
+sintonia_tuner_e2e(many_jobs_test)
+target_link_libraries(many_jobs_test PRIVATE sintonia_tune_args)
 # Issue 17: DDS Security end to end on each vendor and mixed (the PKI from deploy/security).
 sintonia_tuner_e2e(security_e2e_test)
 target_compile_definitions(security_e2e_test PRIVATE SINTONIA_PKI="${PROJECT_SOURCE_DIR}/deploy/security/sintonia-pki"

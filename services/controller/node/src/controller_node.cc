@@ -101,7 +101,8 @@ void ControllerNode::start() {
       transport_, transport::topics::kServiceExperiments, service_id_, [this](const wire::ExperimentCommand& c) {
         ++experiment_commands_count_;
         return handle_experiment(c);
-      });
+      },
+      transport::kAdmissionCapacity, kExperimentWorkers);
   mode_service_ = std::make_unique<transport::Replier<wire::ModeRequest, wire::ModeReply>>(
       transport_, transport::topics::kServiceMode, service_id_, [this](const wire::ModeRequest& r) {
         ++mode_requests_count_;

@@ -21,6 +21,9 @@ inline constexpr std::int64_t kActiveWindowNs = 1'000'000'000;  // an asset step
 inline constexpr std::size_t kMaxQueuedBatches = 100000;
 inline constexpr std::chrono::seconds kDrainOnStop{3};  // SIGTERM stops the daemon within 5 s
 inline constexpr std::int64_t kApplyTimeoutNs = 5'000'000'000;
+// An experiment's start waits for its loop to take it at a sample boundary: several threads wait,
+// so that the starts of many loops (a fleet tuned at once) overlap instead of queueing.
+inline constexpr std::size_t kExperimentWorkers = 8;
 // GainState carries the last kPublishedHistory committed versions: a state sample must not grow
 // with every commit of a long-lived loop. The durable store keeps the complete history.
 inline constexpr std::size_t kPublishedHistory = 64;

@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <future>
 
-#include "sintonia/recorder/recording_reader.h"
 #include "sintonia/log/log.h"
+#include "sintonia/recorder/dataset_chunks.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/text/text.h"
 #include "sintonia/text/wall_clock.h"
@@ -17,12 +17,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using text::wall_ns;
-
-// Dataset files are named after the request id: keep it a plain file name.
-bool plain_name(const std::string& s) {
-  return !s.empty() && s.size() <= 64 && s != "." && s != ".." &&
-         std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; });
-}
 
 wire::DatasetReply refuse(const wire::DatasetRequest& r, wire::ReplyStatus status, std::string reason) {
   wire::DatasetReply reply;
@@ -41,11 +35,8 @@ RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
       fs_(config_.sync),
       recorder_(config_.recorder, fs_),
       started_ns_(wall_ns()),
-      heartbeat_(transport, transport::topics::heartbeats()) {
-  if (config_.dataset_dir.empty()) config_.dataset_dir = config_.recorder.output_dir + "/datasets";
-  if (auto st = fs_.make_directories(config_.dataset_dir); !st.ok) {
-    throw std::invalid_argument("dataset_dir: " + st.error);
-  }
+      heartbeat_(transport, transport::topics::heartbeats()),
+      chunks_(transport, transport::topics::dataset_chunks()) {
   worker_ = std::thread([this] { run(); });
   samples_ = std::make_unique<transport::Subscription<wire::SampleBatch>>(
       transport, transport::topics::loop_samples(), [this](const wire::SampleBatch& b) { enqueue(b); });
@@ -58,13 +49,7 @@ RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
   // within seconds and a burst is answered OVERLOADED at once.
   datasets_ = std::make_unique<transport::Replier<wire::DatasetRequest, wire::DatasetReply>>(
       transport, transport::topics::kServiceDatasets, config_.service_id,
-      [this](const wire::DatasetRequest& request) {
-        auto reply = std::make_shared<std::promise<wire::DatasetReply>>();
-        auto answered = reply->get_future();
-        enqueue(DatasetJob{request, [reply](wire::DatasetReply r) { reply->set_value(std::move(r)); }});
-        return answered.get();
-      },
-      kDatasetsWaiting);
+      [this](const wire::DatasetRequest& request) { return answer(request); }, kDatasetsWaiting, kDatasetWorkers);
 }
 
 RecorderNode::~RecorderNode() { stop(); }
@@ -82,6 +67,7 @@ void RecorderNode::stop() {
   }
   ready_.notify_all();
   room_.notify_all();
+  ingested_.notify_all();
   if (worker_.joinable()) worker_.join();
   recorder_.close();
 }
@@ -120,7 +106,11 @@ void RecorderNode::run() {
     }
     room_.notify_all();
     const std::int64_t now = wall_ns();
-    for (auto& work : batch) handle(work, now);
+    for (auto& work : batch) {
+      handle(work, now);
+      note_progress(work);
+    }
+    ingested_.notify_all();
     recorder_.tick(now);
     if (now >= next_heartbeat) {
       publish_heartbeat(now);
@@ -139,20 +129,57 @@ void RecorderNode::handle(Work& work, std::int64_t now_ns) {
     recorder_.ingest(*e, now_ns);
   } else if (auto* g = std::get_if<GainCommitEvent>(&work)) {
     recorder_.ingest(*g, now_ns);
-  } else if (auto* d = std::get_if<DatasetJob>(&work)) {
-    d->done(answer(d->request));
+  } else if (auto* f = std::get_if<Flush>(&work)) {
+    recorder_.flush(f->asset_id, f->loop_id);  // an unknown loop is reported by the extraction
+    f->done->set_value();
   }
 }
 
-wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
-  if (!plain_name(r.req.request_id)) {
-    return refuse(r, wire::ReplyStatus::STATUS_INVALID,
-                  "request_id must match [A-Za-z0-9_.-]{1,64} (it names the dataset file)");
+void RecorderNode::note_progress(const Work& work) {
+  std::lock_guard lock(mutex_);
+  if (const auto* b = std::get_if<wire::SampleBatch>(&work)) {
+    if (b->reference.empty()) return;
+    const auto found = progress_.find(b->asset_id + "/" + b->loop_id);
+    Progress& p = found != progress_.end() ? found->second : progress_[b->asset_id + "/" + b->loop_id];
+    const auto n = static_cast<std::int64_t>(b->reference.size());
+    p.last_step = std::max(p.last_step, b->first_step + n - 1);
+    p.last_stamp_ns = std::max(p.last_stamp_ns, b->first_stamp_ns + static_cast<std::int64_t>(static_cast<double>(n - 1) * b->ts_s * 1e9));
+  } else if (const auto* e = std::get_if<wire::ExperimentEvent>(&work)) {
+    if (e->phase == wire::ExperimentPhase::EXPERIMENT_STARTED) return;
+    Progress& p = progress_[e->asset_id + "/" + e->loop_id];
+    if (p.end_steps.size() >= kEndStepsKept) p.end_steps.erase(p.end_steps.begin());
+    p.end_steps[e->experiment_id] = e->step;
   }
+}
+
+bool RecorderNode::wait_for_end(const wire::DatasetRequest& r, double wait_s) {
+  const std::string loop = r.asset_id + "/" + r.loop_id;
+  const auto in = [&] {
+    const auto it = progress_.find(loop);
+    if (it == progress_.end()) return false;
+    const Progress& p = it->second;
+    if (r.experiment_id.empty()) return p.last_stamp_ns >= r.to_ns;
+    const auto end = p.end_steps.find(r.experiment_id);
+    return end != p.end_steps.end() && p.last_step >= end->second;
+  };
+  std::unique_lock lock(mutex_);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration<double>(std::clamp(wait_s, 0.0, kMaxWaitS));
+  return ingested_.wait_until(lock, deadline, [&] { return stopping_ || in(); }) && in();
+}
+
+wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
   for (auto [field, value] : {std::pair{"asset_id", &r.asset_id}, std::pair{"loop_id", &r.loop_id}}) {
     if (auto err = check_id(field, *value); !err.empty()) return refuse(r, wire::ReplyStatus::STATUS_INVALID, err);
   }
-  recorder_.flush(r.asset_id, r.loop_id);  // an unknown loop is reported by the extraction below
+  if (!(r.wait_s >= 0.0)) return refuse(r, wire::ReplyStatus::STATUS_INVALID, "wait_s must be >= 0");
+  const bool end_seen = wait_for_end(r, r.wait_s);
+  auto flushed = std::make_shared<std::promise<void>>();
+  auto done = flushed->get_future();
+  enqueue(Flush{r.asset_id, r.loop_id, flushed});
+  if (done.wait_for(30s) != std::future_status::ready) {
+    return refuse(r, wire::ReplyStatus::STATUS_ERROR, "the recorder's writer did not flush " + r.asset_id + "/" + r.loop_id + " within 30 s");
+  }
   const fs::path dir = fs::path(config_.recorder.output_dir) / r.asset_id / r.loop_id;
   std::vector<std::string> paths;
   std::error_code ec;
@@ -170,20 +197,21 @@ wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
     if (!read_file(paths[i], contents[i], error)) return refuse(r, wire::ReplyStatus::STATUS_ERROR, error);
     files.emplace_back(contents[i]);
   }
-  const std::string final_path = config_.dataset_dir + "/" + r.req.request_id + ".mcap";
-  const std::string tmp_path = final_path + ".tmp";
-  IoStatus st;
-  auto sink = fs_.create(tmp_path, st);
-  if (!sink) return refuse(r, wire::ReplyStatus::STATUS_ERROR, st.error);
+  MemorySink sink("dataset " + r.req.request_id, kMaxDatasetBytes);
   const DatasetReply d = answer_dataset_request(
-      files, DatasetRequest{r.asset_id, r.loop_id, r.experiment_id, r.from_ns, r.to_ns}, *sink);
-  sink->close();
-  if (!d.ok) {
-    fs::remove(tmp_path, ec);
-    return refuse(r, wire::ReplyStatus::STATUS_REJECTED, d.error);  // the reason names what exists
+      files, DatasetRequest{r.asset_id, r.loop_id, r.experiment_id, r.from_ns, r.to_ns}, sink);
+  if (!d.ok) return refuse(r, wire::ReplyStatus::STATUS_REJECTED, d.error);  // the reason names what exists
+  // The chunks go before the reply, on their own reliable stream: the requester holds them when
+  // the reply tells it what to expect.
+  if (!chunks_.wait_for_readers(1, 5s)) {
+    return refuse(r, wire::ReplyStatus::STATUS_ERROR, "nobody reads the dataset chunk stream (" + std::string(transport::topics::dataset_chunks().name) + ")");
   }
-  fs::rename(tmp_path, final_path, ec);
-  if (ec) return refuse(r, wire::ReplyStatus::STATUS_ERROR, "rename " + tmp_path + ": " + ec.message());
+  const std::uint32_t count = chunk_count(sink.bytes().size());
+  for (std::uint32_t i = 0; i < count; ++i) {
+    if (!chunks_.write(chunk_of(sink.bytes(), r.req.request_id, i))) {
+      return refuse(r, wire::ReplyStatus::STATUS_ERROR, "cannot send dataset chunk " + std::to_string(i) + " of " + std::to_string(count));
+    }
+  }
   wire::DatasetReply reply = refuse(r, wire::ReplyStatus::STATUS_OK, "");
   reply.rep.responder = config_.service_id;
   reply.outcome = d.outcome;
@@ -194,7 +222,10 @@ wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
   reply.missing_samples = d.loss.missing;
   reply.duplicate_samples = d.loss.duplicates;
   for (const auto& g : d.loss.gaps) reply.gaps.push_back({g.first_seq, g.count});
-  reply.path = final_path;
+  reply.end_seen = end_seen;
+  reply.size_bytes = sink.bytes().size();
+  reply.chunk_count = count;
+  reply.crc32 = mcap::crc32(mcap::ByteView(sink.bytes()));
   return reply;
 }
 

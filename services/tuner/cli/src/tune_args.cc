@@ -262,6 +262,8 @@ TuneArgs parse_tune_args(std::vector<std::string> args, const std::string& defau
     t.wait_s = parse_positive("--wait-s", v);
     have_wait = true;
   });
+  add(app, "--discovery-s", "S", "wait this long for a tuner to be discovered (10; longer over a slow network)",
+      [&t](const std::string& v) { t.discovery_s = parse_positive("--discovery-s", v); });
   app.add_flag("--json", t.json, "print the result as JSON");
   if (more) more(app);
   std::ostringstream printed;

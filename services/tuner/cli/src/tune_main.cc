@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "sintonia/json/json.h"
+#include "sintonia/text/text.h"
 #include "sintonia/text/wall_clock.h"
 #include "sintonia/transport/flags.h"
 #include "sintonia/transport/request_reply.h"
@@ -119,8 +120,9 @@ int follow(JobWatch& watch, const std::string& job, double wait_s, bool json) {
 int tune(st::Transport& t, const cli::TuneArgs& a) {
   JobWatch watch(t);
   st::Requester<wire::TuningRequest, wire::TuningReply> tuning(t, st::topics::kServiceTuning);
-  if (!tuning.wait_for_service(10s)) {
-    std::cerr << "sintonia tune: no tuner answers on this domain and partition (10 s)\n";
+  if (!tuning.wait_for_service(std::chrono::milliseconds(static_cast<long>(a.discovery_s * 1000)))) {
+    std::cerr << "sintonia tune: no tuner answers on this domain and partition (" << sintonia::text::num(a.discovery_s)
+              << " s; --discovery-s waits longer)\n";
     return 3;
   }
   wire::TuningRequest r = a.request;

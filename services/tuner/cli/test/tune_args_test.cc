@@ -43,6 +43,14 @@ TEST(TuneArgs, BuildsTheRequestFromFlags) {
   EXPECT_TRUE(r.req.requester.empty());  // the tuner takes the identity the request came under
   EXPECT_TRUE(t.json);
   EXPECT_EQ(t.wait_s, 130.0);  // job timeout + 30
+  EXPECT_EQ(t.discovery_s, 10.0);
+  const V minimal{"--asset", "a", "--loop", "l", "--class", "p", "--reference", "quadcopter_rate"};
+  V slow = minimal;
+  slow.insert(slow.end(), {"--discovery-s", "45"});
+  EXPECT_EQ(parse_tune_args(slow, "job-2").discovery_s, 45.0);
+  V bad = minimal;
+  bad.insert(bad.end(), {"--discovery-s", "0"});
+  EXPECT_THROW(parse_tune_args(bad, "job-3"), std::invalid_argument);
 }
 
 TEST(TuneArgs, LevelsAndAGuardedTrialOfItsOwn) {

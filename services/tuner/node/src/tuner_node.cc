@@ -7,11 +7,11 @@
 #include <future>
 #include <stdexcept>
 
-#include "sintonia/recorder/posix_file.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/controller/controller_config.h"
 #include "sintonia/controller/gain_book.h"
 #include "sintonia/log/log.h"
+#include "sintonia/text/text.h"
 #include "sintonia/text/wall_clock.h"
 #include "sintonia/tuner/journal_replay.h"
 #include "sintonia/tuner/report_writer.h"
@@ -28,47 +28,63 @@ std::string key(const std::string& asset, const std::string& loop) { return asse
 
 }  // namespace
 
-// One thread carrying out blocking calls in order.
+// A few threads carrying out blocking calls: those posted with the same key in order, on one
+// thread; the others in parallel.
 class TunerNode::Outbox {
  public:
-  Outbox() : thread_([this] { run(); }) {}
-  ~Outbox() { stop(); }
-  void post(std::function<void()> call) {
-    {
-      std::lock_guard lock(mutex_);
-      if (stopping_) return;
-      calls_.push_back(std::move(call));
-    }
-    ready_.notify_one();
+  explicit Outbox(std::size_t threads) {
+    for (std::size_t i = 0; i < threads; ++i) lanes_.push_back(std::make_unique<Lane>());
+  }
+  void post(const std::string& key, std::function<void()> call) {
+    lanes_[std::hash<std::string>{}(key) % lanes_.size()]->post(std::move(call));
   }
   void stop() {
-    {
-      std::lock_guard lock(mutex_);
-      stopping_ = true;
-    }
-    ready_.notify_all();
-    if (thread_.joinable()) thread_.join();
+    for (auto& lane : lanes_) lane->stop();
   }
 
  private:
-  void run() {
-    for (;;) {
-      std::function<void()> call;
+  class Lane {
+   public:
+    Lane() : thread_([this] { run(); }) {}
+    ~Lane() { stop(); }
+    void post(std::function<void()> call) {
       {
-        std::unique_lock lock(mutex_);
-        ready_.wait(lock, [&] { return stopping_ || !calls_.empty(); });
-        if (stopping_) return;  // calls not yet made are dropped: the journal covers a restart
-        call = std::move(calls_.front());
-        calls_.pop_front();
+        std::lock_guard lock(mutex_);
+        if (stopping_) return;
+        calls_.push_back(std::move(call));
       }
-      call();
+      ready_.notify_one();
     }
-  }
-  std::mutex mutex_;
-  std::condition_variable ready_;
-  std::deque<std::function<void()>> calls_;
-  bool stopping_ = false;
-  std::thread thread_;
+    void stop() {
+      {
+        std::lock_guard lock(mutex_);
+        stopping_ = true;
+      }
+      ready_.notify_all();
+      if (thread_.joinable()) thread_.join();
+    }
+
+   private:
+    void run() {
+      for (;;) {
+        std::function<void()> call;
+        {
+          std::unique_lock lock(mutex_);
+          ready_.wait(lock, [&] { return stopping_ || !calls_.empty(); });
+          if (stopping_) return;  // calls not yet made are dropped: the journal covers a restart
+          call = std::move(calls_.front());
+          calls_.pop_front();
+        }
+        call();
+      }
+    }
+    std::mutex mutex_;
+    std::condition_variable ready_;
+    std::deque<std::function<void()>> calls_;
+    bool stopping_ = false;
+    std::thread thread_;
+  };
+  std::vector<std::unique_ptr<Lane>> lanes_;
 };
 
 std::vector<LoopConfig> loops_from_fleet_file(const std::string& path) {
@@ -115,7 +131,7 @@ TunerNode::TunerNode(transport::Transport& transport, TunerNodeConfig config)
       heartbeat_(transport, transport::topics::heartbeats()),
       experiments_(transport, transport::topics::kServiceExperiments),
       gains_(transport, transport::topics::kServiceGains),
-      datasets_(transport, transport::topics::kServiceDatasets) {
+      datasets_(transport) {
   if (config_.report_dir.empty()) throw std::invalid_argument("report_dir must not be empty");
   if (!config_.state_dir.empty()) {
     std::error_code ec;
@@ -136,9 +152,9 @@ TunerNode::TunerNode(transport::Transport& transport, TunerNodeConfig config)
     }
     engine_.restore(ended);
   }
-  experiment_box_ = std::make_unique<Outbox>();
-  gain_box_ = std::make_unique<Outbox>();
-  dataset_box_ = std::make_unique<Outbox>();
+  experiment_box_ = std::make_unique<Outbox>(kCallThreads);
+  gain_box_ = std::make_unique<Outbox>(kCallThreads);
+  dataset_box_ = std::make_unique<Outbox>(kDatasetThreads);
   worker_ = std::thread([this] { run(); });
   if (!recovery_.empty()) {
     enqueue([this] { carry_out(std::move(recovery_)); });
@@ -204,7 +220,19 @@ TunerCounters TunerNode::counters() const {
   TunerCounters c = counters_;
   c.gain_states_seen = 0;
   for (const auto& l : config_.loops) c.gain_states_seen += active_version_.count(key(l.descriptor.asset_id, l.descriptor.loop_id));
+  c.controllers = experiments_.responders();
+  c.recorders = datasets_.recorders();
   return c;
+}
+
+std::vector<std::string> TunerNode::loops_without_gain_state() const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::string> out;
+  for (const auto& l : config_.loops) {
+    const std::string k = key(l.descriptor.asset_id, l.descriptor.loop_id);
+    if (!active_version_.count(k)) out.push_back(k);
+  }
+  return out;
 }
 
 double TunerNode::now_s() const {
@@ -373,7 +401,7 @@ void TunerNode::start_experiment(const StartExperiment& s) {
   cmd.design = s.design;
   cmd.job_id = s.job_id;
   cmd.lease_s = s.lease_s;
-  experiment_box_->post([this, cmd, id = s.experiment_id] {
+  experiment_box_->post(key(s.asset_id, s.loop_id), [this, cmd, id = s.experiment_id] {
     // A fresh participant (a restart's recovery) may not have matched the service yet: a request
     // written before the match is lost (command topics are volatile).
     experiments_.wait_for_service(ms(config_.call_timeout_s));
@@ -405,7 +433,7 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
   cmd.action = wire::ExperimentAction::EXPERIMENT_STOP;
   cmd.job_id = s.job_id;
   cmd.lease_s = kRecoveryLeaseS;
-  experiment_box_->post([this, cmd] {
+  experiment_box_->post(key(s.asset_id, s.loop_id), [this, cmd] {
     experiments_.wait_for_service(ms(config_.call_timeout_s));
     const auto ack = experiments_.call(cmd, ms(config_.call_timeout_s));
     if (!ack || ack->rep.status != wire::ReplyStatus::STATUS_OK) {
@@ -417,8 +445,7 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
 }
 
 void TunerNode::request_dataset(const RequestDataset& d) {
-  dataset_box_->post([this, d] {
-    std::this_thread::sleep_for(ms(config_.dataset_delay_s));
+  dataset_box_->post(key(d.asset_id, d.loop_id), [this, d] {
     Dataset ds;
     ds.experiment_id = d.experiment_id;
     ds.loop_id = d.loop_id;
@@ -432,6 +459,7 @@ void TunerNode::request_dataset(const RequestDataset& d) {
       req.asset_id = d.asset_id;
       req.loop_id = d.loop_id;
       req.experiment_id = d.experiment_id;
+      req.wait_s = config_.dataset_wait_s;
       {
         // The experiment excited another level: its markers are on that level; this level's
         // samples over the same span are asked for by time.
@@ -443,30 +471,24 @@ void TunerNode::request_dataset(const RequestDataset& d) {
           req.to_ns = it->second.end_ns;
         }
       }
+      const std::string attempt_note = " (attempt " + std::to_string(attempt + 1) + ")";
       datasets_.wait_for_service(ms(config_.call_timeout_s));
-      const auto rep = datasets_.call(req, ms(config_.call_timeout_s));
-      if (!rep) {
-        problem = "no DatasetReply from the recorder";
-        log::warning("tuner: dataset " + d.experiment_id + ": no reply (attempt " + std::to_string(attempt + 1) + ")");
+      const auto got = datasets_.fetch(req, ms(config_.dataset_wait_s + config_.call_timeout_s), problem);
+      if (!got) {
+        log::warning("tuner: dataset " + d.experiment_id + ": " + problem + attempt_note);
         continue;
       }
-      if (rep->rep.status != wire::ReplyStatus::STATUS_OK) {
-        problem = "recorder: " + rep->rep.reason;
-        log::warning("tuner: dataset " + d.experiment_id + ": " + problem + " (attempt " + std::to_string(attempt + 1) + ")");
+      const wire::DatasetReply& rep = got->reply;
+      if (rep.rep.status != wire::ReplyStatus::STATUS_OK) {
+        problem = "recorder: " + rep.rep.reason;
+        log::warning("tuner: dataset " + d.experiment_id + ": " + problem + attempt_note);
         continue;
-      }
-      recorder::mcap::Bytes bytes;
-      std::string error;
-      if (!recorder::read_file(rep->path, bytes, error)) {
-        problem = "dataset " + rep->path + ": " + error;
-        break;
       }
       try {
-        const std::vector<recorder::mcap::ByteView> files{recorder::mcap::ByteView(bytes)};
-        const auto loops = recorder::load_loops(files);
+        const auto loops = recorder::load_loops({recorder::mcap::ByteView(got->file)});
         const auto it = loops.find(key(d.asset_id, d.loop_id));
         if (it == loops.end()) {
-          problem = "dataset " + rep->path + " holds no samples of " + key(d.asset_id, d.loop_id);
+          problem = "the recorder's dataset holds no samples of " + key(d.asset_id, d.loop_id);
           break;
         }
         ds.reference.clear();
@@ -479,22 +501,18 @@ void TunerNode::request_dataset(const RequestDataset& d) {
           ds.control.push_back(row.control);
           ds.schedule.push_back(row.schedule);
         }
-        ds.expected_samples = rep->expected_samples;
-        ds.received_samples = rep->received_samples;
-        ds.gap_count = rep->gaps.size();
+        ds.expected_samples = rep.expected_samples;
+        ds.received_samples = rep.received_samples;
+        ds.gap_count = rep.gaps.size();
         problem.clear();
       } catch (const std::exception& e) {
-        problem = "dataset " + rep->path + ": " + e.what();
+        problem = "the recorder's dataset: " + std::string(e.what());
         break;
       }
-      // Short: the experiment's last batches may still be on their way to the recorder (a loaded
-      // host, a slow link). Ask again; what is still missing after the last attempt is the
-      // engine's data gate to judge.
-      if (ds.received_samples < ds.expected_samples && attempt + 1 < config_.dataset_attempts) {
-        log::info("tuner: dataset " + d.experiment_id + " of " + key(d.asset_id, d.loop_id) + ": " +
-                  std::to_string(ds.received_samples) + " of " + std::to_string(ds.expected_samples) +
-                  " samples so far (attempt " + std::to_string(attempt + 1) + "), asking again");
-        continue;
+      if (!rep.end_seen) {  // the recorder waited for the rest in vain: what is missing is lost
+        problem = "the recorder did not receive the experiment's last sample within " +
+                  text::num(config_.dataset_wait_s) + " s (it holds " + std::to_string(ds.received_samples) +
+                  " of its samples)";
       }
       break;
     }
@@ -517,7 +535,7 @@ void TunerNode::gain_command(wire::GainRequest req) {
   if (req.req.request_id.empty()) req.req.request_id = next_request_id();
   req.req.requester = config_.service_id;
   req.req.sent_ns = wall_ns();
-  gain_box_->post([this, req] {
+  gain_box_->post(key(req.asset_id, req.loop_id), [this, req] {
     gains_.wait_for_service(ms(config_.call_timeout_s));
     const auto rep = gains_.call(req, ms(config_.call_timeout_s));
     GainReplyEvent e;

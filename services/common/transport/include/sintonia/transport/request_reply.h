@@ -21,6 +21,7 @@
 #include <deque>
 #include <map>
 #include <set>
+#include <thread>
 #include <unordered_map>
 
 #include "sintonia/transport/typed.h"
@@ -79,7 +80,10 @@ class Requester {
 
   // Sends `request` (again every resend_every) and waits for the reply with its request id. A
   // STATUS_OVERLOADED reply (nothing was done) is resent after resend_every, and returned only
-  // if the timeout passes without another reply. nullopt on timeout without any reply.
+  // if the timeout passes without another reply. Every responder of the service reads the request
+  // (one controller per vehicle, say), and those that do not hold what it names answer
+  // STATUS_NOT_FOUND: that answer is returned only once every discovered responder has given it
+  // (or at the timeout), so the one that does hold it is heard. nullopt on timeout without any reply.
   std::optional<Rep> call(const Req& request, std::chrono::milliseconds timeout) {
     const std::string id = request.req.request_id;
     state_->expect(id);
@@ -88,7 +92,8 @@ class Requester {
     for (auto now = std::chrono::steady_clock::now(); now < deadline; now = std::chrono::steady_clock::now()) {
       writer_.write(request);  // a refused write is retried like a lost one
       const auto slice = std::min<std::chrono::steady_clock::duration>(resend_every_, deadline - now);
-      std::optional<Rep> reply = state_->wait(id, std::chrono::duration_cast<std::chrono::milliseconds>(slice));
+      const auto all = static_cast<std::size_t>(std::max(1, responders()));
+      std::optional<Rep> reply = state_->wait(id, std::chrono::duration_cast<std::chrono::milliseconds>(slice), all);
       if (!reply) continue;
       if (reply->rep.status != wire::ReplyStatus::STATUS_OVERLOADED) {
         state_->forget(id);
@@ -98,9 +103,12 @@ class Requester {
       state_->expect(id);  // wait for the resend's reply
       std::this_thread::sleep_until(std::min(deadline, now + resend_every_));
     }
+    std::optional<Rep> not_found = state_->not_found(id);
     state_->forget(id);
-    return overloaded;
+    return not_found ? not_found : overloaded;
   }
+  // How many responders' request readers are matched (discovered services).
+  int responders() const { return writer_.matched_readers(); }
   // Waits until the service's request reader and reply writer are both matched.
   bool wait_for_service(std::chrono::milliseconds timeout) const {
     return writer_.wait_for_readers(1, timeout) && replies_.wait_for_writers(1, timeout);
@@ -108,30 +116,50 @@ class Requester {
 
  private:
   struct State {
+    struct Slot {
+      std::optional<Rep> reply;
+      std::optional<Rep> not_found;       // the latest STATUS_NOT_FOUND,
+      std::set<std::string> not_found_by;  // from these responders
+    };
     std::mutex mutex;
     std::condition_variable cv;
-    std::map<std::string, std::optional<Rep>> pending;
+    std::map<std::string, Slot> pending;
     void expect(const std::string& id) {
       std::lock_guard lock(mutex);
-      pending[id].reset();
+      pending[id].reply.reset();
     }
     void forget(const std::string& id) {
       std::lock_guard lock(mutex);
       pending.erase(id);
     }
+    std::optional<Rep> not_found(const std::string& id) {
+      std::lock_guard lock(mutex);
+      const auto it = pending.find(id);
+      return it == pending.end() ? std::nullopt : it->second.not_found;
+    }
     void deliver(const Rep& reply) {
       {
         std::lock_guard lock(mutex);
         auto it = pending.find(reply.rep.request_id);
-        if (it == pending.end() || it->second) return;  // another requester's, or a duplicate
-        it->second = reply;
+        if (it == pending.end() || it->second.reply) return;  // another requester's, or a duplicate
+        if (reply.rep.status == wire::ReplyStatus::STATUS_NOT_FOUND) {
+          it->second.not_found = reply;
+          it->second.not_found_by.insert(reply.rep.responder);
+        } else {
+          it->second.reply = reply;
+        }
       }
       cv.notify_all();
     }
-    std::optional<Rep> wait(const std::string& id, std::chrono::milliseconds timeout) {
+    // The reply, or the NOT_FOUND once `responders` responders have said so.
+    std::optional<Rep> wait(const std::string& id, std::chrono::milliseconds timeout, std::size_t responders) {
       std::unique_lock lock(mutex);
-      cv.wait_for(lock, timeout, [&] { return pending[id].has_value(); });
-      return pending[id];
+      Slot& slot = pending[id];
+      const auto all_said_not_found = [&] { return slot.not_found && slot.not_found_by.size() >= responders; };
+      cv.wait_for(lock, timeout, [&] { return slot.reply.has_value() || all_said_not_found(); });
+      if (slot.reply) return slot.reply;
+      if (all_said_not_found()) return slot.not_found;
+      return std::nullopt;
     }
   };
   std::chrono::milliseconds resend_every_;
@@ -149,13 +177,14 @@ class Requester {
 template <class Req, class Rep>
 class Replier {
  public:
+  // `workers` threads answer (each request once; with more than one, in no particular order).
   Replier(Transport& transport, const std::string& service, std::string responder,
-          std::function<Rep(const Req&)> handle, std::size_t capacity = kAdmissionCapacity)
+          std::function<Rep(const Req&)> handle, std::size_t capacity = kAdmissionCapacity, std::size_t workers = 1)
       : shared_(std::make_shared<Shared>(transport, service, std::move(responder), std::move(handle), capacity)),
         requests_(std::make_unique<Subscription<Req>>(
             transport, request_topic<Req>(service),
             [s = shared_](const Req& request, const std::string& sender) { s->admit(request, sender); })) {
-    shared_->thread = std::thread([s = shared_] { s->run(); });
+    for (std::size_t i = 0; i < workers; ++i) shared_->threads.emplace_back([s = shared_] { s->run(); });
   }
   ~Replier() {
     requests_.reset();  // no more admissions
@@ -164,7 +193,7 @@ class Replier {
       shared_->stopping = true;
     }
     shared_->ready.notify_all();
-    shared_->thread.join();  // after the request in progress; those still waiting are not answered
+    for (auto& t : shared_->threads) t.join();  // after the requests in progress; those still waiting are not answered
   }
   Replier(const Replier&) = delete;
   Replier& operator=(const Replier&) = delete;
@@ -250,7 +279,7 @@ class Replier {
     bool stopping = false;
     std::atomic<std::uint64_t> overloaded{0};
     Writer<Rep> writer;
-    std::thread thread;
+    std::vector<std::thread> threads;
   };
   std::shared_ptr<Shared> shared_;
   std::unique_ptr<Subscription<Req>> requests_;

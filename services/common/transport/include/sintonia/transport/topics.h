@@ -14,6 +14,9 @@ inline TopicSpec actuation() { return topic<wire::Actuation>("sintonia/plant/act
 inline TopicSpec loop_samples() { return topic<wire::SampleBatch>("sintonia/loop/samples", QosClass::kStreamReliable, 1024); }
 inline TopicSpec experiment_events() { return topic<wire::ExperimentEvent>("sintonia/experiment/events", QosClass::kStreamReliable, 256); }
 
+// The recorder's dataset files, in pieces, before its DatasetReply (kServiceDatasets).
+inline TopicSpec dataset_chunks() { return topic<wire::DatasetChunk>("sintonia/recorder/dataset", QosClass::kStreamReliable, 256); }
+
 // Live state: late joiners receive the current value per key.
 inline TopicSpec assets() { return topic<wire::AssetDescriptor>("sintonia/fleet/assets", QosClass::kState); }
 inline TopicSpec loops() { return topic<wire::LoopDescriptor>("sintonia/fleet/loops", QosClass::kState); }

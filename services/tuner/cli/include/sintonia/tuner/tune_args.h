@@ -36,6 +36,7 @@ namespace sintonia::tuner::cli {
 struct TuneArgs {
   wire::TuningRequest request;
   double wait_s = 0.0;
+  double discovery_s = 10.0;  // how long to wait for a tuner to be discovered
   bool json = false;
   std::optional<std::string> help;  // --help, --version or --complete-words: the text to print (exit 0)
 };

@@ -6,18 +6,20 @@
 //   ExperimentEvent, GainState, SampleBatch (experiment samples only) ──► worker queue
 //   worker thread: owns the JobEngine; JobEngine::on_time every 100 ms; carries out the actions:
 //       StartExperiment / StopExperiment ──► experiments outbox ──► ExperimentCommand (controller)
-//       RequestDataset                   ──► datasets outbox ──► DatasetRequest (recorder), MCAP
-//                                            file at reply.path decoded with load_loops();
-//                                            no dataset: on_dataset_error with the reason
+//       RequestDataset                   ──► datasets outbox ──► DatasetClient (recorder): the
+//                                            recorder waits for the experiment's last sample,
+//                                            sends the MCAP file in chunks, decoded with
+//                                            load_loops(); no dataset: on_dataset_error with the reason
 //       GainRequest                      ──► gains outbox ──► GainRequest (controller), with the
 //                                            job's id and lease; the reply (or its absence) back as
 //                                            a GainReplyEvent
 //       PublishStatus / PublishResult    ──► JobStatus / JobResult (transient-local)
 //       WriteJournal                     ──► journal file (fsync) when a state dir is given
 //       WriteReport                      ──► <report_dir>/<job_id>/ report.json, report.md, trial CSVs and PNGs (report_writer.h)
-//   Each outbox is one thread doing blocking Requester::call()s in order and feeding the reply
-//   back to the worker as an event, so neither the worker nor a DDS callback ever blocks on a
-//   reply (a DDS thread blocked on a reply that the same thread must deliver would deadlock).
+//   Each outbox is a few threads doing blocking calls and feeding the reply back to the worker as
+//   an event, so neither the worker nor a DDS callback ever blocks on a reply (a DDS thread blocked
+//   on a reply that the same thread must deliver would deadlock). Calls for one loop stay in order
+//   on one thread; different loops' calls run in parallel (many jobs at once).
 //
 // Restart: the journal's records are replayed (replay_journal) before any request is served: the
 // interrupted jobs' experiments are stopped, staged sets discarded, commits rolled back, and a
@@ -35,6 +37,7 @@
 #include <thread>
 #include <vector>
 
+#include "sintonia/recorder/dataset_client.h"
 #include "sintonia/transport/request_reply.h"
 #include "sintonia/tuner/job_engine.h"
 #include "sintonia/tuner/journal_file.h"
@@ -48,9 +51,9 @@ struct TunerNodeConfig {
   std::string report_dir = "reports";
   std::string service_id = "tuner";
   std::string vendor;
-  double dataset_delay_s = 0.3;   // wait after an experiment end before asking the recorder
-  int dataset_attempts = 8;       // recorder refusals and short datasets retried, 0.5 s apart (its markers
-                                  // or last batches may still be in flight)
+  double dataset_wait_s = 10.0;   // how long the recorder may wait for an experiment's last sample
+  int dataset_attempts = 4;       // a dataset with no reply, refused or whose chunks did not all
+                                  // come is asked for again, 0.5 s apart
   double call_timeout_s = 15.0;   // per service call (a commit waits for the loop to apply it)
 };
 
@@ -58,6 +61,7 @@ struct TunerCounters {
   std::uint64_t requests = 0, accepted = 0, controls = 0, actions = 0, calls_failed = 0, jobs_recovered = 0;
   std::size_t active_jobs = 0;
   std::size_t gain_states_seen = 0;  // loops of the table whose GainState arrived
+  int controllers = 0, recorders = 0;  // discovered experiment and dataset services
 };
 
 class TunerNode {
@@ -72,10 +76,14 @@ class TunerNode {
   /// Stops the inputs, then the outboxes and the worker. Idempotent.
   void stop();
   TunerCounters counters() const;
+  // "<asset>/<loop>" of the configured loops whose GainState has not arrived.
+  std::vector<std::string> loops_without_gain_state() const;
 
  private:
   using Work = std::function<void()>;
   class Outbox;
+  static constexpr std::size_t kCallThreads = 8;     // per outbox of controller calls (experiments, gains)
+  static constexpr std::size_t kDatasetThreads = 4;  // the recorder answers four datasets at once
 
   void enqueue(Work work);
   void run();
@@ -123,7 +131,7 @@ class TunerNode {
   std::uint64_t heartbeat_seq_ = 0;
   transport::Requester<wire::ExperimentCommand, wire::ExperimentAck> experiments_;
   transport::Requester<wire::GainRequest, wire::GainReply> gains_;
-  transport::Requester<wire::DatasetRequest, wire::DatasetReply> datasets_;
+  recorder::DatasetClient datasets_;
   std::unique_ptr<Outbox> experiment_box_, gain_box_, dataset_box_;
   std::thread worker_;
   std::unique_ptr<transport::Subscription<wire::ExperimentEvent>> events_;
