@@ -25,6 +25,10 @@ set_tests_properties(purity_of_cores PROPERTIES LABELS unit)
 add_test(NAME systemd_units COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/systemd/verify.sh)
 set_tests_properties(systemd_units PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
+# The host inventory generator (deploy/hosts/sintonia-hosts): what it writes, what it refuses.
+add_test(NAME sintonia_hosts COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/hosts/sintonia_hosts_test.sh)
+set_tests_properties(sintonia_hosts PROPERTIES LABELS unit)
+
 # The PKI script (deploy/security/sintonia-pki): layout, signatures, re-runs, revocation, bad names.
 add_test(NAME pki COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/security/pki_test.sh)
 set_tests_properties(pki PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
