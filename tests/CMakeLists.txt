@@ -69,6 +69,15 @@ if(SINTONIA_WITH_DDS)
 
   sintonia_gtest(transport_errors_test dds transport/transport_errors_test.cc)
   target_link_libraries(transport_errors_test PRIVATE sintonia_transport sintonia_test_support)
+  # Issue 18: a ground station and two vehicles in network namespaces, configured by
+  # deploy/hosts/sintonia-hosts, tune the demo cascade (root only; skipped, exit 77, otherwise).
+  set(hosts_test bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/hosts/hosts_test.sh $<TARGET_FILE:sintonia-plantsim>
+      $<TARGET_FILE:sintonia-controller> $<TARGET_FILE:sintonia-recorder> $<TARGET_FILE:sintonia-tuner>
+      $<TARGET_FILE:sintonia>)
+  add_test(NAME hosts_e2e COMMAND ${hosts_test} short)
+  set_tests_properties(hosts_e2e PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 600)
+  add_test(NAME hosts_soak COMMAND ${hosts_test} soak)
+  set_tests_properties(hosts_soak PROPERTIES LABELS soak SKIP_RETURN_CODE 77 TIMEOUT 3600)
   add_subdirectory(e2e/loops)
   add_subdirectory(e2e/tuner)
 endif()
