@@ -170,8 +170,8 @@ cascade_args() {  # ASSET: the demo's cascade job (deploy/demo.sh)
     --experiment-timeout-s 240 --job-timeout-s 900 --job-id "cascade-$1" --json
 }
 
-# The cascade on each ASSET from host HOST at once; each must end PHASE_DONE. Then the live gains,
-# as JSON, into $run_dir/gains.json.
+# The cascade on each ASSET from host HOST at once; each must end PHASE_DONE. Then each one's live
+# gains, as JSON, into $run_dir/gains-ASSET.json.
 tune() {  # HOST ASSET...
   local h=$1 a p
   shift
@@ -189,7 +189,9 @@ tune() {  # HOST ASSET...
     if [ $p = 0 ] && grep -q '"final_phase": *"PHASE_DONE"' "$run_dir/$a.json"; then ok "$run: $a cascade DONE"
     else no "$run: $a cascade exit $p: $(grep -o '"final_phase": *"[A-Z_]*"' "$run_dir/$a.json") $(tail -3 "$run_dir/$a.err")"; fi
   done
-  ip netns exec "$tag-$h" "$cli" gains --json --timeout 15 $SINTONIA_TRANSPORT >"$run_dir/gains.json"
+  for a in "$@"; do  # one asset at a time: `sintonia gains` stops 300 ms after the last state it got
+    ip netns exec "$tag-$h" "$cli" gains --asset "$a" --json --timeout 15 $SINTONIA_TRANSPORT >"$run_dir/gains-$a.json" || true
+  done
 }
 
 # The four daemons and the cascade in one namespace on loopback, with the shipped XMLs: the gains
@@ -210,7 +212,7 @@ baseline() {
   done
   tune lo quad-1
   stop_all
-  cp "$run_dir/gains.json" "$work/baseline.json"
+  cp "$run_dir/gains-quad-1.json" "$work/baseline.json"
 }
 
 # One networked run: hosts configured by sintonia-hosts, their daemons started, the cascades sent.
@@ -276,25 +278,31 @@ networked() {
   compare "$@"
 }
 
-# Each ASSET's live gains (gains.json of the run) against the loopback quad-1's, 1e-3 relative.
+# Each ASSET's live gains (gains-ASSET.json of the run) against the loopback quad-1's, 1e-3 relative.
 compare() {
   local out
-  if out=$(python3 - "$work/baseline.json" "$run_dir/gains.json" "$@" <<'EOF'
+  if out=$(python3 - "$work/baseline.json" "$run_dir" "$@" 2>&1 <<'EOF'
 import json, sys
 def gains(path, asset):
-    loops = {l["loop_id"]: l for l in json.load(open(path))["loops"] if l["asset_id"] == asset}
-    return [v for name in ("rate", "angle", "velocity") for v in loops[name]["values"]]
+    try:
+        loops = {l["loop_id"]: l["values"] for l in json.load(open(path))["loops"] if l["asset_id"] == asset}
+    except (OSError, ValueError, KeyError) as e:
+        sys.exit(f"{path}: no gains ({e})")
+    missing = [n for n in ("rate", "angle", "velocity") if n not in loops]
+    if missing:
+        sys.exit(f"{path}: no gain state of {asset}/{','.join(missing)}")
+    return [v for n in ("rate", "angle", "velocity") for v in loops[n]]
 want = gains(sys.argv[1], "quad-1")
 worst = 0.0
 for asset in sys.argv[3:]:
-    got = gains(sys.argv[2], asset)
+    got = gains(f"{sys.argv[2]}/gains-{asset}.json", asset)
     worst = max([worst] + [abs(g - w) / abs(w) for g, w in zip(got, want)])
     print(asset, " ".join(f"{g:.6g}" for g in got))
 print(f"worst relative difference to loopback {worst:.3g}")
 sys.exit(0 if worst < 1e-3 else 1)
 EOF
   ); then ok "$run: gains as on loopback: $(echo "$out" | tr '\n' ';')"
-  else no "$run: gains differ from loopback: $(echo "$out" | tr '\n' ';')"; fi
+  else no "$run: gains not as on loopback: $(echo "$out" | tr '\n' ';')"; fi
 }
 
 t0=$SECONDS
