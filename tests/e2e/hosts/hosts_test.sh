@@ -15,7 +15,7 @@
 # ground Fast, insecure) with unicast discovery, Fast through a discovery server (insecure), then
 # one cascade per vendor with netem delay 50ms loss 5% on both ends of each vehicle's link (a kernel
 # without netem: 5% loss each way by nftables, and the test says so). soak: 10 impaired cascades per
-# vendor (5 runs tuning both vehicles at once).
+# vendor (5 runs tuning both vehicles at once, or 10 runs with one vehicle).
 # Environment: SINTONIA_HOSTS_DOMAIN (default 150; the namespaces isolate the traffic anyway),
 # SINTONIA_HOSTS_VEHICLES (default "v1 v2"), SINTONIA_HOSTS_RUNS (only the runs named),
 # SINTONIA_HOSTS_KEEP=1 (keep the logs, in /tmp/sintonia-hosts-*).
@@ -321,7 +321,7 @@ maybe() {
 }
 if [ "$mode" = soak ]; then
   [ $impairment != none ] || exit 77
-  for i in 1 2 3 4 5; do
+  for i in $(seq 1 $((10 / ${#vehicles[@]}))); do  # 10 cascades per vendor
     maybe "fast-impaired-$i" multicast fast fast secured on "${assets[@]}"
     maybe "cyclone-impaired-$i" multicast cyclone cyclone secured on "${assets[@]}"
   done
