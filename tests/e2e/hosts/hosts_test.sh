@@ -133,6 +133,7 @@ unit_argv() {  # DAEMON VAR_DIR -> argv[]
   done
 }
 
+# shellcheck disable=SC1090
 load() { set -a; . "$run_dir/$1/etc/sintonia.env"; set +a; }  # HOST's environment file
 
 start() {  # HOST NAME READY_PATTERN COMMAND...: in HOST's namespace; waits for READY_PATTERN
@@ -178,7 +179,7 @@ tune() {  # HOST ASSET...
   local -A job=()
   load "$h"
   for a in "$@"; do
-    # shellcheck disable=SC2046
+    # shellcheck disable=SC2046,SC2086  # flag lists, split into words
     ip netns exec "$tag-$h" "$cli" $(cascade_args "$a") $SINTONIA_TRANSPORT >"$run_dir/$a.json" 2>"$run_dir/$a.err" &
     job[$a]=$!
     pids+=($!)
@@ -190,6 +191,7 @@ tune() {  # HOST ASSET...
     else no "$run: $a cascade exit $p: $(grep -o '"final_phase": *"[A-Z_]*"' "$run_dir/$a.json") $(tail -3 "$run_dir/$a.err")"; fi
   done
   for a in "$@"; do  # one asset at a time: `sintonia gains` stops 300 ms after the last state it got
+    # shellcheck disable=SC2086
     ip netns exec "$tag-$h" "$cli" gains --asset "$a" --json --timeout 15 $SINTONIA_TRANSPORT >"$run_dir/gains-$a.json" || true
   done
 }
