@@ -188,7 +188,7 @@ tune() {  # HOST ASSET...
     p=0
     wait "${job[$a]}" || p=$?
     if [ $p = 0 ] && grep -q '"final_phase": *"PHASE_DONE"' "$run_dir/$a.json"; then ok "$run: $a cascade DONE"
-    else no "$run: $a cascade exit $p: $(grep -o '"final_phase": *"[A-Z_]*"' "$run_dir/$a.json") $(tail -3 "$run_dir/$a.err")"; fi
+    else no "$run: $a cascade exit $p: $(grep -o '"final_phase": *"[A-Z_]*"' "$run_dir/$a.json") $(tail -1 "$run_dir/$a.err")"; fi
   done
   for a in "$@"; do  # one asset at a time: `sintonia gains` stops 300 ms after the last state it got
     # shellcheck disable=SC2086
