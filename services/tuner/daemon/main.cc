@@ -10,6 +10,8 @@
 
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/daemon/run.h"
+#include "sintonia/log/log.h"
+#include "sintonia/text/text.h"
 #include "sintonia/tuner/tuner_node.h"
 
 int main(int argc, char** argv) {
@@ -59,7 +61,14 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     const tu::TunerCounters c0 = node->counters();
+    // A configuration that reaches nobody says so (deploy/README.md: which hosts must reach which).
+    for (const std::string& loop : node->loops_without_gain_state()) {
+      sintonia::log::warning("tuner: loop " + loop + ": no GainState within " + sintonia::text::num(wait_gains_s) +
+                             " s: is its controller running, and does this host's DDS configuration reach it?");
+    }
+    if (c0.recorders == 0) sintonia::log::warning("tuner: no recorder discovered: jobs will fail at their dataset");
     std::cout << "READY tuner loops=" << loops << " gain_states=" << c0.gain_states_seen
+              << " controllers=" << c0.controllers << " recorders=" << c0.recorders
               << " recovered=" << c0.jobs_recovered << std::endl;
     while (!sd::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     node->stop();

@@ -144,7 +144,7 @@ TEST(TunerDaemon, KillNineMidJobThenRestartFailsTheJobFromTheJournal) {
                                "--report-dir", sys.dir.path() + "/reports"};
   for (auto& a : sys.fleet.transport_args("cyclone")) tun.push_back(a);
   sys.tuner = std::make_unique<ChildProcess>(tun);
-  ASSERT_TRUE(wait_for_output(*sys.tuner, "READY tuner loops=1 gain_states=1 recovered=1", 30s))
+  ASSERT_TRUE(wait_for_output(*sys.tuner, "READY tuner loops=1 gain_states=1 controllers=1 recorders=1 recovered=1", 30s))
       << sys.tuner->out() << sys.tuner->err();
   EXPECT_EQ(tune->wait(60s).value_or(-1), 1) << tune->out() << tune->err();
   EXPECT_NE(tune->err().find("job job-k PHASE_FAILED: tuner restarted during PHASE_"), std::string::npos)
