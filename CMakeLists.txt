@@ -67,3 +67,16 @@ add_subdirectory(tests)
 if(SINTONIA_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# The VRFT design library for other projects (its targets install beside their definitions):
+# Sintonia::vrft from find_package(Sintonia), or pkg-config sintonia.
+install(EXPORT SintoniaTargets NAMESPACE Sintonia:: DESTINATION lib/cmake/Sintonia)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/SintoniaConfig.cmake.in SintoniaConfig.cmake
+                              INSTALL_DESTINATION lib/cmake/Sintonia)
+# 0.x: a minor version may break the API.
+write_basic_package_version_file(SintoniaConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+configure_file(cmake/sintonia.pc.in sintonia.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/SintoniaConfig.cmake ${PROJECT_BINARY_DIR}/SintoniaConfigVersion.cmake
+        DESTINATION lib/cmake/Sintonia)
+install(FILES ${PROJECT_BINARY_DIR}/sintonia.pc DESTINATION lib/pkgconfig)

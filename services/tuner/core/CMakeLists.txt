@@ -8,9 +8,19 @@ add_library(sintonia_vrft STATIC
   src/lane_pair.cc
   src/reference_models.cc
   src/reference_kind.cc)
-target_include_directories(sintonia_vrft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_sources(sintonia_vrft PUBLIC FILE_SET HEADERS BASE_DIRS include FILES
+  include/sintonia/vrft/design.h
+  include/sintonia/vrft/limits.h
+  include/sintonia/vrft/reference_kind.h
+  include/sintonia/vrft/reference_models.h
+  include/sintonia/vrft/result.h
+  include/sintonia/vrft/streaming_least_squares.h
+  include/sintonia/vrft/vrft.h)
 target_link_libraries(sintonia_vrft PUBLIC sintonia_signal sintonia_control Eigen3::Eigen)
 sintonia_strict(sintonia_vrft)
+# Installed for other projects as Sintonia::vrft (the top-level CMakeLists.txt exports it).
+set_target_properties(sintonia_vrft PROPERTIES EXPORT_NAME vrft)
+install(TARGETS sintonia_vrft EXPORT SintoniaTargets ARCHIVE DESTINATION lib FILE_SET HEADERS DESTINATION include)
 
 # The engine's SIMD kernels (src/kernels.h) are compiled once per instruction set, each into its
 # own namespace; kernels_select.cc picks one at run time, so the library runs on any CPU of the
@@ -40,7 +50,8 @@ endforeach()
 
 # sintonia_vrft_sim: closed-loop simulation around the plantsim plants (still pure: no transport).
 add_library(sintonia_vrft_sim STATIC src/closed_loop.cc)
-target_include_directories(sintonia_vrft_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_sources(sintonia_vrft_sim PUBLIC FILE_SET HEADERS BASE_DIRS include FILES
+  include/sintonia/vrft/closed_loop.h)
 target_link_libraries(sintonia_vrft_sim PUBLIC sintonia_vrft sintonia_plantsim_core)
 sintonia_strict(sintonia_vrft_sim)
 
