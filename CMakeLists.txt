@@ -68,8 +68,9 @@ if(SINTONIA_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# The VRFT design library for other projects (its targets install beside their definitions):
-# Sintonia::vrft from find_package(Sintonia), or pkg-config sintonia.
+# What `cmake --install build --prefix P` adds to the programs (each installed beside its target):
+# the VRFT design library for other projects (Sintonia::vrft from find_package(Sintonia), or
+# pkg-config sintonia), the documents, and the host files and Debian package (deploy/).
 install(EXPORT SintoniaTargets NAMESPACE Sintonia:: DESTINATION lib/cmake/Sintonia)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/SintoniaConfig.cmake.in SintoniaConfig.cmake
@@ -80,3 +81,6 @@ configure_file(cmake/sintonia.pc.in sintonia.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/SintoniaConfig.cmake ${PROJECT_BINARY_DIR}/SintoniaConfigVersion.cmake
         DESTINATION lib/cmake/Sintonia)
 install(FILES ${PROJECT_BINARY_DIR}/sintonia.pc DESTINATION lib/pkgconfig)
+install(FILES LICENSE README.md BENCHMARKS.md DESTINATION share/doc/sintonia)
+install(DIRECTORY docs/ DESTINATION share/doc/sintonia/docs)
+add_subdirectory(deploy)

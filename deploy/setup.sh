@@ -15,6 +15,7 @@ packages=(
   openssl libssl-dev  # DDS Security: the PKI script (deploy/security) and the checks of its files
   clang libclang-rt-14-dev  # the fuzz harnesses (tests/fuzz): libFuzzer, ASan, UBSan
   python3
+  dpkg-dev  # the Debian package (cpack): dpkg-shlibdeps finds its dependencies
 )
 # npm may come from outside Debian (a newer Node); only ask Debian for it when it is missing.
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
