@@ -16,6 +16,7 @@ packages=(
   clang libclang-rt-14-dev  # the fuzz harnesses (tests/fuzz): libFuzzer, ASan, UBSan
   python3
   iproute2 nftables  # the multi-host test (tests/e2e/hosts): namespaces, netem, or nftables loss without netem
+  dpkg-dev  # the Debian package (cpack): dpkg-shlibdeps finds its dependencies
 )
 # npm may come from outside Debian (a newer Node); only ask Debian for it when it is missing.
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)

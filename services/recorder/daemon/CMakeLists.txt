@@ -9,3 +9,10 @@ target_link_libraries(bench_recorder_dds PRIVATE sintonia_transport sintonia_tes
 target_compile_definitions(bench_recorder_dds PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>")
 add_dependencies(bench_recorder_dds sintonia-recorder)
 sintonia_strict(bench_recorder_dds)
+
+# Dataset transfer over DDS against building it from the local files (issue 18).
+add_executable(bench_dataset_dds bench/bench_dataset_dds.cc)
+target_link_libraries(bench_dataset_dds PRIVATE sintonia_recorder_node sintonia_test_support)
+target_compile_definitions(bench_dataset_dds PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>")
+add_dependencies(bench_dataset_dds sintonia-recorder)
+sintonia_strict(bench_dataset_dds)
