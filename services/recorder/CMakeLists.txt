@@ -21,6 +21,8 @@ add_library(sintonia_recorder_core STATIC
   core/src/recorder.cc
   core/src/inspection.cc
   core/src/loop_recording.cc
+  core/src/loop_directory.cc
+  core/src/log_rate_limiter.cc
   core/src/dataset.cc
   core/src/dataset_export.cc
 )

@@ -5,7 +5,8 @@
 sintonia_gtest(recorder_mcap_test unit mcap_format_test.cc mcap_writer_test.cc)
 target_link_libraries(recorder_mcap_test PRIVATE sintonia_recorder_core)
 
-sintonia_gtest(recorder_core_test unit gap_tracker_test.cc recorder_test.cc dataset_test.cc test_streams.cc)
+sintonia_gtest(recorder_core_test unit gap_tracker_test.cc log_rate_limiter_test.cc recorder_test.cc dataset_test.cc
+  loop_directory_test.cc test_streams.cc)
 target_link_libraries(recorder_core_test PRIVATE sintonia_recorder_core sintonia_recorder_cli sintonia_test_support)
 
 # Writes the fixture recordings (+ expected contents as JSON) that the independent reader checks.

@@ -109,5 +109,48 @@ TEST(GapTracker, ASeqResetWithNewerStampsIsAPublisherRestartAndIsRecorded) {
   EXPECT_EQ(f.a, (std::vector<SeqAnomaly>{{GapKind::kDuplicate, {0, 10}, 20}}));
 }
 
+TEST(GapTracker, AResumedStreamCountsTheHoleSinceTheEarlierProcessAsAGap) {
+  // The earlier process's file ends at seq 999 (stamped 999 ms); the restarted recorder's first
+  // batch starts at seq 1655.
+  Fixture f;
+  f.t.resume(1000, 999'000'000);
+  EXPECT_TRUE(f.t.started());
+  f.feed(1655, 10);
+  EXPECT_EQ(f.a, (std::vector<SeqAnomaly>{{GapKind::kGap, {1000, 655}, 1000}}));
+  EXPECT_EQ(f.acc, (std::vector<SeqRange>{{1655, 10}}));
+  EXPECT_EQ(f.t.missing(), 655U);
+  EXPECT_EQ(f.t.expected(), 665U);
+  EXPECT_EQ(f.t.received(), 10U);
+  EXPECT_EQ(f.t.gap_events(), 1U);
+  EXPECT_EQ(f.t.open_gaps(), (std::vector<SeqRange>{{1000, 655}}));
+}
+
+TEST(GapTracker, AResumedStreamTakesResentSeqsBelowTheResumePointAsDuplicates) {
+  Fixture f;
+  f.t.resume(1000, 999'000'000);
+  f.feed(990, 20);  // a resend of 990..999 (in the earlier file) and 1000..1009 new
+  EXPECT_EQ(f.a, (std::vector<SeqAnomaly>{{GapKind::kDuplicate, {990, 10}, 1000}}));
+  EXPECT_EQ(f.acc, (std::vector<SeqRange>{{1000, 10}}));
+  EXPECT_EQ(f.t.duplicates(), 10U);
+  EXPECT_EQ(f.t.missing(), 0U);
+  EXPECT_EQ(f.t.expected(), 10U);
+}
+
+TEST(GapTracker, AResumedStreamStillSeesAPublisherRestart) {
+  Fixture f;
+  f.t.resume(1000, 999'000'000);
+  f.feed_at(0, 10, 5'000'000'000);  // seq back to 0, stamps after the earlier file's newest
+  EXPECT_EQ(f.a, (std::vector<SeqAnomaly>{{GapKind::kRestart, {0, 10}, 1000}}));
+  EXPECT_EQ(f.acc, (std::vector<SeqRange>{{0, 10}}));
+  EXPECT_EQ(f.t.restarts(), 1U);
+  EXPECT_EQ(f.t.missing(), 0U);
+}
+
+TEST(GapTracker, ResumeOnAStartedStreamIsRefused) {
+  Fixture f;
+  f.feed(0, 10);
+  EXPECT_THROW(f.t.resume(1000, 0), std::logic_error);
+}
+
 }  // namespace
 }  // namespace sintonia::recorder

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "json_out.h"
+#include "sintonia/recorder/loop_file.h"
 #include "sintonia/recorder/mcap_reader.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/recorder/recover.h"
@@ -357,6 +358,128 @@ TEST(Recorder, AFileWhoseHeaderDoesNotFitIsRemovedNotLeftEmpty) {
   ASSERT_EQ(fs.files.size(), 1U);
   rec.close();
   EXPECT_TRUE(inspect_file(fs.files.begin()->second->bytes()).scan.complete);
+}
+
+// The same with room for the header and channels but not the first chunk: a file with no data
+// is no recording either, and each retry would leave another one.
+TEST(Recorder, AFileWhoseFirstChunkDoesNotFitIsRemovedNotLeftHeaderOnly) {
+  MemorySink probe;
+  { LoopFile header_only(probe, "quad", "roll", config().writer); }
+  MemoryFileSystem fs;
+  fs.capacity["/rec/quad/roll"] = probe.bytes().size() + 16;
+  Recorder rec(config(), fs);
+  const StreamGenerator a("quad", "roll", 1);
+  IngestStatus st;
+  std::uint64_t batches = 0;
+  while (st.result == IngestResult::kRecorded && batches < 1000) st = rec.ingest(a.batch(batches++), kT0);
+  ASSERT_EQ(st.result, IngestResult::kFailed);
+  EXPECT_NE(st.error.find("No space left on device"), std::string::npos) << st.error;
+  ASSERT_EQ(fs.order.size(), 1U);
+  EXPECT_TRUE(fs.files.empty());  // created, written up to its channels, then removed
+  const auto s = rec.status().at(0);
+  EXPECT_TRUE(s.files.empty());
+  EXPECT_EQ(s.samples_lost_io, batches * 10);  // every sample of the chunk that never landed
+  rec.tick(kT0 + 5'000'000'000);              // the retry fails the same way on its first chunk
+  for (std::uint64_t i = 0; i < 200; ++i) rec.ingest(a.batch(batches + i), kT0 + 5'000'000'000);
+  EXPECT_TRUE(fs.files.empty());
+}
+
+// Restarts (kill -9 or not): the new process resumes each loop's accounting from the loop's newest
+// file, so the hole between the two processes is a counted gap.
+TEST(Recorder, ARestartedRecorderCountsTheHoleSinceTheLastClosedFile) {
+  MemoryFileSystem fs;
+  const StreamGenerator a("quad", "roll", 1, 5);
+  {
+    Recorder first(config(), fs);
+    for (std::uint64_t b = 0; b < 200; ++b) ASSERT_EQ(first.ingest(a.batch(b), kT0).result, IngestResult::kRecorded);
+  }  // closed: its file ends at seq 999
+  ASSERT_EQ(fs.order.size(), 1U);
+  const std::string first_file = fs.order[0];
+  Recorder second(config(), fs);
+  for (std::uint64_t b = 331; b < 400; ++b) {  // the first sample after the restart is seq 1655
+    ASSERT_EQ(second.ingest(a.batch(b), kT0 + 10'000'000'000).result, IngestResult::kRecorded);
+  }
+  const auto s = second.status().at(0);
+  EXPECT_EQ(s.resumed_from, first_file);
+  EXPECT_EQ(s.resumed_next_seq, 1000U);
+  EXPECT_EQ(s.samples_missing, 655U);
+  EXPECT_EQ(s.gap_events, 1U);
+  EXPECT_EQ(s.samples_expected, 1000U);  // 1000 .. 1999
+  EXPECT_TRUE(second.take_warnings().empty());
+  second.close();
+  ASSERT_EQ(fs.order.size(), 2U);
+  // In the new file's gap channel and its close-time accounting.
+  const auto info = inspect_file(fs.files.at(fs.order[1])->bytes());
+  ASSERT_EQ(info.gaps.size(), 1U);
+  EXPECT_EQ(info.gaps[0].anomaly, (SeqAnomaly{GapKind::kGap, {1000, 655}, 1000}));
+  EXPECT_EQ(info.gaps[0].detected_stamp_ns, a.stamp_ns(1655));
+  ASSERT_EQ(info.streams.size(), 1U);
+  EXPECT_EQ(info.streams[0].samples, 345U);
+  EXPECT_EQ(info.streams[0].net_missing(), 655U);
+  std::map<std::string, std::string> streams;
+  for (const auto& m : info.metadata) {
+    if (m.name == "sintonia.streams") streams = m.metadata;
+  }
+  EXPECT_EQ(streams.at("stream.first_seq"), "1000");
+  EXPECT_EQ(streams.at("stream.missing"), "655");
+  EXPECT_EQ(streams.at("file.gap_samples"), "655");
+  // And in a dataset spanning both files.
+  const auto d = extract_dataset(load_loops(files_of(fs)), DatasetRequest{"quad", "roll", "", a.stamp_ns(900), a.stamp_ns(1700)});
+  EXPECT_EQ(d.loss.gaps, (std::vector<SeqRange>{{1000, 655}}));
+  EXPECT_EQ(d.loss.missing, 655U);
+  EXPECT_EQ(d.loss.received, 100U + 46U);  // 900..999 and 1655..1700
+  EXPECT_EQ(d.loss.expected, 801U);
+}
+
+TEST(Recorder, ARecorderRestartedAfterAKillRecoversTheTornFileAndCountsWhatItsOpenChunkLost) {
+  MemoryFileSystem before;
+  const StreamGenerator a("quad", "roll", 1, 5);
+  Recorder first(config(), before);
+  for (std::uint64_t b = 0; b < 200; ++b) first.ingest(a.batch(b), kT0);
+  // kill -9: the file holds what reached it, the open chunk is lost.
+  MemoryFileSystem fs;
+  const std::string path = before.order.at(0);
+  const mcap::Bytes torn = before.files.at(path)->bytes();
+  fs.put(path, torn);
+  const auto intact = load_loops({torn}).at("quad/roll").samples;
+  ASSERT_FALSE(intact.empty());
+  const std::uint64_t next = intact.back().seq + 1;
+  ASSERT_LT(next, 1000U) << "the open chunk held samples";
+  Recorder second(config(), fs);
+  for (std::uint64_t b = 331; b < 400; ++b) second.ingest(a.batch(b), kT0 + 10'000'000'000);
+  const auto warnings = second.take_warnings();
+  ASSERT_EQ(warnings.size(), 1U);
+  EXPECT_EQ(warnings[0].rfind("quad/roll: recovered torn " + path + ": kept ", 0), 0U) << warnings[0];
+  mcap::RecordVisitor skip;
+  EXPECT_TRUE(mcap::scan_mcap(fs.files.at(path)->bytes(), skip).complete) << "recovered in place, closed";
+  EXPECT_EQ(load_loops({fs.files.at(path)->bytes()}).at("quad/roll").samples, intact);
+  const auto s = second.status().at(0);
+  EXPECT_EQ(s.resumed_next_seq, next);
+  EXPECT_EQ(s.samples_missing, 1655 - next);
+  second.close();
+  const auto info = inspect_file(fs.files.at(fs.order.back())->bytes());
+  ASSERT_EQ(info.gaps.size(), 1U);
+  EXPECT_EQ(info.gaps[0].anomaly, (SeqAnomaly{GapKind::kGap, {next, 1655 - next}, next}));
+}
+
+TEST(Recorder, ARestartedRecorderQuarantinesANewestFileThatDoesNotParseAndResumesFromTheOneBefore) {
+  MemoryFileSystem fs;
+  const StreamGenerator a("quad", "roll", 1, 5);
+  {
+    Recorder first(config(), fs);
+    for (std::uint64_t b = 0; b < 200; ++b) first.ingest(a.batch(b), kT0);
+  }
+  fs.put("/rec/quad/roll/1800000000000000000_0000.mcap", {});  // 0 bytes, newer by name
+  Recorder second(config(), fs);
+  second.ingest(a.batch(331), kT0 + 10'000'000'000);
+  EXPECT_EQ(second.take_warnings(),
+            (std::vector<std::string>{"quad/roll: quarantined /rec/quad/roll/1800000000000000000_0000.mcap as "
+                                      "/rec/quad/roll/1800000000000000000_0000.mcap.quarantined: not an MCAP file: "
+                                      "missing leading magic"}));
+  EXPECT_EQ(fs.files.count("/rec/quad/roll/1800000000000000000_0000.mcap.quarantined"), 1U);
+  const auto s = second.status().at(0);
+  EXPECT_EQ(s.resumed_next_seq, 1000U);
+  EXPECT_EQ(s.samples_missing, 655U);
 }
 
 TEST(Recorder, RefusesInputAfterCloseWithoutOpeningFiles) {

@@ -1,5 +1,6 @@
 #include "test_streams.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -74,6 +75,42 @@ class SharedSink : public ByteSink {
 IoStatus MemoryFileSystem::remove(const std::string& path) {
   if (files.erase(path) == 0) return IoStatus::Fail("unlink " + path + ": No such file or directory");
   return IoStatus::Ok();
+}
+
+IoStatus MemoryFileSystem::rename(const std::string& from, const std::string& to) {
+  auto it = files.find(from);
+  if (it == files.end()) return IoStatus::Fail("rename " + from + " to " + to + ": No such file or directory");
+  MemorySink* s = it->second;
+  files.erase(it);
+  if (files.erase(to) != 0) order.erase(std::remove(order.begin(), order.end(), to), order.end());
+  files[to] = s;
+  std::replace(order.begin(), order.end(), from, to);
+  return IoStatus::Ok();
+}
+
+IoStatus MemoryFileSystem::list(const std::string& dir, std::vector<std::string>& names) {
+  names.clear();
+  const std::string prefix = dir + "/";
+  for (const auto& [path, sink] : files) {
+    if (path.rfind(prefix, 0) == 0 && path.find('/', prefix.size()) == std::string::npos) {
+      names.push_back(path.substr(prefix.size()));
+    }
+  }
+  return IoStatus::Ok();
+}
+
+IoStatus MemoryFileSystem::read(const std::string& path, mcap::Bytes& out) {
+  auto it = files.find(path);
+  if (it == files.end()) return IoStatus::Fail("open " + path + ": No such file or directory");
+  out = it->second->bytes();
+  return IoStatus::Ok();
+}
+
+void MemoryFileSystem::put(const std::string& path, const mcap::Bytes& bytes) {
+  IoStatus st;
+  auto sink = create(path, st);
+  sink->write(bytes);
+  sink->close();
 }
 
 IoStatus MemoryFileSystem::make_directories(const std::string& path) {

@@ -44,6 +44,11 @@ class MemoryFileSystem : public FileSystem {
   IoStatus make_directories(const std::string& path) override;
   std::unique_ptr<ByteSink> create(const std::string& path, IoStatus& status) override;
   IoStatus remove(const std::string& path) override;
+  IoStatus rename(const std::string& from, const std::string& to) override;
+  IoStatus list(const std::string& dir, std::vector<std::string>& names) override;
+  IoStatus read(const std::string& path, mcap::Bytes& out) override;
+  /// A file holding `bytes` (a file found in a loop directory at start, a corrupt one).
+  void put(const std::string& path, const mcap::Bytes& bytes);
 
   std::set<std::string> unwritable;
   std::map<std::string, std::uint64_t> capacity;

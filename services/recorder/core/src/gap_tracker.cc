@@ -1,6 +1,7 @@
 #include "sintonia/recorder/gap_tracker.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace sintonia::recorder {
 
@@ -38,6 +39,15 @@ void GapTracker::open_gap(std::uint64_t a, std::uint64_t b, std::vector<SeqAnoma
   if (gaps_.size() > kMaxOpenGaps) gaps_.erase(gaps_.begin());  // stays counted as missing
 }
 
+void GapTracker::resume(std::uint64_t next_expected_seq, std::int64_t newest_stamp_ns) {
+  if (started_) throw std::logic_error("GapTracker::resume on a stream already started");
+  started_ = true;
+  resumed_run_ = true;
+  first_seq_ = next_expected_seq;
+  next_expected_ = next_expected_seq;
+  newest_stamp_ns_ = newest_stamp_ns;
+}
+
 void GapTracker::observe(std::uint64_t a, std::uint64_t n, std::int64_t first_stamp_ns,
                          std::vector<SeqAnomaly>& anomalies, std::vector<SeqRange>& accepted) {
   anomalies.clear();
@@ -55,11 +65,19 @@ void GapTracker::observe(std::uint64_t a, std::uint64_t n, std::int64_t first_st
     ++restarts_;
     expected_before_ += next_expected_ - first_seq_;
     gaps_.clear();  // their samples stay counted in missing_
+    resumed_run_ = false;
     first_seq_ = a;
     next_expected_ = a;
   }
   if (b > next_expected_) newest_stamp_ns_ = std::max(newest_stamp_ns_, first_stamp_ns);
-  if (a < first_seq_) {
+  if (a < first_seq_ && resumed_run_) {
+    // Below the point resumed from: the earlier files hold (or counted) these seqs.
+    const std::uint64_t end = std::min(b, first_seq_);
+    duplicates_ += end - a;
+    anomalies.push_back({GapKind::kDuplicate, {a, end - a}, next_expected_});
+    if (b <= first_seq_) return;
+    a = first_seq_;
+  } else if (a < first_seq_) {
     // Older than anything seen: extend the stream backwards.
     const std::uint64_t old_first = first_seq_;
     const std::uint64_t end = std::min(b, old_first);

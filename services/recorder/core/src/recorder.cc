@@ -1,8 +1,12 @@
 #include "sintonia/recorder/recorder.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+
+#include "sintonia/recorder/loop_directory.h"
+#include "sintonia/recorder/recover.h"
 
 namespace sintonia::recorder {
 
@@ -73,8 +77,65 @@ Recorder::Recorder(RecorderConfig config, FileSystem& fs)
 
 Recorder::~Recorder() { close(); }
 
+std::string Recorder::loop_dir(const Loop& l) const {
+  return config_.output_dir + "/" + l.asset_id + "/" + l.loop_id;
+}
+
+void Recorder::resume(Loop& l) {
+  std::vector<std::string> paths;
+  if (const IoStatus st = list_recordings(fs_, loop_dir(l), paths); !st.ok) {
+    warnings_.push_back(l.key + ": gap accounting not resumed: " + st.error);
+    return;
+  }
+  std::map<std::string, LoopRecording> loops;
+  for (auto p = paths.rbegin(); p != paths.rend(); ++p) {
+    mcap::Bytes bytes;
+    const IoStatus read = fs_.read(*p, bytes);
+    std::string problem = read.ok ? read_recording(bytes, loops) : read.error;
+    if (!problem.empty()) {
+      warnings_.push_back(l.key + ": " + quarantine(fs_, *p, std::move(problem)).warning());
+      continue;
+    }
+    mcap::RecordVisitor skip;
+    if (!mcap::scan_mcap(bytes, skip).complete) recover_in_place(l, *p, bytes);
+    const auto it = loops.find(l.key);
+    if (it == loops.end() || it->second.samples.empty()) continue;  // an empty file: look further back
+    const auto& rows = it->second.samples;
+    const SampleRow& newest = *std::max_element(rows.begin(), rows.end(), [](const SampleRow& a, const SampleRow& b) {
+      return a.stamp_ns != b.stamp_ns ? a.stamp_ns < b.stamp_ns : a.seq < b.seq;
+    });
+    l.tracker.resume(newest.seq + 1, newest.stamp_ns);
+    l.status.resumed_from = *p;
+    l.status.resumed_next_seq = newest.seq + 1;
+    return;
+  }
+}
+
+void Recorder::recover_in_place(const Loop& l, const std::string& path, const mcap::Bytes& bytes) {
+  // Rebuilt beside it and renamed over it: a crash meanwhile leaves the torn file as it was.
+  const std::string tmp = path + ".recovering";
+  fs_.remove(tmp);  // a leftover of a crash during an earlier recovery
+  IoStatus st;
+  if (auto sink = fs_.create(tmp, st)) {
+    const mcap::RecoverReport r = mcap::recover_mcap(bytes, *sink, std::nullopt, config_.writer);
+    st = r.output;
+    const IoStatus closed = sink->close();
+    if (st.ok) st = closed;
+    sink.reset();
+    if (st.ok) st = fs_.rename(tmp, path);
+    if (st.ok) {
+      warnings_.push_back(l.key + ": recovered torn " + path + ": kept " + std::to_string(r.messages) +
+                          " messages (" + std::to_string(r.kept_bytes) + " bytes), dropped " +
+                          std::to_string(r.dropped_bytes) + " bytes (" + r.source_problem + ")");
+      return;
+    }
+    fs_.remove(tmp);
+  }
+  warnings_.push_back(l.key + ": torn " + path + " left as it is (readable up to its tear): " + st.error);
+}
+
 bool Recorder::open_file(Loop& l, std::int64_t now_ns) {
-  const std::string dir = config_.output_dir + "/" + l.asset_id + "/" + l.loop_id;
+  const std::string dir = loop_dir(l);
   IoStatus st = fs_.make_directories(dir);
   if (!st.ok) {
     fail(l, st.error, now_ns);
@@ -150,9 +211,18 @@ void Recorder::fail(Loop& l, std::string error, std::int64_t now_ns) {
   if (l.file) {
     // Messages of the open chunk die with the file.
     l.status.samples_lost_io += l.file->writer().open_chunk_messages(l.file->samples_channel());
+    const bool holds_data = l.file->writer().chunk_count() > 0;
     l.file->writer().close();
     l.file.reset();
     l.sink.reset();
+    if (!holds_data) {
+      // Header and channels only: no recording, and every retry on a full disk would add one.
+      if (const IoStatus removed = fs_.remove(l.path); removed.ok) {
+        l.status.files.pop_back();
+      } else {
+        error += "; and " + removed.error;
+      }
+    }
   }
   l.status.failed = true;
   l.status.error = "recording of " + l.key + " stopped: " + error;
@@ -185,6 +255,7 @@ Recorder::Loop* Recorder::loop_for(const std::string& asset_id, const std::strin
     l->key = key;
     l->status.loop = key;
     it = loops_.emplace(key, std::move(l)).first;
+    resume(*it->second);
     open_file(*it->second, now_ns);
   }
   Loop* l = it->second.get();
@@ -367,6 +438,12 @@ std::vector<LoopStatus> Recorder::status() const {
     s.samples_in_open_chunk = l->file ? l->file->writer().open_chunk_messages(l->file->samples_channel()) : 0;
     out.push_back(std::move(s));
   }
+  return out;
+}
+
+std::vector<std::string> Recorder::take_warnings() {
+  std::vector<std::string> out;
+  out.swap(warnings_);
   return out;
 }
 

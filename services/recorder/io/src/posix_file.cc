@@ -1,5 +1,6 @@
 #include "sintonia/recorder/posix_file.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -163,6 +164,33 @@ IoStatus PosixFileSink::close() {
 
 IoStatus PosixFileSystem::remove(const std::string& path) {
   if (::unlink(path.c_str()) != 0) return IoStatus::Fail(err("unlink", path, errno));
+  return IoStatus::Ok();
+}
+
+IoStatus PosixFileSystem::rename(const std::string& from, const std::string& to) {
+  if (::rename(from.c_str(), to.c_str()) != 0) return IoStatus::Fail(err("rename", from + " to " + to, errno));
+  return IoStatus::Ok();
+}
+
+IoStatus PosixFileSystem::list(const std::string& dir, std::vector<std::string>& names) {
+  names.clear();
+  DIR* d = ::opendir(dir.c_str());
+  if (d == nullptr) {
+    if (errno == ENOENT) return IoStatus::Ok();
+    return IoStatus::Fail(err("opendir", dir, errno));
+  }
+  while (const dirent* e = ::readdir(d)) {
+    const std::string n = e->d_name;
+    struct stat st {};
+    if (::stat((dir + "/" + n).c_str(), &st) == 0 && S_ISREG(st.st_mode)) names.push_back(n);
+  }
+  ::closedir(d);
+  return IoStatus::Ok();
+}
+
+IoStatus PosixFileSystem::read(const std::string& path, mcap::Bytes& out) {
+  std::string error;
+  if (!read_file(path, out, error)) return IoStatus::Fail(error);
   return IoStatus::Ok();
 }
 

@@ -33,6 +33,15 @@ class GapTracker {
   void observe(std::uint64_t first_seq, std::uint64_t count, std::int64_t first_stamp_ns,
                std::vector<SeqAnomaly>& anomalies, std::vector<SeqRange>& accepted);
 
+  /// Continues a stream an earlier process recorded up to seq next_expected_seq - 1, the newest
+  /// of its samples stamped newest_stamp_ns: the next batch is accounted against that, so a hole
+  /// left by a restart of the recorder is a GAP (a batch at s > next_expected_seq opens the gap
+  /// [next_expected_seq, s)). Seqs below next_expected_seq are in the earlier files: in the resumed
+  /// run they count as DUPLICATE (never recorded twice); a batch below with newer stamps is a
+  /// publisher RESTART as usual. Counts (expected, received, ...) start at 0 from this point.
+  /// Precondition: !started() (std::logic_error otherwise).
+  void resume(std::uint64_t next_expected_seq, std::int64_t newest_stamp_ns);
+
   bool started() const { return started_; }
   /// First seq of the current run (since the last restart).
   std::uint64_t first_seq() const { return first_seq_; }
@@ -62,6 +71,7 @@ class GapTracker {
   std::uint64_t restarts_ = 0;
   std::uint64_t expected_before_ = 0;   // expected samples of the runs before the current one
   std::int64_t newest_stamp_ns_ = 0;    // first stamp of the batch that last advanced next_expected
+  bool resumed_run_ = false;            // the current run continues an earlier process's: no extending backwards
   std::map<std::uint64_t, std::uint64_t> gaps_;  // first -> end (exclusive)
 };
 

@@ -11,6 +11,13 @@
 // are counted as lost_io, and tick() retries a new file every retry_period_ns. Samples dropped
 // while failed are not fed to the gap tracker, so once a file opens again the hole shows up as a
 // GAP inside the new file. Other loops keep recording.
+//
+// Restarts: when a loop first appears, the recorder reads the newest of the loop's files that
+// earlier processes left in its directory (closed, or torn by a kill -9: that one is first
+// recovered in place, see recover.h) and resumes the loop's gap tracker after that file's newest
+// sample. The hole a restart leaves is therefore a GAP in the new file, in `sintonia record info`
+// and in every dataset that spans it. A file there that does not parse is quarantined
+// (loop_directory.h) and the one before it is used. What it did is in take_warnings().
 #pragma once
 
 #include <cstdint>
@@ -36,8 +43,14 @@ class FileSystem {
   virtual IoStatus make_directories(const std::string& path) = 0;
   /// Creates a new file (fails if it exists). nullptr and `status` set on failure.
   virtual std::unique_ptr<ByteSink> create(const std::string& path, IoStatus& status) = 0;
-  /// Removes a file this file system created (one whose first bytes could not be written).
+  /// Removes a file (one that holds no data: its writes failed).
   virtual IoStatus remove(const std::string& path) = 0;
+  /// rename(2): `to` is replaced if it exists.
+  virtual IoStatus rename(const std::string& from, const std::string& to) = 0;
+  /// The names (not paths) of the regular files in `dir`, in no order. A missing `dir` has none.
+  virtual IoStatus list(const std::string& dir, std::vector<std::string>& names) = 0;
+  /// Reads a whole file into `out`.
+  virtual IoStatus read(const std::string& path, mcap::Bytes& out) = 0;
 };
 
 struct RecorderConfig {
@@ -83,6 +96,9 @@ struct LoopStatus {
   std::uint64_t gap_events = 0;
   std::uint64_t samples_lost_io = 0;   // received but not written because of an I/O failure
   std::uint64_t events_recorded = 0;   // experiment markers and gain commits
+  /// The earlier file the accounting resumed from, and its next expected seq ("" and 0: none).
+  std::string resumed_from;
+  std::uint64_t resumed_next_seq = 0;
   bool failed = false;
   std::string error;
 };
@@ -113,6 +129,10 @@ class Recorder {
   IoStatus flush(const std::string& asset_id, const std::string& loop_id);
 
   std::vector<LoopStatus> status() const;
+  /// Lines for the log since the last call: files quarantined or recovered when a loop resumed,
+  /// e.g. "quad/roll: quarantined /rec/quad/roll/1_0000.mcap as ....quarantined: not an MCAP
+  /// file: missing leading magic".
+  std::vector<std::string> take_warnings();
   /// Selected loops (config.loops) that never sent anything: an "unknown loop" in the config.
   std::vector<std::string> selected_but_unseen() const;
 
@@ -120,6 +140,9 @@ class Recorder {
   struct Loop;
   Loop* loop_for(const std::string& asset_id, const std::string& loop_id, std::int64_t now_ns,
                  IngestStatus& st);
+  std::string loop_dir(const Loop& l) const;
+  void resume(Loop& l);
+  void recover_in_place(const Loop& l, const std::string& path, const mcap::Bytes& bytes);
   bool open_file(Loop& l, std::int64_t now_ns);
   void close_file(Loop& l);
   void fail(Loop& l, std::string error, std::int64_t now_ns);  // by value: callers pass the writer's own error
@@ -130,6 +153,7 @@ class Recorder {
   std::set<std::string> selected_;
   std::map<std::string, std::unique_ptr<Loop>> loops_;
   bool closed_ = false;
+  std::vector<std::string> warnings_;
   // Scratch reused across batches.
   std::vector<SeqAnomaly> anomalies_;
   std::vector<SeqRange> accepted_;

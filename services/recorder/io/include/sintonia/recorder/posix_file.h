@@ -10,6 +10,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "sintonia/recorder/byte_sink.h"
 #include "sintonia/recorder/recorder.h"
@@ -84,6 +85,9 @@ class PosixFileSystem : public FileSystem {
   IoStatus make_directories(const std::string& path) override;
   std::unique_ptr<ByteSink> create(const std::string& path, IoStatus& status) override;
   IoStatus remove(const std::string& path) override;
+  IoStatus rename(const std::string& from, const std::string& to) override;
+  IoStatus list(const std::string& dir, std::vector<std::string>& names) override;
+  IoStatus read(const std::string& path, mcap::Bytes& out) override;
   /// Background fdatasyncs completed (kBackground).
   std::uint64_t background_syncs() const { return syncer_ ? syncer_->completed() : 0; }
 
