@@ -18,6 +18,7 @@
 
 #include "sintonia/cli_args/cli_args.h"
 #include "sintonia/json/json.h"
+#include "sintonia/recorder/loop_directory.h"
 #include "sintonia/recorder/posix_file.h"
 #include "sintonia/recorder/recorder.h"
 #include "sintonia/recorder/recording_reader.h"
@@ -36,7 +37,8 @@ constexpr int kUsage = 2;
 constexpr const char* kSynopsis = "info|export|dataset|recover [options] PATH... (see COMMAND --help)";
 constexpr const char* kDescription = "Inspect, export and repair Sintonia recordings (MCAP).";
 constexpr const char* kFooter = R"(PATH is an .mcap file or a directory (searched recursively for *.mcap, in name order).
-A loop's files are <dir>/<asset>/<loop>/<start_ns>_<index>.mcap.
+A loop's files are <dir>/<asset>/<loop>/<start_ns>_<index>.mcap. Files the recorder moved aside
+because they do not parse (<name>.mcap.quarantined) are listed by info, with the reason.
 
 Exit codes: 0 ok; 1 file problem (unreadable, not MCAP, not closed/corrupt, unknown loop or
 experiment, gaps present with --fail-on-gaps); 2 usage error.
@@ -54,7 +56,9 @@ struct UsageError {
   std::string message;
 };
 
-void collect(const std::string& path, std::vector<std::string>& out) {
+// Recordings under `path` into `out`; files the recorder quarantined (<name>.mcap.quarantined,
+// loop_directory.h) into `quarantined`.
+void collect(const std::string& path, std::vector<std::string>& out, std::vector<std::string>& quarantined) {
   struct stat st {};
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
     std::vector<std::string> names;
@@ -66,13 +70,16 @@ void collect(const std::string& path, std::vector<std::string>& out) {
       ::closedir(d);
     }
     std::sort(names.begin(), names.end());
+    const std::string suffix = kQuarantineSuffix;
     for (const auto& n : names) {
       const std::string p = path + "/" + n;
       struct stat s2 {};
       if (::stat(p.c_str(), &s2) == 0 && S_ISDIR(s2.st_mode)) {
-        collect(p, out);
+        collect(p, out, quarantined);
       } else if (n.size() > 5 && n.substr(n.size() - 5) == ".mcap") {
         out.push_back(p);
+      } else if (n.size() > 5 + suffix.size() && n.substr(n.size() - 5 - suffix.size()) == ".mcap" + suffix) {
+        quarantined.push_back(p);
       }
     }
     return;
@@ -98,17 +105,40 @@ std::int64_t parse_ns(const std::string& opt, const std::string& v) {
   }
 }
 
-std::vector<std::string> files_of(const std::vector<std::string>& paths) {
+std::vector<std::string> files_of(const std::vector<std::string>& paths,
+                                  std::vector<std::string>* quarantined = nullptr) {
   if (paths.empty()) throw UsageError{"no PATH given"};
-  std::vector<std::string> files;
-  for (const auto& p : paths) collect(p, files);
-  if (files.empty()) throw UsageError{"no .mcap files under the given paths"};
+  std::vector<std::string> files, moved_aside;
+  for (const auto& p : paths) collect(p, files, moved_aside);
+  if (files.empty() && (quarantined == nullptr || moved_aside.empty())) {
+    throw UsageError{"no .mcap files under the given paths"};
+  }
+  if (quarantined != nullptr) *quarantined = std::move(moved_aside);
   return files;
+}
+
+// A quarantined file is a file problem: it is listed with the reason it does not parse.
+int info_quarantined(const Args& a, const std::string& f) {
+  sintonia::recorder::mcap::Bytes bytes;
+  std::string reason;
+  if (read_file(f, bytes, reason)) {
+    std::map<std::string, LoopRecording> loops;
+    reason = read_recording(bytes, loops);
+  }
+  if (a.json) {
+    std::cout << sintonia::json::dump({{"file", f}, {"quarantined", true}, {"problem", reason}}) << "\n";
+  } else {
+    std::cout << f << ": quarantined by the recorder (" << (reason.empty() ? "it parses now" : reason) << ")\n";
+  }
+  return kFileProblem;
 }
 
 int cmd_info(const Args& a) {
   int rc = kOk;
-  for (const auto& f : files_of(a.paths)) {
+  std::vector<std::string> quarantined;
+  const auto files = files_of(a.paths, &quarantined);
+  for (const auto& f : quarantined) rc = info_quarantined(a, f);
+  for (const auto& f : files) {
     sintonia::recorder::mcap::Bytes bytes;
     std::string err;
     if (!read_file(f, bytes, err)) {

@@ -246,6 +246,34 @@ TEST_F(CliTest, InfoOnAFileThatIsNotMcapExitsOneWithAClearError) {
   EXPECT_NE(m.err.find("open " + dir_ + "/missing.mcap: No such file or directory"), std::string::npos) << m.err;
 }
 
+// A 0-byte file in a loop's directory (left by a full disk) is quarantined by the next recorder
+// that records the loop, which goes on from the file before it; info lists it with its reason.
+TEST_F(CliTest, AFileTheRecorderQuarantinedIsListedByInfoWithItsReason) {
+  const std::string dir = dir_ + "/rec/quad/roll";
+  const std::string empty = dir + "/1900000000000000000_0000.mcap";
+  std::ofstream{empty};
+  RecorderConfig cfg;
+  cfg.output_dir = dir_ + "/rec";
+  PosixFileSystem pfs;
+  Recorder rec(cfg, pfs);
+  EXPECT_EQ(rec.ingest(gen_.batch(100), kT0 + 1).result, IngestResult::kRecorded);
+  EXPECT_EQ(rec.take_warnings(), (std::vector<std::string>{"quad/roll: quarantined " + empty + " as " + empty +
+                                                           ".quarantined: not an MCAP file: missing leading magic"}));
+  EXPECT_EQ(rec.status().at(0).resumed_from, file_);
+  rec.close();
+  auto r = run("info " + dir, dir_);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find(empty + ".quarantined: quarantined by the recorder (not an MCAP file: missing leading magic)"),
+            std::string::npos) << r.out;
+  r = run("info --json " + dir, dir_);
+  EXPECT_EQ(r.code, 1);
+  const auto first = document(r.out.substr(0, r.out.find('\n')));
+  EXPECT_EQ(at(first, "file"), empty + ".quarantined");
+  EXPECT_EQ(at(first, "quarantined"), true);
+  EXPECT_EQ(at(first, "problem"), "not an MCAP file: missing leading magic");
+  EXPECT_EQ(files_in(dir), (std::vector<std::string>{file_, rec.status().at(0).files.at(0), empty + ".quarantined"}));
+}
+
 TEST_F(CliTest, ExportWritesCsvOfAnExperimentAndRefusesGapsOnRequest) {
   auto r = run("export --loop quad/roll --experiment e1 --out " + dir_ + "/e1.csv " + file_, dir_);
   EXPECT_EQ(r.code, 0) << r.err;
