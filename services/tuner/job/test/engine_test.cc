@@ -52,11 +52,13 @@ struct World {
   std::map<std::string, Plant> plants;
   Harness* h = nullptr;
   std::uint64_t gaps = 0;
+  double missing_fraction = 0.0;  // of the samples, lost in one run from the middle (one more gap)
+  std::vector<double> pulses_s = {1.0, 2.0, 4.0};  // the pulse train's pulse widths
 
   Dataset trial(const std::string& loop, const std::string& id, const wire::ExperimentDesign& d) {
     const Plant& p = plants.at(loop);
     const auto gains = h->book(loop).active()->values;
-    const auto r = vrft::pulse_train({1.0, 2.0, 4.0}, d.amplitude, kTs);
+    const auto r = vrft::pulse_train(pulses_s, d.amplitude, kTs);
     Dataset ds;
     ds.experiment_id = id;
     ds.loop_id = loop;
@@ -74,6 +76,13 @@ struct World {
     ds.expected_samples = ds.received_samples = r.size() + gaps;
     ds.received_samples = r.size();
     ds.gap_count = gaps;
+    if (missing_fraction > 0.0) {
+      const auto lost = static_cast<std::ptrdiff_t>(std::llround(missing_fraction * static_cast<double>(r.size())));
+      const auto from = static_cast<std::ptrdiff_t>(r.size() / 4);
+      for (auto* v : {&ds.reference, &ds.measurement, &ds.control}) v->erase(v->begin() + from, v->begin() + from + lost);
+      ds.received_samples -= static_cast<std::uint64_t>(lost);
+      ++ds.gap_count;
+    }
     return ds;
   }
 };
@@ -719,6 +728,36 @@ TEST(JobEngineCommit, AGuardedTrialWithGapsInItsDatasetIsRolledBack) {
   EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ROLLED_BACK);
   EXPECT_NE(result(*f.h, "j1").reason.find("guarded trial data quality: gap_count"), std::string::npos)
       << result(*f.h, "j1").reason;
+  EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
+}
+
+// The same with the brief's figure: one run of 36 % of the trial's samples lost. The job ends
+// rolled back (the final phase of a job whose commit was undone), naming the gap, after asking the
+// gain service to roll the loop back to its pre-job version.
+TEST(JobEngineCommit, AGuardedTrialMissing36PercentOfItsSamplesIsRolledBackNamingTheGap) {
+  Fixture f;
+  f.h->auto_finish = false;
+  f.h->request(request("j1", "L1"));
+  f.h->finish_experiment("j1-s0-1");
+  ASSERT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_GUARDED_TRIAL);
+  ASSERT_EQ(f.h->book("L1").active()->version, 2u);
+  // A trial twice as long as the experiment: with 36 % lost it still has more samples than the
+  // gate's minimum (200), so the gap is what it is refused for.
+  f.world.pulses_s = {2.0, 4.0, 8.0};
+  f.world.missing_fraction = 0.36;
+  f.h->finish_experiment("j1-s0-guard-2");
+  const std::size_t n = vrft::pulse_train(f.world.pulses_s, 1.0, kTs).size();
+  ASSERT_EQ(n, 560u);
+  const std::size_t lost = static_cast<std::size_t>(std::llround(0.36 * static_cast<double>(n)));
+  EXPECT_EQ(*f.h->engine().phase("j1"), JobPhase::PHASE_ROLLED_BACK);
+  EXPECT_EQ(result(*f.h, "j1").reason,
+            "guarded trial data quality: gap_count: the recorder reported 1 gap(s) (" + std::to_string(n - lost) + " of " +
+                std::to_string(n) + " samples received); gaps are not allowed");
+  const auto changes = f.h->gain_changes();
+  ASSERT_FALSE(changes.empty());
+  EXPECT_EQ(changes.back().action, wire::GainAction::GAIN_ROLLBACK);
+  EXPECT_EQ(changes.back().expected_version, 2u);
+  EXPECT_EQ(changes.back().target_version, 1u);
   EXPECT_EQ(f.h->book("L1").active()->values, std::vector<double>{0.2});
 }
 
