@@ -50,6 +50,16 @@ if(SINTONIA_WITH_DDS)
                              SINTONIA_NODE="${SINTONIA_NODE}" SINTONIA_MCAP_CHECK="${PROJECT_SOURCE_DIR}/tests/mcap/check_mcap.js")
   add_dependencies(recorder_daemon_test sintonia-recorder)
 
+  # kill -9 of the recorder at random moments while samples flow, then restarts: every file
+  # recoverable, every lost sample counted in the files. 5 kills in e2e, 100 in the soak run.
+  sintonia_gtest(recorder_kill_test e2e e2e/recorder/recorder_kill_test.cc)
+  target_link_libraries(recorder_kill_test PRIVATE sintonia_recorder_io sintonia_transport sintonia_test_support)
+  target_compile_definitions(recorder_kill_test PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
+                             SINTONIA_RECORD_CLI="$<TARGET_FILE:sintonia-record>")
+  add_dependencies(recorder_kill_test sintonia-recorder sintonia-record)
+  add_test(NAME recorder_kill_soak COMMAND recorder_kill_test)
+  set_tests_properties(recorder_kill_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 3600)
+
   # An attacker's or an observer's attempts on a secured system, as a process (security_e2e_test).
   add_executable(security_probe security/security_probe.cc)
   target_link_libraries(security_probe PRIVATE sintonia_transport)

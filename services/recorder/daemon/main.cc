@@ -18,8 +18,9 @@ namespace {
 
 constexpr const char* kDescription = R"(Records every loop's samples (or those given with --loops) into
 DIR/<asset>/<loop>/<start_ns>_<n>.mcap, and answers dataset requests over DDS with a file in
---dataset-dir. SIGTERM/SIGINT closes the files cleanly; after a kill -9, `sintonia record recover`
-repairs the last file (at most the open chunk is lost).)";
+--dataset-dir. SIGTERM/SIGINT closes the files cleanly. After a kill -9 (at most the open chunk is
+lost), the next start recovers the torn file in place and counts the hole since its last sample as
+a gap; a file that does not parse is renamed <name>.mcap.quarantined.)";
 
 std::int64_t parse_int(const std::string& flag, const std::string& value) {
   std::int64_t v = 0;
