@@ -117,8 +117,13 @@ void Recorder::recover_in_place(const Loop& l, const std::string& path, const mc
   fs_.remove(tmp);  // a leftover of a crash during an earlier recovery
   IoStatus st;
   if (auto sink = fs_.create(tmp, st)) {
-    const mcap::RecoverReport r = mcap::recover_mcap(bytes, *sink, std::nullopt, config_.writer);
-    st = r.output;
+    mcap::RecoverReport r;
+    try {
+      r = mcap::recover_mcap(bytes, *sink, std::nullopt, config_.writer);
+      st = r.output;
+    } catch (const std::exception& e) {  // the file is untrusted input: keep it as it is
+      st = IoStatus::Fail(std::string("recover: ") + e.what());
+    }
     const IoStatus closed = sink->close();
     if (st.ok) st = closed;
     sink.reset();
