@@ -52,11 +52,14 @@ if(SINTONIA_WITH_DDS)
 
   # kill -9 of the recorder at random moments while samples flow, then restarts: every file
   # recoverable, every lost sample counted in the files. 5 kills in e2e, 100 in the soak run.
+  add_executable(sample_loop e2e/recorder/sample_loop.cc)
+  target_link_libraries(sample_loop PRIVATE sintonia_transport)
+  sintonia_strict(sample_loop)
   sintonia_gtest(recorder_kill_test e2e e2e/recorder/recorder_kill_test.cc)
   target_link_libraries(recorder_kill_test PRIVATE sintonia_recorder_io sintonia_transport sintonia_test_support)
   target_compile_definitions(recorder_kill_test PRIVATE SINTONIA_RECORDER_BIN="$<TARGET_FILE:sintonia-recorder>"
-                             SINTONIA_RECORD_CLI="$<TARGET_FILE:sintonia-record>")
-  add_dependencies(recorder_kill_test sintonia-recorder sintonia-record)
+                             SINTONIA_RECORD_CLI="$<TARGET_FILE:sintonia-record>" SINTONIA_SAMPLE_LOOP="$<TARGET_FILE:sample_loop>")
+  add_dependencies(recorder_kill_test sintonia-recorder sintonia-record sample_loop)
   add_test(NAME recorder_kill_soak COMMAND recorder_kill_test)
   set_tests_properties(recorder_kill_soak PROPERTIES LABELS soak ENVIRONMENT SINTONIA_SOAK=1 TIMEOUT 3600)
 

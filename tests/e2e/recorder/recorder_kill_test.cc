@@ -1,5 +1,5 @@
-// kill -9 of the recorder daemon at random moments while a loop's samples flow over real DDS, then
-// a restart, again and again (issue 20). After the last restart and a clean stop:
+// kill -9 of the recorder daemon at random moments while a loop's samples flow over real DDS (from
+// sample_loop, a process of its own), then a restart, again and again (issue 20). After the last restart and a clean stop:
 //   - every file is a closed, valid recording: each restart recovered the file its predecessor
 //     was writing (100 % recoverable);
 //   - every sample the test published and no file holds is counted, exactly, by the files' own
@@ -9,8 +9,6 @@
 // 5 kills here (label e2e, under a minute); SINTONIA_SOAK=1 runs 100 (label soak).
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -33,29 +31,9 @@ namespace st = sintonia::transport;
 using namespace std::chrono_literals;
 using sintonia::testing::ChildProcess;
 
-constexpr double kTs = 0.001;
-constexpr std::int64_t kStart = 1'700'000'000'000'000'000;
-constexpr std::size_t kBatch = 10;
+constexpr std::int64_t kStart = 1'700'000'000'000'000'000;  // sample_loop's stamps: kStart + seq ms
 
 std::int64_t stamp(std::uint64_t seq) { return kStart + static_cast<std::int64_t>(seq) * 1'000'000; }
-
-wire::SampleBatch batch(std::uint64_t first) {
-  wire::SampleBatch b;
-  b.asset_id = "quad-1";
-  b.loop_id = "rate";
-  b.first_seq = first;
-  b.first_step = static_cast<std::int64_t>(first);
-  b.first_stamp_ns = stamp(first);
-  b.ts_s = kTs;
-  b.gain_version = 1;
-  for (std::size_t i = 0; i < kBatch; ++i) {
-    const double k = static_cast<double>(first + i);
-    b.reference.push_back(std::sin(0.01 * k));
-    b.measurement.push_back(0.9 * std::sin(0.01 * k - 0.1));
-    b.control.push_back(0.04 * std::cos(0.01 * k));
-  }
-  return b;
-}
 
 int kills() {
   const char* soak = std::getenv("SINTONIA_SOAK");
@@ -118,25 +96,16 @@ TEST_F(RecorderKill, EveryLostSampleIsCountedAcrossKill9AndRestart) {
   c.identity = "test";
   c.insecure = true;
   auto t = st::make_transport(c);
-  st::Writer<wire::SampleBatch> samples(*t, st::topics::loop_samples());
   st::Requester<wire::DatasetRequest, wire::DatasetReply> datasets(*t, st::topics::kServiceDatasets);
 
+  // A 2 kHz loop in a process of its own (sample_loop.cc), publishing whether a recorder is up or not.
   auto recorder = start_recorder();
-  ASSERT_TRUE(samples.wait_for_readers(1, 20s)) << recorder->err();
-  std::this_thread::sleep_for(1s);  // matching settles after the first match
-
-  // A 2 kHz loop: a batch of 10 samples every 5 ms, whether a recorder is there or not.
-  std::atomic<bool> stop{false};
-  std::atomic<std::uint64_t> published{0};
-  std::thread loop([&] {
-    auto next = std::chrono::steady_clock::now();
-    while (!stop) {
-      samples.write(batch(published));
-      published += kBatch;
-      next += 5ms;
-      std::this_thread::sleep_until(next);
-    }
-  });
+  ChildProcess loop({SINTONIA_SAMPLE_LOOP, std::to_string(lease_.id()), partition()});
+  for (auto until = std::chrono::steady_clock::now() + 30s;
+       loop.out().find("PUBLISHING") == std::string::npos && std::chrono::steady_clock::now() < until;) {
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_NE(loop.out().find("PUBLISHING"), std::string::npos) << loop.err() << recorder->err();
 
   std::mt19937 rng(20);
   std::uniform_int_distribution<int> delay_ms(0, 700);  // before, at and after the 200 ms chunk flushes
@@ -150,9 +119,12 @@ TEST_F(RecorderKill, EveryLostSampleIsCountedAcrossKill9AndRestart) {
     ok = wait_for_file(static_cast<std::size_t>(k) + 2);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
-  stop = true;
-  loop.join();
+  ASSERT_EQ(loop.stop(10s), 0) << loop.err();
   ASSERT_TRUE(ok) << "a restarted recorder opened no file: " << recorder->err();
+  const std::string said = loop.out();
+  const auto at = said.find("PUBLISHED ");
+  ASSERT_NE(at, std::string::npos) << said;
+  const std::uint64_t published = std::stoull(said.substr(at + 10));
   std::this_thread::sleep_for(1s);  // the last batches reach the recorder
 
   // The dataset of the whole run, from the live recorder.
