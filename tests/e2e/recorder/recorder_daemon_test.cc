@@ -164,6 +164,17 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
     }
   }
 
+  // A file in the loop's directory that does not parse (a flipped header, a 0-byte leftover) is
+  // moved aside and never blocks the loop's datasets.
+  const fs::path loop_dir = dir_ / "rec" / "quad-1" / "rate";
+  std::ofstream(loop_dir / "0000000000000000001_0000.mcap") << "not an mcap file";
+  auto despite = ask("ds-8", "exp-1");
+  ASSERT_TRUE(despite);
+  EXPECT_EQ(despite->rep.status, wire::ReplyStatus::STATUS_OK) << despite->rep.reason;
+  EXPECT_EQ(despite->received_samples, 1000u);
+  EXPECT_FALSE(fs::exists(loop_dir / "0000000000000000001_0000.mcap"));
+  EXPECT_TRUE(fs::exists(loop_dir / "0000000000000000001_0000.mcap.quarantined"));
+
   auto gappy = ask("ds-2", "exp-2");
   ASSERT_TRUE(gappy);
   EXPECT_EQ(gappy->rep.status, wire::ReplyStatus::STATUS_OK) << gappy->rep.reason;
@@ -220,7 +231,9 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   // SIGTERM: exit 0, and the recording is a complete MCAP file (summary, footer, CRCs).
   EXPECT_EQ(recorder->stop(10s), 0) << recorder->err();
   std::vector<fs::path> files;
-  for (auto& e : fs::directory_iterator(dir_ / "rec" / "quad-1" / "rate")) files.push_back(e.path());
+  for (auto& e : fs::directory_iterator(loop_dir)) {
+    if (e.path().extension() == ".mcap") files.push_back(e.path());
+  }
   ASSERT_EQ(files.size(), 1u);
   ASSERT_TRUE(read_file(files[0].string(), bytes, error)) << error;
   const FileInfo info = inspect_file(bytes);

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <future>
 
 #include "sintonia/log/log.h"
 #include "sintonia/recorder/dataset_chunks.h"
+#include "sintonia/recorder/loop_directory.h"
 #include "sintonia/recorder/recording_reader.h"
 #include "sintonia/text/text.h"
 #include "sintonia/text/wall_clock.h"
@@ -14,7 +14,6 @@
 namespace sintonia::recorder {
 namespace {
 
-namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using text::wall_ns;
 
@@ -55,6 +54,11 @@ RecorderNode::RecorderNode(transport::Transport& transport, NodeConfig config)
 RecorderNode::~RecorderNode() { stop(); }
 
 void RecorderNode::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    closing_ = true;  // a dataset waiting for its last sample answers now
+  }
+  ingested_.notify_all();
   // Stop the inputs first, so nothing arrives after the files are closed.
   datasets_.reset();
   gains_.reset();
@@ -67,7 +71,6 @@ void RecorderNode::stop() {
   }
   ready_.notify_all();
   room_.notify_all();
-  ingested_.notify_all();
   if (worker_.joinable()) worker_.join();
   recorder_.close();
 }
@@ -112,6 +115,8 @@ void RecorderNode::run() {
     }
     ingested_.notify_all();
     recorder_.tick(now);
+    for (const auto& line : refusals_.flush(now)) log::error(line);
+    for (const auto& w : recorder_.take_warnings()) log::warning("recorder: " + w);
     if (now >= next_heartbeat) {
       publish_heartbeat(now);
       next_heartbeat = now + 1'000'000'000;
@@ -123,7 +128,9 @@ void RecorderNode::handle(Work& work, std::int64_t now_ns) {
   if (auto* b = std::get_if<wire::SampleBatch>(&work)) {
     const IngestStatus st = recorder_.ingest(*b, now_ns);
     if (st.result == IngestResult::kRejected || st.result == IngestResult::kFailed) {
-      log::error("recorder: " + b->asset_id + "/" + b->loop_id + ": " + st.error);
+      for (const auto& line : refusals_.admit("recorder: " + b->asset_id + "/" + b->loop_id + ": " + st.error, now_ns)) {
+        log::error(line);
+      }
     }
   } else if (auto* e = std::get_if<wire::ExperimentEvent>(&work)) {
     recorder_.ingest(*e, now_ns);
@@ -131,7 +138,11 @@ void RecorderNode::handle(Work& work, std::int64_t now_ns) {
     recorder_.ingest(*g, now_ns);
   } else if (auto* f = std::get_if<Flush>(&work)) {
     recorder_.flush(f->asset_id, f->loop_id);  // an unknown loop is reported by the extraction
-    f->done->set_value();
+    std::string open_file;
+    for (const auto& l : recorder_.status()) {
+      if (l.loop == f->asset_id + "/" + f->loop_id) open_file = l.current_file;
+    }
+    f->done->set_value(open_file);
   }
 }
 
@@ -165,7 +176,7 @@ bool RecorderNode::wait_for_end(const wire::DatasetRequest& r, double wait_s) {
   std::unique_lock lock(mutex_);
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration<double>(std::clamp(wait_s, 0.0, kMaxWaitS));
-  return ingested_.wait_until(lock, deadline, [&] { return stopping_ || in(); }) && in();
+  return ingested_.wait_until(lock, deadline, [&] { return closing_ || in(); }) && in();
 }
 
 wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
@@ -174,29 +185,19 @@ wire::DatasetReply RecorderNode::answer(const wire::DatasetRequest& r) {
   }
   if (!(r.wait_s >= 0.0)) return refuse(r, wire::ReplyStatus::STATUS_INVALID, "wait_s must be >= 0");
   const bool end_seen = wait_for_end(r, r.wait_s);
-  auto flushed = std::make_shared<std::promise<void>>();
+  auto flushed = std::make_shared<std::promise<std::string>>();
   auto done = flushed->get_future();
   enqueue(Flush{r.asset_id, r.loop_id, flushed});
   if (done.wait_for(30s) != std::future_status::ready) {
     return refuse(r, wire::ReplyStatus::STATUS_ERROR, "the recorder's writer did not flush " + r.asset_id + "/" + r.loop_id + " within 30 s");
   }
-  const fs::path dir = fs::path(config_.recorder.output_dir) / r.asset_id / r.loop_id;
-  std::vector<std::string> paths;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    if (entry.path().extension() == ".mcap") paths.push_back(entry.path().string());
-  }
-  if (paths.empty()) {
+  const LoopFiles lf = read_loop_files(fs_, config_.recorder.output_dir + "/" + r.asset_id + "/" + r.loop_id, done.get());
+  for (const auto& q : lf.quarantined) log::warning("recorder: " + q.warning());
+  if (!lf.error.empty()) return refuse(r, wire::ReplyStatus::STATUS_ERROR, lf.error);
+  if (lf.paths.empty()) {
     return refuse(r, wire::ReplyStatus::STATUS_NOT_FOUND, "no recording of loop " + r.asset_id + "/" + r.loop_id);
   }
-  std::sort(paths.begin(), paths.end());  // <start_ns>_<index>: time order
-  std::vector<mcap::Bytes> contents(paths.size());
-  std::vector<mcap::ByteView> files;
-  for (std::size_t i = 0; i < paths.size(); ++i) {
-    std::string error;
-    if (!read_file(paths[i], contents[i], error)) return refuse(r, wire::ReplyStatus::STATUS_ERROR, error);
-    files.emplace_back(contents[i]);
-  }
+  const std::vector<mcap::ByteView> files = lf.views();
   MemorySink sink("dataset " + r.req.request_id, kMaxDatasetBytes);
   const DatasetReply d = answer_dataset_request(
       files, DatasetRequest{r.asset_id, r.loop_id, r.experiment_id, r.from_ns, r.to_ns}, sink);

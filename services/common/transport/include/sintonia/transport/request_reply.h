@@ -261,6 +261,7 @@ class Replier {
           reply.rep.reason = e.what();
         }
         reply.rep.request_id = request.req.request_id;
+        if (reply.rep.responder.empty()) reply.rep.responder = responder;
         lock.lock();
         cache.put(reply.rep.request_id, reply);
         waiting_ids.erase(reply.rep.request_id);

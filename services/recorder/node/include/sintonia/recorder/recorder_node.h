@@ -18,6 +18,7 @@
 #include <thread>
 #include <variant>
 
+#include "sintonia/recorder/log_rate_limiter.h"
 #include "sintonia/recorder/recorder.h"
 #include "sintonia/recorder/posix_file.h"
 #include "sintonia/transport/request_reply.h"
@@ -42,10 +43,11 @@ class RecorderNode {
   void stop();
 
  private:
-  // The worker flushes a loop's open chunk for a dataset request, and says when it is done.
+  // The worker flushes a loop's open chunk for a dataset request, and says when it is done, with
+  // the loop's open file (never quarantined: it may be caught before its header is out).
   struct Flush {
     std::string asset_id, loop_id;
-    std::shared_ptr<std::promise<void>> done;
+    std::shared_ptr<std::promise<std::string>> done;
   };
   using Work = std::variant<wire::SampleBatch, wire::ExperimentEvent, GainCommitEvent, Flush>;
   // What the worker has ingested of a loop: its newest sample and its experiments' end steps.
@@ -81,8 +83,10 @@ class RecorderNode {
   std::condition_variable ingested_;  // progress_ changed
   std::map<std::string, Progress> progress_;  // per loop "asset/loop"
   std::deque<Work> queue_;
-  bool stopping_ = false;
+  bool closing_ = false;   // stop() has begun: dataset requests stop waiting
+  bool stopping_ = false;  // the worker ends once its queue is empty
   std::map<std::string, std::uint64_t> last_gain_version_;  // per loop, to turn state into commit events
+  LogRateLimiter refusals_{5'000'000'000};  // a refusal repeated (a full disk): one line per 5 s, with the count
 
   transport::Writer<wire::Heartbeat> heartbeat_;
   transport::Writer<wire::DatasetChunk> chunks_;
