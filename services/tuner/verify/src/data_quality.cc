@@ -82,6 +82,12 @@ DataQuality check_data_quality(const std::vector<double>& u, const std::vector<d
       << expected_samples << " samples received); gaps are not allowed";
     return fail(m.str());
   }
+  if (received_samples < expected_samples && !opt.allow_gaps) {  // missing at an edge: no gap between samples
+    std::ostringstream m;
+    m << "missing: " << received_samples << " of " << expected_samples
+      << " samples received; missing samples are not allowed";
+    return fail(m.str());
+  }
   q.pe_order = persistence_of_excitation_order(u, opt.max_pe_order, opt.pe_rel_tolerance);
   if (q.pe_order < opt.required_pe_order) {
     std::ostringstream m;

@@ -78,6 +78,10 @@ TEST(DataQualityGate, RejectsGapsUnlessAllowed) {
   DataQualityOptions allow;
   allow.allow_gaps = true;
   EXPECT_TRUE(check_data_quality(u, y, 2, 1010, 1000, allow).ok);
+  // A tail that never came is missing without a gap between received samples: refused too.
+  EXPECT_EQ(check_data_quality(u, y, 0, 1010, 1000).reason,
+            "missing: 1000 of 1010 samples received; missing samples are not allowed");
+  EXPECT_TRUE(check_data_quality(u, y, 0, 1010, 1000, allow).ok);
 }
 
 TEST(DataQualityGate, RejectsTooShortAndPoorlyExcited) {

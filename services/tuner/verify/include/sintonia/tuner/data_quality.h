@@ -20,7 +20,7 @@ struct DataQualityOptions {
   std::size_t arx_nb = 4;
   std::size_t arx_nk = 1;
   double max_condition_number = 1e8;    // 2-norm condition of that regressor
-  bool allow_gaps = false;              // a dataset with recorder gaps is rejected unless true
+  bool allow_gaps = false;              // a dataset with recorder gaps or missing samples is rejected unless true
 };
 
 struct DataQuality {
@@ -49,7 +49,7 @@ std::size_t persistence_of_excitation_order(const std::vector<double>& u, std::s
 /// The gate. u, y: the loop's plant input and output over the experiment (same length);
 /// gap_count/expected/received: the recorder's loss figures. Checks, in this order, and reports the
 /// first failure in `reason`: equal lengths ("y"), finite values ("u[17] is NaN"), N >= min_samples,
-/// gaps == 0 unless allow_gaps ("gap_count"), PE order >= required_pe_order, condition number of the
+/// gaps == 0 and received == expected unless allow_gaps ("gap_count", "missing"), PE order >= required_pe_order, condition number of the
 /// ARX regressor <= max_condition_number. Never throws on data; throws std::invalid_argument naming
 /// the option when an option is out of range (arx_na + arx_nb == 0, arx_nb == 0).
 DataQuality check_data_quality(const std::vector<double>& u, const std::vector<double>& y, std::size_t gap_count,
