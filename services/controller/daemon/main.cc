@@ -13,6 +13,7 @@
 #include "sintonia/controller/controller_node.h"
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/daemon/run.h"
+#include "sintonia/daemon/systemd_notify.h"
 
 int main(int argc, char** argv) {
   namespace st = sintonia::transport;
@@ -63,8 +64,10 @@ int main(int argc, char** argv) {
     }
     sd::Heartbeat heartbeat(*transport, service_id, "controller", std::string(st::to_string(tconfig.backend)));
     node->start();
-    std::cout << "READY controller assets=" << assets.size() << std::endl;
+    sd::ready("READY controller assets=" + std::to_string(assets.size()));
+    sd::Watchdog watchdog;
     while (!sd::stop_requested()) {
+      watchdog.tick();
       heartbeat.tick([&] {
         const sc::ControllerCounters c = node->counters();
         return std::vector<sintonia::wire::NamedValue>{{"steps", static_cast<double>(c.steps)},
@@ -80,6 +83,7 @@ int main(int argc, char** argv) {
       });
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+    sd::notify("STOPPING=1");
     node->stop();  // returns when the last sample batches are acknowledged (or after 10 s)
     const sc::ControllerCounters c = node->counters();
     std::cout << "STOPPED controller steps=" << c.steps << " repeats=" << c.repeats << " ignored=" << c.ignored

@@ -10,6 +10,7 @@
 
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/daemon/run.h"
+#include "sintonia/daemon/systemd_notify.h"
 #include "sintonia/plantsim/plant_node.h"
 
 int main(int argc, char** argv) {
@@ -57,8 +58,10 @@ int main(int argc, char** argv) {
     ps::PlantNode node(*transport, specs, options);
     sd::Heartbeat heartbeat(*transport, service_id, "plantsim", std::string(st::to_string(tconfig.backend)));
     node.start();
-    std::cout << "READY plantsim plants=" << specs.size() << std::endl;
+    sd::ready("READY plantsim plants=" + std::to_string(specs.size()));
+    sd::Watchdog watchdog;
     while (!sd::stop_requested() && !node.done()) {
+      watchdog.tick();
       heartbeat.tick([&] {
         std::vector<sintonia::wire::NamedValue> counters;
         for (const auto& r : node.reports()) {
@@ -70,6 +73,7 @@ int main(int argc, char** argv) {
       });
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+    sd::notify("STOPPING=1");
     node.stop();
     for (const auto& r : node.reports()) std::cout << ps::format_report(r, options.clock) << "\n";
     std::cout << "STOPPED plantsim" << std::endl;

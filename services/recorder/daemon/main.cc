@@ -11,6 +11,7 @@
 
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/daemon/run.h"
+#include "sintonia/daemon/systemd_notify.h"
 #include "sintonia/recorder/compression.h"
 #include "sintonia/recorder/recorder_node.h"
 
@@ -98,9 +99,14 @@ int main(int argc, char** argv) {
     config.vendor = std::string(st::to_string(tconfig.backend));
     auto transport = st::make_transport(tconfig);
     sr::RecorderNode node(*transport, config);
-    std::cout << "sintonia-recorder: recording into " << config.recorder.output_dir << " (" << config.vendor
-              << ", domain " << tconfig.domain_id << ")" << std::endl;
-    while (!sd::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    sd::ready("sintonia-recorder: recording into " + config.recorder.output_dir + " (" + config.vendor + ", domain " +
+              std::to_string(tconfig.domain_id) + ")");
+    sd::Watchdog watchdog;
+    while (!sd::stop_requested()) {
+      watchdog.tick();
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    sd::notify("STOPPING=1");
     node.stop();
     std::cout << "sintonia-recorder: files closed" << std::endl;
     return 0;

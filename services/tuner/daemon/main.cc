@@ -10,6 +10,7 @@
 
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/daemon/run.h"
+#include "sintonia/daemon/systemd_notify.h"
 #include "sintonia/log/log.h"
 #include "sintonia/text/text.h"
 #include "sintonia/tuner/tuner_node.h"
@@ -67,10 +68,15 @@ int main(int argc, char** argv) {
                              " s: is its controller running, and does this host's DDS configuration reach it?");
     }
     if (c0.recorders == 0) sintonia::log::warning("tuner: no recorder discovered: jobs will fail at their dataset");
-    std::cout << "READY tuner loops=" << loops << " gain_states=" << c0.gain_states_seen
-              << " controllers=" << c0.controllers << " recorders=" << c0.recorders
-              << " recovered=" << c0.jobs_recovered << std::endl;
-    while (!sd::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    sd::ready("READY tuner loops=" + std::to_string(loops) + " gain_states=" + std::to_string(c0.gain_states_seen) +
+              " controllers=" + std::to_string(c0.controllers) + " recorders=" + std::to_string(c0.recorders) +
+              " recovered=" + std::to_string(c0.jobs_recovered));
+    sd::Watchdog watchdog;
+    while (!sd::stop_requested()) {
+      watchdog.tick();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    sd::notify("STOPPING=1");
     node->stop();
     const tu::TunerCounters c = node->counters();
     std::cout << "STOPPED tuner requests=" << c.requests << " accepted=" << c.accepted << " controls=" << c.controls

@@ -1,10 +1,13 @@
 #include "sintonia/daemon/daemon.h"
 #include "sintonia/daemon/run.h"
+#include "sintonia/daemon/systemd_notify.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdint>
 #include <cstring>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
@@ -162,6 +165,72 @@ TEST(DaemonHeartbeat, PublishesAtOnceThenOnceASecond) {
   EXPECT_EQ(got[0].counters[0].value, 3.0);
   EXPECT_GT(got[0].stamp_ns, 0);
   EXPECT_LE(got[0].started_ns, got[0].stamp_ns);
+}
+
+
+// systemd's end of sd_notify: a datagram socket at `path` ("@..." abstract), NOTIFY_SOCKET set to it.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::string& path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::memcpy(addr.sun_path, path.data(), path.size());
+    if (path[0] == '@') addr.sun_path[0] = '\0';
+    else ::unlink(path.c_str());
+    EXPECT_EQ(::bind(fd_, reinterpret_cast<const sockaddr*>(&addr),
+                     static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + path.size())), 0) << std::strerror(errno);
+    timeval tv{0, 200000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
+    path_ = path;
+  }
+  ~NotifySocket() {
+    ::unsetenv("NOTIFY_SOCKET");
+    ::close(fd_);
+    if (path_[0] == '/') ::unlink(path_.c_str());
+  }
+  // The next message, "" when none came within 200 ms.
+  std::string next() {
+    char buf[512];
+    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
+  }
+
+ private:
+  int fd_ = -1;
+  std::string path_;
+};
+
+TEST(SystemdNotify, ReadyTellsSystemdTheReadyLine) {
+  EXPECT_FALSE(notify("READY=1"));  // no NOTIFY_SOCKET: nothing, no error
+  for (const std::string& path : {"/tmp/sintonia-notify-" + std::to_string(::getpid()), std::string("@sintonia-notify-test")}) {
+    NotifySocket systemd(path);
+    ready("READY test loops=3");
+    EXPECT_EQ(systemd.next(), "READY=1\nSTATUS=READY test loops=3") << path;
+    EXPECT_TRUE(notify("STOPPING=1"));
+    EXPECT_EQ(systemd.next(), "STOPPING=1");
+  }
+}
+
+TEST(SystemdNotify, TheWatchdogPingsAtHalfThePeriodOnlyForThisProcess) {
+  NotifySocket systemd("/tmp/sintonia-watchdog-" + std::to_string(::getpid()));
+  ::setenv("WATCHDOG_USEC", "200000", 1);
+  ::setenv("WATCHDOG_PID", std::to_string(::getpid()).c_str(), 1);
+  Watchdog dog;
+  ASSERT_TRUE(dog.enabled());
+  dog.tick();
+  dog.tick();  // within the 100 ms: no second ping
+  EXPECT_EQ(systemd.next(), "WATCHDOG=1");
+  EXPECT_EQ(systemd.next(), "");
+  usleep(120000);
+  dog.tick();
+  EXPECT_EQ(systemd.next(), "WATCHDOG=1");
+  ::setenv("WATCHDOG_PID", std::to_string(::getpid() + 1).c_str(), 1);  // another process's watchdog
+  EXPECT_FALSE(Watchdog().enabled());
+  ::unsetenv("WATCHDOG_PID");
+  ::unsetenv("WATCHDOG_USEC");
+  EXPECT_FALSE(Watchdog().enabled());
 }
 
 }  // namespace

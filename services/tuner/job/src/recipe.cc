@@ -190,8 +190,11 @@ Recipe generic(const wire::TuningRequest& req, const std::vector<const LoopConfi
 
 // The cascade's settle time when the request gives none. The slowest loop a trial follows, the
 // thesis's initial angle loop (kp 3), took up to 1.26 s to come within 1 % of a pulse's amplitude
-// in the demo's angle trial (trial_2.csv); 3 s leaves room for the slower old gains of a fleet.
-constexpr double kCascadeSettleS = 3.0;
+// in the demo's angle trial (trial_2.csv). 3 s was enough while the tuner waited a fixed 0.3 s
+// before each dataset (the loops rested meanwhile); without that wait, what was left of the last
+// trial still moved the angle gain by up to 3.2e-3 between runs of the same cascade, against
+// 7e-4 with 6 s (fleet_cascade_test, 12 cascades each).
+constexpr double kCascadeSettleS = 6.0;
 
 Recipe quadcopter(const wire::TuningRequest& req, const std::vector<const LoopConfig*>& loops) {
   if (loops.size() != 3)

@@ -111,7 +111,7 @@ TEST(QuadcopterCascadeRecipe, EveryTrialLetsTheCascadeSettleFirst) {
                          {{-1.0, 1.0}, {-1.0, 1.0}}, {0.1809, 0.0})};
   const std::vector<const LoopConfig*> ptrs{&loops[0], &loops[1], &loops[2]};
   wire::TuningRequest req = quad_request(wire::FilterKind::FILTER_UNITY);
-  for (const auto& [asked, want] : {std::pair{0.0, 3.0}, std::pair{0.5, 0.5}}) {
+  for (const auto& [asked, want] : {std::pair{0.0, 6.0}, std::pair{0.5, 0.5}}) {
     req.experiment.settle_s = asked;
     const Recipe r = make_recipe(req, ptrs);
     ASSERT_EQ(r.steps.size(), 4u);

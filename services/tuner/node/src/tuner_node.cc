@@ -401,7 +401,7 @@ void TunerNode::start_experiment(const StartExperiment& s) {
   cmd.design = s.design;
   cmd.job_id = s.job_id;
   cmd.lease_s = s.lease_s;
-  experiment_box_->post(key(s.asset_id, s.loop_id), [this, cmd, id = s.experiment_id] {
+  experiment_box_->post(s.asset_id, [this, cmd, id = s.experiment_id] {
     // A fresh participant (a restart's recovery) may not have matched the service yet: a request
     // written before the match is lost (command topics are volatile).
     experiments_.wait_for_service(ms(config_.call_timeout_s));
@@ -433,7 +433,7 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
   cmd.action = wire::ExperimentAction::EXPERIMENT_STOP;
   cmd.job_id = s.job_id;
   cmd.lease_s = kRecoveryLeaseS;
-  experiment_box_->post(key(s.asset_id, s.loop_id), [this, cmd] {
+  experiment_box_->post(s.asset_id, [this, cmd] {
     experiments_.wait_for_service(ms(config_.call_timeout_s));
     const auto ack = experiments_.call(cmd, ms(config_.call_timeout_s));
     if (!ack || ack->rep.status != wire::ReplyStatus::STATUS_OK) {
@@ -445,7 +445,7 @@ void TunerNode::stop_experiment(const StopExperiment& s) {
 }
 
 void TunerNode::request_dataset(const RequestDataset& d) {
-  dataset_box_->post(key(d.asset_id, d.loop_id), [this, d] {
+  dataset_box_->post(d.asset_id, [this, d] {
     Dataset ds;
     ds.experiment_id = d.experiment_id;
     ds.loop_id = d.loop_id;
@@ -535,7 +535,7 @@ void TunerNode::gain_command(wire::GainRequest req) {
   if (req.req.request_id.empty()) req.req.request_id = next_request_id();
   req.req.requester = config_.service_id;
   req.req.sent_ns = wall_ns();
-  gain_box_->post(key(req.asset_id, req.loop_id), [this, req] {
+  gain_box_->post(req.asset_id, [this, req] {
     gains_.wait_for_service(ms(config_.call_timeout_s));
     const auto rep = gains_.call(req, ms(config_.call_timeout_s));
     GainReplyEvent e;

@@ -18,8 +18,9 @@
 //       WriteReport                      ──► <report_dir>/<job_id>/ report.json, report.md, trial CSVs and PNGs (report_writer.h)
 //   Each outbox is a few threads doing blocking calls and feeding the reply back to the worker as
 //   an event, so neither the worker nor a DDS callback ever blocks on a reply (a DDS thread blocked
-//   on a reply that the same thread must deliver would deadlock). Calls for one loop stay in order
-//   on one thread; different loops' calls run in parallel (many jobs at once).
+//   on a reply that the same thread must deliver would deadlock). Calls for one asset stay in
+//   order on one thread (a cascade's levels as before); different assets' calls run in parallel
+//   (many jobs at once).
 //
 // Restart: the journal's records are replayed (replay_journal) before any request is served: the
 // interrupted jobs' experiments are stopped, staged sets discarded, commits rolled back, and a
