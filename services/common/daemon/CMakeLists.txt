@@ -7,3 +7,4 @@ sintonia_strict(sintonia_daemon)
 sintonia_gtest(daemon_test unit test/daemon_test.cc)
 target_link_libraries(daemon_test PRIVATE sintonia_daemon)
 target_compile_definitions(daemon_test PRIVATE SINTONIA_VERSION="${PROJECT_VERSION}")
+target_include_directories(daemon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)  # notify_socket.h

@@ -12,6 +12,7 @@
 
 #include "domain.h"
 #include "expected_json.h"
+#include "notify_socket.h"
 #include "process.h"
 #include "sintonia/recorder/dataset_client.h"
 #include "sintonia/recorder/posix_file.h"
@@ -269,6 +270,27 @@ void RecorderDaemon::run(const std::string& recorder_vendor, const std::string& 
   std::ofstream(check / "expected" / "ds-1.json") << testing::expected_loop_json("ds", "quad-1", "rate", 1, expected);
   sintonia::testing::ChildProcess node({SINTONIA_NODE, SINTONIA_MCAP_CHECK, check.string()});
   EXPECT_EQ(node.wait(60s), 0) << node.out() << node.err();
+}
+
+// Under a Type=notify unit with WatchdogSec=: the daemon says READY=1 with its ready line, then
+// WATCHDOG=1 at half the period, and STOPPING=1 on SIGTERM.
+TEST_F(RecorderDaemon, TellsSystemdItIsReadyAliveAndStopping) {
+  sintonia::testing::NotifySocket systemd((dir_ / "notify").string());
+  ::setenv("WATCHDOG_USEC", "400000", 1);
+  auto recorder = start_recorder("cyclone");
+  ::unsetenv("WATCHDOG_USEC");
+  std::string first;
+  for (int i = 0; i < 100 && first.empty(); ++i) first = systemd.next();  // up to 20 s
+  EXPECT_EQ(first.rfind("READY=1\nSTATUS=sintonia-recorder: recording into", 0), 0u) << first << recorder->err();
+  int pings = 0;
+  const auto until = std::chrono::steady_clock::now() + 1500ms;
+  while (std::chrono::steady_clock::now() < until) pings += systemd.next() == "WATCHDOG=1";
+  EXPECT_GE(pings, 5);  // every 200 ms
+  EXPECT_LE(pings, 9);
+  EXPECT_EQ(recorder->stop(10s), 0) << recorder->err();
+  std::string last, m;
+  while (!(m = systemd.next()).empty()) last = m;
+  EXPECT_EQ(last, "STOPPING=1");
 }
 
 TEST_F(RecorderDaemon, RecordsAndServesDatasetsFast) { run("fast", "fast"); }

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "notify_socket.h"
 #include "sintonia/transport/inproc_transport.h"
 #include "sintonia/transport/transport.h"
 
@@ -65,9 +66,9 @@ TEST(DaemonRun, ReadsTheTransportAndTheServiceFlagsThenServes) {
 
 TEST(DaemonRun, ExitCodesNameWhatIsWrong) {
   const auto run = [](std::vector<std::string> args, Probe& p) {
-    testing::internal::CaptureStderr();
+    ::testing::internal::CaptureStderr();
     const int code = p.run(std::move(args));
-    return std::make_pair(code, testing::internal::GetCapturedStderr());
+    return std::make_pair(code, ::testing::internal::GetCapturedStderr());
   };
   const std::vector<std::pair<std::vector<std::string>, std::string>> usage{
       {{"--bogus", "1"}, "sintonia-probe: unknown flag --bogus\n"},
@@ -89,9 +90,9 @@ TEST(DaemonRun, ExitCodesNameWhatIsWrong) {
 TEST(DaemonRun, HelpAndVersionPrintAndExitWithoutServing) {
   for (const char* flag : {"--help", "-h", "--version"}) {
     Probe p;
-    testing::internal::CaptureStdout();
+    ::testing::internal::CaptureStdout();
     EXPECT_EQ(p.run({"--config", "x", flag}), 0);
-    const std::string out = testing::internal::GetCapturedStdout();
+    const std::string out = ::testing::internal::GetCapturedStdout();
     EXPECT_FALSE(p.configured || p.served) << flag;
     if (std::string(flag) == "--version") {
       EXPECT_EQ(out, std::string("sintonia-probe ") + SINTONIA_VERSION + "\n");
@@ -168,44 +169,10 @@ TEST(DaemonHeartbeat, PublishesAtOnceThenOnceASecond) {
 }
 
 
-// systemd's end of sd_notify: a datagram socket at `path` ("@..." abstract), NOTIFY_SOCKET set to it.
-class NotifySocket {
- public:
-  explicit NotifySocket(const std::string& path) {
-    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::memcpy(addr.sun_path, path.data(), path.size());
-    if (path[0] == '@') addr.sun_path[0] = '\0';
-    else ::unlink(path.c_str());
-    EXPECT_EQ(::bind(fd_, reinterpret_cast<const sockaddr*>(&addr),
-                     static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + path.size())), 0) << std::strerror(errno);
-    timeval tv{0, 200000};
-    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    ::setenv("NOTIFY_SOCKET", path.c_str(), 1);
-    path_ = path;
-  }
-  ~NotifySocket() {
-    ::unsetenv("NOTIFY_SOCKET");
-    ::close(fd_);
-    if (path_[0] == '/') ::unlink(path_.c_str());
-  }
-  // The next message, "" when none came within 200 ms.
-  std::string next() {
-    char buf[512];
-    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
-  }
-
- private:
-  int fd_ = -1;
-  std::string path_;
-};
-
 TEST(SystemdNotify, ReadyTellsSystemdTheReadyLine) {
   EXPECT_FALSE(notify("READY=1"));  // no NOTIFY_SOCKET: nothing, no error
   for (const std::string& path : {"/tmp/sintonia-notify-" + std::to_string(::getpid()), std::string("@sintonia-notify-test")}) {
-    NotifySocket systemd(path);
+    testing::NotifySocket systemd(path);
     ready("READY test loops=3");
     EXPECT_EQ(systemd.next(), "READY=1\nSTATUS=READY test loops=3") << path;
     EXPECT_TRUE(notify("STOPPING=1"));
@@ -214,7 +181,7 @@ TEST(SystemdNotify, ReadyTellsSystemdTheReadyLine) {
 }
 
 TEST(SystemdNotify, TheWatchdogPingsAtHalfThePeriodOnlyForThisProcess) {
-  NotifySocket systemd("/tmp/sintonia-watchdog-" + std::to_string(::getpid()));
+  testing::NotifySocket systemd("/tmp/sintonia-watchdog-" + std::to_string(::getpid()));
   ::setenv("WATCHDOG_USEC", "200000", 1);
   ::setenv("WATCHDOG_PID", std::to_string(::getpid()).c_str(), 1);
   Watchdog dog;
