@@ -1,8 +1,10 @@
 #include "sintonia/tuner/tune_args.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -143,6 +145,31 @@ json::Json gains_json(const wire::GainSet& g) {
   json::Json values = json::Json::object();
   for (std::size_t i = 0; i < g.values.size(); ++i) values[gain_text::gain_name(g, i)] = g.values[i];
   return {{"version", g.version}, {"hash", text::hex(g.hash)}, {"values", std::move(values)}};
+}
+
+double number_or_nan(const json::Json& j, const char* key) {
+  const json::Json& v = j.at(key);
+  return v.is_null() ? std::numeric_limits<double>::quiet_NaN() : v.get<double>();
+}
+
+// Checked first: a float converted to an integer out of its range is undefined.
+std::uint64_t unsigned_at(const json::Json& j, const char* key) {
+  const json::Json& v = j.at(key);
+  if (!v.is_number_unsigned()) throw std::invalid_argument(std::string(key) + " must be an unsigned integer");
+  return v.get<std::uint64_t>();
+}
+
+wire::GainSet gains_from_json(const json::Json& j, const wire::JobResult& r) {
+  wire::GainSet g;
+  g.asset_id = r.asset_id;
+  g.loop_id = r.loop_id;
+  g.version = unsigned_at(j, "version");
+  g.hash = std::stoull(j.at("hash").get<std::string>(), nullptr, 16);
+  for (const auto& [name, value] : j.at("values").items()) {
+    g.names.push_back(name);
+    g.values.push_back(value.get<double>());
+  }
+  return g;
 }
 
 }  // namespace
@@ -365,6 +392,47 @@ std::string result_json(const wire::JobResult& r) {
                      {"jmr_before", r.jmr_before}, {"jmr_after", r.jmr_after}, {"jmr_predicted", r.jmr_predicted},
                      {"jvr", r.jvr}, {"condition_number", r.condition_number}, {"figures", std::move(figures)},
                      {"report_path", r.report_path}});
+}
+
+wire::JobResult result_from_json(const json::Json& j) {
+  wire::JobResult r;
+  const char* key = "";
+  try {
+    key = "job_id";
+    r.job_id = j.at(key).get<std::string>();
+    key = "asset_id";
+    r.asset_id = j.at(key).get<std::string>();
+    key = "loop_id";
+    r.loop_id = j.at(key).get<std::string>();
+    key = "final_phase";
+    const std::string phase = j.at(key).get<std::string>();
+    const auto& names = wire::EnumInfo<wire::JobPhase>::kNames;
+    const auto found = std::find(names.begin(), names.end(), phase);
+    if (found == names.end()) throw std::invalid_argument("not a JobPhase (got \"" + phase + "\")");
+    r.final_phase = static_cast<wire::JobPhase>(found - names.begin());
+    key = "reason";
+    r.reason = j.at(key).get<std::string>();
+    key = "old_gains";
+    r.old_gains = gains_from_json(j.at(key), r);
+    key = "new_gains";
+    r.new_gains = gains_from_json(j.at(key), r);
+    for (auto [k, into] : {std::pair{"jmr_before", &r.jmr_before}, std::pair{"jmr_after", &r.jmr_after},
+                           std::pair{"jmr_predicted", &r.jmr_predicted}, std::pair{"jvr", &r.jvr},
+                           std::pair{"condition_number", &r.condition_number}}) {
+      key = k;
+      *into = number_or_nan(j, key);
+    }
+    key = "figures";
+    for (const auto& [name, value] : j.at(key).items())
+      r.figures.push_back({name, value.is_null() ? std::numeric_limits<double>::quiet_NaN() : value.get<double>()});
+    key = "report_path";
+    r.report_path = j.at(key).get<std::string>();
+  } catch (const json::Json::exception& e) {
+    throw std::invalid_argument(std::string("result: \"") + key + "\" missing or mistyped (" + e.what() + ")");
+  } catch (const std::logic_error& e) {  // std::stoull, the checks above
+    throw std::invalid_argument(std::string("result: \"") + key + "\": " + e.what());
+  }
+  return r;
 }
 
 }  // namespace sintonia::tuner::cli

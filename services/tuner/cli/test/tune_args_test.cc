@@ -200,5 +200,53 @@ TEST(Renderings, ProgressBarStatusResultAndExitCodes) {
   EXPECT_EQ(exit_code_of(wire::JobPhase::PHASE_GUARDED_TRIAL), -1);
 }
 
+TEST(Renderings, ResultJsonReadsBackAsTheResult) {
+  wire::JobResult r;
+  r.job_id = "j";
+  r.asset_id = "a";
+  r.loop_id = "rate";
+  r.final_phase = wire::JobPhase::PHASE_ROLLED_BACK;
+  r.reason = "trial: overshoot";
+  r.old_gains.version = 1;
+  r.old_gains.hash = 0xffffffffffffffffull;
+  r.old_gains.names = {"kp", "ki"};
+  r.old_gains.values = {0.05, 0.25};
+  r.new_gains.version = 2;
+  r.new_gains.hash = 0xab12;
+  r.new_gains.names = {"kp", "ki"};
+  r.new_gains.values = {0.1 + 0.2, 1e-300};
+  r.jmr_before = 2.57e-3;
+  r.jmr_after = std::numeric_limits<double>::quiet_NaN();
+  r.jmr_predicted = 1.0 / 3.0;
+  r.jvr = 4.0;
+  r.condition_number = 12.5;
+  r.figures = {{"rate.committed", 0.0}, {"rate.active_version", 1.0}};
+  r.report_path = "reports/j";
+  const wire::JobResult back = result_from_json(json::Json::parse(result_json(r)));
+  EXPECT_EQ(result_json(back), result_json(r));
+  EXPECT_EQ(back.final_phase, wire::JobPhase::PHASE_ROLLED_BACK);
+  EXPECT_EQ(back.old_gains.hash, 0xffffffffffffffffull);
+  EXPECT_EQ(back.new_gains.values, r.new_gains.values);  // exactly
+  EXPECT_EQ(back.new_gains.names, r.new_gains.names);
+  EXPECT_TRUE(std::isnan(back.jmr_after));
+  const auto error = [](const char* text) {
+    try {
+      result_from_json(json::Json::parse(text));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  json::Json j = json::Json::parse(result_json(r));
+  j["final_phase"] = "PHASE_MAYBE";
+  EXPECT_EQ(error(j.dump().c_str()), "result: \"final_phase\": not a JobPhase (got \"PHASE_MAYBE\")");
+  j = json::Json::parse(result_json(r));
+  j["new_gains"]["version"] = 1.5;
+  EXPECT_EQ(error(j.dump().c_str()), "result: \"new_gains\": version must be an unsigned integer");
+  j = json::Json::parse(result_json(r));
+  j.erase("report_path");
+  EXPECT_EQ(error(j.dump().c_str()).rfind("result: \"report_path\" missing or mistyped", 0), 0u);
+}
+
 }  // namespace
 }  // namespace sintonia::tuner::cli

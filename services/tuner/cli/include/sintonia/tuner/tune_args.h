@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sintonia/cli_args/cli_args.h"
+#include "sintonia/json/json.h"
 #include "sintonia/wire/types.h"
 
 namespace sintonia::tuner::cli {
@@ -70,6 +71,9 @@ std::string status_line(const wire::JobStatus& s);
 std::string result_text(const wire::JobResult& r);
 /// The final result as one JSON object (NaN as null).
 std::string result_json(const wire::JobResult& r);
+/// result_json() read back (null as NaN; a gain set's names from its "values" keys). Throws
+/// std::invalid_argument naming the first missing or mistyped key.
+wire::JobResult result_from_json(const json::Json& j);
 /// PHASE_DONE: 0; PHASE_FAILED, PHASE_ABORTED, PHASE_ROLLED_BACK: 1; other (not final): -1.
 int exit_code_of(wire::JobPhase p);
 bool is_final(wire::JobPhase p);
