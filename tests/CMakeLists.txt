@@ -17,7 +17,8 @@ target_link_libraries(transport_contract_test PRIVATE sintonia_transport_core)
 add_test(NAME purity_of_cores
          COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/check_purity.py ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} services/common/signal services/common/control services/tuner/core
-                 services/plantsim/core services/controller/core services/recorder/core)
+                 services/plantsim/core services/controller/core services/recorder/core
+                 services/tuner/campaign)
 set_tests_properties(purity_of_cores PROPERTIES LABELS unit)
 
 # The systemd units verify, and each one's `systemd-analyze security` exposure is at most 4.0

@@ -1,7 +1,9 @@
 # The tuner: the pure VRFT core (core/), data gate and verification (verify/), the job engine
-# (job/), reports (report/), the node and daemon, and the commands (cli/).
+# (job/), reports (report/), fleet campaigns over its jobs (campaign/), the node and daemon, and the
+# commands (cli/).
 add_subdirectory(core)
 add_subdirectory(cli)
+add_subdirectory(campaign)
 add_subdirectory(verify)
 add_subdirectory(job)
 add_subdirectory(report)

@@ -26,5 +26,6 @@ sintonia_fuzzer(fuzz_gain_store sintonia_controller_store sintonia_text)
 sintonia_fuzzer(fuzz_fleet_file sintonia_fleet sintonia_controller_config sintonia_plantsim_node)
 sintonia_fuzzer(fuzz_design_spec sintonia_tuner_cli)
 sintonia_fuzzer(fuzz_csv sintonia_tuner_cli)
+sintonia_fuzzer(fuzz_campaign_journal sintonia_campaign)
 sintonia_fuzzer(fuzz_requests sintonia_fuzz_seeds sintonia_controller_config sintonia_controller_host
                 sintonia_tuner_job)
