@@ -32,6 +32,7 @@ constexpr Command kCommands[] = {
     {"abort", "abort a running job (the loop keeps its gains)"},
     {"approve", "commit a job's candidate that waits for approval"},
     {"reject", "discard a job's candidate that waits for approval"},
+    {"campaign", "tune a set of assets: a canary, then waves, with a failure budget"},
     {"gains", "live gain sets and history of every loop"},
     {"rollback", "roll a loop back to an earlier gain version"},
     {"mode", "a quadcopter's flight mode: rate, stabilized or position"},

@@ -1,7 +1,8 @@
 # The tuner's commands, each a sintonia-X program that `sintonia X` runs:
 #   design, evaluate (offline: CSV data and a design spec; sintonia_tuner_cli);
 #   tune, watch, jobs, abort, approve, reject (the tuner daemon's jobs over DDS; sintonia_tune_args
-#   turns flags into a TuningRequest and renders JobStatus/JobResult, pure).
+#   turns flags into a TuningRequest and renders JobStatus/JobResult, pure);
+#   campaign (those jobs over a set of assets, services/tuner/campaign).
 add_library(sintonia_tuner_cli STATIC src/spec.cc src/csv.cc src/commands.cc)
 target_include_directories(sintonia_tuner_cli PUBLIC include)
 target_link_libraries(sintonia_tuner_cli PUBLIC sintonia_vrft_sim sintonia_config PRIVATE sintonia_json sintonia_text sintonia_cli_args)
@@ -9,7 +10,7 @@ sintonia_strict(sintonia_tuner_cli)
 
 add_library(sintonia_tune_args STATIC src/tune_args.cc)
 target_include_directories(sintonia_tune_args PUBLIC include)
-target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire sintonia_cli_args PRIVATE sintonia_config sintonia_json sintonia_vrft sintonia_text sintonia_gain_text)
+target_link_libraries(sintonia_tune_args PUBLIC sintonia_wire sintonia_cli_args sintonia_json PRIVATE sintonia_config sintonia_vrft sintonia_text sintonia_gain_text)
 sintonia_strict(sintonia_tune_args)
 
 foreach(_cmd design evaluate)
@@ -30,6 +31,12 @@ if(SINTONIA_WITH_DDS)
     sintonia_strict(sintonia-${_cmd})
     install(TARGETS sintonia-${_cmd} RUNTIME DESTINATION bin)
   endforeach()
+  # `sintonia campaign`: one recipe over a fleet, canary and waves (the pure part: ../campaign).
+  add_executable(sintonia-campaign src/campaign_main.cc)
+  target_link_libraries(sintonia-campaign PRIVATE sintonia_campaign sintonia_transport sintonia_json sintonia_text sintonia_wall_clock)
+  set_target_properties(sintonia-campaign PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${SINTONIA_COMMAND_DIR})
+  sintonia_strict(sintonia-campaign)
+  install(TARGETS sintonia-campaign RUNTIME DESTINATION bin)
 endif()
 
 sintonia_gtest(tuner_cli_test unit test/cli_test.cc)
