@@ -41,3 +41,7 @@ sintonia_tuner_e2e(security_e2e_test)
 target_compile_definitions(security_e2e_test PRIVATE SINTONIA_PKI="${PROJECT_SOURCE_DIR}/deploy/security/sintonia-pki"
                            SECURITY_PROBE_BIN="$<TARGET_FILE:security_probe>")
 add_dependencies(security_e2e_test security_probe)
+# Issue 18: `sintonia campaign` over 10 rate loops: canary, waves, the failure budget, the failing
+# wave rolled back, and a resume from the journal.
+sintonia_tuner_e2e(campaign_e2e_test)
+add_dependencies(campaign_e2e_test sintonia-campaign)

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <regex>
 
 #include "sintonia/tuner/tune_args.h"
 #include "tuner_system.h"
@@ -14,19 +13,6 @@ namespace sintonia::testing::loops {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-// kRateConf's loop on `n` assets, quad-t1 .. quad-t<n>.
-SystemOptions rate_fleet(int n) {
-  SystemOptions o;
-  o.conf.clear();
-  o.loops.clear();
-  for (int i = 1; i <= n; ++i) {
-    const std::string asset = "quad-t" + std::to_string(i);
-    o.conf += std::regex_replace(kRateConf, std::regex("quad-t"), asset);
-    o.loops.push_back(asset + "/rate");
-  }
-  return o;
-}
 
 wire::TuningRequest rate_job(const std::string& asset, const std::string& job_id) {
   std::vector<std::string> args = generic_job(job_id);

@@ -171,6 +171,19 @@ inline SystemOptions demo_fleet(int copies) {
   return o;
 }
 
+// kRateConf's loop on `n` assets, quad-t1 .. quad-t<n> (generic_job() on each takes ~1 s in lockstep).
+inline SystemOptions rate_fleet(int n) {
+  SystemOptions o;
+  o.conf.clear();
+  o.loops.clear();
+  for (int i = 1; i <= n; ++i) {
+    const std::string asset = "quad-t" + std::to_string(i);
+    o.conf += std::regex_replace(kRateConf, std::regex("quad-t"), asset);
+    o.loops.push_back(asset + "/rate");
+  }
+  return o;
+}
+
 // The demo's cascade job (deploy/demo.sh) on one asset of demo_fleet().
 inline std::vector<std::string> cascade_job(const std::string& asset, const std::string& job_id) {
   return {"tune", "--asset", asset, "--loop", "rate,angle,velocity", "--recipe", "quadcopter_cascade",
