@@ -3,7 +3,7 @@
 // their jobs fail deterministically. Canary, waves of 3, failure budget 1, the failing wave rolled
 // back: quad-t3 fails within the budget (wave 1), quad-t6 spends it (wave 2). Then the same
 // command resumes from its journal, with the budget raised to 2 (the two are known bad): it skips
-// the assets DONE in the journal and finishes the rest.
+// the assets DONE in the journal and finishes the rest. And a tuner restart during the canary.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -217,6 +217,43 @@ TEST(Campaign, FastStopsWhenTheBudgetIsSpentRollsTheWaveBackAndResumesFromItsJou
   for (const int i : {8, 9, 10}) EXPECT_EQ(live(sys, asset(i)).version, 2u) << asset(i);
   sys.stop_all();
   std::printf("campaign test: %.1f s\n", std::chrono::duration<double>(Clock::now() - t0).count());
+}
+
+// The plant in real time, so that the canary's experiment (a pulse train of about 7 s) is still on
+// the loop when the tuner is killed: the restarted tuner fails the job from its journal, and the
+// campaign counts it as a failure and ends cleanly, the other assets not started. On Cyclone, as
+// tuner_e2e_test's kill -9 test: on Fast DDS the controller then did not stop within 3 s of SIGTERM
+// in 2 of 3 runs (stop_all), a daemon shutdown matter outside the campaign.
+TEST(Campaign, CycloneATunerRestartFailsTheWavesJobsAndTheCampaignEnds) {
+  SystemOptions o = rate_fleet(3);
+  o.plantsim_args = {"--clock", "realtime"};
+  System sys("cyclone", "cyclone", "cyclone", o);
+  StatusWatch status(*sys.me);
+  const std::string dir = sys.dir.path();
+  auto campaign = sys.start_cli({"campaign", "--id", "camp", "--assets", asset(1) + "," + asset(2) + "," + asset(3),
+                                 "--journal", dir + "/campaign.journal", "--report", dir + "/campaign", "--json",
+                                 "--loop", "rate", "--class", "p", "--method", "flexible", "--reference",
+                                 "quadcopter_rate", "--param", "t_m_s=0.05", "--amplitude", "1", "--policy", "log"});
+  ASSERT_TRUE(status.reaches("camp-quad-t1-1", wire::JobPhase::PHASE_EXPERIMENT, 60s)) << campaign->err();
+  sys.tuner->kill_hard();
+  std::vector<std::string> tun{TUNER_BIN, "--config", sys.fleet.config_path, "--state-dir", dir + "/state",
+                               "--report-dir", dir + "/reports"};
+  for (auto& a : sys.fleet.transport_args("cyclone")) tun.push_back(a);
+  sys.tuner = std::make_unique<ChildProcess>(tun);
+  ASSERT_TRUE(wait_for_output(*sys.tuner, "recovered=1", 30s)) << sys.tuner->out() << sys.tuner->err();
+  EXPECT_EQ(campaign->wait(60s).value_or(-1), 1) << campaign->out() << campaign->err();
+  const Json report = document(campaign->out());
+  ASSERT_FALSE(report.is_discarded()) << campaign->out() << campaign->err();
+  const Json& canary = asset_entry(report, asset(1));
+  EXPECT_EQ(canary.at("outcome"), "FAILED");
+  EXPECT_NE(canary.at("reason").get<std::string>().find("tuner restarted during PHASE_"), std::string::npos)
+      << canary.dump();
+  EXPECT_EQ(report.at("stopped"), "failure budget spent in wave 0 (the canary): 1 failed (quad-t1), budget 0");
+  for (const int i : {2, 3}) EXPECT_EQ(asset_entry(report, asset(i)).at("outcome"), "NOT_STARTED");
+  const std::string journal = slurp(dir + "/campaign.journal");
+  EXPECT_EQ(std::count(journal.begin(), journal.end(), '\n'), 1);
+  for (const int i : {1, 2, 3}) EXPECT_EQ(live(sys, asset(i)).version, 1u) << asset(i);  // log only, then failed
+  sys.stop_all();
 }
 
 }  // namespace
