@@ -256,6 +256,7 @@ int main(int argc, char** argv) {
   cp::CampaignArgs a;
   std::optional<cp::Campaign> campaign;
   std::optional<JournalFile> journal;
+  std::size_t journal_valid_bytes = 0;  // of the journal read: a torn last line is cut there
   try {
     const std::string id = "campaign-" + std::to_string(wall_ns() / 1000000) + "-" + std::to_string(getpid());
     a = cp::parse_campaign_args(args, id, [&tconfig](CLI::App& app) { st::add_transport_flags(app, tconfig); });
@@ -271,17 +272,12 @@ int main(int argc, char** argv) {
       if (!f) throw std::invalid_argument("--journal " + a.journal_path + ": cannot read");
       try {
         earlier = cp::parse_journal(text.str());
+        journal_valid_bytes = earlier.valid_bytes;
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("--journal " + a.journal_path + ": " + e.what());
       }
     }
     campaign.emplace(a.settings, earlier);
-    if (!a.report_dir.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(a.report_dir, ec);
-      if (ec) throw std::invalid_argument("--report " + a.report_dir + ": cannot create: " + ec.message());
-    }
-    if (!a.journal_path.empty()) journal.emplace(a.journal_path, earlier.valid_bytes);
   } catch (const std::exception& e) {
     std::cerr << "sintonia campaign: " << e.what() << " (see sintonia campaign --help)\n";
     return 2;
@@ -296,6 +292,18 @@ int main(int argc, char** argv) {
       std::cerr << "sintonia campaign: no tuner answers on this domain and partition ("
                 << sintonia::text::num(a.tune.discovery_s) << " s; --discovery-s waits longer)\n";
       return 3;
+    }
+    // Only now, with a tuner to run it: a campaign that cannot start leaves no file behind.
+    try {
+      if (!a.report_dir.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(a.report_dir, ec);
+        if (ec) throw std::invalid_argument("--report " + a.report_dir + ": cannot create: " + ec.message());
+      }
+      if (!a.journal_path.empty()) journal.emplace(a.journal_path, journal_valid_bytes);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "sintonia campaign: " << e.what() << "\n";
+      return 2;
     }
     code = run(a, *campaign, *transport, watch, tuning, journal ? &*journal : nullptr);
   } catch (const st::TransportError& e) {
