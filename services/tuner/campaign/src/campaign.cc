@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -270,7 +271,7 @@ std::string Campaign::rolled_back(const std::string& asset, bool ok, const std::
 }
 
 int exit_code(const Campaign& c) {
-  if (c.timed_out()) return 3;
+  if (c.had_timeout()) return 3;
   for (const auto& r : c.records())
     if (r.outcome != Outcome::kDone) return 1;
   return 0;

@@ -7,7 +7,6 @@
 // it runs one from `sintonia tune`.
 #include <cstdint>
 #include <map>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -119,7 +118,7 @@ class Campaign {
   /// Every asset, in campaign order.
   const std::vector<AssetRecord>& records() const { return records_; }
   int failures() const { return failures_; }
-  bool timed_out() const { return timed_out_; }
+  bool had_timeout() const { return timed_out_; }  // a job gave no reply or result in time
   const std::string& stopped() const { return stopped_; }  // the last Verdict::why, "" if none
 
  private:
