@@ -132,8 +132,10 @@ TEST(Campaign, FastStopsWhenTheBudgetIsSpentRollsTheWaveBackAndResumesFromItsJou
 
   // The first run: canary quad-t1; wave 1 t2 t3 t4 (t3 fails: 1, within the budget); wave 2 t5 t6
   // t7 (t6 fails: 2 > 1) -> t5 and t7 rolled back; wave 3 (t8 t9 t10) never starts.
+  const auto t1 = Clock::now();
   auto first = sys.sintonia(campaign_command(dir, "1"));
-  std::printf("first campaign run: %.1f s since the start\n", std::chrono::duration<double>(Clock::now() - t0).count());
+  std::printf("campaign (canary, 2 waves of 3, rollback of 2 loops): %.2f s\n",
+              std::chrono::duration<double>(Clock::now() - t1).count());
   EXPECT_EQ(first.code, 1) << first.out << first.err;
   const Json report = document(slurp(dir + "/campaign/report.json"));
   ASSERT_FALSE(report.is_discarded()) << first.out << first.err;
@@ -185,8 +187,10 @@ TEST(Campaign, FastStopsWhenTheBudgetIsSpentRollsTheWaveBackAndResumesFromItsJou
 
   // The same command again, budget 2: t1 t2 t4 are DONE in the journal and skipped (no canary: it
   // passed); the rest run in waves t3 t5 t6, t7 t8 t9, t10.
+  const auto t2 = Clock::now();
   auto again = sys.sintonia(campaign_command(dir, "2"));
-  std::printf("resumed campaign run: %.1f s since the start\n", std::chrono::duration<double>(Clock::now() - t0).count());
+  std::printf("resumed campaign (3 skipped, waves of 3, 3 and 1): %.2f s\n",
+              std::chrono::duration<double>(Clock::now() - t2).count());
   EXPECT_EQ(again.code, 1) << again.out << again.err;  // two failures, within the budget
   const Json resumed = document(slurp(dir + "/campaign/report.json"));
   ASSERT_FALSE(resumed.is_discarded()) << again.err;

@@ -176,6 +176,7 @@ void roll_back(cp::Campaign& c, const std::vector<std::string>& assets, const st
   for (const auto& asset : assets) {
     std::vector<std::string> notes;
     const auto steps = c.rollback_steps(asset, pre, notes);
+    if (steps.empty() && notes.empty()) continue;  // its job committed nothing (--policy log, approve)
     bool ok = notes.empty();
     for (const cp::RollbackStep& s : steps) {
       const std::string what = s.loop + " v" + std::to_string(s.expected_version) + " -> values of v" +

@@ -111,8 +111,9 @@ class Campaign {
   std::vector<RollbackStep> rollback_steps(const std::string& asset,
                                            const std::map<std::string, wire::GainSet>& pre_campaign,
                                            std::vector<std::string>& problems) const;
-  /// The rollback of a DONE asset ended: ok (every step accepted) makes it kRolledBack; `note`
-  /// says what was done. Returns the journal line to append.
+  /// The rollback of a DONE asset ended (one with steps or problems: a job that committed nothing
+  /// stays DONE): ok (every step accepted) makes it kRolledBack; `note` says what was done.
+  /// Returns the journal line to append.
   std::string rolled_back(const std::string& asset, bool ok, const std::string& note);
 
   /// Every asset, in campaign order.
