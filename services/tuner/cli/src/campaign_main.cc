@@ -119,10 +119,10 @@ void run_wave(cp::Campaign& c, const cp::Wave& wave, const cli::TuneArgs& recipe
       if (r.asset == asset) return r;
     throw std::logic_error("no asset " + asset);
   };
-  const auto finish = [&](const wire::JobResult& r) {
+  const auto finish = [&](const std::string& asset, const wire::JobResult& r) {
     const std::string line = c.finish(r);
     if (journal) journal->append(line);
-    std::cerr << "  " << line_of(record_of(r.asset_id)) << "\n";
+    std::cerr << "  " << line_of(record_of(asset)) << "\n";
   };
   std::cerr << "wave " << wave.index << (wave.canary ? " (canary)" : "") << ":";
   for (const auto& a : wave.assets) std::cerr << " " << a;
@@ -144,7 +144,7 @@ void run_wave(cp::Campaign& c, const cp::Wave& wave, const cli::TuneArgs& recipe
       rejected.asset_id = asset;
       rejected.final_phase = wire::JobPhase::PHASE_FAILED;
       rejected.reason = "rejected (" + cli::status_text(reply->rep.status) + "): " + reply->rep.reason;
-      finish(rejected);
+      finish(asset, rejected);
     } else {
       pending[req.job_id] = asset;
     }
@@ -153,7 +153,7 @@ void run_wave(cp::Campaign& c, const cp::Wave& wave, const cli::TuneArgs& recipe
   while (!pending.empty() && std::chrono::steady_clock::now() < deadline) {
     for (auto it = pending.begin(); it != pending.end();) {
       if (auto r = watch.result(it->first)) {
-        finish(*r);
+        finish(it->second, *r);
         it = pending.erase(it);
       } else {
         ++it;
