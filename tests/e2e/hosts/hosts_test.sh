@@ -178,6 +178,7 @@ tune() {  # HOST ASSET...
   shift
   local -A job=()
   load "$h"
+  local started=$SECONDS
   for a in "$@"; do
     # shellcheck disable=SC2046,SC2086  # flag lists, split into words
     ip netns exec "$tag-$h" "$cli" $(cascade_args "$a") $SINTONIA_TRANSPORT >"$run_dir/$a.json" 2>"$run_dir/$a.err" &
@@ -187,7 +188,8 @@ tune() {  # HOST ASSET...
   for a in "$@"; do
     p=0
     wait "${job[$a]}" || p=$?
-    if [ $p = 0 ] && grep -q '"final_phase": *"PHASE_DONE"' "$run_dir/$a.json"; then ok "$run: $a cascade DONE"
+    if [ $p = 0 ] && grep -q '"final_phase": *"PHASE_DONE"' "$run_dir/$a.json"; then
+      ok "$run: $a cascade DONE within $((SECONDS - started)) s of its start"
     else no "$run: $a cascade exit $p: $(grep -o '"final_phase": *"[A-Z_]*"' "$run_dir/$a.json") $(tail -1 "$run_dir/$a.err")"; fi
   done
   for a in "$@"; do  # one asset at a time: `sintonia gains` stops 300 ms after the last state it got
