@@ -27,5 +27,6 @@ sintonia_fuzzer(fuzz_fleet_file sintonia_fleet sintonia_controller_config sinton
 sintonia_fuzzer(fuzz_design_spec sintonia_tuner_cli)
 sintonia_fuzzer(fuzz_csv sintonia_tuner_cli)
 sintonia_fuzzer(fuzz_campaign_journal sintonia_campaign)
+sintonia_fuzzer(fuzz_dataset_chunks sintonia_recorder_core)
 sintonia_fuzzer(fuzz_requests sintonia_fuzz_seeds sintonia_controller_config sintonia_controller_host
                 sintonia_tuner_job)

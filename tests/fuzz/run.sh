@@ -31,7 +31,7 @@ declare -A text_seeds=(
 )
 failed=0
 printf '%-18s %12s %10s %8s\n' harness executions exec/s corpus
-for h in fuzz_mcap fuzz_journal fuzz_gain_store fuzz_fleet_file fuzz_design_spec fuzz_csv fuzz_campaign_journal \
+for h in fuzz_mcap fuzz_journal fuzz_gain_store fuzz_fleet_file fuzz_design_spec fuzz_csv fuzz_campaign_journal fuzz_dataset_chunks \
     fuzz_requests; do
   corpus=$build/corpus/$h
   mkdir -p "$corpus"
