@@ -150,8 +150,7 @@ void RecorderNode::note_progress(const Work& work) {
   std::lock_guard lock(mutex_);
   if (const auto* b = std::get_if<wire::SampleBatch>(&work)) {
     if (b->reference.empty()) return;
-    const auto found = progress_.find(b->asset_id + "/" + b->loop_id);
-    Progress& p = found != progress_.end() ? found->second : progress_[b->asset_id + "/" + b->loop_id];
+    Progress& p = progress_[b->asset_id + "/" + b->loop_id];
     const auto n = static_cast<std::int64_t>(b->reference.size());
     p.last_step = std::max(p.last_step, b->first_step + n - 1);
     p.last_stamp_ns = std::max(p.last_stamp_ns, b->first_stamp_ns + static_cast<std::int64_t>(static_cast<double>(n - 1) * b->ts_s * 1e9));
